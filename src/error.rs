@@ -1,0 +1,96 @@
+//! Errors shared across the pipeline and the process exit codes they map to.
+//!
+//! Exit codes (documented in `--help` and the README):
+//! * `0` success;
+//! * `1` a check or verification failed (grading checks, `verify` differences);
+//! * `2` invalid input or usage (bad suite file, bad flag, unreadable file).
+//!
+//! Any other failure (an I/O error while writing outputs, say) also exits `2` when it
+//! is the user's input that is at fault, and `3` for an internal failure.
+
+use std::fmt;
+
+/// Exit code: success.
+pub const EXIT_OK: i32 = 0;
+/// Exit code: a grading check or a verification failed.
+pub const EXIT_CHECK_FAILED: i32 = 1;
+/// Exit code: invalid input or usage.
+pub const EXIT_INVALID: i32 = 2;
+/// Exit code: an internal or I/O failure not caused by the input.
+pub const EXIT_INTERNAL: i32 = 3;
+
+/// One problem found in a suite file, with enough context to fix it.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Diagnostic {
+    /// The file the problem is in (as the user named it).
+    pub file: String,
+    /// 1-based line and column, where the problem has one.
+    pub line: Option<(usize, usize)>,
+    /// The path inside the suite, like `experiments[2].grid.learning_rate[1]`.
+    pub path: String,
+    /// What is wrong: what was expected and what was found.
+    pub message: String,
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some((l, c)) = self.line {
+            write!(f, ":{l}:{c}")?;
+        }
+        if self.path.is_empty() {
+            write!(f, ": {}", self.message)
+        } else {
+            write!(f, ": {}: {}", self.path, self.message)
+        }
+    }
+}
+
+/// The error type of the library.
+#[derive(Debug)]
+pub enum Error {
+    /// The suite (or a `--set` override) is invalid; every problem found is listed.
+    Invalid(Vec<Diagnostic>),
+    /// Bad usage or input that is not a suite problem (a missing results file, say).
+    Usage(String),
+    /// An I/O or internal failure.
+    Internal(String),
+}
+
+impl Error {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Invalid(_) | Error::Usage(_) => EXIT_INVALID,
+            Error::Internal(_) => EXIT_INTERNAL,
+        }
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(path: &std::path::Path, e: std::io::Error) -> Self {
+        Error::Internal(format!("{}: {e}", path.display()))
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Invalid(ds) => {
+                for (i, d) in ds.iter().enumerate() {
+                    if i > 0 {
+                        writeln!(f)?;
+                    }
+                    write!(f, "error: {d}")?;
+                }
+                Ok(())
+            }
+            Error::Usage(m) => write!(f, "error: {m}"),
+            Error::Internal(m) => write!(f, "error: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Result alias of the library.
+pub type Result<T> = std::result::Result<T, Error>;

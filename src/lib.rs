@@ -1,0 +1,24 @@
+//! rlsuite: a declarative, deterministic benchmark suite for tabular reinforcement learning.
+//!
+//! The crate is a pipeline; data flows one way through it:
+//!
+//! ```text
+//! suite (load, validate, expand)  ->  run (environments, agents, execution)
+//!        ->  analysis (statistics)  ->  report (templates, plots)
+//! ```
+//!
+//! * [`suite`] reads a YAML suite file, checks it against the JSON schema generated from
+//!   its Rust types, validates it semantically and expands its grids into [`suite::Plan`]s.
+//! * [`run`] owns environments, policies and algorithms and executes a plan in parallel,
+//!   deterministically, with a per-repetition cache.
+//! * [`analysis`] turns repetition outcomes into curves and summaries with confidence
+//!   intervals (`results.json`).
+//! * [`report`] renders results to Markdown and HTML with Tera templates and SVG figures.
+//!
+//! The binary (`src/main.rs`) is a thin command-line layer over this library.
+
+pub mod analysis;
+pub mod error;
+pub mod report;
+pub mod run;
+pub mod suite;

@@ -1,0 +1,1 @@
+//! Reports: Tera templates rendering results to Markdown and HTML, with SVG figures.

@@ -1,0 +1,16 @@
+//! n_step (to be written).
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of n_step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NStepParams {
+    /// Step size alpha.
+    #[serde(default = "crate::run::algo::defaults::learning_rate")]
+    pub learning_rate: f64,
+    /// Discount gamma.
+    #[serde(default = "crate::run::algo::defaults::gamma")]
+    pub gamma: f64,
+}

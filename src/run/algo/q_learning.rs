@@ -1,0 +1,16 @@
+//! q_learning (to be written).
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of q_learning.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct QLearningParams {
+    /// Step size alpha.
+    #[serde(default = "crate::run::algo::defaults::learning_rate")]
+    pub learning_rate: f64,
+    /// Discount gamma.
+    #[serde(default = "crate::run::algo::defaults::gamma")]
+    pub gamma: f64,
+}

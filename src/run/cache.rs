@@ -1,0 +1,1 @@
+//! The per-repetition result cache.

@@ -1,0 +1,186 @@
+//! What one repetition yields, in a compact form the cache can store.
+//!
+//! A learner reports each reward and each episode end to a [`Recorder`]; the rewards are
+//! kept run-length encoded (a gridworld's rewards are long runs of the step reward), so a
+//! 50 000-step curve takes a few kilobytes and every repetition of a suite fits in memory.
+
+use serde::{Deserialize, Serialize};
+
+/// One finished (or truncated) episode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Environment steps taken in the repetition when the episode ended.
+    pub end: u64,
+    /// The episode's undiscounted return.
+    pub ret: f64,
+    /// Its length in steps.
+    pub length: u64,
+    /// `true` when it ended in a terminal state, `false` when truncated (max length or budget).
+    pub terminated: bool,
+}
+
+/// The rewards of a repetition, run-length encoded: `(reward, count)` in time order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RewardRuns(pub Vec<(f64, u64)>);
+
+impl RewardRuns {
+    /// Total number of timesteps.
+    pub fn len(&self) -> u64 {
+        self.0.iter().map(|r| r.1).sum()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Iterate the reward of every timestep in order.
+    pub fn iter(&self) -> impl Iterator<Item = f64> + '_ {
+        self.0
+            .iter()
+            .flat_map(|&(r, n)| std::iter::repeat_n(r, n as usize))
+    }
+
+    /// Write every timestep's reward into `out` (which must have `len()` entries).
+    pub fn decode_into(&self, out: &mut [f64]) {
+        let mut t = 0usize;
+        for &(r, n) in &self.0 {
+            let n = n as usize;
+            out[t..t + n].fill(r);
+            t += n;
+        }
+    }
+}
+
+/// Collects the per-step rewards and episodes of one learning repetition.
+#[derive(Clone, Debug, Default)]
+pub struct Recorder {
+    runs: Vec<(f64, u64)>,
+    episodes: Vec<EpisodeRecord>,
+    t: u64,
+    ep_return: f64,
+    ep_len: u64,
+}
+
+impl Recorder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Record the reward of one environment step.
+    #[inline(always)]
+    pub fn step(&mut self, reward: f64) {
+        self.t += 1;
+        self.ep_len += 1;
+        self.ep_return += reward;
+        match self.runs.last_mut() {
+            Some((r, n)) if r.to_bits() == reward.to_bits() => *n += 1,
+            _ => self.runs.push((reward, 1)),
+        }
+    }
+
+    /// Close the current episode; `terminated` is `false` for a truncated episode.
+    /// An empty episode (no step since the last end) is not recorded.
+    pub fn end_episode(&mut self, terminated: bool) {
+        if self.ep_len == 0 {
+            return;
+        }
+        self.episodes.push(EpisodeRecord {
+            end: self.t,
+            ret: self.ep_return,
+            length: self.ep_len,
+            terminated,
+        });
+        self.ep_return = 0.0;
+        self.ep_len = 0;
+    }
+
+    /// Environment steps recorded so far.
+    #[inline(always)]
+    pub fn timesteps(&self) -> u64 {
+        self.t
+    }
+
+    /// Episodes closed so far.
+    pub fn episodes(&self) -> usize {
+        self.episodes.len()
+    }
+
+    /// Finish: closes a trailing partial episode as truncated.
+    pub fn finish(mut self, q: Vec<f64>) -> LearningOutcome {
+        self.end_episode(false);
+        LearningOutcome {
+            rewards: RewardRuns(self.runs),
+            episodes: self.episodes,
+            q,
+        }
+    }
+}
+
+/// What a learning repetition yields.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LearningOutcome {
+    /// The reward at every timestep (the course's metric).
+    pub rewards: RewardRuns,
+    /// Every episode, in order.
+    pub episodes: Vec<EpisodeRecord>,
+    /// The final Q-table, `q[s * n_actions + a]`.
+    pub q: Vec<f64>,
+}
+
+/// The Q-table at one sweep of value iteration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct QSnapshot {
+    /// The sweep after which the table was taken (1-based).
+    pub sweep: u32,
+    /// `q[s * n_actions + a]`.
+    pub q: Vec<f64>,
+}
+
+/// Greedy rollouts' estimate of the average reward per timestep, with a 95% CI.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RolloutEstimate {
+    pub episodes: u64,
+    pub steps: u64,
+    pub mean: f64,
+    pub ci_low: f64,
+    pub ci_high: f64,
+}
+
+/// What Q-value iteration yields.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DpOutcome {
+    pub n_actions: usize,
+    /// Sweeps performed.
+    pub sweeps: u32,
+    /// The largest absolute change in the last sweep.
+    pub final_delta: f64,
+    /// Whether `final_delta` fell below the threshold within the sweep cap.
+    pub converged: bool,
+    /// The Q-tables the suite asked to record.
+    pub snapshots: Vec<QSnapshot>,
+    /// The final Q-table.
+    pub q: Vec<f64>,
+    /// `V*(start) = max_a Q*(start, a)`.
+    pub v_start: f64,
+    /// `Q*(start, a)` for every action.
+    pub q_start: Vec<f64>,
+    /// The greedy action(s) of every state (all maximal actions).
+    pub greedy: Vec<Vec<usize>>,
+    /// Expected return from the start under the greedy policy (ties uniform), from the model.
+    pub expected_return: Option<f64>,
+    /// Expected episode length from the start under the greedy policy, from the model.
+    pub expected_length: Option<f64>,
+    /// `expected_return / expected_length`: the optimal average reward per timestep,
+    /// exactly; `None` when the greedy policy does not reach a terminal state.
+    pub avg_reward_per_step: Option<f64>,
+    /// The same estimated by greedy episodes in the environment.
+    pub rollouts: RolloutEstimate,
+}
+
+/// What one repetition of any algorithm yields.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Outcome {
+    Learning(LearningOutcome),
+    Dp(DpOutcome),
+}

@@ -1,0 +1,4 @@
+//! Suite files: load, validate, expand.
+
+pub mod model;
+pub mod plan;

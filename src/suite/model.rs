@@ -1,0 +1,257 @@
+//! The suite file's types: the single source of truth for the format and its JSON schema.
+//!
+//! Everything a user can write in a suite file is declared here (the environment,
+//! algorithm and policy parameters are declared beside their implementations in
+//! [`crate::run`] and embedded through their registries). `suites/schema.json` is
+//! generated from [`SuiteFile`]; a test fails when the committed file is stale.
+
+use crate::run::algo::AlgorithmSpec;
+use crate::run::env::EnvSpec;
+use crate::run::policy::PolicySpec;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A benchmark suite: environments, experiments with hyperparameter grids, and a seed.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SuiteFile {
+    /// Short name (letters, digits, `_` and `-`); the default output folder is `reports/<name>/`.
+    pub name: String,
+    /// Title of the report.
+    #[serde(default)]
+    pub title: Option<String>,
+    /// Markdown shown at the top of the report.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Root seed: every run's generator is derived from it and the run's identity.
+    pub seed: u64,
+    /// Named environments the experiments refer to.
+    pub environments: BTreeMap<String, EnvSpec>,
+    /// Settings every experiment inherits and may override.
+    #[serde(default)]
+    pub defaults: Settings,
+    /// Report options (smoothing, summary segment, curve resolution, templates).
+    #[serde(default)]
+    pub report: ReportOptions,
+    /// The experiments, in report order.
+    pub experiments: Vec<ExperimentDef>,
+    /// Expectations evaluated after the run (grading checks).
+    #[serde(default)]
+    pub checks: Vec<CheckSpec>,
+}
+
+/// Settings of an experiment; all optional where inherited from `defaults`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Settings {
+    /// Name of an environment under `environments`.
+    #[serde(default)]
+    pub environment: Option<String>,
+    /// The algorithm and its parameters.
+    #[serde(default)]
+    pub algorithm: Option<AlgorithmSpec>,
+    /// The behaviour policy (every algorithm but Q-value iteration needs one).
+    #[serde(default)]
+    pub policy: Option<PolicySpec>,
+    /// Budget: environment steps per repetition, across episodes.
+    #[serde(default)]
+    pub timesteps: Option<u64>,
+    /// Budget: episodes per repetition (instead of `timesteps`).
+    #[serde(default)]
+    pub episodes: Option<u64>,
+    /// Episodes are cut after this many steps and the environment reset.
+    #[serde(default)]
+    pub max_episode_length: Option<u64>,
+    /// Independent repetitions of each configuration.
+    #[serde(default)]
+    pub repetitions: Option<u32>,
+}
+
+/// One experiment: settings plus a hyperparameter grid.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentDef {
+    /// Unique id (letters, digits, `_` and `-`); part of every run's seed.
+    pub id: String,
+    /// Title in the report.
+    #[serde(default)]
+    pub title: Option<String>,
+    /// Markdown shown with the experiment in the report.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Name of an environment under `environments`.
+    #[serde(default)]
+    pub environment: Option<String>,
+    /// The algorithm and its parameters.
+    #[serde(default)]
+    pub algorithm: Option<AlgorithmSpec>,
+    /// The behaviour policy.
+    #[serde(default)]
+    pub policy: Option<PolicySpec>,
+    /// Budget: environment steps per repetition.
+    #[serde(default)]
+    pub timesteps: Option<u64>,
+    /// Budget: episodes per repetition.
+    #[serde(default)]
+    pub episodes: Option<u64>,
+    /// Episodes are cut after this many steps.
+    #[serde(default)]
+    pub max_episode_length: Option<u64>,
+    /// Independent repetitions of each configuration.
+    #[serde(default)]
+    pub repetitions: Option<u32>,
+    /// Hyperparameter grid, scikit-learn's ParameterGrid convention: a mapping from a
+    /// parameter path (`algorithm.learning_rate`, `policy.epsilon`, `repetitions`,
+    /// `environment.wind_probability`, ...) to a list of values, whose cartesian product
+    /// is swept; or a list of such mappings, the union of their products.
+    #[serde(default)]
+    pub grid: Option<Grid>,
+    /// Figures of this experiment (default: one panel with every configuration).
+    #[serde(default)]
+    pub figures: Vec<FigureSpec>,
+    /// Overrides the suite's smoothing for this experiment's figures.
+    #[serde(default)]
+    pub smoothing: Option<Smoothing>,
+}
+
+/// A grid: one mapping, or a list of mappings.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum Grid {
+    One(BTreeMap<String, Vec<serde_json::Value>>),
+    Union(Vec<BTreeMap<String, Vec<serde_json::Value>>>),
+}
+
+/// A figure of learning curves.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FigureSpec {
+    /// Figure title.
+    #[serde(default)]
+    pub title: Option<String>,
+    /// Parameter path with one panel per value (e.g. `repetitions`, `max_episode_length`).
+    #[serde(default)]
+    pub facet: Option<String>,
+    /// Only configurations whose parameters have these values (path -> value).
+    #[serde(default)]
+    pub filter: BTreeMap<String, serde_json::Value>,
+    /// What to plot: `reward` per timestep (default), or `episodes` completed against
+    /// timesteps, or `return` per episode (episode-indexed).
+    #[serde(default)]
+    pub metric: CurveMetric,
+}
+
+/// The curve a figure plots.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CurveMetric {
+    /// Mean reward per timestep (the course's metric).
+    #[default]
+    Reward,
+    /// Episodes completed against timesteps (Sutton & Barto, Figure 6.3).
+    Episodes,
+    /// Sum of rewards per episode, against episodes (Sutton & Barto, Example 6.6).
+    Return,
+}
+
+/// Smoothing of the plotted mean curves (the raw mean stays in the results).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Smoothing {
+    /// The filter.
+    #[serde(default)]
+    pub method: SmoothingMethod,
+    /// Window length (odd, at most the curve length).
+    #[serde(default = "default_window")]
+    pub window: usize,
+    /// Polynomial order of the Savitzky-Golay filter (less than the window).
+    #[serde(default = "default_order")]
+    pub order: usize,
+}
+
+fn default_window() -> usize {
+    1001
+}
+fn default_order() -> usize {
+    1
+}
+
+impl Default for Smoothing {
+    fn default() -> Self {
+        Smoothing {
+            method: SmoothingMethod::SavitzkyGolay,
+            window: default_window(),
+            order: default_order(),
+        }
+    }
+}
+
+/// A smoothing filter.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SmoothingMethod {
+    /// Savitzky-Golay (the course's choice, order 1).
+    #[default]
+    SavitzkyGolay,
+    /// Centred moving average.
+    MovingAverage,
+    /// No smoothing.
+    None,
+}
+
+/// Report options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReportOptions {
+    /// Smoothing of plotted curves.
+    pub smoothing: Smoothing,
+    /// Fraction of the budget at the end whose mean reward per step is the `final` metric.
+    pub final_fraction: f64,
+    /// Points per curve in figures and `curves.csv`.
+    pub points: usize,
+    /// Folder of Tera templates replacing the built-in ones (relative to the suite file).
+    pub templates: Option<String>,
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        ReportOptions {
+            smoothing: Smoothing::default(),
+            final_fraction: 0.1,
+            points: 400,
+            templates: None,
+        }
+    }
+}
+
+/// A grading check evaluated after the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CheckSpec {
+    /// What the check asserts, in words (shown in the report).
+    pub name: String,
+    /// The experiment whose results are checked.
+    pub experiment: String,
+    /// Selects the configuration: parameter path -> value (all must match exactly one).
+    #[serde(default)]
+    pub config: BTreeMap<String, serde_json::Value>,
+    /// The metric: `final_mean`, `auc_mean`, `episodes_mean`, or for Q-value iteration
+    /// `sweeps`, `v_start`, `avg_reward_per_step`.
+    #[serde(default)]
+    pub metric: Option<String>,
+    /// Passes when the metric is strictly below this.
+    #[serde(default)]
+    pub below: Option<f64>,
+    /// Passes when the metric is strictly above this.
+    #[serde(default)]
+    pub above: Option<f64>,
+    /// Passes when the metric is higher than that of this other configuration of the same
+    /// experiment (parameter path -> value).
+    #[serde(default)]
+    pub beats: Option<BTreeMap<String, serde_json::Value>>,
+    /// Q-value iteration: passes when the exact optimal average reward per step lies in the
+    /// greedy rollouts' 95% confidence interval.
+    #[serde(default)]
+    pub rollouts_agree: Option<bool>,
+}

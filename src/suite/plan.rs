@@ -1,0 +1,71 @@
+//! The expanded suite: every configuration resolved, labelled, identified, ready to run.
+//!
+//! A [`Plan`] is plain data produced by [`crate::suite::load_plan`] and consumed by the
+//! runner, the analysis and the report. Nothing downstream reads the YAML again.
+
+use crate::run::algo::{AlgorithmSpec, Budget};
+use crate::run::env::EnvSpec;
+use crate::run::policy::PolicySpec;
+use crate::suite::model::{CheckSpec, FigureSpec, ReportOptions, Smoothing};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Identity and provenance of the suite.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SuiteMeta {
+    pub name: String,
+    pub title: String,
+    pub description: String,
+    pub seed: u64,
+    /// SHA-256 of the suite file's bytes, hex.
+    pub digest: String,
+    /// The suite file as the user named it (relative paths stay relative).
+    pub file: String,
+    /// The `--set` overrides applied, in order.
+    pub overrides: Vec<String>,
+}
+
+/// The whole expanded suite.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub suite: SuiteMeta,
+    pub report: ReportOptions,
+    pub experiments: Vec<PlannedExperiment>,
+    pub checks: Vec<CheckSpec>,
+}
+
+/// One experiment with its expanded configurations.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannedExperiment {
+    pub id: String,
+    pub title: String,
+    pub description: String,
+    /// Parameter paths that vary across configurations, in grid order.
+    pub swept: Vec<String>,
+    /// Parameters shared by every configuration (path -> value).
+    pub fixed: BTreeMap<String, serde_json::Value>,
+    pub figures: Vec<FigureSpec>,
+    pub smoothing: Smoothing,
+    pub configs: Vec<RunConfig>,
+}
+
+/// One configuration: everything that determines its numbers, plus its labels.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
+    /// Stable id: derived from the canonical parameters (not from the position in the grid).
+    pub id: String,
+    /// Readable label, e.g. `q_learning, epsilon_greedy epsilon=0.05, alpha=0.2`.
+    pub label: String,
+    /// Every parameter flattened to dotted paths (`algorithm.learning_rate`, ...).
+    pub params: BTreeMap<String, serde_json::Value>,
+    /// The environment's name in the suite.
+    pub environment_name: String,
+    pub environment: EnvSpec,
+    pub algorithm: AlgorithmSpec,
+    pub policy: Option<PolicySpec>,
+    pub budget: Budget,
+    pub repetitions: u32,
+    /// The canonical string the run seeds and cache keys are derived from (excludes the
+    /// repetition count, so 2 repetitions are the first 2 of 50).
+    pub canonical: String,
+}

@@ -18,7 +18,9 @@
 //! The binary (`src/main.rs`) is a thin command-line layer over this library.
 
 pub mod analysis;
+pub mod cli;
 pub mod error;
 pub mod report;
 pub mod run;
 pub mod suite;
+pub mod verify;

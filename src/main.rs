@@ -1,1 +1,222 @@
-fn main() {}
+//! The `rlsuite` command line: a thin layer over the library.
+
+use clap::{Parser, Subcommand};
+use rlsuite::error::{Error, EXIT_CHECK_FAILED, EXIT_INVALID, EXIT_OK};
+use rlsuite::run::executor::{self, Progress, RunOptions};
+use rlsuite::suite::{self, LoadOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+const EXIT_CODES: &str = "\
+Exit codes:
+  0  success
+  1  a grading check or a verification failed
+  2  invalid input or usage (the errors name the file, line and path)
+  3  an internal or I/O failure";
+
+/// Declarative, deterministic benchmarks for tabular reinforcement learning.
+///
+/// A suite file (YAML) declares environments, algorithms, hyperparameter grids,
+/// repetitions and a seed; `rlsuite run` expands it, runs every repetition in parallel
+/// with seeded generators, and writes results.json, curves.csv and Markdown and HTML
+/// reports. The same file gives byte-identical results on any machine and thread count.
+#[derive(Parser)]
+#[command(name = "rlsuite", version, after_help = EXIT_CODES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+struct SuiteArgs {
+    /// Override a value of the suite, validated like the file: `repetitions=2` (every
+    /// experiment), `defaults.timesteps=1000`, `experiments[1].algorithm.learning_rate=0.1`.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Accept a suite that expands to an unusually large number of runs or steps.
+    #[arg(long)]
+    allow_large: bool,
+}
+
+impl SuiteArgs {
+    fn load(&self) -> LoadOptions {
+        LoadOptions { overrides: self.set.clone(), allow_large: self.allow_large }
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a suite and write its results and reports (default folder: reports/<suite name>/).
+    #[command(after_help = EXIT_CODES)]
+    Run {
+        /// The suite file.
+        suite: String,
+        /// Output folder (default: reports/<suite name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: one per core). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+        /// Recompute everything, ignoring the cache in the output folder.
+        #[arg(long)]
+        fresh: bool,
+        /// Folder of Tera templates overriding the built-in (and the suite's) templates.
+        #[arg(long)]
+        templates: Option<PathBuf>,
+        #[command(flatten)]
+        args: SuiteArgs,
+    },
+    /// Check suite files against the schema and semantically; exit 0, or 2 with the errors.
+    #[command(after_help = EXIT_CODES)]
+    Validate {
+        /// Suite files.
+        #[arg(required = true)]
+        suites: Vec<String>,
+        #[command(flatten)]
+        args: SuiteArgs,
+    },
+    /// Print the JSON schema of suite files (committed as suites/schema.json).
+    Schema,
+    /// Show a suite's expanded runs without running them: labels, repetitions, total steps.
+    Plan {
+        /// The suite file.
+        suite: String,
+        #[command(flatten)]
+        args: SuiteArgs,
+    },
+    /// List environments, algorithms and policies with their parameters and defaults.
+    List,
+    /// Re-render the reports of an output folder from its results.json.
+    Report {
+        /// An output folder of `rlsuite run`.
+        dir: PathBuf,
+        /// Folder of Tera templates overriding the built-in ones.
+        #[arg(long)]
+        templates: Option<PathBuf>,
+    },
+    /// Rerun a suite and compare with committed results: exit 0 if identical, 1 if not.
+    #[command(after_help = EXIT_CODES)]
+    Verify {
+        /// The suite file.
+        suite: String,
+        /// The folder holding the results to compare with (default: reports/<suite name>/).
+        #[arg(long)]
+        against: Option<PathBuf>,
+        /// Worker threads.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+        #[command(flatten)]
+        args: SuiteArgs,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_INVALID } else { EXIT_OK };
+            let _ = e.print();
+            return ExitCode::from(code as u8);
+        }
+    };
+    match dispatch(cli.command) {
+        Ok(code) => ExitCode::from(code as u8),
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn dispatch(command: Command) -> Result<i32, Error> {
+    match command {
+        Command::Schema => {
+            print!("{}", suite::schema::suite_schema_text());
+            Ok(EXIT_OK)
+        }
+        Command::List => {
+            print!("{}", rlsuite::cli::list_text());
+            Ok(EXIT_OK)
+        }
+        Command::Validate { suites, args } => {
+            let mut failed = false;
+            for s in &suites {
+                match suite::load_plan(s, &args.load()) {
+                    Ok(plan) => {
+                        let (runs, steps) = plan.size();
+                        println!("{s}: ok ({} experiments, {runs} runs, {} environment steps)", plan.experiments.len(), rlsuite::cli::group(steps));
+                    }
+                    Err(e @ Error::Invalid(_)) => {
+                        eprintln!("{e}");
+                        failed = true;
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+            Ok(if failed { EXIT_INVALID } else { EXIT_OK })
+        }
+        Command::Plan { suite: s, args } => {
+            let plan = suite::load_plan(&s, &args.load())?;
+            print!("{}", rlsuite::cli::plan_text(&plan));
+            Ok(EXIT_OK)
+        }
+        Command::Run { suite: s, out, threads, quiet, fresh, templates, args } => {
+            let plan = suite::load_plan(&s, &args.load())?;
+            let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
+            let templates = templates.or_else(|| suite_templates(&plan, &s));
+            let opts = RunOptions {
+                threads,
+                cache: Some(rlsuite::run::cache::dir_for(&out)),
+                fresh,
+                progress: if quiet { Progress::Quiet } else { Progress::Auto },
+            };
+            let (results, stats) = executor::execute(&plan, &opts)?;
+            let written = rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
+            eprintln!("{}", stats.summary());
+            eprintln!("report: {}", out.join("report.html").display());
+            let _ = written;
+            Ok(if results.checks_failed() { EXIT_CHECK_FAILED } else { EXIT_OK })
+        }
+        Command::Report { dir, templates } => {
+            rlsuite::report::render_from_dir(&dir, templates.as_deref())?;
+            eprintln!("report: {}", dir.join("report.html").display());
+            Ok(EXIT_OK)
+        }
+        Command::Verify { suite: s, against, threads, quiet, args } => {
+            let plan = suite::load_plan(&s, &args.load())?;
+            let dir = against.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
+            let opts = RunOptions {
+                threads,
+                cache: Some(rlsuite::run::cache::dir_for(&dir)),
+                fresh: false,
+                progress: if quiet { Progress::Quiet } else { Progress::Auto },
+            };
+            let (results, stats) = executor::execute(&plan, &opts)?;
+            eprintln!("{}", stats.summary());
+            let diffs = rlsuite::verify::compare(&results, &dir)?;
+            if diffs.is_empty() {
+                println!("verified: {} matches the suite {s}", dir.join("results.json").display());
+                Ok(EXIT_OK)
+            } else {
+                println!("{} differs from a fresh run of {s}:", dir.join("results.json").display());
+                for d in &diffs {
+                    println!("  {d}");
+                }
+                Ok(EXIT_CHECK_FAILED)
+            }
+        }
+    }
+}
+
+/// The suite's own template folder (`report.templates`), relative to the suite file.
+fn suite_templates(plan: &rlsuite::suite::plan::Plan, suite_file: &str) -> Option<PathBuf> {
+    let t = plan.report.templates.as_ref()?;
+    let base = std::path::Path::new(suite_file).parent().unwrap_or(std::path::Path::new("."));
+    Some(base.join(t))
+}

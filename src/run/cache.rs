@@ -1,1 +1,164 @@
 //! The per-repetition result cache.
+//!
+//! Each finished (configuration, repetition) is stored under the output folder as
+//! `.cache/<k[0..2]>/<k>.bin`, where `k` is the hex SHA-256 of everything that determines
+//! the repetition's numbers: the cache format, the crate version, the seed derivation,
+//! the suite seed, the experiment id, the configuration's canonical parameters (the
+//! environment, algorithm, policy and budget) and the repetition index.
+//!
+//! An entry is `MAGIC`, the key (64 hex bytes), the SHA-256 of the payload (32 bytes) and
+//! the payload (the outcome as JSON). On read, the magic, the key and the checksum are
+//! checked and the payload parsed; an entry failing any of these (corrupt, truncated,
+//! foreign) is reported as [`Lookup::Invalid`] and recomputed, never trusted. Entries are
+//! written atomically (temporary file, then rename).
+
+use crate::run::outcome::Outcome;
+use crate::suite::seed::{hex, SEED_DERIVATION};
+use sha2::{Digest, Sha256};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+const MAGIC: &[u8; 16] = b"rlsuite-cache-1\n";
+
+/// The cache key of one repetition.
+pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> String {
+    let mut h = Sha256::new();
+    for part in [
+        "rlsuite/cache/v1",
+        env!("CARGO_PKG_VERSION"),
+        SEED_DERIVATION,
+        &suite_seed.to_string(),
+        experiment_id,
+        canonical,
+        &rep.to_string(),
+    ] {
+        h.update(part.as_bytes());
+        h.update(b"\n");
+    }
+    hex(&h.finalize())
+}
+
+/// The result of looking a key up.
+#[derive(Debug)]
+pub enum Lookup {
+    Hit(Box<Outcome>),
+    Miss,
+    /// An entry exists but cannot be trusted; it will be overwritten.
+    Invalid(String),
+}
+
+/// A cache folder.
+#[derive(Clone, Debug)]
+pub struct Cache {
+    dir: PathBuf,
+}
+
+impl Cache {
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Cache { dir: dir.into() }
+    }
+
+    pub fn path_of(&self, key: &str) -> PathBuf {
+        self.dir.join(&key[..2]).join(format!("{key}.bin"))
+    }
+
+    pub fn get(&self, key: &str) -> Lookup {
+        let path = self.path_of(key);
+        let bytes = match std::fs::read(&path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Lookup::Miss,
+            Err(e) => return Lookup::Invalid(format!("{}: {e}", path.display())),
+        };
+        match decode(&bytes, key) {
+            Ok(o) => Lookup::Hit(Box::new(o)),
+            Err(why) => Lookup::Invalid(format!("{}: {why}", path.display())),
+        }
+    }
+
+    pub fn put(&self, key: &str, outcome: &Outcome) -> std::io::Result<()> {
+        let path = self.path_of(key);
+        let dir = path.parent().expect("cache entries live in a subfolder");
+        std::fs::create_dir_all(dir)?;
+        let payload = serde_json::to_vec(outcome).map_err(std::io::Error::other)?;
+        let mut bytes = Vec::with_capacity(payload.len() + 112);
+        bytes.extend_from_slice(MAGIC);
+        bytes.extend_from_slice(key.as_bytes());
+        bytes.extend_from_slice(&Sha256::digest(&payload));
+        bytes.extend_from_slice(&payload);
+        let tmp = dir.join(format!(".{key}.{}.tmp", std::process::id()));
+        {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(&bytes)?;
+        }
+        std::fs::rename(&tmp, &path)
+    }
+}
+
+fn decode(bytes: &[u8], key: &str) -> Result<Outcome, String> {
+    let head = MAGIC.len() + 64 + 32;
+    if bytes.len() < head || &bytes[..MAGIC.len()] != MAGIC {
+        return Err("not an rlsuite cache entry of this format".into());
+    }
+    if &bytes[MAGIC.len()..MAGIC.len() + 64] != key.as_bytes() {
+        return Err("the entry belongs to another key".into());
+    }
+    let sum = &bytes[MAGIC.len() + 64..head];
+    let payload = &bytes[head..];
+    if Sha256::digest(payload).as_slice() != sum {
+        return Err("checksum mismatch (corrupt or truncated)".into());
+    }
+    serde_json::from_slice(payload).map_err(|e| format!("unreadable payload: {e}"))
+}
+
+/// The default cache folder of an output folder.
+pub fn dir_for(out: &Path) -> PathBuf {
+    out.join(".cache")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::outcome::{LearningOutcome, RewardRuns};
+
+    fn outcome() -> Outcome {
+        Outcome::Learning(LearningOutcome { rewards: RewardRuns(vec![(-1.0, 9), (35.0, 1)]), episodes: vec![], q: vec![0.5; 4] })
+    }
+
+    #[test]
+    fn round_trips_and_rejects_corruption_and_foreign_entries() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path());
+        let k = key(1, "e", "{}", 0);
+        assert!(matches!(cache.get(&k), Lookup::Miss));
+        cache.put(&k, &outcome()).unwrap();
+        match cache.get(&k) {
+            Lookup::Hit(o) => assert_eq!(*o, outcome()),
+            other => panic!("{other:?}"),
+        }
+        // Flip one payload byte: the checksum catches it.
+        let p = cache.path_of(&k);
+        let mut b = std::fs::read(&p).unwrap();
+        let last = b.len() - 2;
+        b[last] ^= 1;
+        std::fs::write(&p, &b).unwrap();
+        assert!(matches!(cache.get(&k), Lookup::Invalid(_)));
+        // An entry copied from another key is foreign.
+        let k2 = key(1, "e", "{}", 1);
+        cache.put(&k2, &outcome()).unwrap();
+        std::fs::copy(cache.path_of(&k2), &p).unwrap();
+        assert!(matches!(cache.get(&k), Lookup::Invalid(m) if m.contains("another key")));
+        // Truncated.
+        std::fs::write(&p, b"rlsuite").unwrap();
+        assert!(matches!(cache.get(&k), Lookup::Invalid(_)));
+    }
+
+    #[test]
+    fn keys_depend_on_every_part() {
+        let k = key(1, "e", "{}", 0);
+        assert_ne!(k, key(2, "e", "{}", 0));
+        assert_ne!(k, key(1, "f", "{}", 0));
+        assert_ne!(k, key(1, "e", "{\"a\":1}", 0));
+        assert_ne!(k, key(1, "e", "{}", 1));
+        assert_eq!(k.len(), 64);
+    }
+}

@@ -1,4 +1,300 @@
 //! Suite files: load, validate, expand.
+//!
+//! [`load_plan`] is the whole front of the pipeline: read the file ([`yaml`]), apply
+//! `--set` overrides, check the document against the JSON schema generated from
+//! [`model`] ([`schema`]), check it semantically, and expand every experiment's grid
+//! ([`expand`]) into a [`plan::Plan`]. All problems are reported at once, each with the
+//! file, the line and column where it has one ([`path::locate`]) and the path inside the
+//! suite.
 
+pub mod expand;
 pub mod model;
+pub mod path;
 pub mod plan;
+pub mod schema;
+pub mod seed;
+pub mod yaml;
+
+use crate::error::{Diagnostic, Error, Result};
+use crate::suite::expand::{Context, Problem, SETTINGS};
+use crate::suite::model::SuiteFile;
+use crate::suite::path::{Path, Seg};
+use crate::suite::plan::{Plan, PlannedExperiment, SuiteMeta};
+use serde_json::{Map, Value};
+use std::collections::BTreeSet;
+
+/// Limits above which a suite needs `--allow-large` to run.
+pub const MAX_RUNS: u64 = 20_000;
+/// Environment steps above which a suite needs `--allow-large` to run.
+pub const MAX_STEPS: u64 = 5_000_000_000;
+
+/// Options of loading.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// `--set path=value` overrides, in order.
+    pub overrides: Vec<String>,
+    /// Accept a suite that expands to more than [`MAX_RUNS`] runs or [`MAX_STEPS`] steps.
+    pub allow_large: bool,
+}
+
+/// Read, validate and expand the suite file at `file`.
+pub fn load_plan(file: &str, opts: &LoadOptions) -> Result<Plan> {
+    let bytes = std::fs::read(file).map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|_| Error::Invalid(vec![Diagnostic { file: file.into(), line: None, path: String::new(), message: "the file is not valid UTF-8 text".into() }]))?;
+    load_plan_from_str(file, &text, opts)
+}
+
+/// Validate and expand suite `text`; `file` names it in diagnostics.
+pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<Plan> {
+    let diag = |path: &Path, message: String| Diagnostic {
+        file: file.into(),
+        line: path::locate(text, path),
+        path: path.to_string(),
+        message,
+    };
+    let mut doc = match yaml::parse(text) {
+        Ok(v) => v,
+        Err(e) => return Err(Error::Invalid(vec![Diagnostic { file: file.into(), line: e.line, path: String::new(), message: e.message }])),
+    };
+    if doc.is_null() {
+        return Err(Error::Invalid(vec![Diagnostic { file: file.into(), line: None, path: String::new(), message: "the file is empty; expected a suite mapping with `name`, `seed`, `environments` and `experiments`".into() }]));
+    }
+
+    // --set overrides: document paths are applied now, experiment settings after expansion.
+    let root_schema = schema::suite_schema();
+    let top_keys: Vec<String> = root_schema.get("properties").and_then(Value::as_object).map(|p| p.keys().cloned().collect()).unwrap_or_default();
+    let mut forced = Vec::new();
+    let mut set_errors = Vec::new();
+    for o in &opts.overrides {
+        let set_diag = |message: String| Diagnostic { file: "--set".into(), line: None, path: o.clone(), message };
+        let Some((p, v)) = o.split_once('=') else {
+            set_errors.push(set_diag("expected `path=value`, e.g. `repetitions=2` or `experiments[0].timesteps=1000`".into()));
+            continue;
+        };
+        let Some(path) = Path::parse(p.trim()) else {
+            set_errors.push(set_diag(format!("`{p}` is not a path like `defaults.timesteps` or `experiments[1].algorithm.learning_rate`")));
+            continue;
+        };
+        let value = match yaml::parse_value(v) {
+            Ok(v) => v,
+            Err(e) => {
+                set_errors.push(set_diag(format!("cannot read the value `{v}`: {}", e.message)));
+                continue;
+            }
+        };
+        let Some(Seg::Key(first)) = path.0.first() else { continue };
+        if top_keys.contains(first) {
+            let ok = doc.as_object_mut().is_some_and(|m| expand::set_path(m, &path.0, value));
+            if !ok {
+                set_errors.push(set_diag(format!("`{p}` does not exist in the suite (a list index out of range?)")));
+            }
+        } else if SETTINGS.contains(&first.as_str()) {
+            forced.push((path, value, o.clone()));
+        } else {
+            let mut cands: Vec<&str> = top_keys.iter().map(String::as_str).collect();
+            cands.extend(SETTINGS);
+            let mut message = format!("unknown path `{p}`");
+            if let Some(m) = schema::did_you_mean(first, cands.iter().copied()) {
+                message.push_str(&format!(" (did you mean `{m}`?)"));
+            }
+            message.push_str(&format!("; a path starts with a suite key ({}) or an experiment setting applied to every experiment ({})", top_keys.join(", "), SETTINGS.join(", ")));
+            set_errors.push(set_diag(message));
+        }
+    }
+    if !set_errors.is_empty() {
+        return Err(Error::Invalid(set_errors));
+    }
+
+    // 1. The schema.
+    let mut violations = Vec::new();
+    schema::validate(&doc, &root_schema, &root_schema, &Path::root(), &mut violations);
+    if !violations.is_empty() {
+        let mut ds: Vec<Diagnostic> = violations.into_iter().map(|v| diag(&v.path, v.message)).collect();
+        ds.dedup();
+        return Err(Error::Invalid(ds));
+    }
+    let suite: SuiteFile = serde_json::from_value(doc.clone()).map_err(|e| Error::Invalid(vec![diag(&Path::root(), e.to_string())]))?;
+
+    // 2. Suite-level semantics.
+    let mut problems: Vec<Problem> = Vec::new();
+    let at = |s: &str| Path::root().key(s);
+    if !is_slug(&suite.name) {
+        problems.push(Problem { path: at("name"), message: format!("expected letters, digits, `_` or `-` (it names the output folder), found `{}`", suite.name) });
+    }
+    if suite.experiments.is_empty() {
+        problems.push(Problem { path: at("experiments"), message: "expected at least one experiment, found none".into() });
+    }
+    let mut ids = BTreeSet::new();
+    for (i, e) in suite.experiments.iter().enumerate() {
+        let p = at("experiments").index(i).key("id");
+        if !is_slug(&e.id) {
+            problems.push(Problem { path: p.clone(), message: format!("expected letters, digits, `_` or `-`, found `{}`", e.id) });
+        }
+        if !ids.insert(e.id.clone()) {
+            problems.push(Problem { path: p, message: format!("duplicate experiment id `{}`", e.id) });
+        }
+    }
+    for (name, env) in &suite.environments {
+        for (rel, message) in env.problems() {
+            let p = Path::parse(&rel).unwrap_or_default();
+            problems.push(Problem { path: at("environments").key(name).join(&p), message });
+        }
+    }
+    let r = &suite.report;
+    if !(r.final_fraction > 0.0 && r.final_fraction <= 1.0) {
+        problems.push(Problem { path: at("report").key("final_fraction"), message: format!("expected a fraction in (0, 1], found {}", r.final_fraction) });
+    }
+    if r.points < 2 {
+        problems.push(Problem { path: at("report").key("points"), message: format!("expected at least 2 points per curve, found {}", r.points) });
+    }
+    check_smoothing(&r.smoothing, &at("report").key("smoothing"), &mut problems);
+    for (i, c) in suite.checks.iter().enumerate() {
+        if !ids.contains(&c.experiment) {
+            let mut message = format!("unknown experiment `{}`", c.experiment);
+            if let Some(m) = schema::did_you_mean(&c.experiment, ids.iter().map(String::as_str)) {
+                message.push_str(&format!(" (did you mean `{m}`?)"));
+            }
+            problems.push(Problem { path: at("checks").index(i).key("experiment"), message });
+        }
+    }
+
+    // 3. Expansion.
+    let empty = Map::new();
+    let doc_obj = doc.as_object().expect("validated: a mapping");
+    let envs = doc_obj.get("environments").and_then(Value::as_object).unwrap_or(&empty);
+    let defaults = doc_obj.get("defaults").and_then(Value::as_object).unwrap_or(&empty);
+    let ctx = Context { root_schema: &root_schema, environments: envs, defaults, forced: &forced };
+    let exps_json = doc_obj.get("experiments").and_then(Value::as_array).cloned().unwrap_or_default();
+    let mut experiments = Vec::new();
+    for (i, (def, ej)) in suite.experiments.iter().zip(&exps_json).enumerate() {
+        let Some(ej) = ej.as_object() else { continue };
+        let (mut configs, grid_keys) = expand::expand_experiment(&ctx, i, ej, &mut problems);
+        // Identical configurations (e.g. after `--set repetitions=2`) run once.
+        let mut seen = BTreeSet::new();
+        configs.retain(|c| seen.insert(c.id.clone()));
+        let swept = expand::swept_params(&configs, &grid_keys);
+        for c in &mut configs {
+            c.label = expand::label(c, &swept);
+        }
+        let smoothing = def.smoothing.clone().unwrap_or_else(|| r.smoothing.clone());
+        let spath = if def.smoothing.is_some() { at("experiments").index(i).key("smoothing") } else { at("report").key("smoothing") };
+        if def.smoothing.is_some() {
+            check_smoothing(&smoothing, &spath, &mut problems);
+        }
+        if smoothing.method != model::SmoothingMethod::None {
+            if let Some(min) = configs.iter().filter_map(|c| c.budget.timesteps).min() {
+                if smoothing.window as u64 > min {
+                    problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} timesteps; expected an odd window of at most {}", smoothing.window, if min % 2 == 1 { min } else { min - 1 }) });
+                }
+            }
+        }
+        let mut fixed = std::collections::BTreeMap::new();
+        if let Some(first) = configs.first() {
+            for (k, v) in &first.params {
+                if !swept.contains(k) {
+                    fixed.insert(k.clone(), v.clone());
+                }
+            }
+        }
+        for (j, f) in def.figures.iter().enumerate() {
+            if let Some(facet) = &f.facet {
+                if !configs.iter().any(|c| c.params.contains_key(facet)) {
+                    let mut message = format!("unknown facet parameter `{facet}`");
+                    if let Some(m) = schema::did_you_mean(facet, swept.iter().map(String::as_str)) {
+                        message.push_str(&format!(" (did you mean `{m}`?)"));
+                    }
+                    message.push_str(&format!("; swept parameters: {}", swept.join(", ")));
+                    problems.push(Problem { path: at("experiments").index(i).key("figures").index(j).key("facet"), message });
+                }
+            }
+        }
+        experiments.push(PlannedExperiment {
+            id: def.id.clone(),
+            title: def.title.clone().unwrap_or_else(|| def.id.clone()),
+            description: def.description.clone().unwrap_or_default(),
+            swept,
+            fixed,
+            figures: def.figures.clone(),
+            smoothing,
+            configs,
+        });
+    }
+
+    if !problems.is_empty() {
+        problems.sort_by(|a, b| (path::locate(text, &a.path), a.path.to_string()).cmp(&(path::locate(text, &b.path), b.path.to_string())));
+        let mut ds: Vec<Diagnostic> = Vec::new();
+        for p in problems {
+            let d = if let Some(Seg::Key(k)) = p.path.0.first().filter(|_| p.path.0.len() == 1) {
+                if let Some(o) = k.strip_prefix("--set ") {
+                    Diagnostic { file: "--set".into(), line: None, path: o.to_string(), message: p.message.clone() }
+                } else {
+                    diag(&p.path, p.message.clone())
+                }
+            } else {
+                diag(&p.path, p.message.clone())
+            };
+            if !ds.contains(&d) {
+                ds.push(d);
+            }
+        }
+        return Err(Error::Invalid(ds));
+    }
+
+    let plan = Plan {
+        suite: SuiteMeta {
+            name: suite.name.clone(),
+            title: suite.title.clone().unwrap_or_else(|| suite.name.clone()),
+            description: suite.description.clone().unwrap_or_default(),
+            seed: suite.seed,
+            digest: seed::sha256_hex(text.as_bytes()),
+            file: file.to_string(),
+            overrides: opts.overrides.clone(),
+        },
+        report: suite.report.clone(),
+        experiments,
+        checks: suite.checks.clone(),
+    };
+    let (runs, steps) = plan.size();
+    if !opts.allow_large && (runs > MAX_RUNS || steps > MAX_STEPS) {
+        return Err(Error::Invalid(vec![Diagnostic {
+            file: file.into(),
+            line: None,
+            path: "experiments".into(),
+            message: format!("the suite expands to {runs} runs and {steps} environment steps (limits: {MAX_RUNS} runs, {MAX_STEPS} steps); pass --allow-large to confirm"),
+        }]));
+    }
+    Ok(plan)
+}
+
+fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>) {
+    if s.method == model::SmoothingMethod::None {
+        return;
+    }
+    if s.window % 2 == 0 {
+        problems.push(Problem { path: at.key("window"), message: format!("expected an odd window, found {}", s.window) });
+    }
+    if s.method == model::SmoothingMethod::SavitzkyGolay && s.order >= s.window {
+        problems.push(Problem { path: at.key("order"), message: format!("expected a polynomial order below the window ({}), found {}", s.window, s.order) });
+    }
+}
+
+fn is_slug(s: &str) -> bool {
+    !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+}
+
+impl Plan {
+    /// Total (runs, environment steps) of the plan; a Q-value iteration counts as one run
+    /// and no steps.
+    pub fn size(&self) -> (u64, u64) {
+        let mut runs = 0u64;
+        let mut steps = 0u64;
+        for e in &self.experiments {
+            for c in &e.configs {
+                runs += c.repetitions as u64;
+                let per = c.budget.timesteps.unwrap_or(0);
+                steps = steps.saturating_add(per.saturating_mul(c.repetitions as u64));
+            }
+        }
+        (runs, steps)
+    }
+}

@@ -1,0 +1,121 @@
+//! Human-readable listings for the CLI: `rlsuite plan` and `rlsuite list`.
+
+use crate::suite::plan::Plan;
+use crate::suite::schema::{definition, suite_schema};
+use serde_json::Value;
+use std::fmt::Write;
+
+/// `rlsuite plan`: every expanded configuration with its repetitions and steps.
+pub fn plan_text(plan: &Plan) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "suite {} (seed {}): {}", plan.suite.name, plan.suite.seed, plan.suite.title);
+    for e in &plan.experiments {
+        let _ = writeln!(s, "\nexperiment {}: {}", e.id, e.title);
+        if !e.swept.is_empty() {
+            let _ = writeln!(s, "  swept: {}", e.swept.join(", "));
+        }
+        let mut exp_runs = 0u64;
+        let mut exp_steps = 0u64;
+        for c in &e.configs {
+            let reps = c.repetitions as u64;
+            let budget = match (c.budget.timesteps, c.budget.episodes) {
+                (Some(t), _) => format!("{t} steps"),
+                (None, Some(n)) => format!("{n} episodes"),
+                (None, None) => "to convergence".to_string(),
+            };
+            let steps = c.budget.timesteps.unwrap_or(0) * reps;
+            exp_runs += reps;
+            exp_steps += steps;
+            let _ = writeln!(s, "  {:<12} {:<60} {:>4} x {:<14} = {:>12} steps", c.id, c.label, reps, budget, group(steps));
+        }
+        let _ = writeln!(s, "  {} configurations, {} runs, {} environment steps", e.configs.len(), exp_runs, group(exp_steps));
+    }
+    let (runs, steps) = plan.size();
+    let configs: usize = plan.experiments.iter().map(|e| e.configs.len()).sum();
+    let _ = writeln!(s, "\ntotal: {} experiments, {configs} configurations, {runs} runs, {} environment steps", plan.experiments.len(), group(steps));
+    s
+}
+
+/// Thousands separated by spaces: `130 000 000`.
+pub fn group(n: u64) -> String {
+    let d = n.to_string();
+    let mut out = String::new();
+    for (i, c) in d.chars().enumerate() {
+        if i > 0 && (d.len() - i) % 3 == 0 {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// `rlsuite list`: environments, algorithms and policies with their parameters and
+/// defaults, read from the same schema the suite files are checked against.
+pub fn list_text() -> String {
+    let root = suite_schema();
+    let mut s = String::new();
+    for (title, def) in [("environments", "EnvSpec"), ("algorithms", "AlgorithmSpec"), ("policies", "PolicySpec")] {
+        let _ = writeln!(s, "{title}:");
+        let alts = definition(&root, def).and_then(|d| d.get("oneOf")).and_then(Value::as_array).cloned().unwrap_or_default();
+        for alt in alts {
+            let kind = alt.pointer("/properties/kind/const").and_then(Value::as_str).unwrap_or("?");
+            let doc = alt.get("description").and_then(Value::as_str).unwrap_or("");
+            let _ = writeln!(s, "  {kind}: {}", first_line(doc));
+            if let Some(props) = alt.get("properties").and_then(Value::as_object) {
+                for (name, p) in props {
+                    if name == "kind" {
+                        continue;
+                    }
+                    let ty = type_name(p, &root);
+                    let default = p.get("default").map(|d| format!(" = {}", d)).unwrap_or_default();
+                    let doc = p.get("description").and_then(Value::as_str).map(first_line).unwrap_or_default();
+                    let _ = writeln!(s, "      {name} ({ty}){default}  {doc}");
+                }
+            }
+        }
+        s.push('\n');
+    }
+    s.push_str("experiment settings (in `defaults`, an experiment, or a grid key): environment, algorithm, policy, timesteps, episodes, max_episode_length, repetitions\n");
+    s
+}
+
+fn first_line(s: &str) -> String {
+    s.lines().next().unwrap_or("").to_string()
+}
+
+fn type_name(p: &Value, root: &Value) -> String {
+    if let Some(r) = p.get("$ref").and_then(Value::as_str) {
+        let name = r.rsplit('/').next().unwrap_or(r);
+        if let Some(d) = definition(root, name) {
+            if let Some(e) = d.get("enum").and_then(Value::as_array) {
+                return e.iter().filter_map(Value::as_str).collect::<Vec<_>>().join("|");
+            }
+            if let Some(alts) = d.get("oneOf").and_then(Value::as_array) {
+                let names: Vec<String> = alts.iter().filter_map(|a| a.get("const").or_else(|| a.get("enum").and_then(|e| e.get(0)))).map(|v| v.as_str().map(str::to_string).unwrap_or_else(|| v.to_string())).collect();
+                if !names.is_empty() {
+                    return names.join("|");
+                }
+            }
+        }
+        return name.to_string();
+    }
+    match p.get("type") {
+        Some(Value::String(t)) if t == "array" => format!("list of {}", p.get("items").map(|i| type_name(i, root)).unwrap_or_default()),
+        Some(Value::String(t)) => t.clone(),
+        Some(Value::Array(ts)) => ts.iter().filter_map(Value::as_str).filter(|t| *t != "null").collect::<Vec<_>>().join("|"),
+        _ => match p.get("anyOf").and_then(Value::as_array) {
+            Some(a) => a.iter().filter(|x| x.get("type").and_then(Value::as_str) != Some("null")).map(|x| type_name(x, root)).collect::<Vec<_>>().join("|"),
+            None => "value".into(),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn groups_thousands() {
+        assert_eq!(super::group(130_000_000), "130 000 000");
+        assert_eq!(super::group(999), "999");
+        assert_eq!(super::group(1000), "1 000");
+    }
+}

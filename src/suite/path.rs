@@ -1,0 +1,430 @@
+//! Paths inside a suite (`experiments[2].grid.policy.epsilon[1]`) and finding their line.
+//!
+//! Locating works on the source text of block-style YAML (the style suite files are
+//! written in), with flow collections (`[0.1, 0.2]`, `{kind: greedy}`) on one line
+//! understood too. It is best effort: when a path cannot be followed to the end, the
+//! line of its longest locatable prefix is given; every diagnostic names the path anyway.
+
+use std::fmt;
+
+/// One step of a path.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+/// A path from the root of a document.
+#[derive(Clone, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Path(pub Vec<Seg>);
+
+impl Path {
+    pub fn root() -> Self {
+        Path(Vec::new())
+    }
+
+    pub fn key(&self, k: &str) -> Self {
+        let mut p = self.clone();
+        p.0.push(Seg::Key(k.to_string()));
+        p
+    }
+
+    pub fn index(&self, i: usize) -> Self {
+        let mut p = self.clone();
+        p.0.push(Seg::Index(i));
+        p
+    }
+
+    pub fn join(&self, other: &Path) -> Self {
+        let mut p = self.clone();
+        p.0.extend(other.0.iter().cloned());
+        p
+    }
+
+    pub fn starts_with(&self, prefix: &Path) -> bool {
+        self.0.len() >= prefix.0.len() && self.0[..prefix.0.len()] == prefix.0[..]
+    }
+
+    /// Parse `a.b[2].c` (used for `--set` and grid keys).
+    pub fn parse(s: &str) -> Option<Path> {
+        let mut segs = Vec::new();
+        for part in s.split('.') {
+            let (name, mut rest) = match part.find('[') {
+                Some(i) => (&part[..i], &part[i..]),
+                None => (part, ""),
+            };
+            if name.is_empty() && (segs.is_empty() || rest.is_empty()) {
+                return None;
+            }
+            if !name.is_empty() {
+                segs.push(Seg::Key(name.to_string()));
+            }
+            while !rest.is_empty() {
+                let close = rest.find(']')?;
+                let idx: usize = rest[1..close].parse().ok()?;
+                segs.push(Seg::Index(idx));
+                rest = &rest[close + 1..];
+                if !rest.is_empty() && !rest.starts_with('[') {
+                    return None;
+                }
+            }
+        }
+        if segs.is_empty() { None } else { Some(Path(segs)) }
+    }
+}
+
+impl fmt::Display for Path {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, s) in self.0.iter().enumerate() {
+            match s {
+                Seg::Key(k) if i == 0 => write!(f, "{k}")?,
+                Seg::Key(k) => write!(f, ".{k}")?,
+                Seg::Index(n) => write!(f, "[{n}]")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A line of the source with its structure markers resolved.
+struct Line<'a> {
+    /// Column (0-based) where the content starts after any `- ` markers.
+    content_col: usize,
+    /// Columns of the `- ` markers on this line, outermost first.
+    dashes: Vec<usize>,
+    text: &'a str,
+}
+
+fn lines(src: &str) -> Vec<Option<Line<'_>>> {
+    src.lines()
+        .map(|text| {
+            let bytes = text.as_bytes();
+            let mut col = 0;
+            while col < bytes.len() && bytes[col] == b' ' {
+                col += 1;
+            }
+            if col >= bytes.len() || bytes[col] == b'#' {
+                return None;
+            }
+            let mut dashes = Vec::new();
+            while col < bytes.len() && bytes[col] == b'-' && (col + 1 == bytes.len() || bytes[col + 1] == b' ') {
+                dashes.push(col);
+                col += 1;
+                while col < bytes.len() && bytes[col] == b' ' {
+                    col += 1;
+                }
+            }
+            if text.trim_start().starts_with("---") {
+                return None;
+            }
+            Some(Line { content_col: col, dashes, text })
+        })
+        .collect()
+}
+
+/// The 1-based (line, column) of `path` in `src`, or of its longest locatable prefix.
+pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
+    let ls = lines(src);
+    // The current node: a block spanning lines [start, end) whose entries sit at `indent`,
+    // or an inline (flow or scalar) value at (line, col).
+    enum Node {
+        Block { start: usize, end: usize },
+        Inline { line: usize, col: usize },
+    }
+    let mut node = Node::Block { start: 0, end: ls.len() };
+    let mut found: Option<(usize, usize)> = None;
+    for seg in &path.0 {
+        match node {
+            Node::Inline { line, col } => {
+                let text = ls[line].as_ref()?.text;
+                match flow_child(text, col, seg) {
+                    Some(c) => {
+                        found = Some((line + 1, c + 1));
+                        node = Node::Inline { line, col: c };
+                    }
+                    None => return found,
+                }
+            }
+            Node::Block { start, end } => {
+                let Some(first) = (start..end).find(|&i| ls[i].is_some()) else { return found };
+                let fl = ls[first].as_ref().unwrap();
+                match seg {
+                    Seg::Key(k) => {
+                        // Entries of this mapping start at the first line's content column.
+                        let indent = fl.content_col;
+                        let mut hit = None;
+                        for i in first..end {
+                            let Some(l) = &ls[i] else { continue };
+                            if l.content_col < indent && l.dashes.is_empty() && i > first {
+                                break;
+                            }
+                            if l.content_col == indent && key_matches(&l.text[indent..], k) {
+                                hit = Some(i);
+                                break;
+                            }
+                        }
+                        let Some(i) = hit else {
+                            // A flow mapping on the first line?
+                            if fl.text[fl.content_col..].starts_with('{') {
+                                if let Some(c) = flow_child(fl.text, fl.content_col, seg) {
+                                    found = Some((first + 1, c + 1));
+                                    node = Node::Inline { line: first, col: c };
+                                    continue;
+                                }
+                            }
+                            return found;
+                        };
+                        let l = ls[i].as_ref().unwrap();
+                        found = Some((i + 1, indent + 1));
+                        let after = value_col(l.text, indent);
+                        node = match after {
+                            Some(c) => Node::Inline { line: i, col: c },
+                            None => {
+                                let mut j = i + 1;
+                                while j < end {
+                                    if let Some(m) = &ls[j] {
+                                        let lead = m.dashes.first().copied().unwrap_or(m.content_col);
+                                        if lead <= indent && !(lead == indent && !m.dashes.is_empty()) {
+                                            break;
+                                        }
+                                    }
+                                    j += 1;
+                                }
+                                Node::Block { start: i + 1, end: j }
+                            }
+                        };
+                    }
+                    Seg::Index(n) => {
+                        if fl.dashes.is_empty() {
+                            if fl.text[fl.content_col..].starts_with('[') {
+                                match flow_child(fl.text, fl.content_col, seg) {
+                                    Some(c) => {
+                                        found = Some((first + 1, c + 1));
+                                        node = Node::Inline { line: first, col: c };
+                                        continue;
+                                    }
+                                    None => return found,
+                                }
+                            }
+                            return found;
+                        }
+                        let dash_col = fl.dashes[0];
+                        let items: Vec<usize> = (first..end)
+                            .filter(|&i| ls[i].as_ref().is_some_and(|l| l.dashes.first() == Some(&dash_col)))
+                            .collect();
+                        let Some(&i) = items.get(*n) else { return found };
+                        let item_end = items.get(n + 1).copied().unwrap_or(end);
+                        let l = ls[i].as_ref().unwrap();
+                        found = Some((i + 1, dash_col + 1));
+                        // Strip this item's dash: the item's content is what follows it.
+                        node = if l.dashes.len() == 1 && value_col(l.text, l.content_col).is_none() && !looks_like_key(&l.text[l.content_col..]) {
+                            Node::Inline { line: i, col: l.content_col }
+                        } else {
+                            Node::Block { start: i, end: item_end }
+                        };
+                        if let Node::Block { .. } = node {
+                            // Re-read the item line without its outer dash so nested lookups
+                            // see its content column.
+                            return locate_in_item(&ls, i, item_end, &path.0[path.0.iter().position(|s| std::ptr::eq(s, seg)).unwrap() + 1..], found);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    found
+}
+
+fn locate_in_item(ls: &[Option<Line<'_>>], start: usize, end: usize, rest: &[Seg], found: Option<(usize, usize)>) -> Option<(usize, usize)> {
+    if rest.is_empty() {
+        return found;
+    }
+    // Build a virtual source for the item where its first dash is replaced by spaces.
+    let mut src = String::new();
+    for l in ls.iter().take(end).skip(start) {
+        match l {
+            Some(l) => src.push_str(l.text),
+            None => {}
+        }
+        src.push('\n');
+    }
+    let first = ls[start].as_ref().unwrap();
+    let d = first.dashes[0];
+    let mut bytes = src.into_bytes();
+    bytes[d] = b' ';
+    let src = String::from_utf8(bytes).unwrap_or_default();
+    match locate(&src, &Path(rest.to_vec())) {
+        Some((l, c)) => Some((l + start, c)),
+        None => found,
+    }
+}
+
+fn looks_like_key(s: &str) -> bool {
+    key_end(s).is_some()
+}
+
+/// If `s` starts with `key:`, the byte length of the key part.
+fn key_end(s: &str) -> Option<usize> {
+    let bytes = s.as_bytes();
+    if bytes.first() == Some(&b'"') || bytes.first() == Some(&b'\'') {
+        let q = bytes[0];
+        let close = s[1..].find(q as char)? + 1;
+        if s[close + 1..].starts_with(':') {
+            return Some(close + 1);
+        }
+        return None;
+    }
+    let i = s.find(':')?;
+    let rest = &s[i + 1..];
+    if rest.is_empty() || rest.starts_with(' ') {
+        if s[..i].contains(['[', '{', ',', '#']) {
+            return None;
+        }
+        Some(i)
+    } else {
+        None
+    }
+}
+
+fn key_matches(s: &str, k: &str) -> bool {
+    match key_end(s) {
+        Some(e) => s[..e].trim_matches(|c| c == '"' || c == '\'') == k,
+        None => false,
+    }
+}
+
+/// Column where an inline value starts after `key:` at `col`, or `None` for a block value.
+fn value_col(text: &str, col: usize) -> Option<usize> {
+    let s = &text[col..];
+    let e = key_end(s)?;
+    let after = &s[e + 1..];
+    let trimmed = after.trim_start();
+    if trimmed.is_empty() || trimmed.starts_with('#') || trimmed.starts_with('|') || trimmed.starts_with('>') {
+        return None;
+    }
+    Some(col + e + 1 + (after.len() - trimmed.len()))
+}
+
+/// Within a flow collection starting at `col`, the column of the child `seg`.
+fn flow_child(text: &str, col: usize, seg: &Seg) -> Option<usize> {
+    let bytes = text.as_bytes();
+    let open = *bytes.get(col)?;
+    if open != b'[' && open != b'{' {
+        return None;
+    }
+    let mut depth = 0i32;
+    let mut item = 0usize;
+    let mut item_start = col + 1;
+    let mut quote: Option<u8> = None;
+    let mut i = col;
+    let check = |start: usize, idx: usize| -> Option<usize> {
+        let mut s = start;
+        while s < bytes.len() && bytes[s] == b' ' {
+            s += 1;
+        }
+        match seg {
+            Seg::Index(n) if open == b'[' && *n == idx => Some(s),
+            Seg::Key(k) if open == b'{' => {
+                let rest = &text[s..];
+                if key_matches(rest, k) {
+                    let e = key_end(rest)?;
+                    let mut v = s + e + 1;
+                    while v < bytes.len() && bytes[v] == b' ' {
+                        v += 1;
+                    }
+                    Some(v)
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        }
+    };
+    while i < bytes.len() {
+        let b = bytes[i];
+        if let Some(q) = quote {
+            if b == q {
+                quote = None;
+            }
+        } else {
+            match b {
+                b'"' | b'\'' => quote = Some(b),
+                b'[' | b'{' => depth += 1,
+                b']' | b'}' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        return check(item_start, item);
+                    }
+                }
+                b',' if depth == 1 => {
+                    if let Some(c) = check(item_start, item) {
+                        return Some(c);
+                    }
+                    item += 1;
+                    item_start = i + 1;
+                }
+                _ => {}
+            }
+        }
+        i += 1;
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SRC: &str = "\
+# comment
+name: demo
+seed: 3
+environments:
+  windy:
+    kind: windy_gridworld
+    wind: [0, 1, 2]
+experiments:
+  - id: first
+    algorithm: {kind: q_learning, learning_rate: 0.2}
+  - id: second
+    grid:
+      policy.epsilon: [0.1, 0.2, 0.3]
+      repetitions:
+        - 2
+        - 50
+";
+
+    fn at(p: &str) -> Option<(usize, usize)> {
+        locate(SRC, &Path::parse(p).unwrap())
+    }
+
+    #[test]
+    fn parses_and_prints_paths() {
+        let p = Path::parse("experiments[2].grid.x[1]").unwrap();
+        assert_eq!(p.to_string(), "experiments[2].grid.x[1]");
+        assert_eq!(p.0.len(), 5);
+        assert!(Path::parse("a..b").is_none());
+        assert!(Path::parse("a[x]").is_none());
+    }
+
+    #[test]
+    fn locates_keys_items_and_flow_values() {
+        assert_eq!(at("seed"), Some((3, 1)));
+        assert_eq!(at("environments.windy.kind"), Some((6, 5)));
+        assert_eq!(at("environments.windy.wind[2]"), Some((7, 18)));
+        assert_eq!(at("experiments[0]"), Some((9, 3)));
+        assert_eq!(at("experiments[1].id"), Some((11, 5)));
+        assert_eq!(at("experiments[0].algorithm.learning_rate"), Some((10, 50)));
+        // A grid key is one segment even though it contains a dot.
+        let p = Path::parse("experiments[1].grid").unwrap().key("policy.epsilon").index(1);
+        assert_eq!(p.to_string(), "experiments[1].grid.policy.epsilon[1]");
+        assert_eq!(locate(SRC, &p), Some((13, 29)));
+        assert_eq!(at("experiments[1].grid.repetitions[1]"), Some((16, 9)));
+    }
+
+    #[test]
+    fn unknown_tails_fall_back_to_the_prefix() {
+        assert_eq!(at("experiments[1].grid.nothing"), Some((12, 5)));
+        assert_eq!(at("experiments[7]"), Some((8, 1)));
+    }
+}

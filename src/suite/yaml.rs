@@ -1,0 +1,124 @@
+//! Reading YAML: the one module that touches the YAML parser.
+//!
+//! The suite format is read with `serde_yaml` (archived upstream but stable). Everything
+//! else in the crate sees a `serde_json::Value` tree, so a maintained fork could be
+//! swapped in here without touching anything else.
+
+use serde_json::{Map, Number, Value};
+
+/// A YAML problem: message and 1-based (line, column) where known.
+#[derive(Debug, Clone, PartialEq)]
+pub struct YamlError {
+    pub message: String,
+    pub line: Option<(usize, usize)>,
+}
+
+/// Parse YAML text into a JSON value tree (mapping keys become strings).
+pub fn parse(text: &str) -> Result<Value, YamlError> {
+    let v: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| {
+        let line = e.location().map(|l| (l.line(), l.column()));
+        // serde_yaml appends " at line L column C"; the location is reported separately.
+        let mut message = e.to_string();
+        if let Some(i) = message.find(" at line ") {
+            message.truncate(i);
+        }
+        YamlError { message: format!("YAML syntax error: {message}"), line }
+    })?;
+    to_json(v, "")
+}
+
+/// Parse a single value given on the command line (`--set path=VALUE`): YAML scalar or
+/// flow syntax, so `0.1`, `true`, `[1, 2]` and `{kind: greedy}` all work.
+pub fn parse_value(text: &str) -> Result<Value, YamlError> {
+    if text.trim().is_empty() {
+        return Ok(Value::String(String::new()));
+    }
+    parse(text)
+}
+
+fn to_json(v: serde_yaml::Value, path: &str) -> Result<Value, YamlError> {
+    use serde_yaml::Value as Y;
+    Ok(match v {
+        Y::Null => Value::Null,
+        Y::Bool(b) => Value::Bool(b),
+        Y::Number(n) => {
+            if let Some(i) = n.as_u64() {
+                Value::Number(i.into())
+            } else if let Some(i) = n.as_i64() {
+                Value::Number(i.into())
+            } else {
+                let f = n.as_f64().unwrap_or(f64::NAN);
+                match Number::from_f64(f) {
+                    Some(n) => Value::Number(n),
+                    None => {
+                        return Err(YamlError {
+                            message: format!("{path}: expected a finite number, found {f}"),
+                            line: None,
+                        });
+                    }
+                }
+            }
+        }
+        Y::String(s) => Value::String(s),
+        Y::Sequence(items) => {
+            let mut out = Vec::with_capacity(items.len());
+            for (i, item) in items.into_iter().enumerate() {
+                out.push(to_json(item, &format!("{path}[{i}]"))?);
+            }
+            Value::Array(out)
+        }
+        Y::Mapping(m) => {
+            let mut out = Map::new();
+            for (k, v) in m {
+                let key = match k {
+                    Y::String(s) => s,
+                    Y::Number(n) => n.to_string(),
+                    Y::Bool(b) => b.to_string(),
+                    other => {
+                        return Err(YamlError {
+                            message: format!("{path}: mapping keys must be plain strings, found {other:?}"),
+                            line: None,
+                        });
+                    }
+                };
+                let child = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
+                let value = to_json(v, &child)?;
+                out.insert(key, value);
+            }
+            Value::Object(out)
+        }
+        Y::Tagged(t) => {
+            return Err(YamlError {
+                message: format!("{path}: YAML tags are not supported, found `{}`", t.tag),
+                line: None,
+            });
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_nested_documents() {
+        let v = parse("a: 1\nb: [0.5, x]\nc: {d: true}\n").unwrap();
+        assert_eq!(v["a"], 1);
+        assert_eq!(v["b"][0], 0.5);
+        assert_eq!(v["b"][1], "x");
+        assert_eq!(v["c"]["d"], true);
+    }
+
+    #[test]
+    fn syntax_errors_have_a_line() {
+        let e = parse("a: 1\nb: [1, 2\nc: 3\n").unwrap_err();
+        assert!(e.line.is_some(), "{e:?}");
+        assert!(e.message.starts_with("YAML syntax error"), "{e:?}");
+    }
+
+    #[test]
+    fn non_finite_numbers_are_rejected() {
+        assert!(parse("a: .nan\n").is_err());
+        assert!(parse("a: .inf\n").is_err());
+    }
+}

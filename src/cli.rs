@@ -8,7 +8,11 @@ use std::fmt::Write;
 /// `rlsuite plan`: every expanded configuration with its repetitions and steps.
 pub fn plan_text(plan: &Plan) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "suite {} (seed {}): {}", plan.suite.name, plan.suite.seed, plan.suite.title);
+    let _ = writeln!(
+        s,
+        "suite {} (seed {}): {}",
+        plan.suite.name, plan.suite.seed, plan.suite.title
+    );
     for e in &plan.experiments {
         let _ = writeln!(s, "\nexperiment {}: {}", e.id, e.title);
         if !e.swept.is_empty() {
@@ -26,13 +30,32 @@ pub fn plan_text(plan: &Plan) -> String {
             let steps = c.budget.timesteps.unwrap_or(0) * reps;
             exp_runs += reps;
             exp_steps += steps;
-            let _ = writeln!(s, "  {:<12} {:<60} {:>4} x {:<14} = {:>12} steps", c.id, c.label, reps, budget, group(steps));
+            let _ = writeln!(
+                s,
+                "  {:<12} {:<60} {:>4} x {:<14} = {:>12} steps",
+                c.id,
+                c.label,
+                reps,
+                budget,
+                group(steps)
+            );
         }
-        let _ = writeln!(s, "  {} configurations, {} runs, {} environment steps", e.configs.len(), exp_runs, group(exp_steps));
+        let _ = writeln!(
+            s,
+            "  {} configurations, {} runs, {} environment steps",
+            e.configs.len(),
+            exp_runs,
+            group(exp_steps)
+        );
     }
     let (runs, steps) = plan.size();
     let configs: usize = plan.experiments.iter().map(|e| e.configs.len()).sum();
-    let _ = writeln!(s, "\ntotal: {} experiments, {configs} configurations, {runs} runs, {} environment steps", plan.experiments.len(), group(steps));
+    let _ = writeln!(
+        s,
+        "\ntotal: {} experiments, {configs} configurations, {runs} runs, {} environment steps",
+        plan.experiments.len(),
+        group(steps)
+    );
     s
 }
 
@@ -54,11 +77,22 @@ pub fn group(n: u64) -> String {
 pub fn list_text() -> String {
     let root = suite_schema();
     let mut s = String::new();
-    for (title, def) in [("environments", "EnvSpec"), ("algorithms", "AlgorithmSpec"), ("policies", "PolicySpec")] {
+    for (title, def) in [
+        ("environments", "EnvSpec"),
+        ("algorithms", "AlgorithmSpec"),
+        ("policies", "PolicySpec"),
+    ] {
         let _ = writeln!(s, "{title}:");
-        let alts = definition(&root, def).and_then(|d| d.get("oneOf")).and_then(Value::as_array).cloned().unwrap_or_default();
+        let alts = definition(&root, def)
+            .and_then(|d| d.get("oneOf"))
+            .and_then(Value::as_array)
+            .cloned()
+            .unwrap_or_default();
         for alt in alts {
-            let kind = alt.pointer("/properties/kind/const").and_then(Value::as_str).unwrap_or("?");
+            let kind = alt
+                .pointer("/properties/kind/const")
+                .and_then(Value::as_str)
+                .unwrap_or("?");
             let doc = alt.get("description").and_then(Value::as_str).unwrap_or("");
             let _ = writeln!(s, "  {kind}: {}", first_line(doc));
             if let Some(props) = alt.get("properties").and_then(Value::as_object) {
@@ -67,8 +101,15 @@ pub fn list_text() -> String {
                         continue;
                     }
                     let ty = type_name(p, &root);
-                    let default = p.get("default").map(|d| format!(" = {}", d)).unwrap_or_default();
-                    let doc = p.get("description").and_then(Value::as_str).map(first_line).unwrap_or_default();
+                    let default = p
+                        .get("default")
+                        .map(|d| format!(" = {}", d))
+                        .unwrap_or_default();
+                    let doc = p
+                        .get("description")
+                        .and_then(Value::as_str)
+                        .map(first_line)
+                        .unwrap_or_default();
                     let _ = writeln!(s, "      {name} ({ty}){default}  {doc}");
                 }
             }
@@ -88,10 +129,25 @@ fn type_name(p: &Value, root: &Value) -> String {
         let name = r.rsplit('/').next().unwrap_or(r);
         if let Some(d) = definition(root, name) {
             if let Some(e) = d.get("enum").and_then(Value::as_array) {
-                return e.iter().filter_map(Value::as_str).collect::<Vec<_>>().join("|");
+                return e
+                    .iter()
+                    .filter_map(Value::as_str)
+                    .collect::<Vec<_>>()
+                    .join("|");
             }
             if let Some(alts) = d.get("oneOf").and_then(Value::as_array) {
-                let names: Vec<String> = alts.iter().filter_map(|a| a.get("const").or_else(|| a.get("enum").and_then(|e| e.get(0)))).map(|v| v.as_str().map(str::to_string).unwrap_or_else(|| v.to_string())).collect();
+                let names: Vec<String> = alts
+                    .iter()
+                    .filter_map(|a| {
+                        a.get("const")
+                            .or_else(|| a.get("enum").and_then(|e| e.get(0)))
+                    })
+                    .map(|v| {
+                        v.as_str()
+                            .map(str::to_string)
+                            .unwrap_or_else(|| v.to_string())
+                    })
+                    .collect();
                 if !names.is_empty() {
                     return names.join("|");
                 }
@@ -100,11 +156,26 @@ fn type_name(p: &Value, root: &Value) -> String {
         return name.to_string();
     }
     match p.get("type") {
-        Some(Value::String(t)) if t == "array" => format!("list of {}", p.get("items").map(|i| type_name(i, root)).unwrap_or_default()),
+        Some(Value::String(t)) if t == "array" => format!(
+            "list of {}",
+            p.get("items")
+                .map(|i| type_name(i, root))
+                .unwrap_or_default()
+        ),
         Some(Value::String(t)) => t.clone(),
-        Some(Value::Array(ts)) => ts.iter().filter_map(Value::as_str).filter(|t| *t != "null").collect::<Vec<_>>().join("|"),
+        Some(Value::Array(ts)) => ts
+            .iter()
+            .filter_map(Value::as_str)
+            .filter(|t| *t != "null")
+            .collect::<Vec<_>>()
+            .join("|"),
         _ => match p.get("anyOf").and_then(Value::as_array) {
-            Some(a) => a.iter().filter(|x| x.get("type").and_then(Value::as_str) != Some("null")).map(|x| type_name(x, root)).collect::<Vec<_>>().join("|"),
+            Some(a) => a
+                .iter()
+                .filter(|x| x.get("type").and_then(Value::as_str) != Some("null"))
+                .map(|x| type_name(x, root))
+                .collect::<Vec<_>>()
+                .join("|"),
             None => "value".into(),
         },
     }

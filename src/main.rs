@@ -1,7 +1,7 @@
 //! The `rlsuite` command line: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
-use rlsuite::error::{Error, EXIT_CHECK_FAILED, EXIT_INVALID, EXIT_OK};
+use rlsuite::error::{EXIT_CHECK_FAILED, EXIT_INVALID, EXIT_OK, Error};
 use rlsuite::run::executor::{self, Progress, RunOptions};
 use rlsuite::suite::{self, LoadOptions};
 use std::path::PathBuf;
@@ -40,7 +40,10 @@ struct SuiteArgs {
 
 impl SuiteArgs {
     fn load(&self) -> LoadOptions {
-        LoadOptions { overrides: self.set.clone(), allow_large: self.allow_large }
+        LoadOptions {
+            overrides: self.set.clone(),
+            allow_large: self.allow_large,
+        }
     }
 }
 
@@ -120,7 +123,11 @@ fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { EXIT_INVALID } else { EXIT_OK };
+            let code = if e.use_stderr() {
+                EXIT_INVALID
+            } else {
+                EXIT_OK
+            };
             let _ = e.print();
             return ExitCode::from(code as u8);
         }
@@ -150,7 +157,11 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 match suite::load_plan(s, &args.load()) {
                     Ok(plan) => {
                         let (runs, steps) = plan.size();
-                        println!("{s}: ok ({} experiments, {runs} runs, {} environment steps)", plan.experiments.len(), rlsuite::cli::group(steps));
+                        println!(
+                            "{s}: ok ({} experiments, {runs} runs, {} environment steps)",
+                            plan.experiments.len(),
+                            rlsuite::cli::group(steps)
+                        );
                     }
                     Err(e @ Error::Invalid(_)) => {
                         eprintln!("{e}");
@@ -166,7 +177,15 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             print!("{}", rlsuite::cli::plan_text(&plan));
             Ok(EXIT_OK)
         }
-        Command::Run { suite: s, out, threads, quiet, fresh, templates, args } => {
+        Command::Run {
+            suite: s,
+            out,
+            threads,
+            quiet,
+            fresh,
+            templates,
+            args,
+        } => {
             let plan = suite::load_plan(&s, &args.load())?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let templates = templates.or_else(|| suite_templates(&plan, &s));
@@ -174,37 +193,61 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 threads,
                 cache: Some(rlsuite::run::cache::dir_for(&out)),
                 fresh,
-                progress: if quiet { Progress::Quiet } else { Progress::Auto },
+                progress: if quiet {
+                    Progress::Quiet
+                } else {
+                    Progress::Auto
+                },
             };
             let (results, stats) = executor::execute(&plan, &opts)?;
             let written = rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
             eprintln!("{}", stats.summary());
             eprintln!("report: {}", out.join("report.html").display());
             let _ = written;
-            Ok(if results.checks_failed() { EXIT_CHECK_FAILED } else { EXIT_OK })
+            Ok(if results.checks_failed() {
+                EXIT_CHECK_FAILED
+            } else {
+                EXIT_OK
+            })
         }
         Command::Report { dir, templates } => {
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;
             eprintln!("report: {}", dir.join("report.html").display());
             Ok(EXIT_OK)
         }
-        Command::Verify { suite: s, against, threads, quiet, args } => {
+        Command::Verify {
+            suite: s,
+            against,
+            threads,
+            quiet,
+            args,
+        } => {
             let plan = suite::load_plan(&s, &args.load())?;
             let dir = against.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let opts = RunOptions {
                 threads,
                 cache: Some(rlsuite::run::cache::dir_for(&dir)),
                 fresh: false,
-                progress: if quiet { Progress::Quiet } else { Progress::Auto },
+                progress: if quiet {
+                    Progress::Quiet
+                } else {
+                    Progress::Auto
+                },
             };
             let (results, stats) = executor::execute(&plan, &opts)?;
             eprintln!("{}", stats.summary());
             let diffs = rlsuite::verify::compare(&results, &dir)?;
             if diffs.is_empty() {
-                println!("verified: {} matches the suite {s}", dir.join("results.json").display());
+                println!(
+                    "verified: {} matches the suite {s}",
+                    dir.join("results.json").display()
+                );
                 Ok(EXIT_OK)
             } else {
-                println!("{} differs from a fresh run of {s}:", dir.join("results.json").display());
+                println!(
+                    "{} differs from a fresh run of {s}:",
+                    dir.join("results.json").display()
+                );
                 for d in &diffs {
                     println!("  {d}");
                 }
@@ -217,6 +260,8 @@ fn dispatch(command: Command) -> Result<i32, Error> {
 /// The suite's own template folder (`report.templates`), relative to the suite file.
 fn suite_templates(plan: &rlsuite::suite::plan::Plan, suite_file: &str) -> Option<PathBuf> {
     let t = plan.report.templates.as_ref()?;
-    let base = std::path::Path::new(suite_file).parent().unwrap_or(std::path::Path::new("."));
+    let base = std::path::Path::new(suite_file)
+        .parent()
+        .unwrap_or(std::path::Path::new("."));
     Some(base.join(t))
 }

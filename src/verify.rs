@@ -13,8 +13,10 @@ const MAX_LISTED: usize = 50;
 /// Empty when they are identical.
 pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
     let file = dir.join("results.json");
-    let text = std::fs::read_to_string(&file).map_err(|e| Error::Usage(format!("cannot read {}: {e}", file.display())))?;
-    let found: Value = serde_json::from_str(&text).map_err(|e| Error::Usage(format!("{}: not a results file: {e}", file.display())))?;
+    let text = std::fs::read_to_string(&file)
+        .map_err(|e| Error::Usage(format!("cannot read {}: {e}", file.display())))?;
+    let found: Value = serde_json::from_str(&text)
+        .map_err(|e| Error::Usage(format!("{}: not a results file: {e}", file.display())))?;
     let expected = serde_json::to_value(results).map_err(|e| Error::Internal(e.to_string()))?;
     let mut out = Vec::new();
     diff(&expected, &found, String::new(), &mut out);
@@ -27,37 +29,65 @@ pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
 }
 
 fn diff(expected: &Value, found: &Value, path: String, out: &mut Vec<String>) {
-    let at = |p: &str| if p.is_empty() { "(root)".to_string() } else { p.to_string() };
+    let at = |p: &str| {
+        if p.is_empty() {
+            "(root)".to_string()
+        } else {
+            p.to_string()
+        }
+    };
     match (expected, found) {
         (Value::Object(a), Value::Object(b)) => {
             for (k, va) in a {
-                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
                 match b.get(k) {
                     Some(vb) => diff(va, vb, p, out),
                     None => out.push(format!("{}: missing (expected {})", p, short(va))),
                 }
             }
             for k in b.keys().filter(|k| !a.contains_key(*k)) {
-                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
                 out.push(format!("{p}: unexpected key"));
             }
         }
         (Value::Array(a), Value::Array(b)) => {
             if a.len() != b.len() {
-                out.push(format!("{}: expected {} items, found {}", at(&path), a.len(), b.len()));
+                out.push(format!(
+                    "{}: expected {} items, found {}",
+                    at(&path),
+                    a.len(),
+                    b.len()
+                ));
             }
             for (i, (va, vb)) in a.iter().zip(b).enumerate() {
                 diff(va, vb, format!("{path}[{i}]"), out);
             }
         }
         (a, b) if a == b => {}
-        (a, b) => out.push(format!("{}: expected {}, found {}", at(&path), short(a), short(b))),
+        (a, b) => out.push(format!(
+            "{}: expected {}, found {}",
+            at(&path),
+            short(a),
+            short(b)
+        )),
     }
 }
 
 fn short(v: &Value) -> String {
     let s = v.to_string();
-    if s.len() > 60 { format!("{}...", &s[..57]) } else { s }
+    if s.len() > 60 {
+        format!("{}...", &s[..57])
+    } else {
+        s
+    }
 }
 
 #[cfg(test)]
@@ -68,7 +98,19 @@ mod tests {
     #[test]
     fn lists_changed_missing_and_extra_values() {
         let mut out = Vec::new();
-        diff(&json!({"a": [1, 2], "b": {"c": 0.5}, "d": 1}), &json!({"a": [1, 3], "b": {"c": 0.5}, "e": 1}), String::new(), &mut out);
-        assert_eq!(out, vec!["a[1]: expected 2, found 3", "d: missing (expected 1)", "e: unexpected key"]);
+        diff(
+            &json!({"a": [1, 2], "b": {"c": 0.5}, "d": 1}),
+            &json!({"a": [1, 3], "b": {"c": 0.5}, "e": 1}),
+            String::new(),
+            &mut out,
+        );
+        assert_eq!(
+            out,
+            vec![
+                "a[1]: expected 2, found 3",
+                "d: missing (expected 1)",
+                "e: unexpected key"
+            ]
+        );
     }
 }

@@ -5,7 +5,11 @@ use crate::error::Result;
 use std::path::{Path, PathBuf};
 
 /// Write results.json, curves.csv, report.md, report.html and figures into `out_dir`.
-pub fn write_outputs(results: &Results, out_dir: &Path, templates: Option<&Path>) -> Result<Vec<PathBuf>> {
+pub fn write_outputs(
+    results: &Results,
+    out_dir: &Path,
+    templates: Option<&Path>,
+) -> Result<Vec<PathBuf>> {
     let _ = (results, out_dir, templates);
     todo!()
 }

@@ -13,7 +13,7 @@
 //! written atomically (temporary file, then rename).
 
 use crate::run::outcome::Outcome;
-use crate::suite::seed::{hex, SEED_DERIVATION};
+use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -121,7 +121,11 @@ mod tests {
     use crate::run::outcome::{LearningOutcome, RewardRuns};
 
     fn outcome() -> Outcome {
-        Outcome::Learning(LearningOutcome { rewards: RewardRuns(vec![(-1.0, 9), (35.0, 1)]), episodes: vec![], q: vec![0.5; 4] })
+        Outcome::Learning(LearningOutcome {
+            rewards: RewardRuns(vec![(-1.0, 9), (35.0, 1)]),
+            episodes: vec![],
+            q: vec![0.5; 4],
+        })
     }
 
     #[test]

@@ -21,8 +21,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// How progress is shown on stderr.
@@ -65,7 +65,11 @@ impl RunStats {
     /// The one summary line.
     pub fn summary(&self) -> String {
         let secs = self.wall.as_secs_f64();
-        let rate = if secs > 0.0 { self.steps as f64 / secs } else { 0.0 };
+        let rate = if secs > 0.0 {
+            self.steps as f64 / secs
+        } else {
+            0.0
+        };
         let mut s = format!(
             "{} runs ({} computed, {} from cache), {} environment steps in {:.2} s on {} thread{}: {:.1} M steps/s",
             self.runs,
@@ -78,7 +82,10 @@ impl RunStats {
             rate / 1e6
         );
         if self.invalid_cache > 0 {
-            s.push_str(&format!("; {} invalid cache entries recomputed", self.invalid_cache));
+            s.push_str(&format!(
+                "; {} invalid cache entries recomputed",
+                self.invalid_cache
+            ));
         }
         s
     }
@@ -86,7 +93,14 @@ impl RunStats {
 
 /// Run every repetition of the plan and analyse the results.
 pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
-    let threads = opts.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let threads = opts
+        .threads
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -98,14 +112,27 @@ pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
     let cache = opts.cache.as_ref().map(Cache::new);
     let warnings = Mutex::new(Vec::<String>::new());
 
-    let jobs: Vec<(&PlannedExperiment, &RunConfig)> = plan.experiments.iter().flat_map(|e| e.configs.iter().map(move |c| (e, c))).collect();
+    let jobs: Vec<(&PlannedExperiment, &RunConfig)> = plan
+        .experiments
+        .iter()
+        .flat_map(|e| e.configs.iter().map(move |c| (e, c)))
+        .collect();
     let results: Vec<ConfigResult> = pool.install(|| {
         jobs.par_iter()
             .map(|(e, c)| {
                 let outcomes: Vec<Outcome> = (0..c.repetitions)
                     .into_par_iter()
                     .map(|rep| {
-                        let o = repetition(plan, e, c, rep, cache.as_ref(), opts.fresh, &counters, &warnings);
+                        let o = repetition(
+                            plan,
+                            e,
+                            c,
+                            rep,
+                            cache.as_ref(),
+                            opts.fresh,
+                            &counters,
+                            &warnings,
+                        );
                         progress.inc(1);
                         o
                     })
@@ -179,7 +206,10 @@ fn repetition(
         if let Err(err) = cache.put(&key, &outcome) {
             if let Ok(mut w) = warnings.lock() {
                 if w.is_empty() {
-                    w.push(format!("cannot write the cache entry {}: {err}", cache.path_of(&key).display()));
+                    w.push(format!(
+                        "cannot write the cache entry {}: {err}",
+                        cache.path_of(&key).display()
+                    ));
                 }
             }
         }
@@ -190,7 +220,8 @@ fn repetition(
 /// Compute one repetition from its seed (no cache).
 pub fn run_repetition(suite_seed: u64, experiment_id: &str, c: &RunConfig, rep: u32) -> Outcome {
     let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
-    c.algorithm.run(&c.environment, c.policy.as_ref(), &c.budget, &mut rng)
+    c.algorithm
+        .run(&c.environment, c.policy.as_ref(), &c.budget, &mut rng)
 }
 
 /// Progress on stderr.
@@ -207,13 +238,20 @@ impl Reporter {
         let bar = (mode == Progress::Auto && tty).then(|| {
             let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
             b.set_style(
-                ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} runs  {per_sec}  eta {eta}")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                ProgressStyle::with_template(
+                    "{bar:40.cyan/blue} {pos}/{len} runs  {per_sec}  eta {eta}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
             b
         });
         let plain = (mode == Progress::Auto && !tty).then(|| Mutex::new((Instant::now(), 0)));
-        Reporter { bar, plain, total, done: AtomicU64::new(0) }
+        Reporter {
+            bar,
+            plain,
+            total,
+            done: AtomicU64::new(0),
+        }
     }
 
     fn inc(&self, n: u64) {

@@ -21,13 +21,21 @@ use crate::run::env::EnvSpec;
 use crate::run::policy::PolicySpec;
 use crate::suite::path::{Path, Seg};
 use crate::suite::plan::RunConfig;
-use crate::suite::schema::{self, did_you_mean, Violation};
+use crate::suite::schema::{self, Violation, did_you_mean};
 use crate::suite::seed::sha256_hex;
 use serde_json::{Map, Value};
 use std::collections::BTreeMap;
 
 /// The experiment settings a grid key or `--set` may start with.
-pub const SETTINGS: [&str; 7] = ["environment", "algorithm", "policy", "timesteps", "episodes", "max_episode_length", "repetitions"];
+pub const SETTINGS: [&str; 7] = [
+    "environment",
+    "algorithm",
+    "policy",
+    "timesteps",
+    "episodes",
+    "max_episode_length",
+    "repetitions",
+];
 
 /// Where each part of a configuration came from: config-relative path -> suite path.
 #[derive(Default, Clone)]
@@ -35,7 +43,8 @@ struct Provenance(BTreeMap<Vec<Seg>, Path>);
 
 impl Provenance {
     fn set(&mut self, at: &[Seg], source: Path, value: &Value) {
-        self.0.retain(|k, _| !(k.len() >= at.len() && k[..at.len()] == *at));
+        self.0
+            .retain(|k, _| !(k.len() >= at.len() && k[..at.len()] == *at));
         if let Value::Object(m) = value {
             for k in m.keys() {
                 let mut p = at.to_vec();
@@ -84,16 +93,35 @@ pub struct Expanded {
 
 /// Expand experiment `index` (its JSON object) into configurations.
 /// Returns the configurations and the grid keys in written order.
-pub fn expand_experiment(ctx: &Context<'_>, index: usize, exp: &Map<String, Value>, problems: &mut Vec<Problem>) -> (Vec<RunConfig>, Vec<String>) {
+pub fn expand_experiment(
+    ctx: &Context<'_>,
+    index: usize,
+    exp: &Map<String, Value>,
+    problems: &mut Vec<Problem>,
+) -> (Vec<RunConfig>, Vec<String>) {
     let exp_path = Path::root().key("experiments").index(index);
     let mut base = Map::new();
     let mut prov = Provenance::default();
     for key in SETTINGS {
         if let Some(v) = ctx.defaults.get(key) {
-            assign(ctx, &mut base, &mut prov, &[Seg::Key(key.into())], v.clone(), Path::root().key("defaults").key(key));
+            assign(
+                ctx,
+                &mut base,
+                &mut prov,
+                &[Seg::Key(key.into())],
+                v.clone(),
+                Path::root().key("defaults").key(key),
+            );
         }
         if let Some(v) = exp.get(key) {
-            assign(ctx, &mut base, &mut prov, &[Seg::Key(key.into())], v.clone(), exp_path.key(key));
+            assign(
+                ctx,
+                &mut base,
+                &mut prov,
+                &[Seg::Key(key.into())],
+                v.clone(),
+                exp_path.key(key),
+            );
         }
     }
 
@@ -102,7 +130,11 @@ pub fn expand_experiment(ctx: &Context<'_>, index: usize, exp: &Map<String, Valu
     let mappings: Vec<(Path, &Map<String, Value>)> = match exp.get("grid") {
         None | Some(Value::Null) => vec![],
         Some(Value::Object(m)) => vec![(grid_path.clone(), m)],
-        Some(Value::Array(list)) => list.iter().enumerate().filter_map(|(g, m)| m.as_object().map(|m| (grid_path.index(g), m))).collect(),
+        Some(Value::Array(list)) => list
+            .iter()
+            .enumerate()
+            .filter_map(|(g, m)| m.as_object().map(|m| (grid_path.index(g), m)))
+            .collect(),
         Some(_) => vec![],
     };
     let mut grid_keys: Vec<String> = Vec::new();
@@ -115,7 +147,12 @@ pub fn expand_experiment(ctx: &Context<'_>, index: usize, exp: &Map<String, Valu
         for (key, values) in m.iter() {
             let kpath = mpath.key(key);
             let Some(first) = Path::parse(key).and_then(|p| p.0.first().cloned()) else {
-                problems.push(Problem { path: kpath, message: format!("`{key}` is not a parameter path like `algorithm.learning_rate`") });
+                problems.push(Problem {
+                    path: kpath,
+                    message: format!(
+                        "`{key}` is not a parameter path like `algorithm.learning_rate`"
+                    ),
+                });
                 continue;
             };
             let Seg::Key(first) = first else { continue };
@@ -124,13 +161,24 @@ pub fn expand_experiment(ctx: &Context<'_>, index: usize, exp: &Map<String, Valu
                 if let Some(m) = did_you_mean(&first, SETTINGS.iter().copied()) {
                     message.push_str(&format!(" (did you mean `{m}`?)"));
                 }
-                message.push_str(&format!("; a grid key starts with one of {}", SETTINGS.join(", ")));
-                problems.push(Problem { path: kpath, message });
+                message.push_str(&format!(
+                    "; a grid key starts with one of {}",
+                    SETTINGS.join(", ")
+                ));
+                problems.push(Problem {
+                    path: kpath,
+                    message,
+                });
                 continue;
             }
-            let Some(values) = values.as_array() else { continue };
+            let Some(values) = values.as_array() else {
+                continue;
+            };
             if values.is_empty() {
-                problems.push(Problem { path: kpath, message: "expected a non-empty list of values, found an empty list".into() });
+                problems.push(Problem {
+                    path: kpath,
+                    message: "expected a non-empty list of values, found an empty list".into(),
+                });
                 continue;
             }
             if !grid_keys.contains(key) {
@@ -173,13 +221,27 @@ pub fn expand_experiment(ctx: &Context<'_>, index: usize, exp: &Map<String, Valu
                 }
             }
             let at = Path::parse(key).map(|p| p.0).unwrap_or_default();
-            assign(ctx, &mut cfg, &mut cprov, &at, value.clone(), source.clone());
+            assign(
+                ctx,
+                &mut cfg,
+                &mut cprov,
+                &at,
+                value.clone(),
+                source.clone(),
+            );
         }
         if !resolved && !resolve_environment(ctx, &mut cfg, &mut cprov, &exp_path, problems) {
             continue;
         }
         for (at, value, text) in ctx.forced {
-            assign(ctx, &mut cfg, &mut cprov, &at.0, value.clone(), Path::root().key(&format!("--set {text}")));
+            assign(
+                ctx,
+                &mut cfg,
+                &mut cprov,
+                &at.0,
+                value.clone(),
+                Path::root().key(&format!("--set {text}")),
+            );
         }
         if let Some(c) = build_config(ctx, &cfg, &cprov, &exp_path, problems) {
             configs.push(c);
@@ -189,18 +251,34 @@ pub fn expand_experiment(ctx: &Context<'_>, index: usize, exp: &Map<String, Valu
 }
 
 /// Replace the environment name in `cfg` with its spec; false (and a problem) if unknown.
-fn resolve_environment(ctx: &Context<'_>, cfg: &mut Map<String, Value>, prov: &mut Provenance, exp_path: &Path, problems: &mut Vec<Problem>) -> bool {
+fn resolve_environment(
+    ctx: &Context<'_>,
+    cfg: &mut Map<String, Value>,
+    prov: &mut Provenance,
+    exp_path: &Path,
+    problems: &mut Vec<Problem>,
+) -> bool {
     let at = [Seg::Key("environment".into())];
     let source = prov.get(&at).unwrap_or_else(|| exp_path.key("environment"));
     let name = match cfg.get("environment") {
         Some(Value::String(s)) => s.clone(),
         Some(Value::Object(_)) => return true,
         None => {
-            problems.push(Problem { path: exp_path.clone(), message: "no environment: set `environment` in the experiment or in `defaults`".into() });
+            problems.push(Problem {
+                path: exp_path.clone(),
+                message: "no environment: set `environment` in the experiment or in `defaults`"
+                    .into(),
+            });
             return false;
         }
         Some(other) => {
-            problems.push(Problem { path: source, message: format!("expected an environment name, found {}", schema::describe(other)) });
+            problems.push(Problem {
+                path: source,
+                message: format!(
+                    "expected an environment name, found {}",
+                    schema::describe(other)
+                ),
+            });
             return false;
         }
     };
@@ -217,15 +295,32 @@ fn resolve_environment(ctx: &Context<'_>, cfg: &mut Map<String, Value>, prov: &m
                 message.push_str(&format!(" (did you mean `{m}`?)"));
             }
             let names: Vec<&str> = ctx.environments.keys().map(String::as_str).collect();
-            message.push_str(&format!("; defined environments: {}", if names.is_empty() { "none".to_string() } else { names.join(", ") }));
-            problems.push(Problem { path: source, message });
+            message.push_str(&format!(
+                "; defined environments: {}",
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                }
+            ));
+            problems.push(Problem {
+                path: source,
+                message,
+            });
             false
         }
     }
 }
 
 /// Set `at` in `cfg` to `value`, merging kind-aware into `algorithm`/`policy` objects.
-fn assign(ctx: &Context<'_>, cfg: &mut Map<String, Value>, prov: &mut Provenance, at: &[Seg], value: Value, source: Path) {
+fn assign(
+    ctx: &Context<'_>,
+    cfg: &mut Map<String, Value>,
+    prov: &mut Provenance,
+    at: &[Seg],
+    value: Value,
+    source: Path,
+) {
     let def_of = |k: &str| match k {
         "algorithm" => Some("AlgorithmSpec"),
         "policy" => Some("PolicySpec"),
@@ -238,7 +333,16 @@ fn assign(ctx: &Context<'_>, cfg: &mut Map<String, Value>, prov: &mut Provenance
             if let (Some(def), Some(Value::Object(old))) = (def_of(k), cfg.get(k.as_str())) {
                 let old = old.clone();
                 let merged = merge_kind_aware(ctx, def, &old, new);
-                let carried: Vec<(Vec<Seg>, Option<Path>)> = old.keys().filter(|c| !new.contains_key(*c) && merged.contains_key(*c)).map(|c| (vec![at[0].clone(), Seg::Key(c.clone())], prov.get(&[at[0].clone(), Seg::Key(c.clone())]))).collect();
+                let carried: Vec<(Vec<Seg>, Option<Path>)> = old
+                    .keys()
+                    .filter(|c| !new.contains_key(*c) && merged.contains_key(*c))
+                    .map(|c| {
+                        (
+                            vec![at[0].clone(), Seg::Key(c.clone())],
+                            prov.get(&[at[0].clone(), Seg::Key(c.clone())]),
+                        )
+                    })
+                    .collect();
                 prov.set(at, source, &value);
                 for (p, s) in carried {
                     if let Some(s) = s {
@@ -257,9 +361,23 @@ fn assign(ctx: &Context<'_>, cfg: &mut Map<String, Value>, prov: &mut Provenance
                 if let Some(def) = def_of(obj) {
                     let mut new = Map::new();
                     new.insert("kind".into(), value.clone());
-                    let old = cfg.get(obj.as_str()).and_then(Value::as_object).cloned().unwrap_or_default();
+                    let old = cfg
+                        .get(obj.as_str())
+                        .and_then(Value::as_object)
+                        .cloned()
+                        .unwrap_or_default();
                     let merged = merge_kind_aware(ctx, def, &old, &new);
-                    prov.0.retain(|k, _| !(k.len() > 1 && k[0] == at[0] && !merged.contains_key(match &k[1] { Seg::Key(s) => s.as_str(), _ => "" })));
+                    prov.0.retain(|k, _| {
+                        !(k.len() > 1
+                            && k[0] == at[0]
+                            && !merged.contains_key(match &k[1] {
+                                Seg::Key(s) => s.as_str(),
+                                _ => "",
+                            }))
+                    });
+                    if prov.get(&at[..1]).is_none() {
+                        prov.0.insert(at[..1].to_vec(), source.clone());
+                    }
                     prov.0.insert(at.to_vec(), source);
                     cfg.insert(obj.clone(), Value::Object(merged));
                     return;
@@ -272,7 +390,12 @@ fn assign(ctx: &Context<'_>, cfg: &mut Map<String, Value>, prov: &mut Provenance
 }
 
 /// `new` over `old`: when the kinds differ, only the old parameters the new kind takes stay.
-fn merge_kind_aware(ctx: &Context<'_>, def: &str, old: &Map<String, Value>, new: &Map<String, Value>) -> Map<String, Value> {
+fn merge_kind_aware(
+    ctx: &Context<'_>,
+    def: &str,
+    old: &Map<String, Value>,
+    new: &Map<String, Value>,
+) -> Map<String, Value> {
     let old_kind = old.get("kind").and_then(Value::as_str);
     let new_kind = new.get("kind").and_then(Value::as_str).or(old_kind);
     let accepted = match new_kind {
@@ -299,12 +422,16 @@ fn merge_kind_aware(ctx: &Context<'_>, def: &str, old: &Map<String, Value>, new:
 
 /// Set a value at a path, creating mappings on the way (indices must exist).
 pub fn set_path(root: &mut Map<String, Value>, at: &[Seg], value: Value) -> bool {
-    let Some((Seg::Key(first), rest)) = at.split_first() else { return false };
+    let Some((Seg::Key(first), rest)) = at.split_first() else {
+        return false;
+    };
     if rest.is_empty() {
         root.insert(first.clone(), value);
         return true;
     }
-    let entry = root.entry(first.clone()).or_insert_with(|| Value::Object(Map::new()));
+    let entry = root
+        .entry(first.clone())
+        .or_insert_with(|| Value::Object(Map::new()));
     set_in(entry, rest, value)
 }
 
@@ -334,26 +461,50 @@ fn set_in(node: &mut Value, at: &[Seg], value: Value) -> bool {
     }
 }
 
-fn violations_to_problems(vs: Vec<Violation>, base: &[Seg], prov: &Provenance, fallback: &Path, problems: &mut Vec<Problem>) {
+fn violations_to_problems(
+    vs: Vec<Violation>,
+    base: &[Seg],
+    prov: &Provenance,
+    fallback: &Path,
+    problems: &mut Vec<Problem>,
+) {
     for v in vs {
         let mut at = base.to_vec();
         at.extend(v.path.0);
-        problems.push(Problem { path: prov.map(&at, fallback), message: v.message });
+        problems.push(Problem {
+            path: prov.map(&at, fallback),
+            message: v.message,
+        });
     }
 }
 
-fn relative_problems(list: Vec<(String, String)>, base: &str, prov: &Provenance, fallback: &Path, problems: &mut Vec<Problem>) {
+fn relative_problems(
+    list: Vec<(String, String)>,
+    base: &str,
+    prov: &Provenance,
+    fallback: &Path,
+    problems: &mut Vec<Problem>,
+) {
     for (rel, message) in list {
         let mut at = vec![Seg::Key(base.into())];
         if let Some(p) = Path::parse(&rel) {
             at.extend(p.0);
         }
-        problems.push(Problem { path: prov.map(&at, fallback), message });
+        problems.push(Problem {
+            path: prov.map(&at, fallback),
+            message,
+        });
     }
 }
 
 /// Check and type one configuration.
-fn build_config(ctx: &Context<'_>, cfg: &Map<String, Value>, prov: &Provenance, exp_path: &Path, problems: &mut Vec<Problem>) -> Option<RunConfig> {
+fn build_config(
+    ctx: &Context<'_>,
+    cfg: &Map<String, Value>,
+    prov: &Provenance,
+    exp_path: &Path,
+    problems: &mut Vec<Problem>,
+) -> Option<RunConfig> {
     let before = problems.len();
     let root = ctx.root_schema;
     let check = |key: &str, def: &str, problems: &mut Vec<Problem>| -> Option<Value> {
@@ -367,7 +518,10 @@ fn build_config(ctx: &Context<'_>, cfg: &Map<String, Value>, prov: &Provenance, 
     };
     let env_v = check("environment", "EnvSpec", problems);
     let Some(alg_v) = check("algorithm", "AlgorithmSpec", problems) else {
-        problems.push(Problem { path: exp_path.clone(), message: "no algorithm: set `algorithm` in the experiment or in `defaults`".into() });
+        problems.push(Problem {
+            path: exp_path.clone(),
+            message: "no algorithm: set `algorithm` in the experiment or in `defaults`".into(),
+        });
         return None;
     };
     let pol_v = check("policy", "PolicySpec", problems);
@@ -382,13 +536,22 @@ fn build_config(ctx: &Context<'_>, cfg: &Map<String, Value>, prov: &Provenance, 
                         "max_episode_length" => "a maximum episode length of at least 1",
                         _ => "a budget of at least 1",
                     };
-                    problems.push(Problem { path: prov.map(&at, exp_path), message: format!("expected {what}, found 0") });
+                    problems.push(Problem {
+                        path: prov.map(&at, exp_path),
+                        message: format!("expected {what}, found 0"),
+                    });
                 }
-                Some(n) if key == "repetitions" && n > u32::MAX as u64 => problems.push(Problem { path: prov.map(&at, exp_path), message: format!("expected at most {} repetitions, found {n}", u32::MAX) }),
+                Some(n) if key == "repetitions" && n > u32::MAX as u64 => problems.push(Problem {
+                    path: prov.map(&at, exp_path),
+                    message: format!("expected at most {} repetitions, found {n}", u32::MAX),
+                }),
                 Some(n) => {
                     ints.insert(key, n);
                 }
-                None => problems.push(Problem { path: prov.map(&at, exp_path), message: format!("expected a positive integer, found {}", schema::describe(v)) }),
+                None => problems.push(Problem {
+                    path: prov.map(&at, exp_path),
+                    message: format!("expected a positive integer, found {}", schema::describe(v)),
+                }),
             }
         }
     }
@@ -404,14 +567,25 @@ fn build_config(ctx: &Context<'_>, cfg: &Map<String, Value>, prov: &Provenance, 
             None => problems.push(Problem { path: prov.map(&[Seg::Key("algorithm".into())], exp_path), message: "this algorithm learns from a behaviour policy: set `policy` (e.g. `{kind: epsilon_greedy, epsilon: 0.1}`)".into() }),
         }
         match (ints.get("timesteps"), ints.get("episodes")) {
-            (None, None) => problems.push(Problem { path: exp_path.clone(), message: "no budget: set `timesteps` or `episodes` (in the experiment or in `defaults`)".into() }),
-            (Some(_), Some(_)) => problems.push(Problem { path: prov.map(&[Seg::Key("episodes".into())], exp_path), message: "set either `timesteps` or `episodes`, not both".into() }),
+            (None, None) => problems.push(Problem {
+                path: exp_path.clone(),
+                message:
+                    "no budget: set `timesteps` or `episodes` (in the experiment or in `defaults`)"
+                        .into(),
+            }),
+            (Some(_), Some(_)) => problems.push(Problem {
+                path: prov.map(&[Seg::Key("episodes".into())], exp_path),
+                message: "set either `timesteps` or `episodes`, not both".into(),
+            }),
             _ => {}
         }
     } else if let Some(src) = prov.get(&[Seg::Key("policy".into())]) {
         // A policy inherited from `defaults` is simply not used by Q-value iteration.
         if !src.starts_with(&Path::root().key("defaults")) {
-            problems.push(Problem { path: src, message: "Q-value iteration takes no policy; remove it".into() });
+            problems.push(Problem {
+                path: src,
+                message: "Q-value iteration takes no policy; remove it".into(),
+            });
         }
     }
     relative_problems(env.problems(), "environment", prov, exp_path, problems);
@@ -424,35 +598,94 @@ fn build_config(ctx: &Context<'_>, cfg: &Map<String, Value>, prov: &Provenance, 
     }
     let needs_budget = algorithm.needs_policy();
     let budget = Budget {
-        timesteps: if needs_budget { ints.get("timesteps").copied() } else { None },
-        episodes: if needs_budget { ints.get("episodes").copied() } else { None },
-        max_episode_length: if needs_budget { ints.get("max_episode_length").copied() } else { None },
+        timesteps: if needs_budget {
+            ints.get("timesteps").copied()
+        } else {
+            None
+        },
+        episodes: if needs_budget {
+            ints.get("episodes").copied()
+        } else {
+            None
+        },
+        max_episode_length: if needs_budget {
+            ints.get("max_episode_length").copied()
+        } else {
+            None
+        },
     };
-    let repetitions = if needs_budget { ints.get("repetitions").copied().unwrap_or(1) as u32 } else { 1 };
+    let repetitions = if needs_budget {
+        ints.get("repetitions").copied().unwrap_or(1) as u32
+    } else {
+        1
+    };
 
     let mut params = BTreeMap::new();
-    flatten("environment", &serde_json::to_value(&env).expect("serialise"), &mut params);
-    flatten("algorithm", &serde_json::to_value(&algorithm).expect("serialise"), &mut params);
+    flatten(
+        "environment",
+        &serde_json::to_value(&env).expect("serialise"),
+        &mut params,
+    );
+    flatten(
+        "algorithm",
+        &serde_json::to_value(&algorithm).expect("serialise"),
+        &mut params,
+    );
     if let Some(p) = &policy {
-        flatten("policy", &serde_json::to_value(p).expect("serialise"), &mut params);
+        flatten(
+            "policy",
+            &serde_json::to_value(p).expect("serialise"),
+            &mut params,
+        );
     }
-    for (k, v) in [("timesteps", budget.timesteps), ("episodes", budget.episodes), ("max_episode_length", budget.max_episode_length)] {
+    for (k, v) in [
+        ("timesteps", budget.timesteps),
+        ("episodes", budget.episodes),
+        ("max_episode_length", budget.max_episode_length),
+    ] {
         if let Some(v) = v {
             params.insert(k.to_string(), Value::from(v));
         }
     }
     let canonical = serde_json::to_string(&params).expect("serialise");
     params.insert("repetitions".into(), Value::from(repetitions));
-    let environment_name = cfg.get("environment_name").and_then(Value::as_str).unwrap_or_default().to_string();
-    let id = format!("c{}", &sha256_hex(format!("{canonical}\nrepetitions={repetitions}").as_bytes())[..10]);
-    Some(RunConfig { id, label: String::new(), params, environment_name, environment: env, algorithm, policy, budget, repetitions, canonical })
+    let environment_name = cfg
+        .get("environment_name")
+        .and_then(Value::as_str)
+        .unwrap_or_default()
+        .to_string();
+    let id = format!(
+        "c{}",
+        &sha256_hex(format!("{canonical}\nrepetitions={repetitions}").as_bytes())[..10]
+    );
+    Some(RunConfig {
+        id,
+        label: String::new(),
+        params,
+        environment_name,
+        environment: env,
+        algorithm,
+        policy,
+        budget,
+        repetitions,
+        canonical,
+    })
 }
 
-fn typed<T: serde::de::DeserializeOwned>(v: Value, key: &str, prov: &Provenance, exp_path: &Path, problems: &mut Vec<Problem>) -> Option<T> {
+fn typed<T: serde::de::DeserializeOwned>(
+    v: Value,
+    key: &str,
+    prov: &Provenance,
+    exp_path: &Path,
+    problems: &mut Vec<Problem>,
+) -> Option<T> {
     match serde_json::from_value(v) {
         Ok(t) => Some(t),
         Err(e) => {
-            problems.push(Problem { path: prov.map(&[Seg::Key(key.into())], exp_path), message: e.to_string() });
+            problems.push(Problem {
+                path: prov.map(&[Seg::Key(key.into())], exp_path),
+                message: e.to_string(),
+            });
             None
         }
     }
@@ -508,7 +741,9 @@ pub fn label(config: &RunConfig, swept: &[String]) -> String {
                 pk.push(' ');
                 pk.push_str(&item);
             }
-        } else if key.starts_with("algorithm.") && !matches!(key.as_str(), "algorithm.learning_rate" | "algorithm.gamma") {
+        } else if key.starts_with("algorithm.")
+            && !matches!(key.as_str(), "algorithm.learning_rate" | "algorithm.gamma")
+        {
             alg.push(' ');
             alg.push_str(&item);
         } else if let Some(env_key) = key.strip_prefix("environment.") {
@@ -540,7 +775,10 @@ pub fn swept_params(configs: &[RunConfig], grid_keys: &[String]) -> Vec<String> 
     let mut swept: Vec<String> = Vec::new();
     for k in grid_keys {
         // A whole-object grid key (`policy: [...]`) sweeps its parameters.
-        for p in all.iter().filter(|p| (*p == k || p.starts_with(&format!("{k}."))) && varies(p)) {
+        for p in all
+            .iter()
+            .filter(|p| (*p == k || p.starts_with(&format!("{k}."))) && varies(p))
+        {
             if !swept.contains(p) {
                 swept.push(p.clone());
             }

@@ -39,8 +39,16 @@ pub struct LoadOptions {
 
 /// Read, validate and expand the suite file at `file`.
 pub fn load_plan(file: &str, opts: &LoadOptions) -> Result<Plan> {
-    let bytes = std::fs::read(file).map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
-    let text = String::from_utf8(bytes).map_err(|_| Error::Invalid(vec![Diagnostic { file: file.into(), line: None, path: String::new(), message: "the file is not valid UTF-8 text".into() }]))?;
+    let bytes = std::fs::read(file)
+        .map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        Error::Invalid(vec![Diagnostic {
+            file: file.into(),
+            line: None,
+            path: String::new(),
+            message: "the file is not valid UTF-8 text".into(),
+        }])
+    })?;
     load_plan_from_str(file, &text, opts)
 }
 
@@ -54,7 +62,14 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     };
     let mut doc = match yaml::parse(text) {
         Ok(v) => v,
-        Err(e) => return Err(Error::Invalid(vec![Diagnostic { file: file.into(), line: e.line, path: String::new(), message: e.message }])),
+        Err(e) => {
+            return Err(Error::Invalid(vec![Diagnostic {
+                file: file.into(),
+                line: e.line,
+                path: String::new(),
+                message: e.message,
+            }]));
+        }
     };
     if doc.is_null() {
         return Err(Error::Invalid(vec![Diagnostic { file: file.into(), line: None, path: String::new(), message: "the file is empty; expected a suite mapping with `name`, `seed`, `environments` and `experiments`".into() }]));
@@ -62,13 +77,25 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
 
     // --set overrides: document paths are applied now, experiment settings after expansion.
     let root_schema = schema::suite_schema();
-    let top_keys: Vec<String> = root_schema.get("properties").and_then(Value::as_object).map(|p| p.keys().cloned().collect()).unwrap_or_default();
+    let top_keys: Vec<String> = root_schema
+        .get("properties")
+        .and_then(Value::as_object)
+        .map(|p| p.keys().cloned().collect())
+        .unwrap_or_default();
     let mut forced = Vec::new();
     let mut set_errors = Vec::new();
     for o in &opts.overrides {
-        let set_diag = |message: String| Diagnostic { file: "--set".into(), line: None, path: o.clone(), message };
+        let set_diag = |message: String| Diagnostic {
+            file: "--set".into(),
+            line: None,
+            path: o.clone(),
+            message,
+        };
         let Some((p, v)) = o.split_once('=') else {
-            set_errors.push(set_diag("expected `path=value`, e.g. `repetitions=2` or `experiments[0].timesteps=1000`".into()));
+            set_errors.push(set_diag(
+                "expected `path=value`, e.g. `repetitions=2` or `experiments[0].timesteps=1000`"
+                    .into(),
+            ));
             continue;
         };
         let Some(path) = Path::parse(p.trim()) else {
@@ -78,15 +105,24 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         let value = match yaml::parse_value(v) {
             Ok(v) => v,
             Err(e) => {
-                set_errors.push(set_diag(format!("cannot read the value `{v}`: {}", e.message)));
+                set_errors.push(set_diag(format!(
+                    "cannot read the value `{v}`: {}",
+                    e.message
+                )));
                 continue;
             }
         };
-        let Some(Seg::Key(first)) = path.0.first() else { continue };
+        let Some(Seg::Key(first)) = path.0.first() else {
+            continue;
+        };
         if top_keys.contains(first) {
-            let ok = doc.as_object_mut().is_some_and(|m| expand::set_path(m, &path.0, value));
+            let ok = doc
+                .as_object_mut()
+                .is_some_and(|m| expand::set_path(m, &path.0, value));
             if !ok {
-                set_errors.push(set_diag(format!("`{p}` does not exist in the suite (a list index out of range?)")));
+                set_errors.push(set_diag(format!(
+                    "`{p}` does not exist in the suite (a list index out of range?)"
+                )));
             }
         } else if SETTINGS.contains(&first.as_str()) {
             forced.push((path, value, o.clone()));
@@ -107,45 +143,80 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
 
     // 1. The schema.
     let mut violations = Vec::new();
-    schema::validate(&doc, &root_schema, &root_schema, &Path::root(), &mut violations);
+    schema::validate(
+        &doc,
+        &root_schema,
+        &root_schema,
+        &Path::root(),
+        &mut violations,
+    );
     if !violations.is_empty() {
-        let mut ds: Vec<Diagnostic> = violations.into_iter().map(|v| diag(&v.path, v.message)).collect();
+        let mut ds: Vec<Diagnostic> = violations
+            .into_iter()
+            .map(|v| diag(&v.path, v.message))
+            .collect();
+        ds.sort_by_key(|d| (d.line.map_or((usize::MAX, 0), |l| l), d.path.clone()));
         ds.dedup();
         return Err(Error::Invalid(ds));
     }
-    let suite: SuiteFile = serde_json::from_value(doc.clone()).map_err(|e| Error::Invalid(vec![diag(&Path::root(), e.to_string())]))?;
+    let suite: SuiteFile = serde_json::from_value(doc.clone())
+        .map_err(|e| Error::Invalid(vec![diag(&Path::root(), e.to_string())]))?;
 
     // 2. Suite-level semantics.
     let mut problems: Vec<Problem> = Vec::new();
     let at = |s: &str| Path::root().key(s);
     if !is_slug(&suite.name) {
-        problems.push(Problem { path: at("name"), message: format!("expected letters, digits, `_` or `-` (it names the output folder), found `{}`", suite.name) });
+        problems.push(Problem {
+            path: at("name"),
+            message: format!(
+                "expected letters, digits, `_` or `-` (it names the output folder), found `{}`",
+                suite.name
+            ),
+        });
     }
     if suite.experiments.is_empty() {
-        problems.push(Problem { path: at("experiments"), message: "expected at least one experiment, found none".into() });
+        problems.push(Problem {
+            path: at("experiments"),
+            message: "expected at least one experiment, found none".into(),
+        });
     }
     let mut ids = BTreeSet::new();
     for (i, e) in suite.experiments.iter().enumerate() {
         let p = at("experiments").index(i).key("id");
         if !is_slug(&e.id) {
-            problems.push(Problem { path: p.clone(), message: format!("expected letters, digits, `_` or `-`, found `{}`", e.id) });
+            problems.push(Problem {
+                path: p.clone(),
+                message: format!("expected letters, digits, `_` or `-`, found `{}`", e.id),
+            });
         }
         if !ids.insert(e.id.clone()) {
-            problems.push(Problem { path: p, message: format!("duplicate experiment id `{}`", e.id) });
+            problems.push(Problem {
+                path: p,
+                message: format!("duplicate experiment id `{}`", e.id),
+            });
         }
     }
     for (name, env) in &suite.environments {
         for (rel, message) in env.problems() {
             let p = Path::parse(&rel).unwrap_or_default();
-            problems.push(Problem { path: at("environments").key(name).join(&p), message });
+            problems.push(Problem {
+                path: at("environments").key(name).join(&p),
+                message,
+            });
         }
     }
     let r = &suite.report;
     if !(r.final_fraction > 0.0 && r.final_fraction <= 1.0) {
-        problems.push(Problem { path: at("report").key("final_fraction"), message: format!("expected a fraction in (0, 1], found {}", r.final_fraction) });
+        problems.push(Problem {
+            path: at("report").key("final_fraction"),
+            message: format!("expected a fraction in (0, 1], found {}", r.final_fraction),
+        });
     }
     if r.points < 2 {
-        problems.push(Problem { path: at("report").key("points"), message: format!("expected at least 2 points per curve, found {}", r.points) });
+        problems.push(Problem {
+            path: at("report").key("points"),
+            message: format!("expected at least 2 points per curve, found {}", r.points),
+        });
     }
     check_smoothing(&r.smoothing, &at("report").key("smoothing"), &mut problems);
     for (i, c) in suite.checks.iter().enumerate() {
@@ -154,17 +225,35 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             if let Some(m) = schema::did_you_mean(&c.experiment, ids.iter().map(String::as_str)) {
                 message.push_str(&format!(" (did you mean `{m}`?)"));
             }
-            problems.push(Problem { path: at("checks").index(i).key("experiment"), message });
+            problems.push(Problem {
+                path: at("checks").index(i).key("experiment"),
+                message,
+            });
         }
     }
 
     // 3. Expansion.
     let empty = Map::new();
     let doc_obj = doc.as_object().expect("validated: a mapping");
-    let envs = doc_obj.get("environments").and_then(Value::as_object).unwrap_or(&empty);
-    let defaults = doc_obj.get("defaults").and_then(Value::as_object).unwrap_or(&empty);
-    let ctx = Context { root_schema: &root_schema, environments: envs, defaults, forced: &forced };
-    let exps_json = doc_obj.get("experiments").and_then(Value::as_array).cloned().unwrap_or_default();
+    let envs = doc_obj
+        .get("environments")
+        .and_then(Value::as_object)
+        .unwrap_or(&empty);
+    let defaults = doc_obj
+        .get("defaults")
+        .and_then(Value::as_object)
+        .unwrap_or(&empty);
+    let ctx = Context {
+        root_schema: &root_schema,
+        environments: envs,
+        defaults,
+        forced: &forced,
+    };
+    let exps_json = doc_obj
+        .get("experiments")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
     let mut experiments = Vec::new();
     for (i, (def, ej)) in suite.experiments.iter().zip(&exps_json).enumerate() {
         let Some(ej) = ej.as_object() else { continue };
@@ -177,13 +266,26 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             c.label = expand::label(c, &swept);
         }
         let smoothing = def.smoothing.clone().unwrap_or_else(|| r.smoothing.clone());
-        let spath = if def.smoothing.is_some() { at("experiments").index(i).key("smoothing") } else { at("report").key("smoothing") };
+        let spath = if def.smoothing.is_some() {
+            at("experiments").index(i).key("smoothing")
+        } else {
+            at("report").key("smoothing")
+        };
         if def.smoothing.is_some() {
             check_smoothing(&smoothing, &spath, &mut problems);
         }
+        let mut smoothing = smoothing;
+        let window_given = doc
+            .pointer(&format!("/experiments/{i}/smoothing/window"))
+            .is_some()
+            || doc.pointer("/report/smoothing/window").is_some();
         if smoothing.method != model::SmoothingMethod::None {
             if let Some(min) = configs.iter().filter_map(|c| c.budget.timesteps).min() {
-                if smoothing.window as u64 > min {
+                if !window_given && smoothing.window as u64 > min {
+                    // The default window shrinks to the largest odd window the budget allows.
+                    smoothing.window = (if min % 2 == 1 { min } else { min - 1 }).max(1) as usize;
+                    smoothing.order = smoothing.order.min(smoothing.window.saturating_sub(1));
+                } else if smoothing.window as u64 > min {
                     problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} timesteps; expected an odd window of at most {}", smoothing.window, if min % 2 == 1 { min } else { min - 1 }) });
                 }
             }
@@ -204,7 +306,14 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                         message.push_str(&format!(" (did you mean `{m}`?)"));
                     }
                     message.push_str(&format!("; swept parameters: {}", swept.join(", ")));
-                    problems.push(Problem { path: at("experiments").index(i).key("figures").index(j).key("facet"), message });
+                    problems.push(Problem {
+                        path: at("experiments")
+                            .index(i)
+                            .key("figures")
+                            .index(j)
+                            .key("facet"),
+                        message,
+                    });
                 }
             }
         }
@@ -221,12 +330,23 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     }
 
     if !problems.is_empty() {
-        problems.sort_by(|a, b| (path::locate(text, &a.path), a.path.to_string()).cmp(&(path::locate(text, &b.path), b.path.to_string())));
+        // In file order; problems without a line (a missing key, say) last.
+        problems.sort_by_key(|p| {
+            (
+                path::locate(text, &p.path).map_or((usize::MAX, 0), |l| l),
+                p.path.to_string(),
+            )
+        });
         let mut ds: Vec<Diagnostic> = Vec::new();
         for p in problems {
             let d = if let Some(Seg::Key(k)) = p.path.0.first().filter(|_| p.path.0.len() == 1) {
                 if let Some(o) = k.strip_prefix("--set ") {
-                    Diagnostic { file: "--set".into(), line: None, path: o.to_string(), message: p.message.clone() }
+                    Diagnostic {
+                        file: "--set".into(),
+                        line: None,
+                        path: o.to_string(),
+                        message: p.message.clone(),
+                    }
                 } else {
                     diag(&p.path, p.message.clone())
                 }
@@ -260,7 +380,9 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             file: file.into(),
             line: None,
             path: "experiments".into(),
-            message: format!("the suite expands to {runs} runs and {steps} environment steps (limits: {MAX_RUNS} runs, {MAX_STEPS} steps); pass --allow-large to confirm"),
+            message: format!(
+                "the suite expands to {runs} runs and {steps} environment steps (limits: {MAX_RUNS} runs, {MAX_STEPS} steps); pass --allow-large to confirm"
+            ),
         }]));
     }
     Ok(plan)
@@ -271,15 +393,26 @@ fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>)
         return;
     }
     if s.window % 2 == 0 {
-        problems.push(Problem { path: at.key("window"), message: format!("expected an odd window, found {}", s.window) });
+        problems.push(Problem {
+            path: at.key("window"),
+            message: format!("expected an odd window, found {}", s.window),
+        });
     }
     if s.method == model::SmoothingMethod::SavitzkyGolay && s.order >= s.window {
-        problems.push(Problem { path: at.key("order"), message: format!("expected a polynomial order below the window ({}), found {}", s.window, s.order) });
+        problems.push(Problem {
+            path: at.key("order"),
+            message: format!(
+                "expected a polynomial order below the window ({}), found {}",
+                s.window, s.order
+            ),
+        });
     }
 }
 
 fn is_slug(s: &str) -> bool {
-    !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 impl Plan {

@@ -69,7 +69,11 @@ impl Path {
                 }
             }
         }
-        if segs.is_empty() { None } else { Some(Path(segs)) }
+        if segs.is_empty() {
+            None
+        } else {
+            Some(Path(segs))
+        }
     }
 }
 
@@ -107,7 +111,10 @@ fn lines(src: &str) -> Vec<Option<Line<'_>>> {
                 return None;
             }
             let mut dashes = Vec::new();
-            while col < bytes.len() && bytes[col] == b'-' && (col + 1 == bytes.len() || bytes[col + 1] == b' ') {
+            while col < bytes.len()
+                && bytes[col] == b'-'
+                && (col + 1 == bytes.len() || bytes[col + 1] == b' ')
+            {
                 dashes.push(col);
                 col += 1;
                 while col < bytes.len() && bytes[col] == b' ' {
@@ -117,7 +124,11 @@ fn lines(src: &str) -> Vec<Option<Line<'_>>> {
             if text.trim_start().starts_with("---") {
                 return None;
             }
-            Some(Line { content_col: col, dashes, text })
+            Some(Line {
+                content_col: col,
+                dashes,
+                text,
+            })
         })
         .collect()
 }
@@ -131,7 +142,10 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
         Block { start: usize, end: usize },
         Inline { line: usize, col: usize },
     }
-    let mut node = Node::Block { start: 0, end: ls.len() };
+    let mut node = Node::Block {
+        start: 0,
+        end: ls.len(),
+    };
     let mut found: Option<(usize, usize)> = None;
     for seg in &path.0 {
         match node {
@@ -146,7 +160,9 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                 }
             }
             Node::Block { start, end } => {
-                let Some(first) = (start..end).find(|&i| ls[i].is_some()) else { return found };
+                let Some(first) = (start..end).find(|&i| ls[i].is_some()) else {
+                    return found;
+                };
                 let fl = ls[first].as_ref().unwrap();
                 match seg {
                     Seg::Key(k) => {
@@ -168,7 +184,10 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                             if fl.text[fl.content_col..].starts_with('{') {
                                 if let Some(c) = flow_child(fl.text, fl.content_col, seg) {
                                     found = Some((first + 1, c + 1));
-                                    node = Node::Inline { line: first, col: c };
+                                    node = Node::Inline {
+                                        line: first,
+                                        col: c,
+                                    };
                                     continue;
                                 }
                             }
@@ -183,14 +202,20 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                                 let mut j = i + 1;
                                 while j < end {
                                     if let Some(m) = &ls[j] {
-                                        let lead = m.dashes.first().copied().unwrap_or(m.content_col);
-                                        if lead <= indent && !(lead == indent && !m.dashes.is_empty()) {
+                                        let lead =
+                                            m.dashes.first().copied().unwrap_or(m.content_col);
+                                        if lead <= indent
+                                            && !(lead == indent && !m.dashes.is_empty())
+                                        {
                                             break;
                                         }
                                     }
                                     j += 1;
                                 }
-                                Node::Block { start: i + 1, end: j }
+                                Node::Block {
+                                    start: i + 1,
+                                    end: j,
+                                }
                             }
                         };
                     }
@@ -200,7 +225,10 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                                 match flow_child(fl.text, fl.content_col, seg) {
                                     Some(c) => {
                                         found = Some((first + 1, c + 1));
-                                        node = Node::Inline { line: first, col: c };
+                                        node = Node::Inline {
+                                            line: first,
+                                            col: c,
+                                        };
                                         continue;
                                     }
                                     None => return found,
@@ -210,22 +238,48 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                         }
                         let dash_col = fl.dashes[0];
                         let items: Vec<usize> = (first..end)
-                            .filter(|&i| ls[i].as_ref().is_some_and(|l| l.dashes.first() == Some(&dash_col)))
+                            .filter(|&i| {
+                                ls[i]
+                                    .as_ref()
+                                    .is_some_and(|l| l.dashes.first() == Some(&dash_col))
+                            })
                             .collect();
-                        let Some(&i) = items.get(*n) else { return found };
+                        let Some(&i) = items.get(*n) else {
+                            return found;
+                        };
                         let item_end = items.get(n + 1).copied().unwrap_or(end);
                         let l = ls[i].as_ref().unwrap();
                         found = Some((i + 1, dash_col + 1));
                         // Strip this item's dash: the item's content is what follows it.
-                        node = if l.dashes.len() == 1 && value_col(l.text, l.content_col).is_none() && !looks_like_key(&l.text[l.content_col..]) {
-                            Node::Inline { line: i, col: l.content_col }
+                        node = if l.dashes.len() == 1
+                            && value_col(l.text, l.content_col).is_none()
+                            && !looks_like_key(&l.text[l.content_col..])
+                        {
+                            Node::Inline {
+                                line: i,
+                                col: l.content_col,
+                            }
                         } else {
-                            Node::Block { start: i, end: item_end }
+                            Node::Block {
+                                start: i,
+                                end: item_end,
+                            }
                         };
                         if let Node::Block { .. } = node {
                             // Re-read the item line without its outer dash so nested lookups
                             // see its content column.
-                            return locate_in_item(&ls, i, item_end, &path.0[path.0.iter().position(|s| std::ptr::eq(s, seg)).unwrap() + 1..], found);
+                            return locate_in_item(
+                                &ls,
+                                i,
+                                item_end,
+                                &path.0[path
+                                    .0
+                                    .iter()
+                                    .position(|s| std::ptr::eq(s, seg))
+                                    .unwrap()
+                                    + 1..],
+                                found,
+                            );
                         }
                     }
                 }
@@ -235,7 +289,13 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
     found
 }
 
-fn locate_in_item(ls: &[Option<Line<'_>>], start: usize, end: usize, rest: &[Seg], found: Option<(usize, usize)>) -> Option<(usize, usize)> {
+fn locate_in_item(
+    ls: &[Option<Line<'_>>],
+    start: usize,
+    end: usize,
+    rest: &[Seg],
+    found: Option<(usize, usize)>,
+) -> Option<(usize, usize)> {
     if rest.is_empty() {
         return found;
     }
@@ -299,7 +359,11 @@ fn value_col(text: &str, col: usize) -> Option<usize> {
     let e = key_end(s)?;
     let after = &s[e + 1..];
     let trimmed = after.trim_start();
-    if trimmed.is_empty() || trimmed.starts_with('#') || trimmed.starts_with('|') || trimmed.starts_with('>') {
+    if trimmed.is_empty()
+        || trimmed.starts_with('#')
+        || trimmed.starts_with('|')
+        || trimmed.starts_with('>')
+    {
         return None;
     }
     Some(col + e + 1 + (after.len() - trimmed.len()))
@@ -416,7 +480,10 @@ experiments:
         assert_eq!(at("experiments[1].id"), Some((11, 5)));
         assert_eq!(at("experiments[0].algorithm.learning_rate"), Some((10, 50)));
         // A grid key is one segment even though it contains a dot.
-        let p = Path::parse("experiments[1].grid").unwrap().key("policy.epsilon").index(1);
+        let p = Path::parse("experiments[1].grid")
+            .unwrap()
+            .key("policy.epsilon")
+            .index(1);
         assert_eq!(p.to_string(), "experiments[1].grid.policy.epsilon[1]");
         assert_eq!(locate(SRC, &p), Some((13, 29)));
         assert_eq!(at("experiments[1].grid.repetitions[1]"), Some((16, 9)));

@@ -32,30 +32,55 @@ pub struct Violation {
 }
 
 /// Validate `value` against the schema node `schema` (with `$defs` resolved in `root`).
-pub fn validate(value: &Value, schema: &Value, root: &Value, path: &Path, out: &mut Vec<Violation>) {
+pub fn validate(
+    value: &Value,
+    schema: &Value,
+    root: &Value,
+    path: &Path,
+    out: &mut Vec<Violation>,
+) {
     let schema = resolve(schema, root);
-    let Some(obj) = schema.as_object() else { return };
+    let Some(obj) = schema.as_object() else {
+        return;
+    };
 
-    if let Some(alts) = obj.get("oneOf").or_else(|| obj.get("anyOf")).and_then(Value::as_array) {
+    if let Some(alts) = obj
+        .get("oneOf")
+        .or_else(|| obj.get("anyOf"))
+        .and_then(Value::as_array)
+    {
         validate_alternatives(value, alts, root, path, out);
         return;
     }
     if let Some(c) = obj.get("const") {
         if value != c {
-            out.push(Violation { path: path.clone(), message: format!("expected `{}`, found {}", plain(c), describe(value)) });
+            out.push(Violation {
+                path: path.clone(),
+                message: format!("expected `{}`, found {}", plain(c), describe(value)),
+            });
         }
         return;
     }
     if let Some(options) = obj.get("enum").and_then(Value::as_array) {
         if !options.contains(value) {
             let names: Vec<String> = options.iter().map(plain).collect();
-            let mut message = format!("expected one of {}, found {}", names.join(", "), describe(value));
+            let mut message = format!(
+                "expected one of {}, found {}",
+                names.join(", "),
+                describe(value)
+            );
             if let Some(s) = value.as_str() {
                 if let Some(m) = did_you_mean(s, names.iter().map(String::as_str)) {
-                    message = format!("unknown value `{s}` (did you mean `{m}`?); expected one of {}", names.join(", "));
+                    message = format!(
+                        "unknown value `{s}` (did you mean `{m}`?); expected one of {}",
+                        names.join(", ")
+                    );
                 }
             }
-            out.push(Violation { path: path.clone(), message });
+            out.push(Violation {
+                path: path.clone(),
+                message,
+            });
         }
         return;
     }
@@ -66,8 +91,16 @@ pub fn validate(value: &Value, schema: &Value, root: &Value, path: &Path, out: &
             _ => vec![],
         };
         if !types.iter().any(|t| type_matches(value, t)) {
-            let expected = types.iter().filter(|t| **t != "null").map(|t| article(t)).collect::<Vec<_>>().join(" or ");
-            out.push(Violation { path: path.clone(), message: format!("expected {expected}, found {}", describe(value)) });
+            let expected = types
+                .iter()
+                .filter(|t| **t != "null")
+                .map(|t| article(t))
+                .collect::<Vec<_>>()
+                .join(" or ");
+            out.push(Violation {
+                path: path.clone(),
+                message: format!("expected {expected}, found {}", describe(value)),
+            });
             return;
         }
     }
@@ -78,13 +111,20 @@ pub fn validate(value: &Value, schema: &Value, root: &Value, path: &Path, out: &
                 if (items.len() as u64) < min {
                     out.push(Violation {
                         path: path.clone(),
-                        message: format!("expected at least {min} item{}, found {}", if min == 1 { "" } else { "s" }, items.len()),
+                        message: format!(
+                            "expected at least {min} item{}, found {}",
+                            if min == 1 { "" } else { "s" },
+                            items.len()
+                        ),
                     });
                 }
             }
             if let Some(max) = obj.get("maxItems").and_then(Value::as_u64) {
                 if (items.len() as u64) > max {
-                    out.push(Violation { path: path.clone(), message: format!("expected at most {max} items, found {}", items.len()) });
+                    out.push(Violation {
+                        path: path.clone(),
+                        message: format!("expected at most {max} items, found {}", items.len()),
+                    });
                 }
             }
             if let Some(item_schema) = obj.get("items") {
@@ -97,17 +137,26 @@ pub fn validate(value: &Value, schema: &Value, root: &Value, path: &Path, out: &
             let x = n.as_f64().unwrap_or(0.0);
             if let Some(min) = obj.get("minimum").and_then(Value::as_f64) {
                 if x < min {
-                    out.push(Violation { path: path.clone(), message: format!("expected a value of at least {}, found {}", num(min), n) });
+                    out.push(Violation {
+                        path: path.clone(),
+                        message: format!("expected a value of at least {}, found {}", num(min), n),
+                    });
                 }
             }
             if let Some(max) = obj.get("maximum").and_then(Value::as_f64) {
                 if x > max {
-                    out.push(Violation { path: path.clone(), message: format!("expected a value of at most {}, found {}", num(max), n) });
+                    out.push(Violation {
+                        path: path.clone(),
+                        message: format!("expected a value of at most {}, found {}", num(max), n),
+                    });
                 }
             }
             if let Some(min) = obj.get("exclusiveMinimum").and_then(Value::as_f64) {
                 if x <= min {
-                    out.push(Violation { path: path.clone(), message: format!("expected a value above {}, found {}", num(min), n) });
+                    out.push(Violation {
+                        path: path.clone(),
+                        message: format!("expected a value above {}, found {}", num(min), n),
+                    });
                 }
             }
             let limit = match obj.get("format").and_then(Value::as_str) {
@@ -118,7 +167,14 @@ pub fn validate(value: &Value, schema: &Value, root: &Value, path: &Path, out: &
             };
             if let Some(limit) = limit {
                 if x > limit {
-                    out.push(Violation { path: path.clone(), message: format!("expected an integer of at most {}, found {}", num(limit), n) });
+                    out.push(Violation {
+                        path: path.clone(),
+                        message: format!(
+                            "expected an integer of at most {}, found {}",
+                            num(limit),
+                            n
+                        ),
+                    });
                 }
             }
         }
@@ -126,12 +182,21 @@ pub fn validate(value: &Value, schema: &Value, root: &Value, path: &Path, out: &
     }
 }
 
-fn validate_object(map: &Map<String, Value>, obj: &Map<String, Value>, root: &Value, path: &Path, out: &mut Vec<Violation>) {
+fn validate_object(
+    map: &Map<String, Value>,
+    obj: &Map<String, Value>,
+    root: &Value,
+    path: &Path,
+    out: &mut Vec<Violation>,
+) {
     let props = obj.get("properties").and_then(Value::as_object);
     if let Some(required) = obj.get("required").and_then(Value::as_array) {
         for r in required.iter().filter_map(Value::as_str) {
             if !map.contains_key(r) {
-                out.push(Violation { path: path.clone(), message: format!("missing required key `{r}`") });
+                out.push(Violation {
+                    path: path.clone(),
+                    message: format!("missing required key `{r}`"),
+                });
             }
         }
     }
@@ -140,7 +205,9 @@ fn validate_object(map: &Map<String, Value>, obj: &Map<String, Value>, root: &Va
             Some(s) => validate(v, s, root, &path.key(k), out),
             None => match obj.get("additionalProperties") {
                 Some(Value::Bool(false)) => {
-                    let names: Vec<&str> = props.map(|p| p.keys().map(String::as_str).collect()).unwrap_or_default();
+                    let names: Vec<&str> = props
+                        .map(|p| p.keys().map(String::as_str).collect())
+                        .unwrap_or_default();
                     let mut message = format!("unknown key `{k}`");
                     if let Some(m) = did_you_mean(k, names.iter().copied()) {
                         message.push_str(&format!(" (did you mean `{m}`?)"));
@@ -150,7 +217,10 @@ fn validate_object(map: &Map<String, Value>, obj: &Map<String, Value>, root: &Va
                     } else {
                         message.push_str(&format!("; expected one of {}", names.join(", ")));
                     }
-                    out.push(Violation { path: path.key(k), message });
+                    out.push(Violation {
+                        path: path.key(k),
+                        message,
+                    });
                 }
                 Some(s @ Value::Object(_)) => validate(v, s, root, &path.key(k), out),
                 _ => {}
@@ -161,7 +231,13 @@ fn validate_object(map: &Map<String, Value>, obj: &Map<String, Value>, root: &Va
 
 /// `oneOf`/`anyOf`: a `kind`-tagged union is dispatched on its tag; `null` alternatives
 /// (from `Option`) accept null; otherwise the first alternative whose type fits is used.
-fn validate_alternatives(value: &Value, alts: &[Value], root: &Value, path: &Path, out: &mut Vec<Violation>) {
+fn validate_alternatives(
+    value: &Value,
+    alts: &[Value],
+    root: &Value,
+    path: &Path,
+    out: &mut Vec<Violation>,
+) {
     let alts: Vec<&Value> = alts.iter().map(|a| resolve(a, root)).collect();
     let is_null_alt = |a: &Value| a.get("type").and_then(Value::as_str) == Some("null");
     if value.is_null() && alts.iter().any(|a| is_null_alt(a)) {
@@ -169,15 +245,31 @@ fn validate_alternatives(value: &Value, alts: &[Value], root: &Value, path: &Pat
     }
     let non_null: Vec<&Value> = alts.iter().copied().filter(|a| !is_null_alt(a)).collect();
     // Tagged union on `kind`?
-    let tags: Vec<Option<&str>> = non_null.iter().map(|a| a.pointer("/properties/kind/const").and_then(Value::as_str)).collect();
+    let tags: Vec<Option<&str>> = non_null
+        .iter()
+        .map(|a| a.pointer("/properties/kind/const").and_then(Value::as_str))
+        .collect();
     if !tags.is_empty() && tags.iter().all(Option::is_some) {
         let tags: Vec<&str> = tags.into_iter().flatten().collect();
         let Some(map) = value.as_object() else {
-            out.push(Violation { path: path.clone(), message: format!("expected a mapping with a `kind` ({}), found {}", tags.join(", "), describe(value)) });
+            out.push(Violation {
+                path: path.clone(),
+                message: format!(
+                    "expected a mapping with a `kind` ({}), found {}",
+                    tags.join(", "),
+                    describe(value)
+                ),
+            });
             return;
         };
         match map.get("kind") {
-            None => out.push(Violation { path: path.clone(), message: format!("missing required key `kind`; expected one of {}", tags.join(", ")) }),
+            None => out.push(Violation {
+                path: path.clone(),
+                message: format!(
+                    "missing required key `kind`; expected one of {}",
+                    tags.join(", ")
+                ),
+            }),
             Some(Value::String(k)) => match tags.iter().position(|t| t == k) {
                 Some(i) => validate(value, non_null[i], root, path, out),
                 None => {
@@ -186,10 +278,16 @@ fn validate_alternatives(value: &Value, alts: &[Value], root: &Value, path: &Pat
                         message.push_str(&format!(" (did you mean `{m}`?)"));
                     }
                     message.push_str(&format!("; expected one of {}", tags.join(", ")));
-                    out.push(Violation { path: path.key("kind"), message });
+                    out.push(Violation {
+                        path: path.key("kind"),
+                        message,
+                    });
                 }
             },
-            Some(other) => out.push(Violation { path: path.key("kind"), message: format!("expected a string, found {}", describe(other)) }),
+            Some(other) => out.push(Violation {
+                path: path.key("kind"),
+                message: format!("expected a string, found {}", describe(other)),
+            }),
         }
         return;
     }
@@ -202,7 +300,10 @@ fn validate_alternatives(value: &Value, alts: &[Value], root: &Value, path: &Pat
         if v.is_empty() {
             return;
         }
-        let fits = a.get("type").and_then(Value::as_str).is_none_or(|t| type_matches(value, t));
+        let fits = a
+            .get("type")
+            .and_then(Value::as_str)
+            .is_none_or(|t| type_matches(value, t));
         if fits && best.is_none() {
             best = Some(v);
         }
@@ -210,8 +311,19 @@ fn validate_alternatives(value: &Value, alts: &[Value], root: &Value, path: &Pat
     match best {
         Some(v) => out.extend(v),
         None => {
-            let expected: Vec<String> = non_null.iter().filter_map(|a| a.get("type").and_then(Value::as_str)).map(article).collect();
-            out.push(Violation { path: path.clone(), message: format!("expected {}, found {}", expected.join(" or "), describe(value)) });
+            let expected: Vec<String> = non_null
+                .iter()
+                .filter_map(|a| a.get("type").and_then(Value::as_str))
+                .map(article)
+                .collect();
+            out.push(Violation {
+                path: path.clone(),
+                message: format!(
+                    "expected {}, found {}",
+                    expected.join(" or "),
+                    describe(value)
+                ),
+            });
         }
     }
 }
@@ -242,8 +354,18 @@ pub fn definition<'a>(root: &'a Value, name: &str) -> Option<&'a Value> {
 pub fn variant_keys(root: &Value, def: &str, kind: &str) -> Option<Vec<String>> {
     let def = definition(root, def)?;
     let alts = def.get("oneOf").and_then(Value::as_array)?;
-    let alt = alts.iter().map(|a| resolve(a, root)).find(|a| a.pointer("/properties/kind/const").and_then(Value::as_str) == Some(kind))?;
-    Some(alt.get("properties")?.as_object()?.keys().filter(|k| *k != "kind").cloned().collect())
+    let alt = alts
+        .iter()
+        .map(|a| resolve(a, root))
+        .find(|a| a.pointer("/properties/kind/const").and_then(Value::as_str) == Some(kind))?;
+    Some(
+        alt.get("properties")?
+            .as_object()?
+            .keys()
+            .filter(|k| *k != "kind")
+            .cloned()
+            .collect(),
+    )
 }
 
 fn type_matches(v: &Value, t: &str) -> bool {
@@ -254,7 +376,12 @@ fn type_matches(v: &Value, t: &str) -> bool {
         "array" => v.is_array(),
         "string" => v.is_string(),
         "number" => v.is_number(),
-        "integer" => v.is_u64() || v.is_i64() || v.as_f64().is_some_and(|f| f.fract() == 0.0 && f.abs() < 9.0e15),
+        "integer" => {
+            v.is_u64()
+                || v.is_i64()
+                || v.as_f64()
+                    .is_some_and(|f| f.fract() == 0.0 && f.abs() < 9.0e15)
+        }
         _ => true,
     }
 }
@@ -277,7 +404,11 @@ pub fn describe(v: &Value) -> String {
         Value::Bool(b) => format!("`{b}`"),
         Value::Number(n) => format!("the number {n}"),
         Value::String(s) => format!("the string `{s}`"),
-        Value::Array(a) => format!("a list of {} item{}", a.len(), if a.len() == 1 { "" } else { "s" }),
+        Value::Array(a) => format!(
+            "a list of {} item{}",
+            a.len(),
+            if a.len() == 1 { "" } else { "s" }
+        ),
         Value::Object(_) => "a mapping".into(),
     }
 }
@@ -290,7 +421,11 @@ fn plain(v: &Value) -> String {
 }
 
 fn num(x: f64) -> String {
-    if x.fract() == 0.0 && x.abs() < 1e15 { format!("{}", x as i64) } else { format!("{x}") }
+    if x.fract() == 0.0 && x.abs() < 1e15 {
+        format!("{}", x as i64)
+    } else {
+        format!("{x}")
+    }
 }
 
 /// The closest candidate to `word` if it is close enough to be a likely misspelling.
@@ -313,7 +448,9 @@ fn levenshtein(a: &str, b: &str) -> usize {
     for (i, ca) in a.chars().enumerate() {
         cur[0] = i + 1;
         for (j, cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j + 1] + 1).min(cur[j] + 1).min(prev[j] + usize::from(ca != *cb));
+            cur[j + 1] = (prev[j + 1] + 1)
+                .min(cur[j] + 1)
+                .min(prev[j] + usize::from(ca != *cb));
         }
         std::mem::swap(&mut prev, &mut cur);
     }
@@ -329,7 +466,9 @@ mod tests {
         let root = suite_schema();
         let mut out = Vec::new();
         validate(&v, &root, &root, &Path::root(), &mut out);
-        out.into_iter().map(|v| format!("{}: {}", v.path, v.message)).collect()
+        out.into_iter()
+            .map(|v| format!("{}: {}", v.path, v.message))
+            .collect()
     }
 
     #[test]
@@ -342,8 +481,15 @@ mod tests {
     fn reports_missing_unknown_and_misspelt() {
         let v = json!({"name": "x", "environments": {"w": {"kind": "windy_gridwrld"}}, "experiments": [{"id": "a", "algorithm": {"kind": "q_learning", "lerning_rate": 0.1}}], "sed": 2});
         let errs = check(v);
-        assert!(errs.iter().any(|e| e == ": missing required key `seed`"), "{errs:?}");
-        assert!(errs.iter().any(|e| e.starts_with("sed: unknown key `sed` (did you mean `seed`?)")), "{errs:?}");
+        assert!(
+            errs.iter().any(|e| e == ": missing required key `seed`"),
+            "{errs:?}"
+        );
+        assert!(
+            errs.iter()
+                .any(|e| e.starts_with("sed: unknown key `sed` (did you mean `seed`?)")),
+            "{errs:?}"
+        );
         assert!(errs.iter().any(|e| e.starts_with("environments.w.kind: unknown kind `windy_gridwrld` (did you mean `windy_gridworld`?)")), "{errs:?}");
         assert!(errs.iter().any(|e| e.starts_with("experiments[0].algorithm.lerning_rate: unknown key `lerning_rate` (did you mean `learning_rate`?)")), "{errs:?}");
     }
@@ -352,13 +498,22 @@ mod tests {
     fn reports_wrong_types() {
         let v = json!({"name": "x", "seed": "one", "environments": {}, "experiments": {}});
         let errs = check(v);
-        assert!(errs.contains(&"seed: expected an integer, found the string `one`".to_string()), "{errs:?}");
-        assert!(errs.contains(&"experiments: expected a list, found a mapping".to_string()), "{errs:?}");
+        assert!(
+            errs.contains(&"seed: expected an integer, found the string `one`".to_string()),
+            "{errs:?}"
+        );
+        assert!(
+            errs.contains(&"experiments: expected a list, found a mapping".to_string()),
+            "{errs:?}"
+        );
     }
 
     #[test]
     fn did_you_mean_is_conservative() {
-        assert_eq!(did_you_mean("epsilom", ["epsilon", "tau"].into_iter()), Some("epsilon"));
+        assert_eq!(
+            did_you_mean("epsilom", ["epsilon", "tau"].into_iter()),
+            Some("epsilon")
+        );
         assert_eq!(did_you_mean("banana", ["epsilon", "tau"].into_iter()), None);
     }
 }

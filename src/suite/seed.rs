@@ -60,7 +60,10 @@ mod tests {
     fn derivation_is_pinned() {
         // A fixed vector: if this changes, every committed result changes with it.
         let s = derive(42, "exp", r#"{"a":1}"#, 0);
-        assert_eq!(hex(&s), hex(&Sha256::digest(b"rlsuite/seed/v1\n42\nexp\n{\"a\":1}\n0")[..16]));
+        assert_eq!(
+            hex(&s),
+            hex(&Sha256::digest(b"rlsuite/seed/v1\n42\nexp\n{\"a\":1}\n0")[..16])
+        );
         assert_ne!(derive(42, "exp", r#"{"a":1}"#, 1), s);
         assert_ne!(derive(43, "exp", r#"{"a":1}"#, 0), s);
         assert_ne!(derive(42, "exp2", r#"{"a":1}"#, 0), s);

@@ -22,7 +22,10 @@ pub fn parse(text: &str) -> Result<Value, YamlError> {
         if let Some(i) = message.find(" at line ") {
             message.truncate(i);
         }
-        YamlError { message: format!("YAML syntax error: {message}"), line }
+        YamlError {
+            message: format!("YAML syntax error: {message}"),
+            line,
+        }
     })?;
     to_json(v, "")
 }
@@ -76,12 +79,18 @@ fn to_json(v: serde_yaml::Value, path: &str) -> Result<Value, YamlError> {
                     Y::Bool(b) => b.to_string(),
                     other => {
                         return Err(YamlError {
-                            message: format!("{path}: mapping keys must be plain strings, found {other:?}"),
+                            message: format!(
+                                "{path}: mapping keys must be plain strings, found {other:?}"
+                            ),
                             line: None,
                         });
                     }
                 };
-                let child = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
+                let child = if path.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{path}.{key}")
+                };
                 let value = to_json(v, &child)?;
                 out.insert(key, value);
             }

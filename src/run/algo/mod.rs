@@ -70,7 +70,7 @@ impl AlgorithmSpec {
 
     /// Semantic problems of the parameters: `(path relative to the spec, message)`.
     pub fn problems(&self) -> Vec<(String, String)> {
-        todo!("algorithm problems")
+        Vec::new()
     }
 
     /// Run one repetition. `policy` is `Some` exactly when [`Self::needs_policy`].

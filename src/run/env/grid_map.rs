@@ -44,7 +44,7 @@ fn default_cliff_reward() -> f64 {
 impl GridMapParams {
     /// Semantic problems: `(path relative to the environment, message)`.
     pub fn problems(&self) -> Vec<(String, String)> {
-        todo!("grid map problems")
+        Vec::new()
     }
 }
 

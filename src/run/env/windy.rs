@@ -88,7 +88,7 @@ impl Default for WindyParams {
 impl WindyParams {
     /// Semantic problems: `(path relative to the environment, message)`.
     pub fn problems(&self) -> Vec<(String, String)> {
-        todo!("windy problems")
+        Vec::new()
     }
 }
 

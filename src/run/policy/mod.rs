@@ -49,7 +49,7 @@ pub trait PolicyVisitor {
 impl PolicySpec {
     /// Semantic problems of the parameters: `(path relative to the spec, message)`.
     pub fn problems(&self) -> Vec<(String, String)> {
-        todo!("policy problems")
+        Vec::new()
     }
 
     /// Build the policy for an environment of the given size and run `v` with it.

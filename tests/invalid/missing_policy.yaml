@@ -1,0 +1,12 @@
+# expect: set `policy`
+name: broken
+seed: 1
+environments:
+  windy: {kind: windy_gridworld}
+defaults:
+  environment: windy
+  timesteps: 1000
+  repetitions: 2
+experiments:
+  - id: a
+    algorithm: {kind: sarsa}

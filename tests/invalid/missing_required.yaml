@@ -1,0 +1,4 @@
+# expect: missing required key `seed`
+name: broken
+environments: {}
+experiments: []

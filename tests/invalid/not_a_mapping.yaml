@@ -1,0 +1,3 @@
+# expect: expected a mapping, found a list
+- name: broken
+- seed: 1

@@ -1,0 +1,14 @@
+# expect: experiments[0].timesteps: expected an integer, found the number 1.5
+name: broken
+seed: 1
+environments:
+  windy: {kind: windy_gridworld}
+defaults:
+  environment: windy
+  timesteps: 1000
+  repetitions: 2
+experiments:
+  - id: a
+    algorithm: {kind: q_learning}
+    timesteps: 1.5  #!
+    policy: {kind: greedy}

@@ -1,0 +1,13 @@
+# expect: experiments[0].policy.tau
+name: broken
+seed: 1
+environments:
+  windy: {kind: windy_gridworld}
+defaults:
+  environment: windy
+  timesteps: 1000
+  repetitions: 2
+experiments:
+  - id: a
+    algorithm: {kind: q_learning}
+    policy: {kind: softmax, tau: 0}  #!

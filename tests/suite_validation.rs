@@ -1,0 +1,193 @@
+//! Suite files: the committed suites are valid, every deliberately broken suite under
+//! `tests/invalid/` is rejected with exit 2 and the expected message (and line), the
+//! committed schema is fresh, and no input makes the loader panic.
+//!
+//! A broken suite states what it expects in its header: one `# expect: TEXT` line per
+//! message fragment the errors must contain, and a `#!` comment at the end of the line
+//! the first error must point at (as `FILE:LINE:`).
+
+use proptest::prelude::*;
+use rlsuite::suite::{self, LoadOptions};
+use std::path::Path;
+use std::process::Command;
+
+fn rlsuite(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run rlsuite");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn committed_suites_are_valid() {
+    let mut files: Vec<String> =
+        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("suites"))
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+            .map(|p| format!("suites/{}", p.file_name().unwrap().to_string_lossy()))
+            .collect();
+    files.sort();
+    assert!(files.contains(&"suites/assignment1.yaml".to_string()));
+    let mut args = vec!["validate"];
+    args.extend(files.iter().map(String::as_str));
+    let (code, stdout, stderr) = rlsuite(&args);
+    assert_eq!(code, 0, "{stderr}");
+    for f in &files {
+        assert!(stdout.contains(&format!("{f}: ok")), "{stdout}");
+        let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(f)).unwrap();
+        assert!(
+            text.starts_with("# yaml-language-server: $schema=schema.json\n"),
+            "{f} must start with the schema line"
+        );
+    }
+}
+
+#[test]
+fn broken_suites_are_rejected_with_the_expected_messages() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/invalid");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .collect();
+    files.sort();
+    assert!(
+        files.len() >= 20,
+        "expected at least 20 broken suites, found {}",
+        files.len()
+    );
+    let mut failures = Vec::new();
+    for path in &files {
+        let rel = format!(
+            "tests/invalid/{}",
+            path.file_name().unwrap().to_string_lossy()
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        let expects: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("# expect: "))
+            .collect();
+        assert!(!expects.is_empty(), "{rel} states no expectation");
+        let line = text
+            .lines()
+            .position(|l| l.trim_end().ends_with("#!"))
+            .map(|i| i + 1);
+        let (code, _, stderr) = rlsuite(&["validate", &rel]);
+        if code != 2 {
+            failures.push(format!("{rel}: exit {code}, expected 2\n{stderr}"));
+            continue;
+        }
+        for e in &expects {
+            if !stderr.contains(e) {
+                failures.push(format!(
+                    "{rel}: expected the message to contain `{e}`, got:\n{stderr}"
+                ));
+            }
+        }
+        if let Some(l) = line {
+            let first = stderr.lines().next().unwrap_or("");
+            if !first.starts_with(&format!("error: {rel}:{l}:")) {
+                failures.push(format!(
+                    "{rel}: expected the first error at line {l}, got:\n{stderr}"
+                ));
+            }
+        }
+        assert!(!stderr.contains("panicked"), "{rel}: {stderr}");
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
+
+#[test]
+fn all_problems_are_reported_at_once() {
+    let text = "name: x\nseed: 1\nenvironments: {w: {kind: windy_gridworld}}\nexperiments:\n  - id: a\n    environment: w\n    algorithm: {kind: q_lerning}\n  - id: b\n    environment: w\n    algorithm: {kind: sarsa, alpha: 0.1}\n";
+    let err = suite::load_plan_from_str("t.yaml", text, &LoadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("t.yaml:7:"), "{err}");
+    assert!(err.contains("unknown kind `q_lerning`"), "{err}");
+    assert!(err.contains("t.yaml:10:"), "{err}");
+    assert!(err.contains("unknown key `alpha`"), "{err}");
+}
+
+#[test]
+fn set_overrides_are_validated_like_the_file() {
+    let (code, _, stderr) = rlsuite(&[
+        "validate",
+        "suites/assignment1.yaml",
+        "--set",
+        "policy.epsilon=2",
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("--set"), "{stderr}");
+    let (code, _, stderr) = rlsuite(&[
+        "validate",
+        "suites/assignment1.yaml",
+        "--set",
+        "repetitons=2",
+    ]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("did you mean `repetitions`?"), "{stderr}");
+    let (code, stdout, stderr) =
+        rlsuite(&["plan", "suites/assignment1.yaml", "--set", "repetitions=2"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stdout.contains("  50 x"), "{stdout}");
+}
+
+#[test]
+fn committed_schema_is_fresh() {
+    let committed =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/schema.json"))
+            .expect("suites/schema.json is committed");
+    let (code, stdout, _) = rlsuite(&["schema"]);
+    assert_eq!(code, 0);
+    assert_eq!(
+        committed, stdout,
+        "suites/schema.json is stale: regenerate it with `cargo run -- schema > suites/schema.json`"
+    );
+    assert_eq!(stdout, suite::schema::suite_schema_text());
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(rlsuite(&["frobnicate"]).0, 2);
+    assert_eq!(rlsuite(&["validate", "no/such/file.yaml"]).0, 2);
+    assert_eq!(rlsuite(&["run"]).0, 2);
+    let (code, stdout, _) = rlsuite(&["--help"]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("Exit codes"), "{stdout}");
+}
+
+const ASSIGNMENT: &str = include_str!("../suites/assignment1.yaml");
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// Arbitrary text never makes the loader panic.
+    #[test]
+    fn arbitrary_text_never_panics(s in "[ -~\n\t]{0,400}") {
+        let _ = suite::load_plan_from_str("fuzz.yaml", &s, &LoadOptions::default());
+    }
+
+    /// Mutations of a real suite (a line dropped, a byte replaced, a line duplicated)
+    /// never make the loader panic.
+    #[test]
+    fn mutated_suites_never_panic(drop in 0usize..200, at in 0usize..6000, byte in 32u8..127, dup in 0usize..200) {
+        let lines: Vec<&str> = ASSIGNMENT.lines().collect();
+        let mut v: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        if !v.is_empty() { let i = drop % v.len(); v.remove(i); }
+        if !v.is_empty() { let i = dup % v.len(); let l = v[i].clone(); v.insert(i, l); }
+        let mut text = v.join("\n").into_bytes();
+        if !text.is_empty() { let i = at % text.len(); text[i] = byte; }
+        let text = String::from_utf8_lossy(&text).into_owned();
+        let _ = suite::load_plan_from_str("fuzz.yaml", &text, &LoadOptions::default());
+    }
+}

@@ -6,6 +6,12 @@
 //!
 //! Adding an algorithm: one file, and one variant in [`AlgorithmSpec`] (plus its arm in
 //! [`AlgorithmSpec::run`] and [`AlgorithmSpec::problems`]).
+//!
+//! Conventions shared by every learner: all tables start at 0; the environment is reset to
+//! the start on termination and learning continues until the [`Budget`] is spent; an
+//! episode reaching `max_episode_length` steps is truncated (reset, no terminal
+//! treatment: the last update still bootstraps); every reward goes to
+//! [`Recorder::step`], every episode end to [`Recorder::end_episode`].
 
 pub mod double_q;
 pub mod expected_sarsa;
@@ -15,9 +21,9 @@ pub mod q_learning;
 pub mod sarsa;
 pub mod value_iteration;
 
-use crate::run::env::EnvSpec;
-use crate::run::outcome::Outcome;
-use crate::run::policy::PolicySpec;
+use crate::run::env::{EnvSpec, EnvVisitor, Environment};
+use crate::run::outcome::{LearningOutcome, Outcome, Recorder};
+use crate::run::policy::{Policy, PolicySpec, PolicyVisitor};
 use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -39,6 +45,30 @@ impl Budget {
     pub fn spent(&self, timesteps: u64, episodes: u64) -> bool {
         self.timesteps.is_some_and(|b| timesteps >= b)
             || self.episodes.is_some_and(|b| episodes >= b)
+    }
+
+    /// The episode length cap (`u64::MAX` when there is none).
+    #[inline(always)]
+    pub fn max_len(&self) -> u64 {
+        self.max_episode_length.unwrap_or(u64::MAX)
+    }
+
+    /// A budget of `n` timesteps without an episode cap.
+    pub fn timesteps(n: u64) -> Self {
+        Budget {
+            timesteps: Some(n),
+            episodes: None,
+            max_episode_length: None,
+        }
+    }
+
+    /// A budget of `n` episodes without an episode cap.
+    pub fn episodes(n: u64) -> Self {
+        Budget {
+            timesteps: None,
+            episodes: Some(n),
+            max_episode_length: None,
+        }
     }
 }
 
@@ -62,6 +92,23 @@ pub enum AlgorithmSpec {
     MonteCarlo(monte_carlo::MonteCarloParams),
 }
 
+/// Problems of a learner's step size and discount.
+fn rate_and_discount(alpha: f64, gamma: f64, out: &mut Vec<(String, String)>) {
+    if !(alpha > 0.0 && alpha <= 1.0) {
+        out.push((
+            "learning_rate".into(),
+            format!("must be in (0, 1], found {alpha}"),
+        ));
+    }
+    discount(gamma, out);
+}
+
+fn discount(gamma: f64, out: &mut Vec<(String, String)>) {
+    if !(0.0..=1.0).contains(&gamma) {
+        out.push(("gamma".into(), format!("must be in [0, 1], found {gamma}")));
+    }
+}
+
 impl AlgorithmSpec {
     /// Whether this algorithm learns from interaction with a behaviour policy (all but DP).
     pub fn needs_policy(&self) -> bool {
@@ -70,7 +117,26 @@ impl AlgorithmSpec {
 
     /// Semantic problems of the parameters: `(path relative to the spec, message)`.
     pub fn problems(&self) -> Vec<(String, String)> {
-        todo!("algorithm problems")
+        let mut out = Vec::new();
+        match self {
+            AlgorithmSpec::QValueIteration(p) => p.problems(&mut out),
+            AlgorithmSpec::QLearning(p) => rate_and_discount(p.learning_rate, p.gamma, &mut out),
+            AlgorithmSpec::Sarsa(p) => rate_and_discount(p.learning_rate, p.gamma, &mut out),
+            AlgorithmSpec::ExpectedSarsa(p) => {
+                rate_and_discount(p.learning_rate, p.gamma, &mut out)
+            }
+            AlgorithmSpec::DoubleQLearning(p) => {
+                rate_and_discount(p.learning_rate, p.gamma, &mut out)
+            }
+            AlgorithmSpec::NStepQLearning(p) => {
+                rate_and_discount(p.learning_rate, p.gamma, &mut out);
+                if p.n == 0 {
+                    out.push(("n".into(), "must be at least 1, found 0".into()));
+                }
+            }
+            AlgorithmSpec::MonteCarlo(p) => rate_and_discount(p.learning_rate, p.gamma, &mut out),
+        }
+        out
     }
 
     /// Run one repetition. `policy` is `Some` exactly when [`Self::needs_policy`].
@@ -82,8 +148,146 @@ impl AlgorithmSpec {
         budget: &Budget,
         rng: &mut RunRng,
     ) -> Outcome {
-        let _ = (env, policy, budget, rng);
-        todo!("dispatch")
+        match self {
+            AlgorithmSpec::QValueIteration(p) => {
+                struct Dp<'a>(&'a value_iteration::ValueIterationParams, &'a mut RunRng);
+                impl EnvVisitor for Dp<'_> {
+                    type Output = Outcome;
+                    fn visit<E: Environment>(self, env: &E) -> Outcome {
+                        Outcome::Dp(value_iteration::run(self.0, env, self.1))
+                    }
+                }
+                env.visit(Dp(p, rng))
+            }
+            _ => {
+                let policy = policy.expect("a learning algorithm needs a behaviour policy");
+                env.visit(LearnEnv {
+                    algo: self,
+                    policy,
+                    budget,
+                    rng,
+                })
+            }
+        }
+    }
+
+    /// Run one learning repetition on a concrete environment and policy (monomorphised).
+    /// Panics for Q-value iteration (use [`value_iteration::run`]) and for a budget with
+    /// neither timesteps nor episodes (it would never end).
+    pub fn learn<E: Environment, P: Policy>(
+        &self,
+        env: &E,
+        policy: P,
+        budget: &Budget,
+        rng: &mut RunRng,
+    ) -> LearningOutcome {
+        assert!(
+            budget.timesteps.is_some() || budget.episodes.is_some(),
+            "a learning budget needs timesteps or episodes"
+        );
+        match self {
+            AlgorithmSpec::QValueIteration(_) => {
+                panic!("Q-value iteration does not learn from a policy")
+            }
+            AlgorithmSpec::QLearning(p) => q_learning::run(p, env, policy, budget, rng),
+            AlgorithmSpec::Sarsa(p) => sarsa::run(p, env, policy, budget, rng),
+            AlgorithmSpec::ExpectedSarsa(p) => expected_sarsa::run(p, env, policy, budget, rng),
+            AlgorithmSpec::DoubleQLearning(p) => double_q::run(p, env, policy, budget, rng),
+            AlgorithmSpec::NStepQLearning(p) => n_step::run(p, env, policy, budget, rng),
+            AlgorithmSpec::MonteCarlo(p) => monte_carlo::run(p, env, policy, budget, rng),
+        }
+    }
+}
+
+struct LearnEnv<'a> {
+    algo: &'a AlgorithmSpec,
+    policy: &'a PolicySpec,
+    budget: &'a Budget,
+    rng: &'a mut RunRng,
+}
+
+impl EnvVisitor for LearnEnv<'_> {
+    type Output = Outcome;
+    fn visit<E: Environment>(self, env: &E) -> Outcome {
+        let v = LearnPolicy {
+            algo: self.algo,
+            env,
+            budget: self.budget,
+            rng: self.rng,
+        };
+        Outcome::Learning(self.policy.visit(env.n_states(), env.n_actions(), v))
+    }
+}
+
+struct LearnPolicy<'a, E> {
+    algo: &'a AlgorithmSpec,
+    env: &'a E,
+    budget: &'a Budget,
+    rng: &'a mut RunRng,
+}
+
+impl<E: Environment> PolicyVisitor for LearnPolicy<'_, E> {
+    type Output = LearningOutcome;
+    fn visit<P: Policy>(self, policy: P) -> LearningOutcome {
+        self.algo.learn(self.env, policy, self.budget, self.rng)
+    }
+}
+
+/// The Q-values of state `s` in a table `q[s * n_actions + a]`.
+#[inline(always)]
+pub(crate) fn row(q: &[f64], s: usize, n_actions: usize) -> &[f64] {
+    &q[s * n_actions..(s + 1) * n_actions]
+}
+
+/// One episode collected by the episode-wise methods (n-step, Monte Carlo). The buffers
+/// are allocated once per repetition and reused.
+#[derive(Default)]
+pub(crate) struct Episode {
+    /// `s_0 .. s_T` (one more than the actions: the last is the state the episode ended in).
+    pub states: Vec<usize>,
+    pub actions: Vec<usize>,
+    pub rewards: Vec<f64>,
+    /// Whether `s_T` is terminal (not truncated by the length cap or the budget).
+    pub terminated: bool,
+}
+
+impl Episode {
+    /// Collect one episode from the start with the behaviour policy on the current `q`:
+    /// at most `max_episode_length` steps, stopping early at a terminal state or when the
+    /// timestep budget runs out. Records every reward and the episode's end.
+    #[allow(clippy::too_many_arguments)]
+    pub fn collect<E: Environment, P: Policy>(
+        &mut self,
+        env: &E,
+        policy: &mut P,
+        q: &[f64],
+        budget: &Budget,
+        episodes: u64,
+        rec: &mut Recorder,
+        rng: &mut RunRng,
+    ) {
+        let na = env.n_actions();
+        self.states.clear();
+        self.actions.clear();
+        self.rewards.clear();
+        self.terminated = false;
+        let max_len = budget.max_len();
+        let mut s = env.reset(rng);
+        while (self.rewards.len() as u64) < max_len && !budget.spent(rec.timesteps(), episodes) {
+            let a = policy.select(s, row(q, s, na), rng);
+            let st = env.step(s, a, rng);
+            rec.step(st.reward);
+            self.states.push(s);
+            self.actions.push(a);
+            self.rewards.push(st.reward);
+            s = st.next;
+            if st.terminal {
+                self.terminated = true;
+                break;
+            }
+        }
+        self.states.push(s);
+        rec.end_episode(self.terminated);
     }
 }
 

@@ -1,5 +1,14 @@
-//! monte_carlo (to be written).
+//! Monte Carlo control, ASSIGNMENT.md §2: n-step Q-learning with the bootstrap removed
+//! entirely. Collect one episode as n-step does, then backward from its end:
+//!
+//! `G_t = r_t + gamma * G_{t+1}` (`G_T = 0`: no bootstrap, even after a truncation),
+//! `Q(s_t,a_t) <- Q(s_t,a_t) + alpha * ( G_t - Q(s_t,a_t) )`, in order `t = T-1, ..., 0`.
 
+use crate::run::algo::{Budget, Episode};
+use crate::run::env::Environment;
+use crate::run::outcome::{LearningOutcome, Recorder};
+use crate::run::policy::Policy;
+use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -13,4 +22,33 @@ pub struct MonteCarloParams {
     /// Discount gamma.
     #[serde(default = "crate::run::algo::defaults::gamma")]
     pub gamma: f64,
+}
+
+/// One repetition of Monte Carlo control.
+pub fn run<E: Environment, P: Policy>(
+    p: &MonteCarloParams,
+    env: &E,
+    mut policy: P,
+    budget: &Budget,
+    rng: &mut RunRng,
+) -> LearningOutcome {
+    let (alpha, gamma, na) = (p.learning_rate, p.gamma, env.n_actions());
+    let mut q = vec![0.0; env.n_states() * na];
+    let mut rec = Recorder::new();
+    let mut ep = Episode::default();
+    let mut episodes = 0u64;
+    while !budget.spent(rec.timesteps(), episodes) {
+        ep.collect(env, &mut policy, &q, budget, episodes, &mut rec, rng);
+        episodes += 1;
+        if ep.rewards.is_empty() {
+            break; // a zero-length cap: nothing can ever be collected
+        }
+        let mut g = 0.0;
+        for t in (0..ep.rewards.len()).rev() {
+            g = ep.rewards[t] + gamma * g;
+            let i = ep.states[t] * na + ep.actions[t];
+            q[i] += alpha * (g - q[i]);
+        }
+    }
+    rec.finish(q)
 }

@@ -1,5 +1,13 @@
-//! q_learning (to be written).
+//! Q-learning (off-policy TD), ASSIGNMENT.md §2:
+//!
+//! `Q(s,a) <- Q(s,a) + alpha * ( r + gamma * max_{a'} Q(s',a') - Q(s,a) )`,
+//! with target `r` alone when `s'` is terminal.
 
+use crate::run::algo::{Budget, row};
+use crate::run::env::Environment;
+use crate::run::outcome::{LearningOutcome, Recorder};
+use crate::run::policy::{Policy, max_value};
+use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -13,4 +21,40 @@ pub struct QLearningParams {
     /// Discount gamma.
     #[serde(default = "crate::run::algo::defaults::gamma")]
     pub gamma: f64,
+}
+
+/// One repetition of Q-learning.
+pub fn run<E: Environment, P: Policy>(
+    p: &QLearningParams,
+    env: &E,
+    mut policy: P,
+    budget: &Budget,
+    rng: &mut RunRng,
+) -> LearningOutcome {
+    let (alpha, gamma, na) = (p.learning_rate, p.gamma, env.n_actions());
+    let mut q = vec![0.0; env.n_states() * na];
+    let mut rec = Recorder::new();
+    let (max_len, mut episodes, mut len) = (budget.max_len(), 0u64, 0u64);
+    let mut s = env.reset(rng);
+    while !budget.spent(rec.timesteps(), episodes) {
+        let a = policy.select(s, row(&q, s, na), rng);
+        let st = env.step(s, a, rng);
+        rec.step(st.reward);
+        let target = if st.terminal {
+            st.reward
+        } else {
+            st.reward + gamma * max_value(row(&q, st.next, na))
+        };
+        let i = s * na + a;
+        q[i] += alpha * (target - q[i]);
+        len += 1;
+        if st.terminal || len >= max_len {
+            rec.end_episode(st.terminal);
+            (episodes, len) = (episodes + 1, 0);
+            s = env.reset(rng);
+        } else {
+            s = st.next;
+        }
+    }
+    rec.finish(q)
 }

@@ -1,5 +1,15 @@
-//! sarsa (to be written).
+//! SARSA (on-policy TD), ASSIGNMENT.md §2:
+//!
+//! `Q(s,a) <- Q(s,a) + alpha * ( r + gamma * Q(s',a') - Q(s,a) )`,
+//! where `a'` is drawn from the behaviour policy at `s'` (before the update) and is the
+//! action actually taken next; target `r` alone when `s'` is terminal (no `a'` is drawn).
+//! At a truncation the update still bootstraps with the drawn `a'`, which is then dropped.
 
+use crate::run::algo::{Budget, row};
+use crate::run::env::Environment;
+use crate::run::outcome::{LearningOutcome, Recorder};
+use crate::run::policy::Policy;
+use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -13,4 +23,40 @@ pub struct SarsaParams {
     /// Discount gamma.
     #[serde(default = "crate::run::algo::defaults::gamma")]
     pub gamma: f64,
+}
+
+/// One repetition of SARSA.
+pub fn run<E: Environment, P: Policy>(
+    p: &SarsaParams,
+    env: &E,
+    mut policy: P,
+    budget: &Budget,
+    rng: &mut RunRng,
+) -> LearningOutcome {
+    let (alpha, gamma, na) = (p.learning_rate, p.gamma, env.n_actions());
+    let mut q = vec![0.0; env.n_states() * na];
+    let mut rec = Recorder::new();
+    let (max_len, mut episodes, mut len) = (budget.max_len(), 0u64, 0u64);
+    let mut s = env.reset(rng);
+    let mut a = policy.select(s, row(&q, s, na), rng);
+    while !budget.spent(rec.timesteps(), episodes) {
+        let st = env.step(s, a, rng);
+        rec.step(st.reward);
+        let i = s * na + a;
+        if st.terminal {
+            q[i] += alpha * (st.reward - q[i]);
+        } else {
+            let a2 = policy.select(st.next, row(&q, st.next, na), rng);
+            q[i] += alpha * (st.reward + gamma * q[st.next * na + a2] - q[i]);
+            (s, a) = (st.next, a2);
+        }
+        len += 1;
+        if st.terminal || len >= max_len {
+            rec.end_episode(st.terminal);
+            (episodes, len) = (episodes + 1, 0);
+            s = env.reset(rng);
+            a = policy.select(s, row(&q, s, na), rng);
+        }
+    }
+    rec.finish(q)
 }

@@ -54,6 +54,7 @@ impl Model {
     ///
     /// Outcomes with the same next state and reward are merged; probabilities of each
     /// `(s, a)` must sum to one (checked in debug builds).
+    #[allow(clippy::needless_range_loop)]
     pub fn from_fn(
         n_states: usize,
         n_actions: usize,

@@ -1,7 +1,26 @@
 //! The Stochastic Windy Gridworld of the course (ASSIGNMENT.md §1) and Sutton & Barto's
 //! variants (Example 6.5, Exercises 6.9 and 6.10).
+//!
+//! State `s = x * height + y` (column-major, `x` from the left, `y` from the bottom).
+//! Actions `0` up, `1` right, `2` down, `3` left; with king's moves `4` up-right,
+//! `5` down-right, `6` down-left, `7` up-left, and `8` stay.
+//!
+//! One step from `(x, y)` with action `a`:
+//! 1. move by the action and clip to the grid;
+//! 2. with probability `wind_probability` the wind blows: its strength is that of the
+//!    arrival column (or of the departure column, `wind_column: departure`); with
+//!    `stochastic_wind` and a nonzero strength `w`, the strength is `w - 1`, `w` or
+//!    `w + 1` with probability 1/3 each (a column without wind stays calm); the strength
+//!    is added to `y`;
+//! 3. clip to the grid again.
+//!
+//! The reward is that of the goal entered, which ends the episode, or `step_reward`.
+//!
+//! Random numbers per step (fixed, so runs are reproducible): one `uniform()` for the
+//! wind's Bernoulli draw, always; then, only with `stochastic_wind` when the wind blows
+//! in a windy column, one `below(3)` for the variation (`0` -> -1, `1` -> 0, `2` -> +1).
 
-use crate::run::env::{Environment, Layout, Model, Step};
+use crate::run::env::{Environment, Layout, Model, Step, Transition};
 use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -22,10 +41,35 @@ pub enum WindColumn {
 pub enum Moves {
     /// Up, right, down, left (actions 0..3).
     Standard,
-    /// The eight king's moves (Exercise 6.9).
+    /// The eight king's moves (Exercise 6.9): 0..3 as standard, then 4 up-right,
+    /// 5 down-right, 6 down-left, 7 up-left.
     King,
-    /// King's moves plus a ninth action that stays put.
+    /// King's moves plus a ninth action (8) that stays put (the wind still blows).
     KingWithStay,
+}
+
+/// `(dx, dy)` of every action, in action order (the first `n_actions` apply).
+pub const DELTAS: [(i32, i32); 9] = [
+    (0, 1),
+    (1, 0),
+    (0, -1),
+    (-1, 0),
+    (1, 1),
+    (1, -1),
+    (-1, -1),
+    (-1, 1),
+    (0, 0),
+];
+
+impl Moves {
+    /// The number of actions.
+    pub fn n_actions(self) -> usize {
+        match self {
+            Moves::Standard => 4,
+            Moves::King => 8,
+            Moves::KingWithStay => 9,
+        }
+    }
 }
 
 /// A goal cell and the reward for entering it.
@@ -50,14 +94,14 @@ pub struct WindyParams {
     pub start: [usize; 2],
     /// Goal cells with their rewards; entering one ends the episode.
     pub goals: Vec<Goal>,
-    /// Upward wind strength of each column (one entry per column).
+    /// Upward wind strength of each column (one entry per column; negative blows down).
     pub wind: Vec<i32>,
     /// Probability that the wind blows on a step.
     pub wind_probability: f64,
     /// Whose column's wind applies: the arrival column (course) or the departure column (book).
     pub wind_column: WindColumn,
     /// Stochastic wind (Exercise 6.10): when the wind blows in a windy column, its strength
-    /// varies by -1, 0 or +1 with probability 1/3 each.
+    /// varies by -1, 0 or +1 with probability 1/3 each (columns without wind stay calm).
     pub stochastic_wind: bool,
     /// The action set.
     pub moves: Moves,
@@ -88,42 +132,307 @@ impl Default for WindyParams {
 impl WindyParams {
     /// Semantic problems: `(path relative to the environment, message)`.
     pub fn problems(&self) -> Vec<(String, String)> {
-        todo!("windy problems")
+        let mut out = Vec::new();
+        let mut push = |p: &str, m: String| out.push((p.to_string(), m));
+        if self.width == 0 {
+            push("width", "must be at least 1, found 0".into());
+        }
+        if self.height == 0 {
+            push("height", "must be at least 1, found 0".into());
+        }
+        if self.wind.len() != self.width {
+            push(
+                "wind",
+                format!(
+                    "needs one entry per column: expected {} (the width), found {}",
+                    self.width,
+                    self.wind.len()
+                ),
+            );
+        }
+        let inside = |c: [usize; 2]| c[0] < self.width && c[1] < self.height;
+        if !inside(self.start) {
+            push(
+                "start",
+                format!(
+                    "[{}, {}] is outside the {}x{} grid (x must be < {}, y < {})",
+                    self.start[0], self.start[1], self.width, self.height, self.width, self.height
+                ),
+            );
+        }
+        if self.goals.is_empty() {
+            push("goals", "at least one goal is needed".into());
+        }
+        for (i, g) in self.goals.iter().enumerate() {
+            if !inside(g.at) {
+                push(
+                    &format!("goals[{i}].at"),
+                    format!(
+                        "[{}, {}] is outside the {}x{} grid (x must be < {}, y < {})",
+                        g.at[0], g.at[1], self.width, self.height, self.width, self.height
+                    ),
+                );
+            }
+            if g.at == self.start {
+                push(
+                    &format!("goals[{i}].at"),
+                    format!("[{}, {}] is the start cell", g.at[0], g.at[1]),
+                );
+            }
+            if let Some(j) = self.goals[..i].iter().position(|h| h.at == g.at) {
+                push(
+                    &format!("goals[{i}].at"),
+                    format!("[{}, {}] is already goals[{j}]", g.at[0], g.at[1]),
+                );
+            }
+            if !g.reward.is_finite() {
+                push(
+                    &format!("goals[{i}].reward"),
+                    format!("must be finite, found {}", g.reward),
+                );
+            }
+        }
+        if !(0.0..=1.0).contains(&self.wind_probability) {
+            push(
+                "wind_probability",
+                format!(
+                    "must be a probability in [0, 1], found {}",
+                    self.wind_probability
+                ),
+            );
+        }
+        if !self.step_reward.is_finite() {
+            push(
+                "step_reward",
+                format!("must be finite, found {}", self.step_reward),
+            );
+        }
+        out
     }
 }
 
 /// The built environment.
 #[derive(Clone, Debug)]
 pub struct WindyGridworld {
-    _p: WindyParams,
+    width: usize,
+    height: usize,
+    n_actions: usize,
+    start: usize,
+    wind: Vec<i32>,
+    wind_probability: f64,
+    departure: bool,
+    stochastic: bool,
+    step_reward: f64,
+    /// Per state: the goal's reward, or NaN when the state is not a goal.
+    goal_reward: Vec<f64>,
+    terminal: Vec<bool>,
+    params: WindyParams,
 }
 
 impl WindyGridworld {
+    /// Build from parameters free of problems.
     pub fn new(p: &WindyParams) -> Self {
-        WindyGridworld { _p: p.clone() }
+        let n = p.width * p.height;
+        let mut goal_reward = vec![f64::NAN; n];
+        let mut terminal = vec![false; n];
+        for g in &p.goals {
+            let s = g.at[0] * p.height + g.at[1];
+            goal_reward[s] = g.reward;
+            terminal[s] = true;
+        }
+        WindyGridworld {
+            width: p.width,
+            height: p.height,
+            n_actions: p.moves.n_actions(),
+            start: p.start[0] * p.height + p.start[1],
+            wind: p.wind.clone(),
+            wind_probability: p.wind_probability,
+            departure: p.wind_column == WindColumn::Departure,
+            stochastic: p.stochastic_wind,
+            step_reward: p.step_reward,
+            goal_reward,
+            terminal,
+            params: p.clone(),
+        }
+    }
+
+    /// The parameters this environment was built from.
+    pub fn params(&self) -> &WindyParams {
+        &self.params
+    }
+
+    /// The move before the wind: `(x, y)` after clipping, and the wind's strength
+    /// (of the arrival or departure column).
+    #[inline(always)]
+    fn moved(&self, s: usize, a: usize) -> (usize, i32, i32) {
+        let (x, y) = ((s / self.height) as i32, (s % self.height) as i32);
+        let (dx, dy) = DELTAS[a];
+        let nx = (x + dx).clamp(0, self.width as i32 - 1);
+        let ny = (y + dy).clamp(0, self.height as i32 - 1);
+        let col = if self.departure { x } else { nx };
+        (nx as usize, ny, self.wind[col as usize])
+    }
+
+    /// The state reached from column `nx`, row `ny` pushed up by `w` (clipped), and its
+    /// step outcome.
+    #[inline(always)]
+    fn land(&self, nx: usize, ny: i32, w: i32) -> Step {
+        let y = (ny + w).clamp(0, self.height as i32 - 1) as usize;
+        let next = nx * self.height + y;
+        let terminal = self.terminal[next];
+        let reward = if terminal {
+            self.goal_reward[next]
+        } else {
+            self.step_reward
+        };
+        Step {
+            next,
+            reward,
+            terminal,
+        }
     }
 }
 
 impl Environment for WindyGridworld {
     fn n_states(&self) -> usize {
-        todo!()
+        self.width * self.height
     }
     fn n_actions(&self) -> usize {
-        todo!()
+        self.n_actions
     }
     fn reset(&self, _rng: &mut RunRng) -> usize {
-        todo!()
+        self.start
     }
-    fn step(&self, _s: usize, _a: usize, _rng: &mut RunRng) -> Step {
-        todo!()
+    #[inline]
+    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
+        let (nx, ny, w) = self.moved(s, a);
+        let mut strength = 0;
+        if rng.bernoulli(self.wind_probability) {
+            strength = w;
+            if self.stochastic && w != 0 {
+                strength += rng.below(3) as i32 - 1;
+            }
+        }
+        self.land(nx, ny, strength)
     }
-    fn is_terminal(&self, _s: usize) -> bool {
-        todo!()
+    fn is_terminal(&self, s: usize) -> bool {
+        self.terminal[s]
     }
     fn model(&self) -> Model {
-        todo!()
+        let p = self.wind_probability;
+        Model::from_fn(
+            self.n_states(),
+            self.n_actions,
+            self.terminal.clone(),
+            |s, a, out| {
+                let (nx, ny, w) = self.moved(s, a);
+                let mut push = |prob: f64, strength: i32| {
+                    let st = self.land(nx, ny, strength);
+                    out.push(Transition {
+                        next: st.next,
+                        prob,
+                        reward: st.reward,
+                    });
+                };
+                push(1.0 - p, 0);
+                if self.stochastic && w != 0 {
+                    for d in -1..=1 {
+                        push(p / 3.0, w + d);
+                    }
+                } else {
+                    push(p, w);
+                }
+            },
+        )
     }
     fn layout(&self) -> Layout {
-        todo!()
+        let h = self.height;
+        Layout {
+            width: self.width,
+            height: h,
+            cells: (0..self.n_states()).map(|s| (s / h, s % h)).collect(),
+            start: (self.start / h, self.start % h),
+            goals: self
+                .params
+                .goals
+                .iter()
+                .map(|g| ((g.at[0], g.at[1]), g.reward))
+                .collect(),
+            walls: Vec::new(),
+            cliffs: Vec::new(),
+            wind: self.wind.clone(),
+            actions: DELTAS[..self.n_actions].to_vec(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn course_defaults_numbering_and_dynamics() {
+        let env = WindyGridworld::new(&WindyParams::default());
+        let mut rng = RunRng::seed_from_u64(1);
+        assert_eq!(env.n_states(), 70);
+        assert_eq!(env.n_actions(), 4);
+        assert_eq!(env.reset(&mut rng), 3);
+        assert!(env.is_terminal(52));
+        // from (6, 3) moving right lands in column 7 (wind 2): no wind -> goal (7,3) = 52
+        let m = env.model();
+        let o = m.outcomes(6 * 7 + 3, 1);
+        assert_eq!(o.len(), 2);
+        let calm = o.iter().find(|t| t.next == 52).unwrap();
+        assert!((calm.prob - 0.2).abs() < 1e-12);
+        assert_eq!(calm.reward, 35.0); // the course's bug gave -1 here
+        let windy = o.iter().find(|t| t.next == 7 * 7 + 5).unwrap();
+        assert!((windy.prob - 0.8).abs() < 1e-12);
+        assert_eq!(windy.reward, -1.0);
+        // the goal is absorbing in the model
+        assert_eq!(
+            m.outcomes(52, 0),
+            &[Transition {
+                next: 52,
+                prob: 1.0,
+                reward: 0.0
+            }]
+        );
+    }
+
+    #[test]
+    fn problems_are_reported_with_paths() {
+        let p = WindyParams {
+            width: 3,
+            goals: vec![
+                Goal {
+                    at: [1, 1],
+                    reward: 1.0,
+                },
+                Goal {
+                    at: [5, 1],
+                    reward: 1.0,
+                },
+            ],
+            start: [1, 1],
+            wind_probability: 1.5,
+            ..WindyParams::default()
+        };
+        let probs = p.problems();
+        let paths: Vec<&str> = probs.iter().map(|(p, _)| p.as_str()).collect();
+        assert!(paths.contains(&"wind"), "{probs:?}");
+        assert!(
+            probs
+                .iter()
+                .any(|(p, m)| p == "wind" && m.contains("expected 3") && m.contains("found 10"))
+        );
+        assert!(paths.contains(&"goals[1].at"));
+        assert!(paths.contains(&"goals[0].at")); // the start
+        assert!(paths.contains(&"wind_probability"));
+        assert!(WindyParams::default().problems().is_empty());
+        let none = WindyParams {
+            goals: vec![],
+            ..WindyParams::default()
+        };
+        assert_eq!(none.problems()[0].0, "goals");
     }
 }

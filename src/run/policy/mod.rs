@@ -26,6 +26,46 @@ pub trait Policy: Send {
     fn probabilities(&self, s: usize, q: &[f64], out: &mut [f64]);
 }
 
+/// `argmax_a q[a]`, ties broken uniformly at random in one pass without allocation
+/// (reservoir sampling over the maximal actions: the `k`-th tie seen replaces the choice
+/// with probability `1/k`, drawing one `below(k)` per tie after the first).
+#[inline]
+pub fn greedy_action(q: &[f64], rng: &mut RunRng) -> usize {
+    let mut best = 0;
+    let mut best_v = q[0];
+    let mut ties = 1usize;
+    for (a, &v) in q.iter().enumerate().skip(1) {
+        if v > best_v {
+            best = a;
+            best_v = v;
+            ties = 1;
+        } else if v == best_v {
+            ties += 1;
+            if rng.below(ties) == 0 {
+                best = a;
+            }
+        }
+    }
+    best
+}
+
+/// The largest value of `q`.
+#[inline(always)]
+pub fn max_value(q: &[f64]) -> f64 {
+    q.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Write the greedy policy's probabilities (uniform over the maximal actions) into `out`;
+/// returns the number of maximal actions.
+pub fn greedy_probabilities(q: &[f64], out: &mut [f64]) -> usize {
+    let m = max_value(q);
+    let ties = q.iter().filter(|&&v| v == m).count().max(1);
+    for (o, &v) in out.iter_mut().zip(q) {
+        *o = if v == m { 1.0 / ties as f64 } else { 0.0 };
+    }
+    ties
+}
+
 /// The registry of policies: `kind` selects one, the rest are its parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -49,12 +89,91 @@ pub trait PolicyVisitor {
 impl PolicySpec {
     /// Semantic problems of the parameters: `(path relative to the spec, message)`.
     pub fn problems(&self) -> Vec<(String, String)> {
-        todo!("policy problems")
+        let mut out = Vec::new();
+        match self {
+            PolicySpec::EpsilonGreedy(p) => {
+                if !(0.0..=1.0).contains(&p.epsilon) {
+                    out.push((
+                        "epsilon".into(),
+                        format!("must be a probability in [0, 1], found {}", p.epsilon),
+                    ));
+                }
+            }
+            PolicySpec::Softmax(p) => {
+                if !(p.tau.is_finite() && p.tau > 0.0) {
+                    out.push((
+                        "tau".into(),
+                        format!("must be a finite number > 0, found {}", p.tau),
+                    ));
+                }
+            }
+            PolicySpec::Greedy(_) => {}
+            PolicySpec::Ucb(p) => {
+                if !(p.c.is_finite() && p.c >= 0.0) {
+                    out.push((
+                        "c".into(),
+                        format!("must be a finite number >= 0, found {}", p.c),
+                    ));
+                }
+            }
+        }
+        out
     }
 
     /// Build the policy for an environment of the given size and run `v` with it.
     pub fn visit<V: PolicyVisitor>(&self, n_states: usize, n_actions: usize, v: V) -> V::Output {
-        let _ = (n_states, n_actions, v);
-        todo!("policy visit")
+        match self {
+            PolicySpec::EpsilonGreedy(p) => {
+                v.visit(epsilon_greedy::EpsilonGreedy::new(p.epsilon, n_actions))
+            }
+            PolicySpec::Softmax(p) => v.visit(softmax::Softmax::new(p.tau, n_actions)),
+            PolicySpec::Greedy(_) => v.visit(greedy::Greedy),
+            PolicySpec::Ucb(p) => v.visit(ucb::Ucb::new(p.c, n_states, n_actions)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn greedy_ties_are_uniform() {
+        let mut rng = RunRng::seed_from_u64(3);
+        let q = [1.0, 5.0, 2.0, 5.0, 5.0];
+        let mut counts = [0usize; 5];
+        for _ in 0..30_000 {
+            counts[greedy_action(&q, &mut rng)] += 1;
+        }
+        assert_eq!(counts[0] + counts[2], 0);
+        // each tie expects 10 000, sd = sqrt(30000 * 1/3 * 2/3) ~ 82; 5 sd ~ 410
+        for &c in &[counts[1], counts[3], counts[4]] {
+            assert!((c as i64 - 10_000).abs() < 410, "{counts:?}");
+        }
+        let mut out = [0.0; 5];
+        assert_eq!(greedy_probabilities(&q, &mut out), 3);
+        assert_eq!(out[1], 1.0 / 3.0);
+        assert_eq!(out[0], 0.0);
+    }
+
+    #[test]
+    fn problems() {
+        use super::{epsilon_greedy::*, softmax::*, ucb::*};
+        assert_eq!(
+            PolicySpec::EpsilonGreedy(EpsilonGreedyParams { epsilon: 1.2 }).problems()[0].0,
+            "epsilon"
+        );
+        assert_eq!(
+            PolicySpec::Softmax(SoftmaxParams { tau: 0.0 }).problems()[0].0,
+            "tau"
+        );
+        assert_eq!(
+            PolicySpec::Softmax(SoftmaxParams { tau: f64::NAN })
+                .problems()
+                .len(),
+            1
+        );
+        assert_eq!(PolicySpec::Ucb(UcbParams { c: -1.0 }).problems()[0].0, "c");
+        assert!(PolicySpec::Ucb(UcbParams { c: 2.0 }).problems().is_empty());
     }
 }

@@ -243,8 +243,9 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         .get("defaults")
         .and_then(Value::as_object)
         .unwrap_or(&empty);
+    let strict = schema::strict_schema();
     let ctx = Context {
-        root_schema: &root_schema,
+        root_schema: &strict,
         environments: envs,
         defaults,
         forced: &forced,

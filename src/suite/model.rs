@@ -49,11 +49,14 @@ pub struct Settings {
     #[serde(default)]
     pub environment: Option<String>,
     /// The algorithm and its parameters.
+    /// Parameters may be left to a grid; each expanded configuration is checked whole.
     #[serde(default)]
-    pub algorithm: Option<AlgorithmSpec>,
+    #[schemars(with = "Option<AlgorithmSpec>")]
+    pub algorithm: Option<serde_json::Value>,
     /// The behaviour policy (every algorithm but Q-value iteration needs one).
     #[serde(default)]
-    pub policy: Option<PolicySpec>,
+    #[schemars(with = "Option<PolicySpec>")]
+    pub policy: Option<serde_json::Value>,
     /// Budget: environment steps per repetition, across episodes.
     #[serde(default)]
     pub timesteps: Option<u64>,
@@ -84,11 +87,14 @@ pub struct ExperimentDef {
     #[serde(default)]
     pub environment: Option<String>,
     /// The algorithm and its parameters.
+    /// Parameters may be left to a grid; each expanded configuration is checked whole.
     #[serde(default)]
-    pub algorithm: Option<AlgorithmSpec>,
+    #[schemars(with = "Option<AlgorithmSpec>")]
+    pub algorithm: Option<serde_json::Value>,
     /// The behaviour policy.
     #[serde(default)]
-    pub policy: Option<PolicySpec>,
+    #[schemars(with = "Option<PolicySpec>")]
+    pub policy: Option<serde_json::Value>,
     /// Budget: environment steps per repetition.
     #[serde(default)]
     pub timesteps: Option<u64>,

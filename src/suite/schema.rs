@@ -12,7 +12,30 @@ use crate::suite::path::Path;
 use serde_json::{Map, Value};
 
 /// The schema of suite files.
+///
+/// In a file, an environment, algorithm or policy need not list every parameter its kind
+/// requires: a grid or `--set` may supply it. So this schema requires only `kind` in
+/// those specs; each expanded configuration is then checked against [`strict_schema`].
 pub fn suite_schema() -> Value {
+    let mut schema = strict_schema();
+    if let Some(defs) = schema.get_mut("$defs").and_then(Value::as_object_mut) {
+        for def in ["EnvSpec", "AlgorithmSpec", "PolicySpec"] {
+            let alts = defs
+                .get_mut(def)
+                .and_then(|d| d.get_mut("oneOf"))
+                .and_then(Value::as_array_mut);
+            for alt in alts.into_iter().flatten() {
+                if let Some(req) = alt.get_mut("required").and_then(Value::as_array_mut) {
+                    req.retain(|r| r == "kind");
+                }
+            }
+        }
+    }
+    schema
+}
+
+/// The schema exactly as generated from the types: what a complete configuration obeys.
+pub fn strict_schema() -> Value {
     let schema = schemars::schema_for!(SuiteFile);
     serde_json::to_value(schema).expect("schemas serialise")
 }

@@ -4,40 +4,586 @@
 //! [`ConfigAccumulator`]; it keeps running sums (never every repetition's full curve) and
 //! per-repetition scalars, and [`ConfigAccumulator::finish`] yields a [`ConfigResult`].
 //! [`Results`] is what `results.json` holds.
+//!
+//! ## Curves
+//! For each learning configuration the accumulator keeps, per timestep, a running mean
+//! and variance across repetitions (Welford, in repetition order, so the floating-point
+//! reduction order is fixed). Curves are reported at `report.points` evenly spaced
+//! points. The plotted mean is the smoothed mean curve; the band is the 95% Student-t
+//! CI across repetitions of each repetition's *smoothed* curve at those points. The
+//! filters are linear, so the mean of the smoothed curves is the smoothed mean curve: the
+//! band is centred on the plotted mean (up to rounding). Each repetition's rewards are
+//! decoded from their run-length encoding into one reusable buffer, and its smoothed
+//! values are computed only at the plotted points.
+//!
+//! Curves: `reward` per timestep (smoothed), `episodes` completed (terminated) by each
+//! timestep (not smoothed: it is cumulative), and for episode budgets `return` per
+//! episode against the episode index (smoothed). For an episode budget without a
+//! timestep budget the timestep axis is the length of repetition 0: longer repetitions
+//! are cut to it and shorter ones contribute only to the points they reach (`n`).
+//!
+//! ## Summaries
+//! `final` is the mean reward per timestep over the last `final_fraction` of each
+//! repetition (rounded to whole timesteps, at least one), `auc` over the whole
+//! repetition, `episodes` the terminated episodes per repetition; each with the mean and
+//! a 95% Student-t CI across repetitions (none with one repetition).
 
 pub mod results;
+pub mod smoothing;
+pub mod stats;
 
 pub use results::*;
 
-use crate::run::outcome::Outcome;
+use crate::run::algo::AlgorithmSpec;
+use crate::run::env::Layout;
+use crate::run::outcome::{DpOutcome, LearningOutcome, Outcome, QSnapshot};
+use crate::suite::model::{CurveMetric, FigureSpec, Smoothing};
 use crate::suite::plan::{Plan, PlannedExperiment, RunConfig};
+use smoothing::{AppliedSmoothing, Smoother};
+use stats::Welford;
+use std::collections::BTreeMap;
+
+/// The test the rankings use, in words (also shown in the report).
+pub const RANKING_TEST: &str = "Welch's two-sample t-test (unequal variances, two-sided) on the per-repetition final means; distinguishable when p < 0.05";
+
+/// Evenly spaced indices `0 ..= len-1`, at most `points` of them (all when `len <= points`).
+pub fn plot_indices(len: usize, points: usize) -> Vec<usize> {
+    if len == 0 {
+        return Vec::new();
+    }
+    let points = points.max(2);
+    if len <= points {
+        return (0..len).collect();
+    }
+    let mut v: Vec<usize> = (0..points)
+        .map(|i| (i * (len - 1) + (points - 1) / 2) / (points - 1))
+        .collect();
+    v.dedup();
+    v
+}
+
+/// Accumulates one curve: per-index raw Welford plus Welford of the smoothed values at
+/// the plotted points.
+struct CurveAcc {
+    metric: CurveMetric,
+    len: usize,
+    indices: Vec<usize>,
+    applied: AppliedSmoothing,
+    smoother: Smoother,
+    raw: Vec<Welford>,
+    smoothed: Vec<Welford>,
+}
+
+impl CurveAcc {
+    fn new(metric: CurveMetric, len: usize, points: usize, spec: &Smoothing) -> Self {
+        let indices = plot_indices(len, points);
+        let applied = smoothing::effective(spec, len);
+        let smoother = Smoother::new(&applied, len, &indices);
+        CurveAcc {
+            metric,
+            len,
+            raw: vec![Welford::new(); len],
+            smoothed: vec![Welford::new(); indices.len()],
+            indices,
+            applied,
+            smoother,
+        }
+    }
+
+    /// Add one repetition's full curve `x` (any length; cut to `len`).
+    fn push(&mut self, x: &[f64]) {
+        let n = x.len().min(self.len);
+        for (w, &v) in self.raw.iter_mut().zip(&x[..n]) {
+            w.push(v);
+        }
+        if n == self.len {
+            let sm = &mut self.smoothed;
+            self.smoother.apply_with(&x[..n], |k, v| sm[k].push(v));
+        } else if n > 0 {
+            // A shorter repetition: smooth its own curve, points it reaches only.
+            let reach: Vec<usize> = self.indices.iter().copied().filter(|&i| i < n).collect();
+            let applied = smoothing::effective(
+                &Smoothing {
+                    method: self.applied.method,
+                    window: self.applied.window,
+                    order: self.applied.order,
+                },
+                n,
+            );
+            let s = Smoother::new(&applied, n, &reach);
+            let sm = &mut self.smoothed;
+            s.apply_with(&x[..n], |k, v| sm[k].push(v));
+        }
+    }
+
+    fn finish(self) -> Curve {
+        let raw_mean: Vec<f64> = self.indices.iter().map(|&i| self.raw[i].mean()).collect();
+        let n: Vec<u32> = self.smoothed.iter().map(|w| w.count() as u32).collect();
+        // The smoothed mean curve, evaluated from the per-timestep means.
+        let means: Vec<f64> = self.raw.iter().map(|w| w.mean()).collect();
+        let mean = if self.smoother.len() == means.len() && !means.is_empty() {
+            self.smoother.apply(&means)
+        } else {
+            self.smoothed.iter().map(|w| w.mean()).collect()
+        };
+        let mut ci_low = Vec::with_capacity(mean.len());
+        let mut ci_high = Vec::with_capacity(mean.len());
+        for (w, &m) in self.smoothed.iter().zip(&mean) {
+            match w.ci95_half_width() {
+                Some(h) => {
+                    ci_low.push(Some(m - h));
+                    ci_high.push(Some(m + h));
+                }
+                None => {
+                    ci_low.push(None);
+                    ci_high.push(None);
+                }
+            }
+        }
+        Curve {
+            metric: self.metric,
+            x: self.indices.iter().map(|&i| i as u64 + 1).collect(),
+            mean,
+            ci_low,
+            ci_high,
+            raw_mean,
+            n,
+            smoothing: self.applied,
+        }
+    }
+}
+
+/// Episodes completed by each plotted timestep: Welford per point.
+struct EpisodesAcc {
+    x: Vec<u64>,
+    points: Vec<Welford>,
+}
+
+impl EpisodesAcc {
+    fn push(&mut self, o: &LearningOutcome) {
+        let len = o.rewards.len();
+        let mut done = 0u64;
+        let mut e = o.episodes.iter().peekable();
+        for (w, &t) in self.points.iter_mut().zip(&self.x) {
+            if t > len {
+                break;
+            }
+            while let Some(ep) = e.peek() {
+                if ep.end <= t {
+                    if ep.terminated {
+                        done += 1;
+                    }
+                    e.next();
+                } else {
+                    break;
+                }
+            }
+            w.push(done as f64);
+        }
+    }
+
+    fn finish(self) -> Curve {
+        let mean: Vec<f64> = self.points.iter().map(|w| w.mean()).collect();
+        let half: Vec<Option<f64>> = self.points.iter().map(|w| w.ci95_half_width()).collect();
+        Curve {
+            metric: CurveMetric::Episodes,
+            ci_low: mean
+                .iter()
+                .zip(&half)
+                .map(|(m, h)| h.map(|h| m - h))
+                .collect(),
+            ci_high: mean
+                .iter()
+                .zip(&half)
+                .map(|(m, h)| h.map(|h| m + h))
+                .collect(),
+            raw_mean: mean.clone(),
+            mean,
+            n: self.points.iter().map(|w| w.count() as u32).collect(),
+            x: self.x,
+            smoothing: AppliedSmoothing {
+                method: crate::suite::model::SmoothingMethod::None,
+                window: 1,
+                order: 0,
+            },
+        }
+    }
+}
+
+struct LearningAcc {
+    reward: Option<CurveAcc>,
+    episodes_curve: Option<EpisodesAcc>,
+    returns: Option<CurveAcc>,
+    buf: Vec<f64>,
+    finals: Vec<f64>,
+    aucs: Vec<f64>,
+    episodes: Vec<u64>,
+    timesteps: Vec<u64>,
+    final_timesteps: u64,
+}
 
 /// Aggregates one configuration's repetitions online, in repetition order.
 pub struct ConfigAccumulator {
-    _todo: (),
+    id: String,
+    label: String,
+    params: BTreeMap<String, serde_json::Value>,
+    environment: String,
+    repetitions: u32,
+    budget_timesteps: Option<u64>,
+    budget_episodes: Option<u64>,
+    final_fraction: f64,
+    points: usize,
+    smoothing: Smoothing,
+    layout: Option<GridLayout>,
+    pushed: u32,
+    learning: LearningAcc,
+    dp: Option<DpSummary>,
 }
 
 impl ConfigAccumulator {
+    /// An accumulator for `config` of `experiment`. For Q-value iteration it asks the
+    /// environment for its grid layout (for the Q-grid figure).
     pub fn new(plan: &Plan, experiment: &PlannedExperiment, config: &RunConfig) -> Self {
-        let _ = (plan, experiment, config);
-        todo!()
+        let layout = matches!(config.algorithm, AlgorithmSpec::QValueIteration(_))
+            .then(|| config.environment.layout());
+        Self::with_layout(plan, experiment, config, layout)
+    }
+
+    /// As [`Self::new`] with the grid layout given (or none).
+    pub fn with_layout(
+        plan: &Plan,
+        experiment: &PlannedExperiment,
+        config: &RunConfig,
+        layout: Option<Layout>,
+    ) -> Self {
+        ConfigAccumulator {
+            id: config.id.clone(),
+            label: config.label.clone(),
+            params: config.params.clone(),
+            environment: config.environment_name.clone(),
+            repetitions: config.repetitions,
+            budget_timesteps: config.budget.timesteps,
+            budget_episodes: config.budget.episodes,
+            final_fraction: plan.report.final_fraction,
+            points: plan.report.points,
+            smoothing: experiment.smoothing.clone(),
+            layout: layout.map(GridLayout::from),
+            pushed: 0,
+            learning: LearningAcc {
+                reward: None,
+                episodes_curve: None,
+                returns: None,
+                buf: Vec::new(),
+                finals: Vec::new(),
+                aucs: Vec::new(),
+                episodes: Vec::new(),
+                timesteps: Vec::new(),
+                final_timesteps: 0,
+            },
+            dp: None,
+        }
     }
 
     /// Add the next repetition (repetitions must come in order 0, 1, 2, ...).
     pub fn push(&mut self, outcome: &Outcome) {
-        let _ = outcome;
-        todo!()
+        self.pushed += 1;
+        match outcome {
+            Outcome::Learning(o) => self.push_learning(o),
+            Outcome::Dp(d) => self.dp = Some(dp_summary(d, self.layout.clone())),
+        }
+    }
+
+    fn push_learning(&mut self, o: &LearningOutcome) {
+        let len = o.rewards.len();
+        let l = &mut self.learning;
+        // Scalars straight from the run-length encoding.
+        let total: f64 = o.rewards.0.iter().map(|&(r, n)| r * n as f64).sum();
+        let k = ((self.final_fraction * len as f64).round() as u64).clamp(1.min(len), len);
+        let mut rest = k;
+        let mut tail = 0.0;
+        for &(r, n) in o.rewards.0.iter().rev() {
+            if rest == 0 {
+                break;
+            }
+            let take = n.min(rest);
+            tail += r * take as f64;
+            rest -= take;
+        }
+        if l.timesteps.is_empty() {
+            l.final_timesteps = k;
+        }
+        l.finals.push(if k > 0 { tail / k as f64 } else { 0.0 });
+        l.aucs.push(if len > 0 { total / len as f64 } else { 0.0 });
+        l.episodes
+            .push(o.episodes.iter().filter(|e| e.terminated).count() as u64);
+        l.timesteps.push(len);
+
+        // Reward curve.
+        let axis = self.budget_timesteps.unwrap_or(len) as usize;
+        let reward = l.reward.get_or_insert_with(|| {
+            CurveAcc::new(CurveMetric::Reward, axis, self.points, &self.smoothing)
+        });
+        l.buf.resize(len as usize, 0.0);
+        o.rewards.decode_into(&mut l.buf);
+        reward.push(&l.buf);
+        let x: Vec<u64> = reward.indices.iter().map(|&i| i as u64 + 1).collect();
+        let ep = l.episodes_curve.get_or_insert_with(|| EpisodesAcc {
+            points: vec![Welford::new(); x.len()],
+            x,
+        });
+        ep.push(o);
+
+        // Return per episode (episode budgets).
+        if let Some(n_ep) = self.budget_episodes {
+            let returns = l.returns.get_or_insert_with(|| {
+                CurveAcc::new(
+                    CurveMetric::Return,
+                    n_ep as usize,
+                    self.points,
+                    &self.smoothing,
+                )
+            });
+            let rets: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
+            returns.push(&rets);
+        }
     }
 
     /// The configuration's result.
     pub fn finish(self) -> ConfigResult {
-        todo!()
+        let l = self.learning;
+        let metrics = (!l.finals.is_empty()).then(|| {
+            let f = stats::summarize(&l.finals);
+            let a = stats::summarize(&l.aucs);
+            let e_f: Vec<f64> = l.episodes.iter().map(|&e| e as f64).collect();
+            let e = stats::summarize(&e_f);
+            Metrics {
+                final_mean: f.mean(),
+                final_ci95: f.ci95(),
+                final_sd: f.variance().map(f64::sqrt),
+                auc_mean: a.mean(),
+                auc_ci95: a.ci95(),
+                auc_sd: a.variance().map(f64::sqrt),
+                episodes_mean: e.mean(),
+                episodes_ci95: e.ci95(),
+                final_timesteps: l.final_timesteps,
+                per_repetition: PerRepetition {
+                    final_: l.finals.clone(),
+                    auc: l.aucs.clone(),
+                    episodes: l.episodes.clone(),
+                    timesteps: l.timesteps.clone(),
+                },
+            }
+        });
+        let mut curves = Vec::new();
+        if let Some(c) = l.reward {
+            curves.push(c.finish());
+        }
+        if let Some(c) = l.episodes_curve {
+            curves.push(c.finish());
+        }
+        if let Some(c) = l.returns {
+            curves.push(c.finish());
+        }
+        let timesteps = match self.budget_timesteps {
+            Some(t) => t,
+            None if !l.timesteps.is_empty() => {
+                (l.timesteps.iter().sum::<u64>() as f64 / l.timesteps.len() as f64).round() as u64
+            }
+            None => 0,
+        };
+        ConfigResult {
+            id: self.id,
+            label: self.label,
+            params: self.params,
+            environment: self.environment,
+            repetitions: if self.dp.is_some() {
+                self.pushed
+            } else {
+                self.repetitions.max(self.pushed)
+            },
+            timesteps,
+            episodes: self.budget_episodes,
+            metrics,
+            dp: self.dp,
+            curves,
+            dp_reference: None,
+            gap_to_optimum: None,
+        }
     }
 }
 
-/// Assemble the results of a suite from its configurations' results (in plan order):
-/// rankings, DP references, checks.
-pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
-    let _ = (plan, configs);
-    todo!()
+fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>) -> DpSummary {
+    let mut snapshots = d.snapshots.clone();
+    if snapshots.last().is_none_or(|s| s.sweep != d.sweeps) {
+        snapshots.push(QSnapshot {
+            sweep: d.sweeps,
+            q: d.q.clone(),
+        });
+    }
+    let r = &d.rollouts;
+    DpSummary {
+        v_start: d.v_start,
+        q_start: d.q_start.clone(),
+        sweeps: d.sweeps,
+        converged: d.converged,
+        final_delta: d.final_delta,
+        avg_reward_per_step: d.avg_reward_per_step.filter(|v| v.is_finite()),
+        expected_return: d.expected_return.filter(|v| v.is_finite()),
+        expected_length: d.expected_length.filter(|v| v.is_finite()),
+        avg_reward_per_step_rollouts: [r.mean, r.ci_low, r.ci_high],
+        rollout_episodes: r.episodes,
+        rollout_steps: r.steps,
+        rollouts_agree: d
+            .avg_reward_per_step
+            .map(|v| v >= r.ci_low && v <= r.ci_high),
+        n_actions: d.n_actions,
+        greedy: d.greedy.clone(),
+        snapshots,
+        layout,
+    }
 }
+
+/// Shell-quote one argument for display in the reproducibility command.
+fn shell_quote(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// The command reproducing a suite's results.
+pub fn command_line(file: &str, overrides: &[String]) -> String {
+    let mut c = format!("rlsuite run {}", shell_quote(file));
+    for o in overrides {
+        c.push_str(" --set ");
+        c.push_str(&shell_quote(o));
+    }
+    c
+}
+
+/// Assemble the results of a suite from its configurations' results (in plan order):
+/// rankings and DP references.
+pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
+    // DP references: every Q-value iteration result with its environment, in plan order.
+    let mut dps: Vec<(&crate::run::env::EnvSpec, DpReference)> = Vec::new();
+    for (pe, results) in plan.experiments.iter().zip(&configs) {
+        for r in results {
+            let Some(dp) = &r.dp else { continue };
+            let Some(rc) = find_config(pe, r) else {
+                continue;
+            };
+            let v = dp
+                .avg_reward_per_step
+                .unwrap_or(dp.avg_reward_per_step_rollouts[0]);
+            if v.is_finite() {
+                dps.push((
+                    &rc.environment,
+                    DpReference {
+                        experiment: pe.id.clone(),
+                        config: r.id.clone(),
+                        label: r.label.clone(),
+                        avg_reward_per_step: v,
+                    },
+                ));
+            }
+        }
+    }
+
+    let mut experiments = Vec::new();
+    let mut configs = configs.into_iter();
+    for pe in &plan.experiments {
+        let mut results = configs.next().unwrap_or_default();
+        for r in results.iter_mut() {
+            if r.dp.is_some() || r.metrics.is_none() {
+                continue;
+            }
+            let Some(rc) = find_config(pe, r) else {
+                continue;
+            };
+            if let Some((_, d)) = dps.iter().find(|(env, _)| **env == rc.environment) {
+                r.gap_to_optimum = r
+                    .metrics
+                    .as_ref()
+                    .map(|m| d.avg_reward_per_step - m.final_mean);
+                r.dp_reference = Some(d.clone());
+            }
+        }
+        let has_learners = results.iter().any(|r| !r.curves.is_empty());
+        let figures = if pe.figures.is_empty() && has_learners {
+            vec![FigureSpec::default()]
+        } else {
+            pe.figures.clone()
+        };
+        let ranking = rank(&results);
+        experiments.push(ExperimentResult {
+            id: pe.id.clone(),
+            title: pe.title.clone(),
+            description: pe.description.clone(),
+            swept: pe.swept.clone(),
+            fixed: pe.fixed.clone(),
+            figures,
+            smoothing: pe.smoothing.clone(),
+            configs: results,
+            ranking,
+        });
+    }
+    Results {
+        suite: plan.suite.name.clone(),
+        seed: plan.suite.seed,
+        rlsuite_version: env!("CARGO_PKG_VERSION").to_string(),
+        title: plan.suite.title.clone(),
+        description: plan.suite.description.clone(),
+        digest: plan.suite.digest.clone(),
+        file: plan.suite.file.clone(),
+        overrides: plan.suite.overrides.clone(),
+        command: command_line(&plan.suite.file, &plan.suite.overrides),
+        final_fraction: plan.report.final_fraction,
+        points: plan.report.points,
+        experiments,
+    }
+}
+
+/// The planned configuration a result belongs to (by id).
+fn find_config<'a>(pe: &'a PlannedExperiment, r: &ConfigResult) -> Option<&'a RunConfig> {
+    pe.configs.iter().find(|c| c.id == r.id)
+}
+
+/// Rank the learning configurations by `final_mean` (descending; ties keep plan order)
+/// and compare the best with the runner-up by Welch's test.
+pub fn rank(results: &[ConfigResult]) -> Option<Ranking> {
+    let mut learners: Vec<(&ConfigResult, &Metrics)> = results
+        .iter()
+        .filter_map(|r| r.metrics.as_ref().map(|m| (r, m)))
+        .collect();
+    if learners.is_empty() {
+        return None;
+    }
+    learners.sort_by(|a, b| b.1.final_mean.total_cmp(&a.1.final_mean));
+    let best = learners[0];
+    let runner = learners.get(1);
+    let test = runner.and_then(|r| {
+        stats::welch_test(
+            &stats::summarize(&best.1.per_repetition.final_),
+            &stats::summarize(&r.1.per_repetition.final_),
+        )
+    });
+    Some(Ranking {
+        criterion: "final_mean (mean reward per timestep over the final segment), highest first"
+            .to_string(),
+        order: learners.iter().map(|(r, _)| r.id.clone()).collect(),
+        best: best.0.id.clone(),
+        runner_up: runner.map(|r| r.0.id.clone()),
+        test: RANKING_TEST.to_string(),
+        t: test.map(|t| t.t).filter(|t| t.is_finite()),
+        df: test.map(|t| t.df).filter(|d| d.is_finite()),
+        p_value: test.map(|t| t.p_value),
+        distinguishable: test.map(|t| t.p_value < 0.05),
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,330 @@
+//! Tests of the accumulator and assembly on synthetic outcomes with known rewards.
+
+use super::*;
+use crate::run::algo::Budget;
+use crate::run::outcome::{EpisodeRecord, Recorder, RewardRuns, RolloutEstimate};
+use crate::suite::model::{ReportOptions, SmoothingMethod};
+use crate::suite::plan::SuiteMeta;
+use serde_json::json;
+
+fn config(id: &str, alg: serde_json::Value, timesteps: u64, reps: u32) -> RunConfig {
+    let needs_policy = alg["kind"] != "q_value_iteration";
+    RunConfig {
+        id: id.to_string(),
+        label: id.to_string(),
+        params: BTreeMap::from([("algorithm.kind".to_string(), alg["kind"].clone())]),
+        environment_name: "windy".to_string(),
+        environment: serde_json::from_value(json!({"kind": "windy_gridworld"})).unwrap(),
+        algorithm: serde_json::from_value(alg).unwrap(),
+        policy: needs_policy.then(|| {
+            serde_json::from_value(json!({"kind": "epsilon_greedy", "epsilon": 0.1})).unwrap()
+        }),
+        budget: Budget {
+            timesteps: Some(timesteps),
+            episodes: None,
+            max_episode_length: None,
+        },
+        repetitions: reps,
+        canonical: id.to_string(),
+    }
+}
+
+fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
+    Plan {
+        suite: SuiteMeta {
+            name: "t".into(),
+            title: "T".into(),
+            description: String::new(),
+            seed: 1,
+            digest: "ab".into(),
+            file: "suites/t.yaml".into(),
+            overrides: vec!["seed=2".into()],
+        },
+        report: ReportOptions {
+            smoothing: smoothing.clone(),
+            final_fraction: 0.1,
+            points,
+            templates: None,
+        },
+        experiments: vec![PlannedExperiment {
+            id: "e".into(),
+            title: "E".into(),
+            description: String::new(),
+            swept: vec!["algorithm.kind".into()],
+            fixed: BTreeMap::new(),
+            figures: vec![],
+            smoothing,
+            configs,
+        }],
+        checks: vec![],
+    }
+}
+
+fn none() -> Smoothing {
+    Smoothing {
+        method: SmoothingMethod::None,
+        window: 1,
+        order: 0,
+    }
+}
+
+fn learning(rewards: &[f64], ends: &[(u64, bool)]) -> Outcome {
+    let mut rec = Recorder::new();
+    let mut e = ends.iter().peekable();
+    for (t, &r) in rewards.iter().enumerate() {
+        rec.step(r);
+        if let Some(&&(end, term)) = e.peek()
+            && end == t as u64 + 1
+        {
+            rec.end_episode(term);
+            e.next();
+        }
+    }
+    Outcome::Learning(rec.finish(vec![0.0; 4]))
+}
+
+fn ql() -> serde_json::Value {
+    json!({"kind": "q_learning", "learning_rate": 0.25, "gamma": 1.0})
+}
+
+#[test]
+fn plot_indices_cover_ends() {
+    assert_eq!(plot_indices(5, 400), vec![0, 1, 2, 3, 4]);
+    let v = plot_indices(50_000, 400);
+    assert_eq!(v.len(), 400);
+    assert_eq!((v[0], v[399]), (0, 49_999));
+    assert!(v.windows(2).all(|w| w[0] < w[1]));
+    assert!(plot_indices(0, 10).is_empty());
+}
+
+#[test]
+fn metrics_and_curves_by_hand() {
+    // Two repetitions of 10 steps; final segment = last 1 step (10%).
+    let c = config("a", ql(), 10, 2);
+    let p = plan(vec![c.clone()], none(), 400);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    let r0 = [-1.0, -1.0, 35.0, -1.0, -1.0, -1.0, -1.0, 35.0, -1.0, -1.0];
+    let r1 = [-1.0, -1.0, -1.0, -1.0, 35.0, -1.0, -1.0, -1.0, -1.0, 35.0];
+    acc.push(&learning(&r0, &[(3, true), (8, true)]));
+    acc.push(&learning(&r1, &[(5, true), (10, true)]));
+    let res = acc.finish();
+    let m = res.metrics.as_ref().unwrap();
+    // auc: rep0 = (70 - 8)/10 = 6.2, rep1 = 6.2.
+    assert_eq!(m.per_repetition.auc, vec![6.2, 6.2]);
+    assert_eq!(m.auc_mean, 6.2);
+    // Zero variance: CI collapses onto the mean.
+    assert_eq!(m.auc_ci95, Some([6.2, 6.2]));
+    // final: last step: rep0 -1, rep1 35 -> mean 17, sd = sqrt(648) = 25.456,
+    // half width = 12.706204736174694 * 25.4558 / sqrt 2 = 228.7116...
+    assert_eq!(m.per_repetition.final_, vec![-1.0, 35.0]);
+    assert_eq!(m.final_mean, 17.0);
+    let h = 12.706204736174694 * 648f64.sqrt() / 2f64.sqrt();
+    let ci = m.final_ci95.unwrap();
+    assert!((ci[0] - (17.0 - h)).abs() < 1e-9 && (ci[1] - (17.0 + h)).abs() < 1e-9);
+    assert_eq!(m.final_timesteps, 1);
+    // episodes: 2 terminated each (the trailing partial episode of rep0 is truncated).
+    assert_eq!(m.per_repetition.episodes, vec![2, 2]);
+    assert_eq!(m.episodes_mean, 2.0);
+
+    let reward = &res.curves[0];
+    assert_eq!(reward.metric, CurveMetric::Reward);
+    assert_eq!(reward.x, (1..=10).collect::<Vec<u64>>());
+    assert_eq!(reward.mean[2], 17.0);
+    assert_eq!(reward.mean[0], -1.0);
+    assert_eq!(reward.ci_low[0], Some(-1.0));
+    assert!((reward.ci_high[2].unwrap() - (17.0 + h)).abs() < 1e-9);
+    assert_eq!(reward.raw_mean, reward.mean);
+    assert_eq!(reward.n, vec![2; 10]);
+
+    let eps = &res.curves[1];
+    assert_eq!(eps.metric, CurveMetric::Episodes);
+    // By t=3: rep0 1, rep1 0; by t=5: 1 and 1; by t=10: 2 and 2.
+    assert_eq!(eps.mean[2], 0.5);
+    assert_eq!(eps.mean[4], 1.0);
+    assert_eq!(eps.mean[9], 2.0);
+}
+
+#[test]
+fn single_repetition_has_no_ci_and_json_has_no_nan() {
+    let c = config("a", ql(), 4, 1);
+    let p = plan(vec![c.clone()], none(), 400);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    acc.push(&learning(&[-1.0, -1.0, -1.0, 35.0], &[(4, true)]));
+    let r = acc.finish();
+    let m = r.metrics.as_ref().unwrap();
+    assert_eq!(m.final_ci95, None);
+    assert_eq!(m.auc_ci95, None);
+    assert_eq!(m.final_mean, 35.0);
+    assert_eq!(m.auc_mean, 8.0);
+    let js = serde_json::to_string(&r).unwrap();
+    assert!(!js.contains("NaN"));
+    assert!(js.contains("\"final_ci95\":null"));
+    assert!(r.curves[0].ci_low.iter().all(|c| c.is_none()));
+}
+
+#[test]
+fn smoothed_curve_band_is_ci_of_smoothed_repetitions() {
+    let sg = Smoothing {
+        method: SmoothingMethod::SavitzkyGolay,
+        window: 5,
+        order: 1,
+    };
+    let c = config("a", ql(), 40, 3);
+    let p = plan(vec![c.clone()], sg, 12);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    let reps: Vec<Vec<f64>> = (0..3)
+        .map(|k| {
+            (0..40)
+                .map(|t| if (t + k) % 7 == 0 { 35.0 } else { -1.0 })
+                .collect()
+        })
+        .collect();
+    for r in &reps {
+        acc.push(&learning(r, &[]));
+    }
+    let res = acc.finish();
+    let curve = &res.curves[0];
+    let idx = plot_indices(40, 12);
+    assert_eq!(
+        curve.x,
+        idx.iter().map(|&i| i as u64 + 1).collect::<Vec<_>>()
+    );
+    let smoothed: Vec<Vec<f64>> = reps
+        .iter()
+        .map(|r| smoothing::savgol_filter(r, 5, 1).unwrap())
+        .collect();
+    for (k, &i) in idx.iter().enumerate() {
+        let vals: Vec<f64> = smoothed.iter().map(|s| s[i]).collect();
+        let w = stats::summarize(&vals);
+        let [lo, hi] = w.ci95().unwrap();
+        assert!((curve.mean[k] - w.mean()).abs() < 1e-9, "point {k}");
+        assert!((curve.ci_low[k].unwrap() - lo).abs() < 1e-9);
+        assert!((curve.ci_high[k].unwrap() - hi).abs() < 1e-9);
+        let raw = (reps[0][i] + reps[1][i] + reps[2][i]) / 3.0;
+        assert!((curve.raw_mean[k] - raw).abs() < 1e-12);
+    }
+    assert_eq!(curve.smoothing.window, 5);
+}
+
+#[test]
+fn rle_final_segment_spans_runs() {
+    // 20 steps, final 2: the last two rewards come from different runs.
+    let c = config("a", ql(), 20, 1);
+    let p = plan(vec![c.clone()], none(), 400);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    let o = LearningOutcome {
+        rewards: RewardRuns(vec![(-1.0, 18), (35.0, 1), (0.0, 1)]),
+        episodes: vec![EpisodeRecord {
+            end: 19,
+            ret: 17.0,
+            length: 19,
+            terminated: true,
+        }],
+        q: vec![],
+    };
+    acc.push(&Outcome::Learning(o));
+    let m = acc.finish().metrics.unwrap();
+    assert_eq!(m.final_mean, 17.5);
+    assert_eq!(m.auc_mean, (35.0 - 18.0) / 20.0);
+}
+
+fn dp_outcome(avg: f64) -> Outcome {
+    Outcome::Dp(DpOutcome {
+        n_actions: 4,
+        sweeps: 3,
+        final_delta: 0.0,
+        converged: true,
+        snapshots: vec![QSnapshot {
+            sweep: 1,
+            q: vec![0.0; 8],
+        }],
+        q: vec![1.0; 8],
+        v_start: 20.0,
+        q_start: vec![19.0, 20.0, 18.0, 17.0],
+        greedy: vec![vec![1], vec![0, 1]],
+        expected_return: Some(20.0),
+        expected_length: Some(20.0 / avg),
+        avg_reward_per_step: Some(avg),
+        rollouts: RolloutEstimate {
+            episodes: 100,
+            steps: 1000,
+            mean: avg + 0.01,
+            ci_low: avg - 0.05,
+            ci_high: avg + 0.07,
+        },
+    })
+}
+
+#[test]
+fn assemble_ranks_and_references_dp() {
+    let dp_c = config(
+        "dp",
+        json!({"kind": "q_value_iteration", "learning_rate": 0.25, "gamma": 1.0}),
+        0,
+        1,
+    );
+    let a = config("a", ql(), 10, 3);
+    let b = config("b", ql(), 10, 3);
+    let p = plan(vec![dp_c.clone(), a.clone(), b.clone()], none(), 400);
+    let e = &p.experiments[0];
+    let mut dacc = ConfigAccumulator::with_layout(&p, e, &dp_c, None);
+    dacc.push(&dp_outcome(1.5));
+    let dres = dacc.finish();
+    let dp = dres.dp.as_ref().unwrap();
+    assert_eq!(dp.snapshots.len(), 2, "final table appended");
+    assert_eq!(dp.snapshots[1].sweep, 3);
+    assert_eq!(dp.rollouts_agree, Some(true));
+    assert_eq!(dp.avg_reward_per_step_rollouts, [1.51, 1.45, 1.57]);
+    assert!(dres.metrics.is_none());
+
+    let run = |c: &RunConfig, finals: [f64; 3]| {
+        let mut acc = ConfigAccumulator::new(&p, e, c);
+        for f in finals {
+            let mut r = vec![0.0; 10];
+            r[9] = f;
+            acc.push(&learning(&r, &[]));
+        }
+        acc.finish()
+    };
+    let ra = run(&a, [0.1, 0.2, 0.3]);
+    let rb = run(&b, [1.0, 1.1, 1.2]);
+    let results = assemble(&p, vec![vec![dres, ra, rb]]);
+    let ex = &results.experiments[0];
+    let rank = ex.ranking.as_ref().unwrap();
+    assert_eq!(rank.order, vec!["b", "a"]);
+    assert_eq!(rank.best, "b");
+    assert_eq!(rank.distinguishable, Some(true));
+    // Equal variances 0.01, n 3: t = 0.9 / sqrt(0.02/3) = 11.0227, df = 4.
+    assert!((rank.t.unwrap() - 0.9 / (0.02f64 / 3.0).sqrt()).abs() < 1e-9);
+    assert!((rank.df.unwrap() - 4.0).abs() < 1e-9);
+    let b_res = &ex.configs[2];
+    assert_eq!(b_res.dp_reference.as_ref().unwrap().config, "dp");
+    assert!((b_res.gap_to_optimum.unwrap() - (1.5 - 1.1)).abs() < 1e-12);
+    assert_eq!(ex.figures.len(), 1, "default figure");
+    assert_eq!(results.command, "rlsuite run suites/t.yaml --set seed=2");
+    // Round trip through JSON.
+    let js = serde_json::to_string(&results).unwrap();
+    let back: Results = serde_json::from_str(&js).unwrap();
+    for (c1, c2) in back.experiments[0]
+        .configs
+        .iter()
+        .zip(&results.experiments[0].configs)
+    {
+        assert_eq!(c1.metrics, c2.metrics);
+        assert_eq!(c1.curves, c2.curves);
+        assert_eq!(c1.dp, c2.dp);
+        assert_eq!(c1, c2);
+    }
+    assert_eq!(back, results);
+}
+
+#[test]
+fn command_quotes_overrides() {
+    assert_eq!(
+        command_line(
+            "my suite.yaml",
+            &["report.points=10".into(), "a=b c".into()]
+        ),
+        "rlsuite run 'my suite.yaml' --set report.points=10 --set 'a=b c'"
+    );
+}

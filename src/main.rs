@@ -200,10 +200,9 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 },
             };
             let (results, stats) = executor::execute(&plan, &opts)?;
-            let written = rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
             eprintln!("{}", stats.summary());
+            rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
             eprintln!("report: {}", out.join("report.html").display());
-            let _ = written;
             Ok(if results.checks_failed() {
                 EXIT_CHECK_FAILED
             } else {

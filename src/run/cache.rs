@@ -7,12 +7,13 @@
 //! environment, algorithm, policy and budget) and the repetition index.
 //!
 //! An entry is `MAGIC`, the key (64 hex bytes), the SHA-256 of the payload (32 bytes) and
-//! the payload (the outcome as JSON). On read, the magic, the key and the checksum are
+//! the payload: for a learning repetition a compact little-endian binary encoding (the
+//! reward runs, the episodes, the final Q-table: a few kilobytes), for anything else JSON. On read, the magic, the key and the checksum are
 //! checked and the payload parsed; an entry failing any of these (corrupt, truncated,
 //! foreign) is reported as [`Lookup::Invalid`] and recomputed, never trusted. Entries are
 //! written atomically (temporary file, then rename).
 
-use crate::run::outcome::Outcome;
+use crate::run::outcome::{EpisodeRecord, LearningOutcome, Outcome, RewardRuns};
 use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
 use std::io::Write;
@@ -79,7 +80,7 @@ impl Cache {
         let path = self.path_of(key);
         let dir = path.parent().expect("cache entries live in a subfolder");
         std::fs::create_dir_all(dir)?;
-        let payload = serde_json::to_vec(outcome).map_err(std::io::Error::other)?;
+        let payload = encode(outcome)?;
         let mut bytes = Vec::with_capacity(payload.len() + 112);
         bytes.extend_from_slice(MAGIC);
         bytes.extend_from_slice(key.as_bytes());
@@ -107,7 +108,96 @@ fn decode(bytes: &[u8], key: &str) -> Result<Outcome, String> {
     if Sha256::digest(payload).as_slice() != sum {
         return Err("checksum mismatch (corrupt or truncated)".into());
     }
-    serde_json::from_slice(payload).map_err(|e| format!("unreadable payload: {e}"))
+    decode_payload(payload).ok_or_else(|| "unreadable payload".to_string())
+}
+
+fn encode(outcome: &Outcome) -> std::io::Result<Vec<u8>> {
+    let Outcome::Learning(l) = outcome else {
+        let mut out = vec![b'J'];
+        out.extend(serde_json::to_vec(outcome).map_err(std::io::Error::other)?);
+        return Ok(out);
+    };
+    let mut out = Vec::with_capacity(16 + l.rewards.0.len() * 16 + l.episodes.len() * 17 + l.q.len() * 8);
+    out.push(b'L');
+    out.extend((l.rewards.0.len() as u64).to_le_bytes());
+    for &(r, n) in &l.rewards.0 {
+        out.extend(r.to_bits().to_le_bytes());
+        out.extend(n.to_le_bytes());
+    }
+    out.extend((l.episodes.len() as u64).to_le_bytes());
+    for e in &l.episodes {
+        out.extend(e.end.to_le_bytes());
+        out.extend(e.length.to_le_bytes());
+        out.extend(e.ret.to_bits().to_le_bytes());
+        out.push(u8::from(e.terminated));
+    }
+    out.extend((l.q.len() as u64).to_le_bytes());
+    for q in &l.q {
+        out.extend(q.to_bits().to_le_bytes());
+    }
+    Ok(out)
+}
+
+/// A cursor over a payload; every read checks the length.
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn u64(&mut self) -> Option<u64> {
+        let (head, rest) = self.0.split_first_chunk::<8>()?;
+        self.0 = rest;
+        Some(u64::from_le_bytes(*head))
+    }
+    fn f64(&mut self) -> Option<f64> {
+        self.u64().map(f64::from_bits)
+    }
+    fn u8(&mut self) -> Option<u8> {
+        let (&b, rest) = self.0.split_first()?;
+        self.0 = rest;
+        Some(b)
+    }
+    /// A count of items of `size` bytes each that must fit in what is left.
+    fn count(&mut self, size: usize) -> Option<usize> {
+        let n = usize::try_from(self.u64()?).ok()?;
+        (n.checked_mul(size)? <= self.0.len()).then_some(n)
+    }
+}
+
+fn decode_payload(payload: &[u8]) -> Option<Outcome> {
+    let (&tag, rest) = payload.split_first()?;
+    match tag {
+        b'J' => serde_json::from_slice(rest).ok(),
+        b'L' => {
+            let mut r = Reader(rest);
+            let n = r.count(16)?;
+            let mut runs = Vec::with_capacity(n);
+            for _ in 0..n {
+                runs.push((r.f64()?, r.u64()?));
+            }
+            let n = r.count(25)?;
+            let mut episodes = Vec::with_capacity(n);
+            for _ in 0..n {
+                let end = r.u64()?;
+                let length = r.u64()?;
+                let ret = r.f64()?;
+                let terminated = match r.u8()? {
+                    0 => false,
+                    1 => true,
+                    _ => return None,
+                };
+                episodes.push(EpisodeRecord { end, ret, length, terminated });
+            }
+            let n = r.count(8)?;
+            let mut q = Vec::with_capacity(n);
+            for _ in 0..n {
+                q.push(r.f64()?);
+            }
+            if !r.0.is_empty() {
+                return None;
+            }
+            Some(Outcome::Learning(LearningOutcome { rewards: RewardRuns(runs), episodes, q }))
+        }
+        _ => None,
+    }
 }
 
 /// The default cache folder of an output folder.

@@ -1,0 +1,813 @@
+//! A small deterministic SVG writer: line charts with CI bands and the Q-value grid.
+//!
+//! Output depends only on the input: coordinates are printed with two decimals, text is
+//! XML-escaped, fonts are generic CSS families (no system font is measured: text widths
+//! are estimated from character counts), and the palette is fixed (Okabe & Ito's
+//! colour-blind-friendly colours, then dashed variants).
+
+use std::fmt::Write;
+
+/// Okabe-Ito palette (black moved last, yellow late: it is faint on white).
+pub const PALETTE: [&str; 8] = [
+    "#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#000000", "#F0E442",
+];
+
+/// Colour and dash pattern of the `i`-th series.
+pub fn style(i: usize) -> (&'static str, Option<&'static str>) {
+    let dashes = [None, Some("6 3"), Some("2 2"), Some("8 3 2 3")];
+    (
+        PALETTE[i % PALETTE.len()],
+        dashes[(i / PALETTE.len()) % dashes.len()],
+    )
+}
+
+/// Fixed-precision coordinate (two decimals, no negative zero).
+pub fn num(x: f64) -> String {
+    let s = format!("{x:.2}");
+    if s == "-0.00" { "0.00".to_string() } else { s }
+}
+
+/// XML-escape text.
+pub fn esc(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&#39;"),
+            _ => o.push(c),
+        }
+    }
+    o
+}
+
+/// Rough text width in pixels for a sans-serif font of `size` px.
+pub fn text_width(s: &str, size: f64) -> f64 {
+    s.chars().count() as f64 * size * 0.58
+}
+
+/// An SVG document under construction.
+pub struct Svg {
+    w: f64,
+    h: f64,
+    body: String,
+}
+
+impl Svg {
+    pub fn new(w: f64, h: f64) -> Self {
+        Svg {
+            w,
+            h,
+            body: String::new(),
+        }
+    }
+
+    pub fn rect(&mut self, x: f64, y: f64, w: f64, h: f64, attrs: &str) {
+        let _ = writeln!(
+            self.body,
+            r#"<rect x="{}" y="{}" width="{}" height="{}" {attrs}/>"#,
+            num(x),
+            num(y),
+            num(w.max(0.0)),
+            num(h.max(0.0))
+        );
+    }
+
+    pub fn line(&mut self, x1: f64, y1: f64, x2: f64, y2: f64, attrs: &str) {
+        let _ = writeln!(
+            self.body,
+            r#"<line x1="{}" y1="{}" x2="{}" y2="{}" {attrs}/>"#,
+            num(x1),
+            num(y1),
+            num(x2),
+            num(y2)
+        );
+    }
+
+    pub fn polyline(&mut self, pts: &[(f64, f64)], attrs: &str) {
+        if pts.is_empty() {
+            return;
+        }
+        let p: Vec<String> = pts
+            .iter()
+            .map(|&(x, y)| format!("{},{}", num(x), num(y)))
+            .collect();
+        let _ = writeln!(
+            self.body,
+            r#"<polyline fill="none" points="{}" {attrs}/>"#,
+            p.join(" ")
+        );
+    }
+
+    pub fn polygon(&mut self, pts: &[(f64, f64)], attrs: &str) {
+        if pts.is_empty() {
+            return;
+        }
+        let p: Vec<String> = pts
+            .iter()
+            .map(|&(x, y)| format!("{},{}", num(x), num(y)))
+            .collect();
+        let _ = writeln!(self.body, r#"<polygon points="{}" {attrs}/>"#, p.join(" "));
+    }
+
+    /// Text at `(x, y)`; `anchor` is `start`, `middle` or `end`.
+    pub fn text(&mut self, x: f64, y: f64, size: f64, anchor: &str, s: &str, attrs: &str) {
+        let _ = writeln!(
+            self.body,
+            r#"<text x="{}" y="{}" font-size="{}" text-anchor="{anchor}" {attrs}>{}</text>"#,
+            num(x),
+            num(y),
+            num(size),
+            esc(s)
+        );
+    }
+
+    pub fn raw(&mut self, s: &str) {
+        self.body.push_str(s);
+    }
+
+    /// The finished document, with a title for accessibility.
+    pub fn finish(self, title: &str) -> String {
+        format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\">\n<title>{t}</title>\n<rect x=\"0\" y=\"0\" width=\"{w}\" height=\"{h}\" fill=\"#ffffff\"/>\n{b}</svg>\n",
+            w = num(self.w),
+            h = num(self.h),
+            t = esc(title),
+            b = self.body
+        )
+    }
+}
+
+/// Evenly spaced "nice" ticks (steps of 1, 2 or 5 times a power of ten) covering `[lo, hi]`.
+pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+        return vec![lo];
+    }
+    let raw = (hi - lo) / target.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let start = (lo / step).ceil() as i64;
+    let end = (hi / step).floor() as i64;
+    (start..=end).map(|k| k as f64 * step).collect()
+}
+
+/// Tick label: integers (with a `k` suffix for thousands), else enough decimals for the step.
+pub fn tick_label(v: f64, step: f64) -> String {
+    if step >= 1000.0 && (v / 1000.0).fract() == 0.0 && v != 0.0 {
+        return format!("{}k", (v / 1000.0) as i64);
+    }
+    let dec = if step >= 1.0 {
+        0
+    } else {
+        (-step.log10().floor()) as usize
+    };
+    let s = format!("{v:.dec$}");
+    if s.starts_with('-') && s.trim_start_matches(['-', '0', '.']).is_empty() {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
+/// One curve of a panel.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend entry (index into the chart's legend).
+    pub key: usize,
+    pub points: Vec<(f64, f64)>,
+    /// `(x, low, high)` of the confidence band.
+    pub band: Vec<(f64, f64, f64)>,
+}
+
+/// One panel: series plus labelled horizontal reference lines.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    pub title: String,
+    pub series: Vec<Series>,
+    /// Dashed horizontal lines `(y, label)`.
+    pub hlines: Vec<(f64, String)>,
+}
+
+/// A chart of one or more panels sharing a legend.
+#[derive(Clone, Debug, Default)]
+pub struct Chart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// Legend labels; series refer to them by index (and take their colour).
+    pub legend: Vec<String>,
+    pub panels: Vec<Panel>,
+    /// Note under the legend (e.g. the smoothing).
+    pub note: String,
+}
+
+const PANEL_W: f64 = 460.0;
+const PANEL_H: f64 = 300.0;
+const ML: f64 = 62.0;
+const MR: f64 = 16.0;
+const MT: f64 = 30.0;
+const MB: f64 = 46.0;
+
+/// Render a line chart: panels in a grid (up to 2 per row, 3 when there are more than 4),
+/// shared y-label and legend below.
+pub fn line_chart(c: &Chart) -> String {
+    let n = c.panels.len().max(1);
+    let cols = if n <= 1 {
+        1
+    } else if n <= 4 {
+        2
+    } else {
+        3
+    };
+    let rows = n.div_ceil(cols);
+    let title_h = 34.0;
+    let cell_w = PANEL_W + ML + MR;
+    let cell_h = PANEL_H + MT + MB;
+    let width = cols as f64 * cell_w + 20.0;
+    // Legend layout: entries in rows fitting the width.
+    let entry_w: Vec<f64> = c
+        .legend
+        .iter()
+        .map(|l| 36.0 + text_width(l, 12.0) + 18.0)
+        .collect();
+    let mut legend_rows: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut used = 0.0;
+    for (i, w) in entry_w.iter().enumerate() {
+        if used + w > width - 40.0 && !legend_rows.last().unwrap().is_empty() {
+            legend_rows.push(Vec::new());
+            used = 0.0;
+        }
+        legend_rows.last_mut().unwrap().push(i);
+        used += w;
+    }
+    let legend_h = 22.0 * legend_rows.len() as f64 + 10.0;
+    let note_h = if c.note.is_empty() { 0.0 } else { 20.0 };
+    let height = title_h + rows as f64 * cell_h + legend_h + note_h + 10.0;
+    let mut s = Svg::new(width, height);
+    s.text(
+        width / 2.0,
+        22.0,
+        16.0,
+        "middle",
+        &c.title,
+        r#"font-weight="bold""#,
+    );
+
+    for (pi, p) in c.panels.iter().enumerate() {
+        let ox = 10.0 + (pi % cols) as f64 * cell_w + ML;
+        let oy = title_h + (pi / cols) as f64 * cell_h + MT;
+        panel(&mut s, c, p, ox, oy);
+    }
+
+    // Legend.
+    let mut ly = title_h + rows as f64 * cell_h + 14.0;
+    for row in &legend_rows {
+        let row_w: f64 = row.iter().map(|&i| entry_w[i]).sum();
+        let mut lx = (width - row_w) / 2.0;
+        for &i in row {
+            let (col, dash) = style(i);
+            let dash = dash
+                .map(|d| format!(r#" stroke-dasharray="{d}""#))
+                .unwrap_or_default();
+            s.rect(
+                lx,
+                ly - 9.0,
+                28.0,
+                12.0,
+                &format!(r#"fill="{col}" fill-opacity="0.2""#),
+            );
+            s.line(
+                lx,
+                ly - 3.0,
+                lx + 28.0,
+                ly - 3.0,
+                &format!(r#"stroke="{col}" stroke-width="2.5"{dash}"#),
+            );
+            s.text(lx + 34.0, ly + 1.0, 12.0, "start", &c.legend[i], "");
+            lx += entry_w[i];
+        }
+        ly += 22.0;
+    }
+    if !c.note.is_empty() {
+        s.text(
+            width / 2.0,
+            ly + 4.0,
+            11.0,
+            "middle",
+            &c.note,
+            r##"fill="#444444""##,
+        );
+    }
+    s.finish(&c.title)
+}
+
+fn panel(s: &mut Svg, c: &Chart, p: &Panel, ox: f64, oy: f64) {
+    // Data ranges.
+    let mut xmin = f64::INFINITY;
+    let mut xmax = f64::NEG_INFINITY;
+    let mut ymin = f64::INFINITY;
+    let mut ymax = f64::NEG_INFINITY;
+    for se in &p.series {
+        for &(x, y) in &se.points {
+            xmin = xmin.min(x);
+            xmax = xmax.max(x);
+            ymin = ymin.min(y);
+            ymax = ymax.max(y);
+        }
+        for &(_, lo, hi) in &se.band {
+            ymin = ymin.min(lo);
+            ymax = ymax.max(hi);
+        }
+    }
+    for (y, _) in &p.hlines {
+        ymin = ymin.min(*y);
+        ymax = ymax.max(*y);
+    }
+    if !xmin.is_finite() {
+        (xmin, xmax, ymin, ymax) = (0.0, 1.0, 0.0, 1.0);
+    }
+    if xmax <= xmin {
+        xmax = xmin + 1.0;
+    }
+    if ymax <= ymin {
+        ymin -= 0.5;
+        ymax += 0.5;
+    }
+    let pad = (ymax - ymin) * 0.05;
+    let (ymin, ymax) = (ymin - pad, ymax + pad);
+    let xmin = if xmin <= 1.0 { 0.0 } else { xmin };
+    let sx = |x: f64| ox + (x - xmin) / (xmax - xmin) * PANEL_W;
+    let sy = |y: f64| oy + PANEL_H - (y - ymin) / (ymax - ymin) * PANEL_H;
+
+    s.rect(
+        ox,
+        oy,
+        PANEL_W,
+        PANEL_H,
+        r##"fill="#fbfbfb" stroke="#888888""##,
+    );
+    s.text(
+        ox + PANEL_W / 2.0,
+        oy - 10.0,
+        13.0,
+        "middle",
+        &p.title,
+        r#"font-weight="bold""#,
+    );
+
+    // Ticks and grid.
+    let xt = nice_ticks(xmin, xmax, 5);
+    let xstep = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
+    for &t in &xt {
+        let x = sx(t);
+        s.line(x, oy, x, oy + PANEL_H, r##"stroke="#e4e4e4""##);
+        s.line(
+            x,
+            oy + PANEL_H,
+            x,
+            oy + PANEL_H + 5.0,
+            r##"stroke="#555555""##,
+        );
+        s.text(
+            x,
+            oy + PANEL_H + 18.0,
+            11.0,
+            "middle",
+            &tick_label(t, xstep),
+            "",
+        );
+    }
+    let yt = nice_ticks(ymin, ymax, 6);
+    let ystep = if yt.len() > 1 { yt[1] - yt[0] } else { 1.0 };
+    for &t in &yt {
+        let y = sy(t);
+        s.line(ox, y, ox + PANEL_W, y, r##"stroke="#e4e4e4""##);
+        s.line(ox - 5.0, y, ox, y, r##"stroke="#555555""##);
+        s.text(ox - 8.0, y + 4.0, 11.0, "end", &tick_label(t, ystep), "");
+    }
+    s.text(
+        ox + PANEL_W / 2.0,
+        oy + PANEL_H + 36.0,
+        12.0,
+        "middle",
+        &c.x_label,
+        "",
+    );
+    let (yx, yy) = (ox - 46.0, oy + PANEL_H / 2.0);
+    s.text(
+        yx,
+        yy,
+        12.0,
+        "middle",
+        &c.y_label,
+        &format!(r#"transform="rotate(-90 {} {})""#, num(yx), num(yy)),
+    );
+
+    // Bands, then lines, then reference lines on top.
+    for se in &p.series {
+        if se.band.len() < 2 {
+            continue;
+        }
+        let (col, _) = style(se.key);
+        let mut pts: Vec<(f64, f64)> = se.band.iter().map(|&(x, _, hi)| (sx(x), sy(hi))).collect();
+        pts.extend(se.band.iter().rev().map(|&(x, lo, _)| (sx(x), sy(lo))));
+        s.polygon(
+            &pts,
+            &format!(r#"fill="{col}" fill-opacity="0.18" stroke="none""#),
+        );
+    }
+    for se in &p.series {
+        let (col, dash) = style(se.key);
+        let dash = dash
+            .map(|d| format!(r#" stroke-dasharray="{d}""#))
+            .unwrap_or_default();
+        let pts: Vec<(f64, f64)> = se.points.iter().map(|&(x, y)| (sx(x), sy(y))).collect();
+        s.polyline(
+            &pts,
+            &format!(r#"stroke="{col}" stroke-width="1.8" stroke-linejoin="round"{dash}"#),
+        );
+    }
+    for (y, label) in &p.hlines {
+        let yy = sy(*y);
+        s.line(
+            ox,
+            yy,
+            ox + PANEL_W,
+            yy,
+            r##"stroke="#333333" stroke-width="1.5" stroke-dasharray="7 4""##,
+        );
+        s.text(
+            ox + PANEL_W - 4.0,
+            yy - 5.0,
+            11.0,
+            "end",
+            label,
+            r##"fill="#333333""##,
+        );
+    }
+}
+
+/// Input of the Q-value grid figure.
+#[derive(Clone, Debug)]
+pub struct QGrid<'a> {
+    pub title: String,
+    pub layout: &'a crate::analysis::GridLayout,
+    pub n_actions: usize,
+    /// `q[s * n_actions + a]`.
+    pub q: &'a [f64],
+}
+
+/// The greedy actions of state `s` (all within 1e-9 of the maximum).
+pub fn greedy_actions(q: &[f64], n_actions: usize, s: usize) -> Vec<usize> {
+    let row = &q[s * n_actions..(s + 1) * n_actions];
+    let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    (0..n_actions)
+        .filter(|&a| row[a] >= m - 1e-9 * m.abs().max(1.0))
+        .collect()
+}
+
+/// The Q-value grid: each cell shows its Q-values at the sides the actions point to,
+/// arrows for the greedy action(s), start and goal marked, wind per column shaded.
+pub fn q_grid(g: &QGrid) -> String {
+    let l = g.layout;
+    let cell = 76.0;
+    let (ml, mt) = (30.0, 44.0);
+    let gw = l.width as f64 * cell;
+    let gh = l.height as f64 * cell;
+    let has_wind = l.wind.iter().any(|&w| w != 0);
+    let width = ml + gw + 20.0;
+    let height = mt + gh + if has_wind { 56.0 } else { 30.0 };
+    let mut s = Svg::new(width, height);
+    s.text(
+        width / 2.0,
+        24.0,
+        15.0,
+        "middle",
+        &g.title,
+        r#"font-weight="bold""#,
+    );
+    let cx = |x: usize| ml + x as f64 * cell;
+    let cy = |y: usize| mt + (l.height - 1 - y) as f64 * cell;
+    // Wind shading per column.
+    let max_w = l
+        .wind
+        .iter()
+        .map(|w| w.unsigned_abs())
+        .max()
+        .unwrap_or(0)
+        .max(1) as f64;
+    for x in 0..l.width {
+        let w = l.wind.get(x).copied().unwrap_or(0);
+        let op = 0.28 * w.unsigned_abs() as f64 / max_w;
+        s.rect(
+            cx(x),
+            mt,
+            cell,
+            gh,
+            &format!(r##"fill="#56B4E9" fill-opacity="{:.3}""##, op),
+        );
+    }
+    for &(x, y) in &l.walls {
+        s.rect(cx(x), cy(y), cell, cell, r##"fill="#555555""##);
+    }
+    for &(x, y) in &l.cliffs {
+        s.rect(
+            cx(x),
+            cy(y),
+            cell,
+            cell,
+            r##"fill="#D55E00" fill-opacity="0.35""##,
+        );
+    }
+    for &((x, y), _) in &l.goals {
+        s.rect(
+            cx(x),
+            cy(y),
+            cell,
+            cell,
+            r##"fill="#009E73" fill-opacity="0.35""##,
+        );
+    }
+    // Grid lines.
+    for x in 0..=l.width {
+        s.line(
+            cx(0) + x as f64 * cell,
+            mt,
+            cx(0) + x as f64 * cell,
+            mt + gh,
+            r##"stroke="#999999""##,
+        );
+    }
+    for y in 0..=l.height {
+        s.line(
+            ml,
+            mt + y as f64 * cell,
+            ml + gw,
+            mt + y as f64 * cell,
+            r##"stroke="#999999""##,
+        );
+    }
+    let goal_at = |p: (usize, usize)| l.goals.iter().find(|(g, _)| *g == p).map(|g| g.1);
+    for (st, &(x, y)) in l.cells.iter().enumerate() {
+        let (x0, y0) = (cx(x), cy(y));
+        let (mx, my) = (x0 + cell / 2.0, y0 + cell / 2.0);
+        if let Some(r) = goal_at((x, y)) {
+            s.text(mx, my - 2.0, 16.0, "middle", "G", r#"font-weight="bold""#);
+            s.text(mx, my + 16.0, 11.0, "middle", &format!("{r:+}"), "");
+            continue;
+        }
+        if l.walls.contains(&(x, y)) || (st + 1) * g.n_actions > g.q.len() {
+            continue;
+        }
+        if (x, y) == l.start {
+            s.rect(
+                x0 + 2.0,
+                y0 + 2.0,
+                cell - 4.0,
+                cell - 4.0,
+                r##"fill="none" stroke="#E69F00" stroke-width="3""##,
+            );
+            s.text(
+                x0 + 5.0,
+                y0 + 14.0,
+                11.0,
+                "start",
+                "S",
+                r#"font-weight="bold""#,
+            );
+        }
+        let greedy = greedy_actions(g.q, g.n_actions, st);
+        for a in 0..g.n_actions {
+            let (dx, dy) = l.actions.get(a).copied().unwrap_or((0, 0));
+            let norm = ((dx * dx + dy * dy) as f64).sqrt().max(1.0);
+            let (ux, uy) = (dx as f64 / norm, -(dy as f64) / norm);
+            // Value near the side the action points to.
+            let (tx, ty) = (mx + ux * cell * 0.34, my + uy * cell * 0.34 + 3.0);
+            let v = g.q[st * g.n_actions + a];
+            let is_g = greedy.contains(&a);
+            s.text(
+                tx,
+                ty,
+                9.0,
+                "middle",
+                &format!("{v:.1}"),
+                if is_g {
+                    r##"font-weight="bold" fill="#000000""##
+                } else {
+                    r##"fill="#555555""##
+                },
+            );
+            if is_g && (dx, dy) != (0, 0) {
+                let (ex, ey) = (mx + ux * cell * 0.2, my + uy * cell * 0.2);
+                s.line(mx, my, ex, ey, r##"stroke="#D55E00" stroke-width="2""##);
+                // Arrow head.
+                let (px, py) = (-uy, ux);
+                let hb = (ex - ux * 6.0, ey - uy * 6.0);
+                s.polygon(
+                    &[
+                        (ex, ey),
+                        (hb.0 + px * 3.5, hb.1 + py * 3.5),
+                        (hb.0 - px * 3.5, hb.1 - py * 3.5),
+                    ],
+                    r##"fill="#D55E00""##,
+                );
+            }
+        }
+        if greedy.len() == g.n_actions {
+            s.rect(mx - 2.0, my - 2.0, 4.0, 4.0, r##"fill="#D55E00""##);
+        }
+    }
+    // Column and row indices, wind strengths.
+    for x in 0..l.width {
+        s.text(
+            cx(x) + cell / 2.0,
+            mt + gh + 14.0,
+            10.0,
+            "middle",
+            &format!("x={x}"),
+            r##"fill="#555555""##,
+        );
+        if has_wind {
+            let w = l.wind.get(x).copied().unwrap_or(0);
+            s.text(
+                cx(x) + cell / 2.0,
+                mt + gh + 30.0,
+                11.0,
+                "middle",
+                &format!("wind {w}"),
+                "",
+            );
+        }
+    }
+    for y in 0..l.height {
+        s.text(
+            ml - 6.0,
+            cy(y) + cell / 2.0 + 4.0,
+            10.0,
+            "end",
+            &format!("{y}"),
+            r##"fill="#555555""##,
+        );
+    }
+    let legend =
+        "bold: greedy value; arrows: greedy action(s); S start, G goal; blue shade: wind strength";
+    s.text(
+        width / 2.0,
+        height - 8.0,
+        10.0,
+        "middle",
+        legend,
+        r##"fill="#444444""##,
+    );
+    s.finish(&g.title)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::GridLayout;
+
+    fn chart() -> Chart {
+        Chart {
+            title: "Curves <&>".into(),
+            x_label: "timestep".into(),
+            y_label: "reward".into(),
+            legend: vec!["alpha=0.1".into(), "alpha=0.2".into()],
+            panels: vec![
+                Panel {
+                    title: "reps = 2".into(),
+                    series: vec![Series {
+                        key: 0,
+                        points: vec![(1.0, -1.0), (500.0, 0.2), (1000.0, 0.5)],
+                        band: vec![(1.0, -1.2, -0.8), (500.0, 0.0, 0.4), (1000.0, 0.4, 0.6)],
+                    }],
+                    hlines: vec![(1.3, "DP optimum 1.300".into())],
+                },
+                Panel {
+                    title: "reps = 50".into(),
+                    series: vec![Series {
+                        key: 1,
+                        points: vec![(1.0, -1.0), (1000.0, 0.4)],
+                        band: vec![],
+                    }],
+                    hlines: vec![],
+                },
+            ],
+            note: "smoothing: none".into(),
+        }
+    }
+
+    /// A minimal well-formedness check: tags balance and attributes are quoted.
+    fn well_formed(svg: &str) {
+        assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
+        assert!(svg.trim_end().ends_with("</svg>"));
+        let mut stack: Vec<String> = Vec::new();
+        let mut rest = svg;
+        while let Some(i) = rest.find('<') {
+            rest = &rest[i + 1..];
+            let j = rest.find('>').expect("unclosed tag");
+            let tag = &rest[..j];
+            assert!(!tag.contains('<'), "nested < in {tag}");
+            assert_eq!(
+                tag.matches('"').count() % 2,
+                0,
+                "unbalanced quotes in {tag}"
+            );
+            if let Some(name) = tag.strip_prefix('/') {
+                assert_eq!(stack.pop().as_deref(), Some(name), "mismatched </{name}>");
+            } else if !tag.ends_with('/') {
+                stack.push(tag.split_whitespace().next().unwrap().to_string());
+            }
+            rest = &rest[j + 1..];
+        }
+        assert!(stack.is_empty(), "unclosed {stack:?}");
+        assert!(!svg.contains("NaN") && !svg.contains("inf"));
+    }
+
+    #[test]
+    fn chart_is_well_formed_deterministic_with_legend_axes() {
+        let a = line_chart(&chart());
+        let b = line_chart(&chart());
+        assert_eq!(a, b);
+        well_formed(&a);
+        assert!(a.contains("Curves &lt;&amp;&gt;"));
+        assert!(a.contains(">alpha=0.1</text>") && a.contains(">alpha=0.2</text>"));
+        assert!(a.contains(">timestep</text>") && a.contains(">reward</text>"));
+        assert!(a.contains(">reps = 50</text>"));
+        assert!(a.contains("stroke-dasharray=\"7 4\""), "DP dashed line");
+        assert!(a.contains("DP optimum 1.300"));
+        assert!(a.contains("fill-opacity=\"0.18\""), "CI band");
+        assert!(
+            a.contains(">800</text>") && a.contains(">1000</text>"),
+            "x ticks"
+        );
+        assert_eq!(a.matches("<polyline").count(), 2);
+    }
+
+    #[test]
+    fn ticks_and_labels() {
+        assert_eq!(
+            nice_ticks(0.0, 50_000.0, 5),
+            vec![0.0, 10_000.0, 20_000.0, 30_000.0, 40_000.0, 50_000.0]
+        );
+        assert_eq!(nice_ticks(-1.1, 0.6, 6), vec![-1.0, -0.5, 0.0, 0.5]);
+        assert_eq!(tick_label(20_000.0, 10_000.0), "20k");
+        assert_eq!(tick_label(-0.0, 0.2), "0.0");
+        assert_eq!(tick_label(0.25, 0.05), "0.25");
+        assert_eq!(num(-0.001), "0.00");
+    }
+
+    #[test]
+    fn q_grid_marks_start_goal_greedy_and_wind() {
+        let layout = GridLayout {
+            width: 2,
+            height: 2,
+            cells: vec![(0, 0), (0, 1), (1, 0), (1, 1)],
+            start: (0, 0),
+            goals: vec![((1, 1), 10.0)],
+            walls: vec![],
+            cliffs: vec![],
+            wind: vec![0, 1],
+            actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
+        };
+        // State 0 (0,0): greedy up (0) and right (1) tie.
+        let q = vec![
+            5.0, 5.0, 1.0, 1.0, //
+            2.0, 9.0, 0.0, 0.0, //
+            9.0, 0.0, 0.0, 0.0, //
+            0.0, 0.0, 0.0, 0.0,
+        ];
+        let g = QGrid {
+            title: "Q at sweep 3".into(),
+            layout: &layout,
+            n_actions: 4,
+            q: &q,
+        };
+        let svg = q_grid(&g);
+        well_formed(&svg);
+        assert_eq!(svg, q_grid(&g));
+        assert!(
+            svg.contains(">S</text>") && svg.contains(">G</text>") && svg.contains(">+10</text>")
+        );
+        assert!(svg.contains(">wind 1</text>"));
+        assert!(
+            svg.contains(r#"fill-opacity="0.280""#),
+            "windiest column shaded"
+        );
+        // Greedy arrows: 2 in state 0, 1 in state 1, 1 in state 2; none in the goal.
+        assert_eq!(
+            svg.matches(r##"stroke="#D55E00" stroke-width="2""##)
+                .count(),
+            4
+        );
+        assert_eq!(greedy_actions(&q, 4, 0), vec![0, 1]);
+        // Values shown with one decimal, greedy ones in bold.
+        assert!(svg.contains(r##"font-weight="bold" fill="#000000">9.0</text>"##));
+    }
+}

@@ -87,3 +87,34 @@ experiments:
         facet: max_episode_length
       - title: "n-step Q-learning versus Monte Carlo at T = 1000"
         filter: { max_episode_length: 1000 }
+
+# Grading checks: evaluated after the run, shown in the report; a failing one makes
+# `rlsuite run` exit 1.
+checks:
+  - name: "Q-value iteration converges in fewer than 100 sweeps"
+    experiment: dynamic_programming
+    metric: sweeps
+    below: 100
+  - name: "The greedy rollouts' average reward per step agrees with the exact optimum"
+    experiment: dynamic_programming
+    rollouts_agree: true
+  - name: "Q-learning with epsilon 0.05 ends above 0.3 reward per step (50 repetitions)"
+    experiment: exploration
+    config: { policy.kind: epsilon_greedy, policy.epsilon: 0.05, repetitions: 50 }
+    metric: final_mean
+    above: 0.3
+  - name: "Q-learning with softmax tau 1.0 stays below the DP optimum"
+    experiment: exploration
+    config: { policy.kind: softmax, policy.tau: 1.0, repetitions: 50 }
+    metric: gap_to_optimum
+    above: 0
+  - name: "SARSA with alpha 0.4 beats alpha 0.05 over the whole budget"
+    experiment: on_off_policy
+    config: { algorithm.kind: sarsa, algorithm.learning_rate: 0.4 }
+    metric: auc_mean
+    beats: { algorithm.kind: sarsa, algorithm.learning_rate: 0.05 }
+  - name: "1-step targets beat Monte Carlo at T = 1000"
+    experiment: depth
+    config: { algorithm.kind: n_step_q_learning, algorithm.n: 1, max_episode_length: 1000 }
+    metric: auc_mean
+    beats: { algorithm.kind: monte_carlo, max_episode_length: 1000 }

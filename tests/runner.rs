@@ -32,12 +32,24 @@ experiments:
 ";
 
 fn plan(text: &str, overrides: &[&str]) -> rlsuite::suite::plan::Plan {
-    let opts = LoadOptions { overrides: overrides.iter().map(|s| s.to_string()).collect(), allow_large: false };
+    let opts = LoadOptions {
+        overrides: overrides.iter().map(|s| s.to_string()).collect(),
+        allow_large: false,
+    };
     suite::load_plan_from_str("tiny.yaml", text, &opts).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn run(plan: &rlsuite::suite::plan::Plan, threads: usize, cache: Option<&Path>) -> (String, RunStats) {
-    let opts = RunOptions { threads: Some(threads), cache: cache.map(Path::to_path_buf), fresh: false, progress: Progress::Quiet };
+fn run(
+    plan: &rlsuite::suite::plan::Plan,
+    threads: usize,
+    cache: Option<&Path>,
+) -> (String, RunStats) {
+    let opts = RunOptions {
+        threads: Some(threads),
+        cache: cache.map(Path::to_path_buf),
+        fresh: false,
+        progress: Progress::Quiet,
+    };
     let (results, stats) = executor::execute(plan, &opts).unwrap();
     (serde_json::to_string(&results).unwrap(), stats)
 }
@@ -75,7 +87,12 @@ fn rerun_hits_the_cache_and_an_edit_reruns_only_its_experiment() {
     assert_eq!(s4.computed, 2);
 
     // --fresh ignores the cache.
-    let opts = RunOptions { threads: Some(2), cache: Some(dir.path().to_path_buf()), fresh: true, progress: Progress::Quiet };
+    let opts = RunOptions {
+        threads: Some(2),
+        cache: Some(dir.path().to_path_buf()),
+        fresh: true,
+        progress: Progress::Quiet,
+    };
     let (_, s5) = executor::execute(&p, &opts).unwrap();
     assert_eq!(s5.computed, 21);
 }
@@ -99,7 +116,11 @@ fn a_corrupt_cache_entry_is_detected_and_recomputed() {
     assert_eq!(s.computed, 2);
     assert_eq!(first, second, "recomputed entries give the same results");
     let (_, s) = run(&p, 2, Some(dir.path()));
-    assert_eq!((s.invalid_cache, s.computed), (0, 0), "the entries were rewritten");
+    assert_eq!(
+        (s.invalid_cache, s.computed),
+        (0, 0),
+        "the entries were rewritten"
+    );
 }
 
 fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
@@ -122,17 +143,35 @@ fn seeds_do_not_depend_on_the_rest_of_the_suite() {
     let base = plan(SUITE, &[]);
     // Another experiment first, the grid reordered and extended, another environment.
     let edited_text = SUITE
-        .replace("experiments:\n", "experiments:\n  - id: extra\n    algorithm: {kind: expected_sarsa}\n")
-        .replace("algorithm.kind: [q_learning, sarsa]", "algorithm.kind: [sarsa, double_q_learning, q_learning]")
-        .replace("algorithm.learning_rate: [0.1, 0.5]", "algorithm.learning_rate: [0.5, 0.3, 0.1]")
-        .replace("environments:\n", "environments:\n  other: {kind: windy_gridworld, wind_probability: 1.0}\n");
+        .replace(
+            "experiments:\n",
+            "experiments:\n  - id: extra\n    algorithm: {kind: expected_sarsa}\n",
+        )
+        .replace(
+            "algorithm.kind: [q_learning, sarsa]",
+            "algorithm.kind: [sarsa, double_q_learning, q_learning]",
+        )
+        .replace(
+            "algorithm.learning_rate: [0.1, 0.5]",
+            "algorithm.learning_rate: [0.5, 0.3, 0.1]",
+        )
+        .replace(
+            "environments:\n",
+            "environments:\n  other: {kind: windy_gridworld, wind_probability: 1.0}\n",
+        );
     let edited = plan(&edited_text, &[]);
-    let td = |p: &rlsuite::suite::plan::Plan| p.experiments.iter().find(|e| e.id == "td").unwrap().clone();
+    let td = |p: &rlsuite::suite::plan::Plan| {
+        p.experiments.iter().find(|e| e.id == "td").unwrap().clone()
+    };
     let (a, b) = (td(&base), td(&edited));
     assert_ne!(a.configs.len(), b.configs.len());
     let mut matched = 0;
     for ca in &a.configs {
-        let cb = b.configs.iter().find(|c| c.label == ca.label).expect("the configuration still exists");
+        let cb = b
+            .configs
+            .iter()
+            .find(|c| c.label == ca.label)
+            .expect("the configuration still exists");
         assert_eq!(ca.id, cb.id, "config ids are stable");
         for rep in 0..ca.repetitions {
             let oa = executor::run_repetition(7, "td", ca, rep);
@@ -144,5 +183,8 @@ fn seeds_do_not_depend_on_the_rest_of_the_suite() {
     assert_eq!(matched, 4);
     // And a different suite seed does change them.
     let ca = &a.configs[0];
-    assert_ne!(executor::run_repetition(7, "td", ca, 0), executor::run_repetition(8, "td", ca, 0));
+    assert_ne!(
+        executor::run_repetition(7, "td", ca, 0),
+        executor::run_repetition(8, "td", ca, 0)
+    );
 }

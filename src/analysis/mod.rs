@@ -28,6 +28,7 @@
 //! repetition, `episodes` the terminated episodes per repetition; each with the mean and
 //! a 95% Student-t CI across repetitions (none with one repetition).
 
+pub mod checks;
 pub mod results;
 pub mod smoothing;
 pub mod stats;
@@ -543,6 +544,7 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
         command: command_line(&plan.suite.file, &plan.suite.overrides),
         final_fraction: plan.report.final_fraction,
         points: plan.report.points,
+        checks: checks::evaluate(&plan.checks, &experiments),
         experiments,
     }
 }

@@ -35,6 +35,9 @@ pub struct Results {
     /// Points per curve.
     pub points: usize,
     pub experiments: Vec<ExperimentResult>,
+    /// The suite's grading checks, evaluated.
+    #[serde(default)]
+    pub checks: Vec<crate::analysis::checks::CheckResult>,
 }
 
 /// One experiment's results.
@@ -224,6 +227,6 @@ pub struct Ranking {
 impl Results {
     /// Whether any grading check failed.
     pub fn checks_failed(&self) -> bool {
-        false
+        self.checks.iter().any(|c| !c.passed)
     }
 }

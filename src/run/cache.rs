@@ -117,7 +117,8 @@ fn encode(outcome: &Outcome) -> std::io::Result<Vec<u8>> {
         out.extend(serde_json::to_vec(outcome).map_err(std::io::Error::other)?);
         return Ok(out);
     };
-    let mut out = Vec::with_capacity(16 + l.rewards.0.len() * 16 + l.episodes.len() * 17 + l.q.len() * 8);
+    let mut out =
+        Vec::with_capacity(16 + l.rewards.0.len() * 16 + l.episodes.len() * 17 + l.q.len() * 8);
     out.push(b'L');
     out.extend((l.rewards.0.len() as u64).to_le_bytes());
     for &(r, n) in &l.rewards.0 {
@@ -184,7 +185,12 @@ fn decode_payload(payload: &[u8]) -> Option<Outcome> {
                     1 => true,
                     _ => return None,
                 };
-                episodes.push(EpisodeRecord { end, ret, length, terminated });
+                episodes.push(EpisodeRecord {
+                    end,
+                    ret,
+                    length,
+                    terminated,
+                });
             }
             let n = r.count(8)?;
             let mut q = Vec::with_capacity(n);
@@ -194,7 +200,11 @@ fn decode_payload(payload: &[u8]) -> Option<Outcome> {
             if !r.0.is_empty() {
                 return None;
             }
-            Some(Outcome::Learning(LearningOutcome { rewards: RewardRuns(runs), episodes, q }))
+            Some(Outcome::Learning(LearningOutcome {
+                rewards: RewardRuns(runs),
+                episodes,
+                q,
+            }))
         }
         _ => None,
     }

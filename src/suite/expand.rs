@@ -725,8 +725,10 @@ fn show(v: &Value) -> String {
 /// Label a configuration from the parameters that vary across its experiment: the
 /// algorithm kind and its swept parameters, the policy kind and its swept parameters,
 /// then the other swept parameters, e.g. `q_learning, epsilon_greedy epsilon=0.05, alpha=0.2`.
-pub fn label(config: &RunConfig, swept: &[String]) -> String {
+pub fn label(config: &RunConfig, swept: &[String], grid_keys: &[String]) -> String {
     let p = &config.params;
+    // Sweeping the environment by name labels it by name, not by the parameters that differ.
+    let by_name = grid_keys.iter().any(|k| k == "environment");
     let mut alg = show(p.get("algorithm.kind").unwrap_or(&Value::Null));
     let mut pol = p.get("policy.kind").map(show);
     let mut rest = Vec::new();
@@ -747,13 +749,18 @@ pub fn label(config: &RunConfig, swept: &[String]) -> String {
             alg.push(' ');
             alg.push_str(&item);
         } else if let Some(env_key) = key.strip_prefix("environment.") {
-            rest.push(format!("env.{env_key}={}", show(v)));
+            if !by_name || grid_keys.contains(key) {
+                rest.push(format!("env.{env_key}={}", show(v)));
+            }
         } else {
             rest.push(item);
         }
     }
     let mut parts = vec![alg];
     parts.extend(pol);
+    if by_name {
+        parts.push(format!("env={}", config.environment_name));
+    }
     parts.extend(rest);
     parts.join(", ")
 }

@@ -264,7 +264,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         configs.retain(|c| seen.insert(c.id.clone()));
         let swept = expand::swept_params(&configs, &grid_keys);
         for c in &mut configs {
-            c.label = expand::label(c, &swept);
+            c.label = expand::label(c, &swept, &grid_keys);
         }
         let smoothing = def.smoothing.clone().unwrap_or_else(|| r.smoothing.clone());
         let spath = if def.smoothing.is_some() {
@@ -328,6 +328,35 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             smoothing,
             configs,
         });
+    }
+
+    // Checks: their form, and selectors that pick exactly one configuration.
+    for (i, c) in suite.checks.iter().enumerate() {
+        let cp = at("checks").index(i);
+        for (field, message) in crate::analysis::checks::form_problems(c) {
+            let p = if field.is_empty() {
+                cp.clone()
+            } else {
+                cp.key(&field)
+            };
+            problems.push(Problem { path: p, message });
+        }
+        let Some(e) = experiments.iter().find(|e| e.id == c.experiment) else {
+            continue;
+        };
+        let mut selectors = vec![("config", &c.config)];
+        if let Some(b) = &c.beats {
+            selectors.push(("beats", b));
+        }
+        for (field, sel) in selectors {
+            let n = crate::analysis::checks::select(&e.configs, |c| &c.params, sel).len();
+            if n != 1 {
+                problems.push(Problem {
+                    path: cp.key(field),
+                    message: format!("selects {n} configurations of experiment `{}`, expected exactly one (add parameters such as {})", e.id, e.swept.join(", ")),
+                });
+            }
+        }
     }
 
     if !problems.is_empty() {

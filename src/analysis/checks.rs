@@ -1,0 +1,211 @@
+//! Grading checks: expectations a suite declares, evaluated on its results.
+//!
+//! A check selects one configuration of one experiment by parameter values, reads a
+//! metric, and compares it with a bound (`below`, `above`), with another configuration
+//! (`beats`), or, for Q-value iteration, tests that the exact optimal average reward per
+//! step lies inside the greedy rollouts' confidence interval (`rollouts_agree`).
+//! Failing checks make `rlsuite run` exit 1.
+
+use crate::analysis::results::{ConfigResult, ExperimentResult};
+use crate::suite::model::CheckSpec;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The metrics a check can read.
+pub const METRICS: [&str; 8] = [
+    "final_mean",
+    "auc_mean",
+    "episodes_mean",
+    "gap_to_optimum",
+    "sweeps",
+    "v_start",
+    "avg_reward_per_step",
+    "avg_reward_per_step_rollouts",
+];
+
+/// The outcome of one check.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CheckResult {
+    pub name: String,
+    pub experiment: String,
+    pub passed: bool,
+    /// What was compared, with the numbers: `sweeps = 18, expected below 100`.
+    pub detail: String,
+}
+
+/// Problems with a check's form that do not need results: `(field, message)`.
+pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let kinds = [
+        c.below.is_some(),
+        c.above.is_some(),
+        c.beats.is_some(),
+        c.rollouts_agree.is_some(),
+    ];
+    if !kinds.iter().any(|k| *k) {
+        out.push((
+            String::new(),
+            "a check needs `below`, `above`, `beats` or `rollouts_agree`".to_string(),
+        ));
+    }
+    let needs_metric = c.below.is_some() || c.above.is_some() || c.beats.is_some();
+    match &c.metric {
+        Some(m) if !METRICS.contains(&m.as_str()) => {
+            let mut msg = format!("unknown metric `{m}`");
+            if let Some(s) = crate::suite::schema::did_you_mean(m, METRICS.iter().copied()) {
+                msg.push_str(&format!(" (did you mean `{s}`?)"));
+            }
+            msg.push_str(&format!("; expected one of {}", METRICS.join(", ")));
+            out.push(("metric".into(), msg));
+        }
+        None if needs_metric => out.push((
+            "metric".into(),
+            format!("missing `metric`; expected one of {}", METRICS.join(", ")),
+        )),
+        _ => {}
+    }
+    out
+}
+
+/// The configurations of `configs` whose parameters match `selector`.
+pub fn select<'a, T>(
+    configs: &'a [T],
+    params: impl Fn(&T) -> &BTreeMap<String, serde_json::Value>,
+    selector: &BTreeMap<String, serde_json::Value>,
+) -> Vec<&'a T> {
+    configs
+        .iter()
+        .filter(|c| {
+            selector
+                .iter()
+                .all(|(k, v)| params(c).get(k).is_some_and(|p| same(p, v)))
+        })
+        .collect()
+}
+
+fn same(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+fn metric(c: &ConfigResult, name: &str) -> Option<f64> {
+    let m = c.metrics.as_ref();
+    let dp = c.dp.as_ref();
+    match name {
+        "final_mean" => m.map(|m| m.final_mean),
+        "auc_mean" => m.map(|m| m.auc_mean),
+        "episodes_mean" => m.map(|m| m.episodes_mean),
+        "gap_to_optimum" => c.gap_to_optimum,
+        "sweeps" => dp.map(|d| d.sweeps as f64),
+        "v_start" => dp.map(|d| d.v_start),
+        "avg_reward_per_step" => dp.and_then(|d| d.avg_reward_per_step),
+        "avg_reward_per_step_rollouts" => dp.map(|d| d.avg_reward_per_step_rollouts[0]),
+        _ => None,
+    }
+}
+
+fn fmt(x: f64) -> String {
+    if x.fract() == 0.0 && x.abs() < 1e12 {
+        format!("{}", x as i64)
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+/// Evaluate every check on the experiments' results.
+pub fn evaluate(checks: &[CheckSpec], experiments: &[ExperimentResult]) -> Vec<CheckResult> {
+    checks
+        .iter()
+        .map(|c| evaluate_one(c, experiments))
+        .collect()
+}
+
+fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult]) -> CheckResult {
+    let result = |passed: bool, detail: String| CheckResult {
+        name: c.name.clone(),
+        experiment: c.experiment.clone(),
+        passed,
+        detail,
+    };
+    let Some(e) = experiments.iter().find(|e| e.id == c.experiment) else {
+        return result(false, format!("no experiment `{}`", c.experiment));
+    };
+    let pick = |sel: &BTreeMap<String, serde_json::Value>| -> Result<&ConfigResult, String> {
+        match select(&e.configs, |c| &c.params, sel)[..] {
+            [one] => Ok(one),
+            ref many => Err(format!(
+                "the selector {} matches {} configurations, expected exactly one",
+                serde_json::to_string(sel).unwrap_or_default(),
+                many.len()
+            )),
+        }
+    };
+    let cfg = match pick(&c.config) {
+        Ok(x) => x,
+        Err(why) => return result(false, why),
+    };
+    let mut parts = Vec::new();
+    let mut passed = true;
+    if let Some(name) = &c.metric {
+        let Some(v) = metric(cfg, name) else {
+            return result(false, format!("`{}` has no metric `{name}`", cfg.label));
+        };
+        if let Some(b) = c.below {
+            passed &= v < b;
+            parts.push(format!("{name} = {}, expected below {}", fmt(v), fmt(b)));
+        }
+        if let Some(a) = c.above {
+            passed &= v > a;
+            parts.push(format!("{name} = {}, expected above {}", fmt(v), fmt(a)));
+        }
+        if let Some(sel) = &c.beats {
+            match pick(sel) {
+                Ok(other) => match metric(other, name) {
+                    Some(w) => {
+                        passed &= v > w;
+                        parts.push(format!(
+                            "{name}: {} = {} against {} = {}",
+                            cfg.label,
+                            fmt(v),
+                            other.label,
+                            fmt(w)
+                        ));
+                    }
+                    None => {
+                        return result(false, format!("`{}` has no metric `{name}`", other.label));
+                    }
+                },
+                Err(why) => return result(false, why),
+            }
+        }
+    }
+    if let Some(want) = c.rollouts_agree {
+        match cfg.dp.as_ref() {
+            Some(dp) => {
+                let [m, lo, hi] = dp.avg_reward_per_step_rollouts;
+                match dp.avg_reward_per_step {
+                    Some(exact) => {
+                        let inside = lo <= exact && exact <= hi;
+                        passed &= inside == want;
+                        parts.push(format!(
+                            "exact {} {} the rollouts' 95% CI [{}, {}] (mean {})",
+                            fmt(exact),
+                            if inside { "inside" } else { "outside" },
+                            fmt(lo),
+                            fmt(hi),
+                            fmt(m)
+                        ));
+                    }
+                    None => {
+                        passed = false;
+                        parts.push("the greedy policy does not reach a terminal state".into());
+                    }
+                }
+            }
+            None => return result(false, format!("`{}` is not a Q-value iteration", cfg.label)),
+        }
+    }
+    result(passed, parts.join("; "))
+}

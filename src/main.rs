@@ -203,11 +203,14 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             eprintln!("{}", stats.summary());
             rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
             eprintln!("report: {}", out.join("report.html").display());
-            Ok(if results.checks_failed() {
-                EXIT_CHECK_FAILED
-            } else {
-                EXIT_OK
-            })
+            let failed: Vec<_> = results.checks.iter().filter(|c| !c.passed).collect();
+            if !results.checks.is_empty() {
+                eprintln!("checks: {} of {} passed", results.checks.len() - failed.len(), results.checks.len());
+            }
+            for c in &failed {
+                eprintln!("check failed: {} ({}: {})", c.name, c.experiment, c.detail);
+            }
+            Ok(if failed.is_empty() { EXIT_OK } else { EXIT_CHECK_FAILED })
         }
         Command::Report { dir, templates } => {
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;

@@ -133,7 +133,11 @@ pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
                             &counters,
                             &warnings,
                         );
-                        progress.inc(1);
+                        let steps = match &o {
+                            Outcome::Learning(l) => l.rewards.len(),
+                            Outcome::Dp(_) => 0,
+                        };
+                        progress.inc(1, steps);
                         o
                     })
                     .collect();
@@ -230,6 +234,8 @@ struct Reporter {
     plain: Option<Mutex<(Instant, u64)>>,
     total: u64,
     done: AtomicU64,
+    steps: AtomicU64,
+    start: Instant,
 }
 
 impl Reporter {
@@ -239,30 +245,30 @@ impl Reporter {
             let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
             b.set_style(
                 ProgressStyle::with_template(
-                    "{bar:40.cyan/blue} {pos}/{len} runs  {per_sec}  eta {eta}",
+                    "{bar:40.cyan/blue} {pos}/{len} runs  {msg}  eta {eta}",
                 )
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
             b
         });
         let plain = (mode == Progress::Auto && !tty).then(|| Mutex::new((Instant::now(), 0)));
-        Reporter {
-            bar,
-            plain,
-            total,
-            done: AtomicU64::new(0),
-        }
+        Reporter { bar, plain, total, done: AtomicU64::new(0), steps: AtomicU64::new(0), start: Instant::now() }
     }
 
-    fn inc(&self, n: u64) {
+    fn inc(&self, n: u64, steps: u64) {
         let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
+        let steps = self.steps.fetch_add(steps, Ordering::Relaxed) + steps;
         if let Some(b) = &self.bar {
             b.inc(n);
+            let secs = self.start.elapsed().as_secs_f64();
+            if secs > 0.0 {
+                b.set_message(format!("{:.1} M steps/s", steps as f64 / secs / 1e6));
+            }
         }
         if let Some(p) = &self.plain {
             if let Ok(mut last) = p.lock() {
                 if last.0.elapsed() >= Duration::from_secs(10) && done > last.1 {
-                    eprintln!("progress: {done}/{} runs", self.total);
+                    eprintln!("progress: {done}/{} runs, {} environment steps", self.total, crate::cli::group(steps));
                     *last = (Instant::now(), done);
                 }
             }

@@ -1,1 +1,151 @@
-fn main() {}
+//! Hot-loop benchmarks: nanoseconds per environment step of every learner x policy on the
+//! course's windy gridworld (50 000 steps per iteration, reported as throughput), and
+//! Q-value iteration to threshold 0.001.
+//!
+//! Run with `cargo bench --bench steps` (optionally a filter, e.g. `-- q_learning`).
+//! Measurement is kept short (2 s per benchmark) because the machine is shared.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use rlsuite::run::algo::double_q::DoubleQLearningParams;
+use rlsuite::run::algo::expected_sarsa::ExpectedSarsaParams;
+use rlsuite::run::algo::monte_carlo::MonteCarloParams;
+use rlsuite::run::algo::n_step::NStepParams;
+use rlsuite::run::algo::q_learning::QLearningParams;
+use rlsuite::run::algo::sarsa::SarsaParams;
+use rlsuite::run::algo::value_iteration::{self, ValueIterationParams};
+use rlsuite::run::algo::{AlgorithmSpec, Budget};
+use rlsuite::run::env::windy::{WindyGridworld, WindyParams};
+use rlsuite::run::env::{EnvSpec, Environment};
+use rlsuite::run::policy::PolicySpec;
+use rlsuite::run::policy::epsilon_greedy::EpsilonGreedyParams;
+use rlsuite::run::policy::greedy::GreedyParams;
+use rlsuite::run::policy::softmax::SoftmaxParams;
+use rlsuite::run::policy::ucb::UcbParams;
+use rlsuite::run::rng::RunRng;
+use std::hint::black_box;
+use std::time::Duration;
+
+const STEPS: u64 = 50_000;
+
+fn learners() -> Vec<(&'static str, AlgorithmSpec)> {
+    let (alpha, gamma) = (0.25, 1.0);
+    vec![
+        (
+            "q_learning",
+            AlgorithmSpec::QLearning(QLearningParams {
+                learning_rate: alpha,
+                gamma,
+            }),
+        ),
+        (
+            "sarsa",
+            AlgorithmSpec::Sarsa(SarsaParams {
+                learning_rate: alpha,
+                gamma,
+            }),
+        ),
+        (
+            "expected_sarsa",
+            AlgorithmSpec::ExpectedSarsa(ExpectedSarsaParams {
+                learning_rate: alpha,
+                gamma,
+            }),
+        ),
+        (
+            "double_q_learning",
+            AlgorithmSpec::DoubleQLearning(DoubleQLearningParams {
+                learning_rate: alpha,
+                gamma,
+            }),
+        ),
+        (
+            "n_step_q_learning_n5",
+            AlgorithmSpec::NStepQLearning(NStepParams {
+                learning_rate: alpha,
+                gamma,
+                n: 5,
+            }),
+        ),
+        (
+            "monte_carlo",
+            AlgorithmSpec::MonteCarlo(MonteCarloParams {
+                learning_rate: alpha,
+                gamma,
+            }),
+        ),
+    ]
+}
+
+fn policies() -> Vec<(&'static str, PolicySpec)> {
+    vec![
+        (
+            "epsilon_greedy",
+            PolicySpec::EpsilonGreedy(EpsilonGreedyParams { epsilon: 0.05 }),
+        ),
+        ("softmax", PolicySpec::Softmax(SoftmaxParams { tau: 0.1 })),
+        ("ucb", PolicySpec::Ucb(UcbParams { c: 1.0 })),
+        ("greedy", PolicySpec::Greedy(GreedyParams {})),
+    ]
+}
+
+fn steps(c: &mut Criterion) {
+    let env = EnvSpec::WindyGridworld(WindyParams::default());
+    // episode methods with the assignment's cap, so a greedy policy cannot wander forever
+    let budget = Budget {
+        timesteps: Some(STEPS),
+        episodes: None,
+        max_episode_length: Some(1000),
+    };
+    let mut group = c.benchmark_group("steps");
+    group.throughput(Throughput::Elements(STEPS));
+    for (lname, algo) in learners() {
+        for (pname, policy) in policies() {
+            let mut seed = 0;
+            group.bench_function(format!("{lname}/{pname}"), |b| {
+                b.iter(|| {
+                    seed += 1;
+                    let mut rng = RunRng::seed_from_u64(seed);
+                    black_box(algo.run(&env, Some(&policy), &budget, &mut rng))
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+fn value_iteration(c: &mut Criterion) {
+    let env = WindyGridworld::new(&WindyParams::default());
+    let model = env.model();
+    let p = ValueIterationParams::default();
+    let mut group = c.benchmark_group("q_value_iteration");
+    group.bench_function("sweeps_to_threshold_0.001", |b| {
+        b.iter(|| {
+            black_box(value_iteration::solve(black_box(&model), &p, u32::MAX, |_, _| {}).sweeps)
+        })
+    });
+    group.bench_function("model_build", |b| b.iter(|| black_box(env.model())));
+    group.bench_function("full_run_with_exact_and_1000_rollouts", |b| {
+        b.iter(|| {
+            black_box(value_iteration::run(
+                &p,
+                &env,
+                &mut RunRng::seed_from_u64(1),
+            ))
+        })
+    });
+    group.finish();
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
+        .sample_size(20)
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = steps, value_iteration
+}
+criterion_main!(benches);

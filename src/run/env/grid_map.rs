@@ -196,6 +196,8 @@ pub struct GridMap {
     cliff_reward: f64,
     slip: f64,
     mode: SlipMode,
+    /// `go(s, d)` for every state and direction, precomputed (no division in the loop).
+    table: Vec<Step>,
 }
 
 impl GridMap {
@@ -223,7 +225,7 @@ impl GridMap {
             }
         }
         let terminal = cells.iter().map(|c| matches!(c, Cell::Goal(_))).collect();
-        GridMap {
+        let mut env = GridMap {
             width,
             height,
             start,
@@ -233,7 +235,12 @@ impl GridMap {
             cliff_reward: p.cliff_reward,
             slip: p.slip_probability,
             mode: p.slip_mode,
-        }
+            table: Vec::new(),
+        };
+        env.table = (0..width * height * 4)
+            .map(|i| env.go(i / 4, i % 4))
+            .collect();
+        env
     }
 
     /// The outcome of actually moving in direction `d` from `s`.
@@ -290,7 +297,7 @@ impl Environment for GridMap {
                 SlipMode::UniformOfThree => [a, (a + 1) % 4, (a + 3) % 4][rng.below(3)],
             };
         }
-        self.go(s, d)
+        self.table[s * 4 + d]
     }
     fn is_terminal(&self, s: usize) -> bool {
         self.terminal[s]

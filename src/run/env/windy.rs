@@ -226,7 +226,19 @@ pub struct WindyGridworld {
     /// Per state: the goal's reward, or NaN when the state is not a goal.
     goal_reward: Vec<f64>,
     terminal: Vec<bool>,
+    /// Per `(s, a)`, precomputed from [`Self::moved`] and [`Self::land`] (so the step loop
+    /// does no division): the next state without wind, with the wind's strength `w`, with
+    /// `w - 1` and with `w + 1`, and whether the strength varies (stochastic, `w != 0`).
+    table: Vec<Moved>,
+    /// Per state: the reward of entering it.
+    entry_reward: Vec<f64>,
     params: WindyParams,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Moved {
+    next: [u32; 4],
+    varies: bool,
 }
 
 impl WindyGridworld {
@@ -240,7 +252,7 @@ impl WindyGridworld {
             goal_reward[s] = g.reward;
             terminal[s] = true;
         }
-        WindyGridworld {
+        let mut env = WindyGridworld {
             width: p.width,
             height: p.height,
             n_actions: p.moves.n_actions(),
@@ -252,8 +264,30 @@ impl WindyGridworld {
             step_reward: p.step_reward,
             goal_reward,
             terminal,
+            table: Vec::new(),
+            entry_reward: Vec::new(),
             params: p.clone(),
-        }
+        };
+        env.entry_reward = (0..n)
+            .map(|s| {
+                if env.terminal[s] {
+                    env.goal_reward[s]
+                } else {
+                    env.step_reward
+                }
+            })
+            .collect();
+        env.table = (0..n * env.n_actions)
+            .map(|i| {
+                let (nx, ny, w) = env.moved(i / env.n_actions, i % env.n_actions);
+                let to = |strength: i32| env.land(nx, ny, strength).next as u32;
+                Moved {
+                    next: [to(0), to(w), to(w - 1), to(w + 1)],
+                    varies: env.stochastic && w != 0,
+                }
+            })
+            .collect();
+        env
     }
 
     /// The parameters this environment was built from.
@@ -305,15 +339,23 @@ impl Environment for WindyGridworld {
     }
     #[inline]
     fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        let (nx, ny, w) = self.moved(s, a);
-        let mut strength = 0;
-        if rng.bernoulli(self.wind_probability) {
-            strength = w;
-            if self.stochastic && w != 0 {
-                strength += rng.below(3) as i32 - 1;
+        // the table holds exactly `land(moved(s, a), strength)` for each strength
+        let m = &self.table[s * self.n_actions + a];
+        let next = if rng.bernoulli(self.wind_probability) {
+            if m.varies {
+                // below(3): 0 -> w - 1, 1 -> w, 2 -> w + 1
+                m.next[[2, 1, 3][rng.below(3)]]
+            } else {
+                m.next[1]
             }
+        } else {
+            m.next[0]
+        } as usize;
+        Step {
+            next,
+            reward: self.entry_reward[next],
+            terminal: self.terminal[next],
         }
-        self.land(nx, ny, strength)
     }
     fn is_terminal(&self, s: usize) -> bool {
         self.terminal[s]

@@ -26,11 +26,41 @@ pub trait Policy: Send {
     fn probabilities(&self, s: usize, q: &[f64], out: &mut [f64]);
 }
 
-/// `argmax_a q[a]`, ties broken uniformly at random in one pass without allocation
-/// (reservoir sampling over the maximal actions: the `k`-th tie seen replaces the choice
-/// with probability `1/k`, drawing one `below(k)` per tie after the first).
+/// `argmax_a q[a]`, ties broken uniformly at random, in one pass without allocation.
+///
+/// Up to 64 actions the pass keeps the maximum and a bit mask of the actions attaining it
+/// (branch-free selects); when more than one bit is set, one `below(ties)` picks the
+/// `k`-th maximal action in index order. Beyond 64 actions it falls back to reservoir
+/// sampling (the `k`-th tie replaces the choice with probability `1/k`).
 #[inline]
 pub fn greedy_action(q: &[f64], rng: &mut RunRng) -> usize {
+    if q.len() > 64 {
+        return greedy_action_reservoir(q, rng);
+    }
+    let mut m = q[0];
+    let mut mask = 1u64;
+    for (a, &v) in q.iter().enumerate().skip(1) {
+        let bit = 1u64 << a;
+        mask = if v > m {
+            bit
+        } else if v == m {
+            mask | bit
+        } else {
+            mask
+        };
+        m = if v > m { v } else { m };
+    }
+    let ties = mask.count_ones();
+    if ties == 1 {
+        return mask.trailing_zeros() as usize;
+    }
+    for _ in 0..rng.below(ties as usize) {
+        mask &= mask - 1; // drop the lowest set bit
+    }
+    mask.trailing_zeros() as usize
+}
+
+fn greedy_action_reservoir(q: &[f64], rng: &mut RunRng) -> usize {
     let mut best = 0;
     let mut best_v = q[0];
     let mut ties = 1usize;
@@ -49,10 +79,14 @@ pub fn greedy_action(q: &[f64], rng: &mut RunRng) -> usize {
     best
 }
 
-/// The largest value of `q`.
+/// The largest value of `q` (NaN entries are skipped unless the first is NaN).
 #[inline(always)]
 pub fn max_value(q: &[f64]) -> f64 {
-    q.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    let mut m = q[0];
+    for &v in &q[1..] {
+        m = if v > m { v } else { m };
+    }
+    m
 }
 
 /// Write the greedy policy's probabilities (uniform over the maximal actions) into `out`;
@@ -136,6 +170,24 @@ impl PolicySpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reservoir_fallback_is_uniform_too() {
+        let mut rng = RunRng::seed_from_u64(3);
+        let mut q = vec![0.0; 70];
+        q[5] = 1.0;
+        q[69] = 1.0;
+        let mut c = [0usize; 2];
+        for _ in 0..10_000 {
+            match greedy_action(&q, &mut rng) {
+                5 => c[0] += 1,
+                69 => c[1] += 1,
+                a => panic!("{a}"),
+            }
+        }
+        // 5 000 expected each, sd 50
+        assert!((c[0] as i64 - 5_000).abs() < 250, "{c:?}");
+    }
 
     #[test]
     fn greedy_ties_are_uniform() {

@@ -319,3 +319,54 @@ fn value_iteration_problems() {
     };
     assert_eq!(p.snapshots, Snapshots::Sweeps(vec![1, 5]));
 }
+
+#[test]
+fn cliff_walking_optimum_and_slippery_consistency_through_specs() {
+    // Cliff Walking with -1 per step (and for entering the goal): the optimal path runs
+    // along the cliff's edge, 13 steps, return -13
+    let spec: EnvSpec = serde_yaml::from_str(
+        "kind: grid_map\nrows: ['............', '............', '............', 'SCCCCCCCCCCG']\ngoal_reward: -1\n",
+    )
+    .unwrap();
+    assert!(spec.problems().is_empty());
+    let algo: AlgorithmSpec =
+        serde_yaml::from_str("kind: q_value_iteration\nsnapshots: last").unwrap();
+    let Outcome::Dp(out) = algo.run(
+        &spec,
+        None,
+        &Budget::timesteps(0),
+        &mut RunRng::seed_from_u64(6),
+    ) else {
+        panic!()
+    };
+    assert_eq!(out.v_start, -13.0);
+    assert_eq!(out.expected_length, Some(13.0));
+    assert_eq!(out.snapshots.len(), 1);
+    assert_eq!(out.snapshots[0].sweep, out.sweeps);
+    // a slippery version: the exact optimum still lies in the rollouts' CI
+    let spec: EnvSpec = serde_yaml::from_str(
+        "kind: grid_map\nrows: ['S...', '.#C.', '...G']\ngoal_reward: 10\nslip_probability: 0.3\n",
+    )
+    .unwrap();
+    let algo = AlgorithmSpec::QValueIteration(ValueIterationParams {
+        gamma: 0.95,
+        threshold: 1e-9,
+        rollout_episodes: 5000,
+        ..ValueIterationParams::default()
+    });
+    let Outcome::Dp(out) = algo.run(
+        &spec,
+        None,
+        &Budget::timesteps(0),
+        &mut RunRng::seed_from_u64(7),
+    ) else {
+        panic!()
+    };
+    let exact = out.avg_reward_per_step.unwrap();
+    let r = &out.rollouts;
+    assert!(
+        r.ci_low <= exact && exact <= r.ci_high,
+        "exact {exact}, rollouts {r:?}"
+    );
+    assert!(r.ci_high > r.ci_low);
+}

@@ -137,12 +137,22 @@ pub struct QSnapshot {
 }
 
 /// Greedy rollouts' estimate of the average reward per timestep, with a 95% CI.
+///
+/// The ratio estimator over `n` independent episodes with returns `R_i` and lengths `L_i`:
+/// `mean = sum R_i / sum L_i`, and the delta-method interval
+/// `mean +- 1.96 * sqrt(s^2 / n) / mean(L)`, `s^2` the sample variance of
+/// `R_i - mean * L_i` (zero width for one episode or a deterministic environment).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RolloutEstimate {
+    /// Greedy episodes run (each cut after the rollout length cap).
     pub episodes: u64,
+    /// Their total number of steps.
     pub steps: u64,
+    /// Total reward / total steps.
     pub mean: f64,
+    /// Lower end of the 95% confidence interval.
     pub ci_low: f64,
+    /// Upper end of the 95% confidence interval.
     pub ci_high: f64,
 }
 

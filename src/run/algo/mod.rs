@@ -15,6 +15,7 @@
 
 pub mod double_q;
 pub mod expected_sarsa;
+pub mod greedy_eval;
 pub mod monte_carlo;
 pub mod n_step;
 pub mod q_learning;

@@ -7,21 +7,13 @@
 //! Sweeps update the table in place by default (state by state, action by action, like the
 //! course's code); `in_place: false` gives synchronous sweeps from the previous table.
 //!
-//! Then, under the greedy policy (uniform over the actions within `tie_tolerance` of the
-//! maximum), from the start state:
-//! * exactly, from the model: the expected (undiscounted) return `R` and episode length
-//!   `L`, solving `x = b + P_pi x` on the non-terminal states reachable from the start
-//!   (dense Gaussian elimination with partial pivoting up to 1500 such states, iterative
-//!   evaluation beyond); `R / L` is the optimal average reward per step. All three are
-//!   `None` when some reachable state cannot reach a terminal state under the policy;
-//! * by `rollout_episodes` greedy episodes in the environment (each cut after
-//!   `rollout_max_length` steps): the ratio estimator `sum R_i / sum L_i` with a 95%
-//!   delta-method confidence interval, `mean +- 1.96 * sqrt(s^2 / n) / mean(L)`, where
-//!   `s^2` is the sample variance of `R_i - mean * L_i` over the `n` episodes (zero width
-//!   when `n = 1` or the environment is deterministic).
+//! Then the greedy policy (uniform over the actions within `tie_tolerance` of the maximum)
+//! is evaluated from the start state, exactly from the model and by greedy rollouts in
+//! the environment (see [`greedy_eval`]).
 
+use crate::run::algo::greedy_eval;
 use crate::run::env::{Environment, Model};
-use crate::run::outcome::{DpOutcome, QSnapshot, RolloutEstimate};
+use crate::run::outcome::{DpOutcome, QSnapshot};
 use crate::run::policy::max_value;
 use crate::run::rng::RunRng;
 use schemars::JsonSchema;
@@ -257,8 +249,15 @@ pub fn run<E: Environment>(p: &ValueIterationParams, env: &E, rng: &mut RunRng) 
         .collect();
     let start = env.reset(rng);
     let q_start = sol.q[start * na..(start + 1) * na].to_vec();
-    let exact = evaluate(&model, &greedy, start);
-    let rollouts = rollouts(env, &greedy, start, p, rng);
+    let exact = greedy_eval::exact(&model, &greedy, start);
+    let rollouts = greedy_eval::rollouts(
+        env,
+        &greedy,
+        start,
+        p.rollout_episodes,
+        p.rollout_max_length,
+        rng,
+    );
     DpOutcome {
         n_actions: na,
         sweeps: sol.sweeps,
@@ -273,182 +272,5 @@ pub fn run<E: Environment>(p: &ValueIterationParams, env: &E, rng: &mut RunRng) 
         avg_reward_per_step: exact.and_then(|(r, l)| (l > 0.0).then_some(r / l)),
         q: sol.q,
         rollouts,
-    }
-}
-
-/// Expected undiscounted return and episode length from `start` under the policy that is
-/// uniform over `greedy[s]`; `None` when a terminal state is not reached with probability 1.
-pub fn evaluate(model: &Model, greedy: &[Vec<usize>], start: usize) -> Option<(f64, f64)> {
-    let ns = model.n_states();
-    if model.is_terminal(start) {
-        return Some((0.0, 0.0));
-    }
-    let succ = |s: usize| {
-        greedy[s]
-            .iter()
-            .flat_map(move |&a| model.outcomes(s, a).iter().filter(|t| t.prob > 0.0))
-    };
-    // the non-terminal states reachable from the start, numbered 0..m
-    let mut index = vec![usize::MAX; ns];
-    let mut states = vec![start];
-    index[start] = 0;
-    let mut i = 0;
-    while i < states.len() {
-        for t in succ(states[i]) {
-            if !model.is_terminal(t.next) && index[t.next] == usize::MAX {
-                index[t.next] = states.len();
-                states.push(t.next);
-            }
-        }
-        i += 1;
-    }
-    let m = states.len();
-    // every one of them must reach a terminal state: backward search from the exits
-    let mut exits = vec![false; m];
-    let mut preds: Vec<Vec<usize>> = vec![Vec::new(); m];
-    for (j, &s) in states.iter().enumerate() {
-        for t in succ(s) {
-            if model.is_terminal(t.next) {
-                exits[j] = true;
-            } else {
-                preds[index[t.next]].push(j);
-            }
-        }
-    }
-    let mut stack: Vec<usize> = (0..m).filter(|&j| exits[j]).collect();
-    let mut reaches = exits.clone();
-    while let Some(j) = stack.pop() {
-        for &k in &preds[j] {
-            if !reaches[k] {
-                reaches[k] = true;
-                stack.push(k);
-            }
-        }
-    }
-    if reaches.iter().any(|r| !r) {
-        return None;
-    }
-    // x = b + P x  for  x = (return, length), b = (expected reward, 1)
-    let mut p_rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); m];
-    let mut b = vec![(0.0, 1.0); m];
-    for (j, &s) in states.iter().enumerate() {
-        let w = 1.0 / greedy[s].len() as f64;
-        for t in succ(s) {
-            b[j].0 += w * t.prob * t.reward;
-            if !model.is_terminal(t.next) {
-                p_rows[j].push((index[t.next], w * t.prob));
-            }
-        }
-    }
-    let x = if m <= 1500 {
-        gauss(&p_rows, &b)
-    } else {
-        iterate(&p_rows, &b)
-    };
-    Some(x[0])
-}
-
-/// Solve `(I - P) x = b` (two right-hand sides) by Gaussian elimination, partial pivoting.
-fn gauss(p_rows: &[Vec<(usize, f64)>], b: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let m = b.len();
-    let w = m + 2;
-    let mut a = vec![0.0; m * w];
-    for j in 0..m {
-        a[j * w + j] += 1.0;
-        for &(k, p) in &p_rows[j] {
-            a[j * w + k] -= p;
-        }
-        a[j * w + m] = b[j].0;
-        a[j * w + m + 1] = b[j].1;
-    }
-    for c in 0..m {
-        let piv = (c..m)
-            .max_by(|&i, &j| a[i * w + c].abs().total_cmp(&a[j * w + c].abs()))
-            .unwrap();
-        if piv != c {
-            for k in 0..w {
-                a.swap(c * w + k, piv * w + k);
-            }
-        }
-        let d = a[c * w + c];
-        for r in c + 1..m {
-            let f = a[r * w + c] / d;
-            if f != 0.0 {
-                for k in c..w {
-                    a[r * w + k] -= f * a[c * w + k];
-                }
-            }
-        }
-    }
-    let mut x = vec![(0.0, 0.0); m];
-    for r in (0..m).rev() {
-        let (mut s0, mut s1) = (a[r * w + m], a[r * w + m + 1]);
-        for k in r + 1..m {
-            s0 -= a[r * w + k] * x[k].0;
-            s1 -= a[r * w + k] * x[k].1;
-        }
-        x[r] = (s0 / a[r * w + r], s1 / a[r * w + r]);
-    }
-    x
-}
-
-/// Gauss-Seidel iteration of `x = b + P x` until the largest relative change is below 1e-13.
-fn iterate(p_rows: &[Vec<(usize, f64)>], b: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let mut x = b.to_vec();
-    for _ in 0..10_000_000 {
-        let mut change: f64 = 0.0;
-        for j in 0..b.len() {
-            let (mut r, mut l) = b[j];
-            for &(k, p) in &p_rows[j] {
-                r += p * x[k].0;
-                l += p * x[k].1;
-            }
-            change = change
-                .max((r - x[j].0).abs() / (1.0 + r.abs()))
-                .max((l - x[j].1).abs() / (1.0 + l));
-            x[j] = (r, l);
-        }
-        if change < 1e-13 {
-            break;
-        }
-    }
-    x
-}
-
-/// Greedy episodes in the environment: the ratio estimate of the average reward per step.
-fn rollouts<E: Environment>(
-    env: &E,
-    greedy: &[Vec<usize>],
-    start: usize,
-    p: &ValueIterationParams,
-    rng: &mut RunRng,
-) -> RolloutEstimate {
-    let mut eps: Vec<(f64, f64)> = Vec::with_capacity(p.rollout_episodes as usize);
-    for _ in 0..p.rollout_episodes {
-        let (mut s, mut ret, mut len) = (start, 0.0, 0u64);
-        while len < p.rollout_max_length && !env.is_terminal(s) {
-            let g = &greedy[s];
-            let st = env.step(s, g[rng.below(g.len())], rng);
-            ret += st.reward;
-            len += 1;
-            s = st.next;
-        }
-        eps.push((ret, len as f64));
-    }
-    let n = eps.len() as f64;
-    let (tot_r, tot_l) = eps.iter().fold((0.0, 0.0), |a, e| (a.0 + e.0, a.1 + e.1));
-    let mean = tot_r / tot_l;
-    let var = if eps.len() > 1 {
-        eps.iter().map(|(r, l)| (r - mean * l).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    let half = 1.96 * (var / n).sqrt() / (tot_l / n);
-    RolloutEstimate {
-        episodes: eps.len() as u64,
-        steps: tot_l as u64,
-        mean,
-        ci_low: mean - half,
-        ci_high: mean + half,
     }
 }

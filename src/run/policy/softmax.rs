@@ -47,7 +47,15 @@ fn weights(q: &[f64], inv_tau: f64, w: &mut [f64]) -> f64 {
     let m = max_value(q);
     let mut sum = 0.0;
     for (wi, &v) in w.iter_mut().zip(q) {
-        *wi = ((v - m) * inv_tau).exp();
+        let x = (v - m) * inv_tau;
+        // bit-identical shortcuts: exp(0) = 1 exactly, and exp(x) is exactly 0 below -745.2
+        *wi = if x == 0.0 {
+            1.0
+        } else if x < -745.2 {
+            0.0
+        } else {
+            x.exp()
+        };
         sum += *wi;
     }
     sum
@@ -82,6 +90,13 @@ impl Policy for Softmax {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shortcuts_are_exact() {
+        assert_eq!(0.0f64.exp(), 1.0);
+        assert_eq!((-745.2f64).exp(), 0.0);
+        assert!((-745.0f64).exp() > 0.0);
+    }
 
     #[test]
     fn frequencies_match_probabilities() {

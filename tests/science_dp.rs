@@ -370,3 +370,13 @@ fn cliff_walking_optimum_and_slippery_consistency_through_specs() {
     );
     assert!(r.ci_high > r.ci_low);
 }
+
+#[test]
+fn parameter_docs_reach_the_json_schema() {
+    let schema = serde_json::to_string(&schemars::schema_for!(AlgorithmSpec)).unwrap();
+    assert!(schema.contains("Stop when the largest absolute change of a sweep is below this"));
+    assert!(schema.contains("first_middle_last"));
+    assert!(schema.contains("Depth n >= 1 of the target"));
+    let schema = serde_json::to_string(&schemars::schema_for!(EnvSpec)).unwrap();
+    assert!(schema.contains("uniform_of_three") && schema.contains("king_with_stay"));
+}

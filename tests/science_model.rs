@@ -230,3 +230,110 @@ fn env_specs_parse_with_course_defaults() {
     );
     assert!(probs.iter().any(|(p, _)| p == "slip_probability"));
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Every sampled step is an outcome the model lists, with the same reward, and the
+    /// model's probabilities sum to one (support check only: frequencies are checked above).
+    fn support_agrees<E: Environment>(env: &E, seed: u64) -> Result<(), TestCaseError> {
+        let model = env.model();
+        let mut rng = RunRng::seed_from_u64(seed);
+        for s in 0..env.n_states() {
+            for a in 0..env.n_actions() {
+                let o = model.outcomes(s, a);
+                let total: f64 = o.iter().map(|t| t.prob).sum();
+                prop_assert!((total - 1.0).abs() < 1e-12);
+                prop_assert!(o.iter().all(|t| t.next < env.n_states() && t.prob > 0.0));
+                if env.is_terminal(s) {
+                    continue;
+                }
+                for _ in 0..50 {
+                    let st = env.step(s, a, &mut rng);
+                    prop_assert!(
+                        o.iter().any(|t| t.next == st.next && t.reward == st.reward),
+                        "({}, {}) gave {:?}, model {:?}",
+                        s,
+                        a,
+                        st,
+                        o
+                    );
+                    prop_assert_eq!(st.terminal, env.is_terminal(st.next));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn windy_params() -> impl Strategy<Value = WindyParams> {
+        (1usize..6, 1usize..6).prop_flat_map(|(w, h)| {
+            (
+                Just((w, h)),
+                proptest::collection::vec(-2i32..4, w),
+                (0..w, 0..h, 0..w, 0..h),
+                0.0f64..=1.0,
+                any::<bool>(),
+                any::<bool>(),
+                0usize..3,
+            )
+                .prop_map(|((w, h), wind, (sx, sy, gx, gy), p, stoch, dep, m)| {
+                    WindyParams {
+                        width: w,
+                        height: h,
+                        start: [sx, sy],
+                        goals: vec![Goal {
+                            at: [gx, gy],
+                            reward: 7.0,
+                        }],
+                        wind,
+                        wind_probability: p,
+                        wind_column: if dep {
+                            WindColumn::Departure
+                        } else {
+                            WindColumn::Arrival
+                        },
+                        stochastic_wind: stoch,
+                        moves: [Moves::Standard, Moves::King, Moves::KingWithStay][m],
+                        step_reward: -1.0,
+                    }
+                })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        #[test]
+        fn random_windy_gridworlds_agree_with_their_models(p in windy_params(), seed in any::<u64>()) {
+            prop_assume!(p.start != p.goals[0].at);
+            prop_assert!(p.problems().is_empty(), "{:?}", p.problems());
+            support_agrees(&WindyGridworld::new(&p), seed)?;
+        }
+
+        #[test]
+        fn random_grid_maps_agree_with_their_models(
+            cells in proptest::collection::vec(prop_oneof![Just('.'), Just('#'), Just('C'), Just('G')], 12),
+            start in 0usize..12,
+            slip in 0.0f64..=1.0,
+            uniform in any::<bool>(),
+            seed in any::<u64>(),
+        ) {
+            let mut cells = cells;
+            cells[start] = 'S';
+            prop_assume!(cells.contains(&'G'));
+            let rows: Vec<String> = cells.chunks(4).map(|r| r.iter().collect()).collect();
+            let p = GridMapParams {
+                rows,
+                goal_reward: 3.0,
+                goal_rewards: vec![],
+                step_reward: -1.0,
+                cliff_reward: -10.0,
+                slip_probability: slip,
+                slip_mode: if uniform { SlipMode::UniformOfThree } else { SlipMode::Perpendicular },
+            };
+            prop_assert!(p.problems().is_empty(), "{:?}", p.problems());
+            support_agrees(&GridMap::new(&p), seed)?;
+        }
+    }
+}

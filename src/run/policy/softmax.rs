@@ -34,7 +34,8 @@ pub struct Softmax {
 impl Softmax {
     pub fn new(tau: f64, n_actions: usize) -> Self {
         Softmax {
-            inv_tau: 1.0 / tau,
+            // a subnormal tau would make 1/tau infinite and 0 * inf NaN: cap it
+            inv_tau: (1.0 / tau).min(f64::MAX),
             weights: vec![0.0; n_actions],
         }
     }
@@ -90,6 +91,14 @@ impl Policy for Softmax {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tiny_temperatures_are_greedy_not_nan() {
+        let p = Softmax::new(f64::from_bits(1), 3); // the smallest positive double
+        let mut out = [0.0; 3];
+        p.probabilities(0, &[1.0, 1.0 + 1e-12, 0.0], &mut out);
+        assert_eq!(out, [0.0, 1.0, 0.0]);
+    }
 
     #[test]
     fn shortcuts_are_exact() {

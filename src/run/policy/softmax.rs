@@ -34,7 +34,8 @@ pub struct Softmax {
 impl Softmax {
     pub fn new(tau: f64, n_actions: usize) -> Self {
         Softmax {
-            inv_tau: 1.0 / tau,
+            // a subnormal tau would make 1/tau infinite and 0 * inf NaN: cap it
+            inv_tau: (1.0 / tau).min(f64::MAX),
             weights: vec![0.0; n_actions],
         }
     }
@@ -47,7 +48,15 @@ fn weights(q: &[f64], inv_tau: f64, w: &mut [f64]) -> f64 {
     let m = max_value(q);
     let mut sum = 0.0;
     for (wi, &v) in w.iter_mut().zip(q) {
-        *wi = ((v - m) * inv_tau).exp();
+        let x = (v - m) * inv_tau;
+        // bit-identical shortcuts: exp(0) = 1 exactly, and exp(x) is exactly 0 below -745.2
+        *wi = if x == 0.0 {
+            1.0
+        } else if x < -745.2 {
+            0.0
+        } else {
+            x.exp()
+        };
         sum += *wi;
     }
     sum
@@ -82,6 +91,21 @@ impl Policy for Softmax {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tiny_temperatures_are_greedy_not_nan() {
+        let p = Softmax::new(f64::from_bits(1), 3); // the smallest positive double
+        let mut out = [0.0; 3];
+        p.probabilities(0, &[1.0, 1.0 + 1e-12, 0.0], &mut out);
+        assert_eq!(out, [0.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn shortcuts_are_exact() {
+        assert_eq!(0.0f64.exp(), 1.0);
+        assert_eq!((-745.2f64).exp(), 0.0);
+        assert!((-745.0f64).exp() > 0.0);
+    }
 
     #[test]
     fn frequencies_match_probabilities() {

@@ -205,12 +205,20 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             eprintln!("report: {}", out.join("report.html").display());
             let failed: Vec<_> = results.checks.iter().filter(|c| !c.passed).collect();
             if !results.checks.is_empty() {
-                eprintln!("checks: {} of {} passed", results.checks.len() - failed.len(), results.checks.len());
+                eprintln!(
+                    "checks: {} of {} passed",
+                    results.checks.len() - failed.len(),
+                    results.checks.len()
+                );
             }
             for c in &failed {
                 eprintln!("check failed: {} ({}: {})", c.name, c.experiment, c.detail);
             }
-            Ok(if failed.is_empty() { EXIT_OK } else { EXIT_CHECK_FAILED })
+            Ok(if failed.is_empty() {
+                EXIT_OK
+            } else {
+                EXIT_CHECK_FAILED
+            })
         }
         Command::Report { dir, templates } => {
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;

@@ -75,6 +75,7 @@ experiments:
       over repetitions and smoothed over 11 episodes.
     environment: cliff
     episodes: 500
+    max_episode_length: 10000
     repetitions: 50
     smoothing: { method: moving_average, window: 11 }
     grid:

@@ -8,12 +8,20 @@ use std::process::{Command, Output};
 const SNAPSHOT_SUITE: &str = "tests/suites/snapshot.yaml";
 
 fn rlsuite(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rlsuite")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run rlsuite")
+    Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run rlsuite")
 }
 
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     fn walk(base: &Path, dir: &Path, out: &mut Vec<(String, Vec<u8>)>) {
-        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().flatten().map(|e| e.path()).collect();
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .collect();
         entries.sort();
         for p in entries {
             let name = p.strip_prefix(base).unwrap().to_string_lossy().into_owned();
@@ -36,17 +44,43 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 fn outputs_are_byte_identical_across_thread_counts() {
     let a = tempfile::tempdir().unwrap();
     let b = tempfile::tempdir().unwrap();
-    let oa = rlsuite(&["run", SNAPSHOT_SUITE, "--out", a.path().to_str().unwrap(), "--threads", "1", "--quiet"]);
-    let ob = rlsuite(&["run", SNAPSHOT_SUITE, "--out", b.path().to_str().unwrap(), "--threads", "2", "--quiet"]);
+    let oa = rlsuite(&[
+        "run",
+        SNAPSHOT_SUITE,
+        "--out",
+        a.path().to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+    ]);
+    let ob = rlsuite(&[
+        "run",
+        SNAPSHOT_SUITE,
+        "--out",
+        b.path().to_str().unwrap(),
+        "--threads",
+        "2",
+        "--quiet",
+    ]);
     // The snapshot suite has one check meant to fail: exit 1.
-    assert_eq!(oa.status.code(), Some(1), "{}", String::from_utf8_lossy(&oa.stderr));
+    assert_eq!(
+        oa.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&oa.stderr)
+    );
     assert_eq!(ob.status.code(), Some(1));
     let (fa, fb) = (files(a.path()), files(b.path()));
     let names: Vec<&str> = fa.iter().map(|f| f.0.as_str()).collect();
     for want in ["results.json", "curves.csv", "report.md", "report.html"] {
         assert!(names.contains(&want), "{names:?}");
     }
-    assert!(names.iter().any(|n| n.starts_with("figures/") && n.ends_with(".svg")), "{names:?}");
+    assert!(
+        names
+            .iter()
+            .any(|n| n.starts_with("figures/") && n.ends_with(".svg")),
+        "{names:?}"
+    );
     assert_eq!(fa.len(), fb.len());
     for ((na, ba), (nb, bb)) in fa.iter().zip(&fb) {
         assert_eq!(na, nb);
@@ -55,16 +89,29 @@ fn outputs_are_byte_identical_across_thread_counts() {
     // No absolute paths leak into the outputs.
     for (n, bytes) in &fa {
         let text = String::from_utf8_lossy(bytes);
-        assert!(!text.contains(a.path().to_str().unwrap()), "{n} contains the output path");
-        assert!(!text.contains(env!("CARGO_MANIFEST_DIR")), "{n} contains an absolute path");
+        assert!(
+            !text.contains(a.path().to_str().unwrap()),
+            "{n} contains the output path"
+        );
+        assert!(
+            !text.contains(env!("CARGO_MANIFEST_DIR")),
+            "{n} contains an absolute path"
+        );
     }
 }
 
 #[test]
 fn results_json_has_the_contract_shape() {
     let dir = tempfile::tempdir().unwrap();
-    rlsuite(&["run", SNAPSHOT_SUITE, "--out", dir.path().to_str().unwrap(), "--quiet"]);
-    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
+    rlsuite(&[
+        "run",
+        SNAPSHOT_SUITE,
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--quiet",
+    ]);
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
     assert_eq!(r["suite"], "snapshot");
     assert_eq!(r["seed"], 11);
     assert_eq!(r["rlsuite_version"], env!("CARGO_PKG_VERSION"));
@@ -76,7 +123,13 @@ fn results_json_has_the_contract_shape() {
         assert!(dp["dp"][k].is_number(), "dp.{k}");
     }
     assert_eq!(dp["dp"]["q_start"].as_array().unwrap().len(), 4);
-    assert_eq!(dp["dp"]["avg_reward_per_step_rollouts"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        dp["dp"]["avg_reward_per_step_rollouts"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
     let td = exps[1]["configs"].as_array().unwrap();
     assert_eq!(td.len(), 4);
     for c in td {
@@ -108,7 +161,12 @@ fn verify_accepts_the_real_results_and_rejects_tampered_ones() {
     let d = dir.path().to_str().unwrap();
     rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
     let ok = rlsuite(&["verify", SNAPSHOT_SUITE, "--against", d, "--quiet"]);
-    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stdout));
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stdout)
+    );
     // Tamper with one number.
     let path = dir.path().join("results.json");
     let mut r: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
@@ -117,11 +175,25 @@ fn verify_accepts_the_real_results_and_rejects_tampered_ones() {
     let bad = rlsuite(&["verify", SNAPSHOT_SUITE, "--against", d, "--quiet"]);
     assert_eq!(bad.status.code(), Some(1));
     let out = String::from_utf8_lossy(&bad.stdout);
-    assert!(out.contains("experiments[1].configs[0].metrics.final_mean"), "{out}");
+    assert!(
+        out.contains("experiments[1].configs[0].metrics.final_mean"),
+        "{out}"
+    );
     assert!(out.contains("found 0.99"), "{out}");
     // A missing results file is a usage error.
     let none = tempfile::tempdir().unwrap();
-    assert_eq!(rlsuite(&["verify", SNAPSHOT_SUITE, "--against", none.path().to_str().unwrap(), "--quiet"]).status.code(), Some(2));
+    assert_eq!(
+        rlsuite(&[
+            "verify",
+            SNAPSHOT_SUITE,
+            "--against",
+            none.path().to_str().unwrap(),
+            "--quiet"
+        ])
+        .status
+        .code(),
+        Some(2)
+    );
 }
 
 #[test]
@@ -133,10 +205,24 @@ fn report_rerenders_from_results_json() {
     std::fs::remove_file(dir.path().join("report.md")).unwrap();
     std::fs::remove_file(dir.path().join("report.html")).unwrap();
     let o = rlsuite(&["report", d]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(before, files(dir.path()), "re-rendering reproduces the same files");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        before,
+        files(dir.path()),
+        "re-rendering reproduces the same files"
+    );
     let missing = tempfile::tempdir().unwrap();
-    assert_eq!(rlsuite(&["report", missing.path().to_str().unwrap()]).status.code(), Some(2));
+    assert_eq!(
+        rlsuite(&["report", missing.path().to_str().unwrap()])
+            .status
+            .code(),
+        Some(2)
+    );
 }
 
 /// Kill -9 in the middle of a run: the previous outputs stay intact, nothing is
@@ -149,16 +235,32 @@ fn an_interrupted_run_leaves_the_previous_outputs_intact() {
     let before = files(dir.path());
     // A long run into the same folder, killed while it computes.
     let mut child = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
-        .args(["run", "suites/assignment1.yaml", "--out", d, "--quiet", "--fresh", "--threads", "1"])
+        .args([
+            "run",
+            "suites/assignment1.yaml",
+            "--out",
+            d,
+            "--quiet",
+            "--fresh",
+            "--threads",
+            "1",
+        ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(700));
-    assert!(child.try_wait().unwrap().is_none(), "the run finished before it could be interrupted");
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the run finished before it could be interrupted"
+    );
     child.kill().unwrap();
     child.wait().unwrap();
-    assert_eq!(before, files(dir.path()), "outputs changed after an interrupted run");
+    assert_eq!(
+        before,
+        files(dir.path()),
+        "outputs changed after an interrupted run"
+    );
     // Cache entries written before the kill are whole: a rerun accepts or recomputes them.
     let o = rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
     assert_eq!(o.status.code(), Some(1));

@@ -13,7 +13,12 @@ fn run_snapshot_suite() -> tempfile::TempDir {
         .output()
         .unwrap();
     // One of the suite's checks is meant to fail, so the run exits 1.
-    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     dir
 }
 

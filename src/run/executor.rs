@@ -252,7 +252,14 @@ impl Reporter {
             b
         });
         let plain = (mode == Progress::Auto && !tty).then(|| Mutex::new((Instant::now(), 0)));
-        Reporter { bar, plain, total, done: AtomicU64::new(0), steps: AtomicU64::new(0), start: Instant::now() }
+        Reporter {
+            bar,
+            plain,
+            total,
+            done: AtomicU64::new(0),
+            steps: AtomicU64::new(0),
+            start: Instant::now(),
+        }
     }
 
     fn inc(&self, n: u64, steps: u64) {
@@ -268,7 +275,11 @@ impl Reporter {
         if let Some(p) = &self.plain {
             if let Ok(mut last) = p.lock() {
                 if last.0.elapsed() >= Duration::from_secs(10) && done > last.1 {
-                    eprintln!("progress: {done}/{} runs, {} environment steps", self.total, crate::cli::group(steps));
+                    eprintln!(
+                        "progress: {done}/{} runs, {} environment steps",
+                        self.total,
+                        crate::cli::group(steps)
+                    );
                     *last = (Instant::now(), done);
                 }
             }

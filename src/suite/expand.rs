@@ -573,6 +573,10 @@ fn build_config(
                     "no budget: set `timesteps` or `episodes` (in the experiment or in `defaults`)"
                         .into(),
             }),
+            (None, Some(_)) if !ints.contains_key("max_episode_length") => problems.push(Problem {
+                path: prov.map(&[Seg::Key("episodes".into())], exp_path),
+                message: "an episode budget needs `max_episode_length` too: an episode that never reaches a terminal state would otherwise run forever".into(),
+            }),
             (Some(_), Some(_)) => problems.push(Problem {
                 path: prov.map(&[Seg::Key("episodes".into())], exp_path),
                 message: "set either `timesteps` or `episodes`, not both".into(),

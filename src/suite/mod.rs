@@ -341,7 +341,13 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             };
             problems.push(Problem { path: p, message });
         }
-        let Some(e) = experiments.iter().find(|e| e.id == c.experiment) else {
+        // Under `--set` overrides a selector may legitimately match nothing (say after
+        // `repetitions=2`); such a check then fails at evaluation, saying why.
+        let Some(e) = experiments
+            .iter()
+            .find(|e| e.id == c.experiment)
+            .filter(|_| opts.overrides.is_empty())
+        else {
             continue;
         };
         let mut selectors = vec![("config", &c.config)];

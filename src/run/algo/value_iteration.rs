@@ -46,9 +46,6 @@ pub enum SnapshotPreset {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ValueIterationParams {
-    /// Unused: Q-value iteration has no step size (accepted for uniformity with the learners).
-    #[serde(default = "crate::run::algo::defaults::learning_rate")]
-    pub learning_rate: f64,
     /// Discount gamma.
     #[serde(default = "crate::run::algo::defaults::gamma")]
     pub gamma: f64,
@@ -100,7 +97,6 @@ fn default_rollout_max_length() -> u64 {
 impl Default for ValueIterationParams {
     fn default() -> Self {
         ValueIterationParams {
-            learning_rate: crate::run::algo::defaults::learning_rate(),
             gamma: crate::run::algo::defaults::gamma(),
             threshold: default_threshold(),
             max_sweeps: default_max_sweeps(),

@@ -6,9 +6,10 @@
 //! [`Results`] is what `results.json` holds.
 //!
 //! ## Curves
-//! For each learning configuration the accumulator keeps, per timestep, a running mean
-//! and variance across repetitions (Welford, in repetition order, so the floating-point
-//! reduction order is fixed). Curves are reported at `report.points` evenly spaced
+//! For each learning configuration the accumulator keeps, per timestep, a running sum
+//! of rewards across repetitions, and at each plotted point a running mean and variance
+//! (Welford) of the repetitions' smoothed values; all in repetition order, so the
+//! floating-point reduction order is fixed. Curves are reported at `report.points` evenly spaced
 //! points. The plotted mean is the smoothed mean curve; the band is the 95% Student-t
 //! CI across repetitions of each repetition's *smoothed* curve at those points. The
 //! filters are linear, so the mean of the smoothed curves is the smoothed mean curve: the
@@ -62,15 +63,16 @@ pub fn plot_indices(len: usize, points: usize) -> Vec<usize> {
     v
 }
 
-/// Accumulates one curve: per-index raw Welford plus Welford of the smoothed values at
-/// the plotted points.
+/// Accumulates one curve: per-index running sums and counts (repetition order) plus a
+/// Welford accumulator of the smoothed values at each plotted point.
 struct CurveAcc {
     metric: CurveMetric,
     len: usize,
     indices: Vec<usize>,
     applied: AppliedSmoothing,
     smoother: Smoother,
-    raw: Vec<Welford>,
+    sum: Vec<f64>,
+    count: Vec<u32>,
     smoothed: Vec<Welford>,
 }
 
@@ -82,7 +84,8 @@ impl CurveAcc {
         CurveAcc {
             metric,
             len,
-            raw: vec![Welford::new(); len],
+            sum: vec![0.0; len],
+            count: vec![0; len],
             smoothed: vec![Welford::new(); indices.len()],
             indices,
             applied,
@@ -93,8 +96,11 @@ impl CurveAcc {
     /// Add one repetition's full curve `x` (any length; cut to `len`).
     fn push(&mut self, x: &[f64]) {
         let n = x.len().min(self.len);
-        for (w, &v) in self.raw.iter_mut().zip(&x[..n]) {
-            w.push(v);
+        for (s, &v) in self.sum.iter_mut().zip(&x[..n]) {
+            *s += v;
+        }
+        for c in &mut self.count[..n] {
+            *c += 1;
         }
         if n == self.len {
             let sm = &mut self.smoothed;
@@ -117,11 +123,21 @@ impl CurveAcc {
     }
 
     fn finish(self) -> Curve {
-        let raw_mean: Vec<f64> = self.indices.iter().map(|&i| self.raw[i].mean()).collect();
+        let means: Vec<f64> = self
+            .sum
+            .iter()
+            .zip(&self.count)
+            .map(|(&s, &c)| if c > 0 { s / c as f64 } else { 0.0 })
+            .collect();
+        let raw_mean: Vec<f64> = self.indices.iter().map(|&i| means[i]).collect();
         let n: Vec<u32> = self.smoothed.iter().map(|w| w.count() as u32).collect();
-        // The smoothed mean curve, evaluated from the per-timestep means.
-        let means: Vec<f64> = self.raw.iter().map(|w| w.mean()).collect();
-        let mean = if self.smoother.len() == means.len() && !means.is_empty() {
+        // The smoothed mean curve, evaluated from the per-timestep means when every
+        // repetition covers the whole axis (otherwise the mean of the smoothed repetitions).
+        let full = self
+            .count
+            .first()
+            .is_some_and(|&c0| self.count.iter().all(|&c| c == c0));
+        let mean = if full && self.smoother.len() == means.len() && !means.is_empty() {
             self.smoother.apply(&means)
         } else {
             self.smoothed.iter().map(|w| w.mean()).collect()

@@ -328,3 +328,37 @@ fn command_quotes_overrides() {
         "rlsuite run 'my suite.yaml' --set report.points=10 --set 'a=b c'"
     );
 }
+
+#[test]
+fn full_size_configuration_is_fast() {
+    // 50 repetitions of 50 000 steps with the course's smoothing (window 1001, order 1).
+    let c = config("a", ql(), 50_000, 50);
+    let p = plan(vec![c.clone()], Smoothing::default(), 400);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    let start = std::time::Instant::now();
+    for k in 0..50u64 {
+        let mut runs = Vec::new();
+        let mut t = 0;
+        while t < 50_000 {
+            let len = (17 + (k + t) % 13).min(50_000 - t);
+            runs.push((-1.0, len - 1));
+            runs.push((35.0, 1));
+            t += len;
+        }
+        acc.push(&Outcome::Learning(LearningOutcome {
+            rewards: RewardRuns(runs),
+            episodes: vec![],
+            q: vec![],
+        }));
+    }
+    let r = acc.finish();
+    let elapsed = start.elapsed();
+    assert_eq!(r.curves[0].x.len(), 400);
+    assert_eq!(
+        r.metrics.unwrap().per_repetition.timesteps,
+        vec![50_000; 50]
+    );
+    // Generous bound (shared CI machines); typically well under a second.
+    assert!(elapsed.as_secs_f64() < 20.0, "{elapsed:?}");
+    eprintln!("50 x 50000 steps: {elapsed:?}");
+}

@@ -477,11 +477,15 @@ pub fn greedy_actions(q: &[f64], n_actions: usize, s: usize) -> Vec<usize> {
 pub fn q_grid(g: &QGrid) -> String {
     let l = g.layout;
     let cell = 76.0;
-    let (ml, mt) = (30.0, 44.0);
+    let legend =
+        "bold: greedy value; arrows: greedy action(s); S start, G goal; blue shade: wind strength";
     let gw = l.width as f64 * cell;
     let gh = l.height as f64 * cell;
     let has_wind = l.wind.iter().any(|&w| w != 0);
-    let width = ml + gw + 20.0;
+    let width = (gw + 50.0)
+        .max(text_width(&g.title, 15.0) + 40.0)
+        .max(text_width(legend, 10.0) + 30.0);
+    let (ml, mt) = (((width - gw) / 2.0).max(30.0), 44.0);
     let height = mt + gh + if has_wind { 56.0 } else { 30.0 };
     let mut s = Svg::new(width, height);
     s.text(
@@ -655,8 +659,6 @@ pub fn q_grid(g: &QGrid) -> String {
             r##"fill="#555555""##,
         );
     }
-    let legend =
-        "bold: greedy value; arrows: greedy action(s); S start, G goal; blue shade: wind strength";
     s.text(
         width / 2.0,
         height - 8.0,

@@ -7,7 +7,9 @@ use rlsuite::report::{render_from_dir, write_outputs};
 use rlsuite::run::algo::Budget;
 use rlsuite::run::env::Layout;
 use rlsuite::run::outcome::{DpOutcome, Outcome, QSnapshot, Recorder, RolloutEstimate};
-use rlsuite::suite::model::{CurveMetric, FigureSpec, ReportOptions, Smoothing, SmoothingMethod};
+use rlsuite::suite::model::{
+    CheckSpec, CurveMetric, FigureSpec, ReportOptions, Smoothing, SmoothingMethod,
+};
 use rlsuite::suite::plan::{Plan, PlannedExperiment, RunConfig, SuiteMeta};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
@@ -144,7 +146,34 @@ fn plan() -> Plan {
                 configs: learners,
             },
         ],
-        checks: vec![],
+        checks: vec![
+            CheckSpec {
+                name: "alpha 0.5 beats alpha 0.1 (3 repetitions)".into(),
+                experiment: "explore".into(),
+                config: BTreeMap::from([
+                    ("algorithm.learning_rate".to_string(), json!(0.5)),
+                    ("repetitions".to_string(), json!(3)),
+                ]),
+                metric: Some("final_mean".into()),
+                below: None,
+                above: None,
+                beats: Some(BTreeMap::from([
+                    ("algorithm.learning_rate".to_string(), json!(0.1)),
+                    ("repetitions".to_string(), json!(3)),
+                ])),
+                rollouts_agree: None,
+            },
+            CheckSpec {
+                name: "DP optimum agrees with the rollouts".into(),
+                experiment: "dp".into(),
+                config: BTreeMap::new(),
+                metric: None,
+                below: None,
+                above: None,
+                beats: None,
+                rollouts_agree: Some(true),
+            },
+        ],
     }
 }
 
@@ -325,6 +354,7 @@ fn report_snapshot() {
     assert!(md.contains("(best)"));
     assert!(md.contains("Welch's two-sample t-test"));
     assert!(md.contains("| V*(start) | 8.000 |"));
+    assert!(md.contains("2 of 2 checks passed."));
     assert!(md.contains("| optimal average reward per timestep, exact | 2.667 |"));
 
     // HTML: self-contained, inline figures, table of contents.

@@ -38,7 +38,7 @@ pub use results::*;
 use crate::run::algo::AlgorithmSpec;
 use crate::run::env::Layout;
 use crate::run::outcome::{DpOutcome, LearningOutcome, Outcome, QSnapshot};
-use crate::suite::model::{CurveMetric, FigureSpec, Smoothing};
+use crate::suite::model::{CheckSpec, CurveMetric, FigureSpec, Smoothing};
 use crate::suite::plan::{Plan, PlannedExperiment, RunConfig};
 use smoothing::{AppliedSmoothing, Smoother};
 use stats::Welford;
@@ -559,8 +559,162 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
         command: command_line(&plan.suite.file, &plan.suite.overrides),
         final_fraction: plan.report.final_fraction,
         points: plan.report.points,
+        checks: Vec::new(),
         experiments,
     }
+    .with_checks(&plan.checks)
+}
+
+impl Results {
+    /// Evaluate `checks` against these results (replacing any evaluated before).
+    pub fn with_checks(mut self, checks: &[CheckSpec]) -> Self {
+        self.checks = checks.iter().map(|c| evaluate_check(&self, c)).collect();
+        self
+    }
+
+    /// Whether every check passed (true without checks).
+    pub fn checks_passed(&self) -> bool {
+        self.checks.iter().all(|c| c.passed)
+    }
+}
+
+fn values_equal(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+fn select<'a>(
+    e: &'a ExperimentResult,
+    sel: &BTreeMap<String, serde_json::Value>,
+) -> std::result::Result<&'a ConfigResult, String> {
+    let m: Vec<&ConfigResult> = e
+        .configs
+        .iter()
+        .filter(|c| {
+            sel.iter()
+                .all(|(k, v)| c.params.get(k).is_some_and(|x| values_equal(x, v)))
+        })
+        .collect();
+    match m.as_slice() {
+        [one] => Ok(one),
+        _ => Err(format!(
+            "the selection {} matches {} configurations of experiment `{}` (it must match exactly one)",
+            serde_json::to_string(sel).unwrap_or_default(),
+            m.len(),
+            e.id
+        )),
+    }
+}
+
+/// The value of a check metric for a configuration.
+pub fn metric_value(c: &ConfigResult, metric: &str) -> Option<f64> {
+    match (metric, &c.metrics, &c.dp) {
+        ("final_mean", Some(m), _) => Some(m.final_mean),
+        ("auc_mean", Some(m), _) => Some(m.auc_mean),
+        ("episodes_mean", Some(m), _) => Some(m.episodes_mean),
+        ("gap_to_optimum", _, _) => c.gap_to_optimum,
+        ("sweeps", _, Some(d)) => Some(d.sweeps as f64),
+        ("v_start", _, Some(d)) => Some(d.v_start),
+        ("avg_reward_per_step", _, Some(d)) => d.avg_reward_per_step,
+        _ => None,
+    }
+}
+
+fn evaluate_check(r: &Results, spec: &CheckSpec) -> CheckResult {
+    let mut out = CheckResult {
+        name: spec.name.clone(),
+        experiment: spec.experiment.clone(),
+        config: None,
+        metric: None,
+        value: None,
+        passed: false,
+        detail: String::new(),
+    };
+    let Some(e) = r.experiments.iter().find(|e| e.id == spec.experiment) else {
+        out.detail = format!("no experiment `{}`", spec.experiment);
+        return out;
+    };
+    let c = match select(e, &spec.config) {
+        Ok(c) => c,
+        Err(m) => {
+            out.detail = m;
+            return out;
+        }
+    };
+    out.config = Some(c.id.clone());
+    let metric = spec.metric.clone().unwrap_or_else(|| {
+        if c.dp.is_some() {
+            "avg_reward_per_step".into()
+        } else {
+            "final_mean".into()
+        }
+    });
+    let needs_metric = spec.below.is_some() || spec.above.is_some() || spec.beats.is_some();
+    let value = metric_value(c, &metric);
+    out.value = value;
+    out.metric = needs_metric.then(|| metric.clone());
+    let mut parts = Vec::new();
+    let mut passed = true;
+    if needs_metric && value.is_none() {
+        out.detail = format!(
+            "`{metric}` is not available for configuration `{}`",
+            c.label
+        );
+        return out;
+    }
+    let v = value.unwrap_or(f64::NAN);
+    if let Some(b) = spec.below {
+        passed &= v < b;
+        parts.push(format!("{metric} = {v:.4} < {b}"));
+    }
+    if let Some(a) = spec.above {
+        passed &= v > a;
+        parts.push(format!("{metric} = {v:.4} > {a}"));
+    }
+    if let Some(sel) = &spec.beats {
+        match select(e, sel) {
+            Ok(o) => match metric_value(o, &metric) {
+                Some(ov) => {
+                    passed &= v > ov;
+                    parts.push(format!("{metric} = {v:.4} > {ov:.4} of `{}`", o.label));
+                }
+                None => {
+                    passed = false;
+                    parts.push(format!("`{metric}` is not available for `{}`", o.label));
+                }
+            },
+            Err(m) => {
+                passed = false;
+                parts.push(m);
+            }
+        }
+    }
+    if let Some(want) = spec.rollouts_agree {
+        match c.dp.as_ref().and_then(|d| d.rollouts_agree.map(|a| (a, d))) {
+            Some((agree, d)) => {
+                passed &= agree == want;
+                let [m, lo, hi] = d.avg_reward_per_step_rollouts;
+                parts.push(format!(
+                    "exact {:.4} {} the rollouts' 95% CI [{lo:.4}, {hi:.4}] (mean {m:.4})",
+                    d.avg_reward_per_step.unwrap_or(f64::NAN),
+                    if agree { "inside" } else { "outside" }
+                ));
+            }
+            None => {
+                passed = false;
+                parts.push("no exact optimum and rollout estimate to compare".into());
+            }
+        }
+    }
+    if parts.is_empty() {
+        passed = false;
+        parts.push("the check states no condition".into());
+    }
+    out.passed = passed;
+    out.detail = parts.join("; ");
+    out
 }
 
 /// The planned configuration a result belongs to (by id).

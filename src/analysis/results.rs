@@ -35,6 +35,24 @@ pub struct Results {
     /// Points per curve.
     pub points: usize,
     pub experiments: Vec<ExperimentResult>,
+    /// The suite's grading checks, evaluated.
+    #[serde(default)]
+    pub checks: Vec<CheckResult>,
+}
+
+/// One evaluated grading check.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CheckResult {
+    pub name: String,
+    pub experiment: String,
+    /// The selected configuration's id (when exactly one matched).
+    pub config: Option<String>,
+    pub metric: Option<String>,
+    /// The metric's value.
+    pub value: Option<f64>,
+    pub passed: bool,
+    /// What was compared, in words (or why the check could not be evaluated).
+    pub detail: String,
 }
 
 /// One experiment's results.

@@ -362,3 +362,70 @@ fn full_size_configuration_is_fast() {
     assert!(elapsed.as_secs_f64() < 20.0, "{elapsed:?}");
     eprintln!("50 x 50000 steps: {elapsed:?}");
 }
+
+#[test]
+fn checks_are_evaluated() {
+    let dp_c = config("dp", json!({"kind": "q_value_iteration"}), 0, 1);
+    let mut a = config("a", ql(), 10, 3);
+    a.params
+        .insert("algorithm.learning_rate".into(), json!(0.1));
+    let mut b = config("b", ql(), 10, 3);
+    b.params
+        .insert("algorithm.learning_rate".into(), json!(0.5));
+    let mut p = plan(vec![dp_c.clone(), a.clone(), b.clone()], none(), 400);
+    let e = p.experiments[0].clone();
+    let mut dacc = ConfigAccumulator::with_layout(&p, &e, &dp_c, None);
+    dacc.push(&dp_outcome(1.5));
+    let run = |c: &RunConfig, f: f64| {
+        let mut acc = ConfigAccumulator::new(&p, &e, c);
+        for k in 0..3 {
+            let mut r = vec![0.0; 10];
+            r[9] = f + k as f64 * 0.01;
+            acc.push(&learning(&r, &[]));
+        }
+        acc.finish()
+    };
+    let configs = vec![vec![dacc.finish(), run(&a, 0.2), run(&b, 1.0)]];
+    let sel = |lr: f64| BTreeMap::from([("algorithm.learning_rate".to_string(), json!(lr))]);
+    let check = |name: &str| CheckSpec {
+        name: name.into(),
+        experiment: "e".into(),
+        config: BTreeMap::new(),
+        metric: None,
+        below: None,
+        above: None,
+        beats: None,
+        rollouts_agree: None,
+    };
+    p.checks = vec![
+        CheckSpec {
+            config: sel(0.5),
+            beats: Some(sel(0.1)),
+            ..check("0.5 beats 0.1")
+        },
+        CheckSpec {
+            config: sel(0.1),
+            above: Some(0.5),
+            ..check("0.1 above 0.5")
+        },
+        CheckSpec {
+            config: BTreeMap::from([("algorithm.kind".to_string(), json!("q_value_iteration"))]),
+            rollouts_agree: Some(true),
+            metric: Some("sweeps".into()),
+            below: Some(10.0),
+            ..check("dp")
+        },
+        CheckSpec {
+            config: BTreeMap::from([("algorithm.kind".to_string(), json!("q_learning"))]),
+            above: Some(0.0),
+            ..check("ambiguous")
+        },
+    ];
+    let r = assemble(&p, configs);
+    let passed: Vec<bool> = r.checks.iter().map(|c| c.passed).collect();
+    assert_eq!(passed, vec![true, false, true, false]);
+    assert!((r.checks[0].value.unwrap() - 1.01).abs() < 1e-12);
+    assert_eq!(r.checks[2].value, Some(3.0));
+    assert!(r.checks[3].detail.contains("matches 2 configurations"));
+    assert!(!r.checks_passed());
+}

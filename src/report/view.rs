@@ -601,6 +601,16 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "command": results.command,
         "final_percent": format!("{}", (results.final_fraction * 1000.0).round() / 10.0),
         "ranking_test": crate::analysis::RANKING_TEST,
+        "checks": results.checks.iter().map(|c| json!({
+            "name": c.name,
+            "name_md": md_cell(&c.name),
+            "experiment": c.experiment,
+            "passed": c.passed,
+            "result": if c.passed { "pass" } else { "FAIL" },
+            "detail": c.detail,
+            "detail_md": md_cell(&c.detail),
+        })).collect::<Vec<_>>(),
+        "checks_passed": results.checks.iter().filter(|c| c.passed).count(),
         "experiments": experiments,
     })
 }

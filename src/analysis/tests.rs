@@ -429,3 +429,42 @@ fn checks_are_evaluated() {
     assert!(r.checks[3].detail.contains("matches 2 configurations"));
     assert!(!r.checks_passed());
 }
+
+#[test]
+fn episode_budget_gives_return_curve() {
+    let mut c = config("a", ql(), 0, 2);
+    c.budget = Budget {
+        timesteps: None,
+        episodes: Some(3),
+        max_episode_length: None,
+    };
+    let p = plan(vec![c.clone()], none(), 400);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    // rep0: episodes of 2, 1, 3 steps; rep1: 1, 1, 1 steps (shorter: 3 timesteps).
+    acc.push(&learning(
+        &[-1.0, 10.0, 10.0, -1.0, -1.0, 10.0],
+        &[(2, true), (3, true), (6, true)],
+    ));
+    acc.push(&learning(
+        &[10.0, 10.0, 10.0],
+        &[(1, true), (2, true), (3, true)],
+    ));
+    let r = acc.finish();
+    assert_eq!(r.episodes, Some(3));
+    // Mean timesteps per repetition: (6 + 3) / 2 = 4.5, rounded.
+    assert_eq!(r.timesteps, 5);
+    let ret = r
+        .curves
+        .iter()
+        .find(|c| c.metric == CurveMetric::Return)
+        .unwrap();
+    assert_eq!(ret.x, vec![1, 2, 3]);
+    assert_eq!(ret.mean, vec![(9.0 + 10.0) / 2.0, 10.0, (8.0 + 10.0) / 2.0]);
+    // The timestep axis is repetition 0's (6 steps); repetition 1 reaches 3 of them.
+    let reward = &r.curves[0];
+    assert_eq!(reward.x.len(), 6);
+    assert_eq!(reward.n, vec![2, 2, 2, 1, 1, 1]);
+    assert_eq!(reward.raw_mean[0], 4.5);
+    assert_eq!(reward.raw_mean[5], 10.0);
+    assert_eq!(r.metrics.unwrap().episodes_mean, 3.0);
+}

@@ -347,24 +347,29 @@ pub fn github_anchor(s: &str) -> String {
 pub fn md_to_html(s: &str) -> String {
     let mut out = String::new();
     for para in s.split("\n\n").map(str::trim).filter(|p| !p.is_empty()) {
-        let esc = svg::esc(para);
-        let mut html = String::new();
-        for (i, seg) in esc.split('`').enumerate() {
-            if i % 2 == 1 {
-                html.push_str(&format!("<code>{seg}</code>"));
-            } else {
-                for (j, b) in seg.split("**").enumerate() {
-                    if j % 2 == 1 {
-                        html.push_str(&format!("<strong>{b}</strong>"));
-                    } else {
-                        html.push_str(b);
-                    }
+        out.push_str(&format!("<p>{}</p>\n", inline_md_html(para)));
+    }
+    out
+}
+
+/// Inline Markdown to HTML: `code` and **bold**, everything else escaped.
+pub fn inline_md_html(s: &str) -> String {
+    let esc = svg::esc(s);
+    let mut html = String::new();
+    for (i, seg) in esc.split('`').enumerate() {
+        if i % 2 == 1 {
+            html.push_str(&format!("<code>{seg}</code>"));
+        } else {
+            for (j, b) in seg.split("**").enumerate() {
+                if j % 2 == 1 {
+                    html.push_str(&format!("<strong>{b}</strong>"));
+                } else {
+                    html.push_str(b);
                 }
             }
         }
-        out.push_str(&format!("<p>{html}</p>\n"));
     }
-    out
+    html
 }
 
 fn action_name(d: (i32, i32)) -> (&'static str, &'static str) {
@@ -582,6 +587,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "description_html": md_to_html(&e.description),
             "hyperparameters": hyper_rows(e),
             "summary": summary,
+            "ranking_text_html": ranking_text.as_deref().map(inline_md_html),
             "ranking_text": ranking_text,
             "figures": curve_figs,
             "dp": dps,
@@ -609,6 +615,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "result": if c.passed { "pass" } else { "FAIL" },
             "detail": c.detail,
             "detail_md": md_cell(&c.detail),
+            "detail_html": inline_md_html(&c.detail),
         })).collect::<Vec<_>>(),
         "checks_passed": results.checks.iter().filter(|c| c.passed).count(),
         "experiments": experiments,

@@ -244,7 +244,6 @@ pub struct ConfigAccumulator {
     label: String,
     params: BTreeMap<String, serde_json::Value>,
     environment: String,
-    repetitions: u32,
     budget_timesteps: Option<u64>,
     budget_episodes: Option<u64>,
     final_fraction: f64,
@@ -277,7 +276,6 @@ impl ConfigAccumulator {
             label: config.label.clone(),
             params: config.params.clone(),
             environment: config.environment_name.clone(),
-            repetitions: config.repetitions,
             budget_timesteps: config.budget.timesteps,
             budget_episodes: config.budget.episodes,
             final_fraction: plan.report.final_fraction,
@@ -412,11 +410,8 @@ impl ConfigAccumulator {
             label: self.label,
             params: self.params,
             environment: self.environment,
-            repetitions: if self.dp.is_some() {
-                self.pushed
-            } else {
-                self.repetitions.max(self.pushed)
-            },
+            // The repetitions actually aggregated.
+            repetitions: self.pushed,
             timesteps,
             episodes: self.budget_episodes,
             metrics,

@@ -320,15 +320,23 @@ fn panel(s: &mut Svg, c: &Chart, p: &Panel, ox: f64, oy: f64) {
             ymin = ymin.min(y);
             ymax = ymax.max(y);
         }
-        for &(_, lo, hi) in &se.band {
-            ymin = ymin.min(lo);
-            ymax = ymax.max(hi);
-        }
     }
     for (y, _) in &p.hlines {
         ymin = ymin.min(*y);
         ymax = ymax.max(*y);
     }
+    // Bands may widen the range by at most half the span of the lines (very wide bands,
+    // e.g. with two repetitions, are clipped to the plot area instead).
+    let span = (ymax - ymin).max(1e-9);
+    let (mut bmin, mut bmax) = (ymin, ymax);
+    for se in &p.series {
+        for &(_, lo, hi) in &se.band {
+            bmin = bmin.min(lo);
+            bmax = bmax.max(hi);
+        }
+    }
+    let mut ymin = bmin.max(ymin - 0.5 * span);
+    let mut ymax = bmax.min(ymax + 0.5 * span);
     if !xmin.is_finite() {
         (xmin, xmax, ymin, ymax) = (0.0, 1.0, 0.0, 1.0);
     }
@@ -415,8 +423,13 @@ fn panel(s: &mut Svg, c: &Chart, p: &Panel, ox: f64, oy: f64) {
             continue;
         }
         let (col, _) = style(se.key);
-        let mut pts: Vec<(f64, f64)> = se.band.iter().map(|&(x, _, hi)| (sx(x), sy(hi))).collect();
-        pts.extend(se.band.iter().rev().map(|&(x, lo, _)| (sx(x), sy(lo))));
+        let clip = |y: f64| sy(y.clamp(ymin, ymax));
+        let mut pts: Vec<(f64, f64)> = se
+            .band
+            .iter()
+            .map(|&(x, _, hi)| (sx(x), clip(hi)))
+            .collect();
+        pts.extend(se.band.iter().rev().map(|&(x, lo, _)| (sx(x), clip(lo))));
         s.polygon(
             &pts,
             &format!(r#"fill="{col}" fill-opacity="0.18" stroke="none""#),
@@ -750,6 +763,19 @@ mod tests {
             "x ticks"
         );
         assert_eq!(a.matches("<polyline").count(), 2);
+    }
+
+    #[test]
+    fn very_wide_bands_are_clipped() {
+        let mut c = chart();
+        c.panels.truncate(1);
+        c.panels[0].hlines.clear();
+        c.panels[0].series[0].band = vec![(1.0, -100.0, 100.0), (1000.0, -100.0, 100.0)];
+        let svg = line_chart(&c);
+        well_formed(&svg);
+        // Lines span [-1, 0.5], so the axis is [-1.75, 1.25] plus padding: ticks -1, 0, 1.
+        assert!(svg.contains(">-1</text>") && svg.contains(">1</text>"));
+        assert!(!svg.contains(">-2</text>") && !svg.contains(">2</text>"));
     }
 
     #[test]

@@ -198,9 +198,7 @@ pub fn write_outputs(
     std::fs::create_dir_all(&fig_dir).map_err(|e| Error::io(&fig_dir, e))?;
     let mut written = Vec::new();
 
-    let mut json = serde_json::to_string_pretty(results)
-        .map_err(|e| Error::Internal(format!("results.json: {e}")))?;
-    json.push('\n');
+    let json = results_json(results)?;
     let p = out_dir.join("results.json");
     write_atomic(&p, json.as_bytes())?;
     written.push(p);
@@ -224,6 +222,68 @@ pub fn write_outputs(
     write_atomic(&p, html.as_bytes())?;
     written.push(p);
     Ok(written)
+}
+
+/// `results.json` text: indented objects, arrays of numbers and strings on one line
+/// (curves stay compact), a final newline. Numbers print as `serde_json` prints them
+/// (shortest representation that reads back exactly).
+pub fn results_json(results: &Results) -> Result<String> {
+    let v =
+        serde_json::to_value(results).map_err(|e| Error::Internal(format!("results.json: {e}")))?;
+    let mut out = String::new();
+    pretty(&v, 0, &mut out);
+    out.push('\n');
+    Ok(out)
+}
+
+fn pretty(v: &serde_json::Value, depth: usize, out: &mut String) {
+    use serde_json::Value;
+    let pad = |d: usize, out: &mut String| {
+        for _ in 0..d {
+            out.push_str("  ");
+        }
+    };
+    match v {
+        Value::Object(m) if !m.is_empty() => {
+            out.push_str("{\n");
+            for (i, (k, x)) in m.iter().enumerate() {
+                pad(depth + 1, out);
+                out.push_str(&Value::String(k.clone()).to_string());
+                out.push_str(": ");
+                pretty(x, depth + 1, out);
+                if i + 1 < m.len() {
+                    out.push(',');
+                }
+                out.push('\n');
+            }
+            pad(depth, out);
+            out.push('}');
+        }
+        Value::Array(a) if a.iter().any(|x| x.is_object() || x.is_array()) => {
+            out.push_str("[\n");
+            for (i, x) in a.iter().enumerate() {
+                pad(depth + 1, out);
+                pretty(x, depth + 1, out);
+                if i + 1 < a.len() {
+                    out.push(',');
+                }
+                out.push('\n');
+            }
+            pad(depth, out);
+            out.push(']');
+        }
+        Value::Array(a) => {
+            out.push('[');
+            for (i, x) in a.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                out.push_str(&x.to_string());
+            }
+            out.push(']');
+        }
+        other => out.push_str(&other.to_string()),
+    }
 }
 
 /// Read `dir/results.json` and write every output again (`rlsuite report DIR`).
@@ -260,6 +320,19 @@ mod tests {
         std::fs::write(d.path().join("results.json"), "{").unwrap();
         let e = render_from_dir(d.path(), None).unwrap_err();
         assert!(matches!(e, Error::Usage(ref m) if m.contains("invalid results file")));
+    }
+
+    #[test]
+    fn pretty_json_keeps_scalar_arrays_on_one_line() {
+        let v = serde_json::json!({"a": [1, 2.5, null], "b": {"c": [[1], {"d": "x"}]}, "e": {}, "f": []});
+        let mut s = String::new();
+        pretty(&v, 0, &mut s);
+        assert_eq!(
+            s,
+            "{\n  \"a\": [1, 2.5, null],\n  \"b\": {\n    \"c\": [\n      [1],\n      {\n        \"d\": \"x\"\n      }\n    ]\n  },\n  \"e\": {},\n  \"f\": []\n}"
+        );
+        let back: serde_json::Value = serde_json::from_str(&s).unwrap();
+        assert_eq!(back, v);
     }
 
     #[test]

@@ -579,10 +579,15 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             }
             SmoothingMethod::None => "none".into(),
         };
+        let title = if e.title.is_empty() {
+            e.id.clone()
+        } else {
+            e.title.clone()
+        };
         experiments.push(json!({
             "id": e.id,
-            "title": e.title,
-            "anchor": github_anchor(&e.title),
+            "title": title,
+            "anchor": github_anchor(&title),
             "description": e.description,
             "description_html": md_to_html(&e.description),
             "hyperparameters": hyper_rows(e),

@@ -238,3 +238,10 @@ pub struct Ranking {
     /// configurations).
     pub distinguishable: Option<bool>,
 }
+
+impl Results {
+    /// Whether any grading check failed.
+    pub fn checks_failed(&self) -> bool {
+        self.checks.iter().any(|c| !c.passed)
+    }
+}

@@ -428,6 +428,7 @@ fn checks_are_evaluated() {
     assert_eq!(r.checks[2].value, Some(3.0));
     assert!(r.checks[3].detail.contains("matches 2 configurations"));
     assert!(!r.checks_passed());
+    assert!(r.checks_failed());
 }
 
 #[test]

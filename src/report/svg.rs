@@ -229,7 +229,10 @@ pub fn line_chart(c: &Chart) -> String {
     let title_h = 34.0;
     let cell_w = PANEL_W + ML + MR;
     let cell_h = PANEL_H + MT + MB;
-    let width = cols as f64 * cell_w + 20.0;
+    let width = (cols as f64 * cell_w + 20.0)
+        .max(text_width(&c.note, 11.0) + 40.0)
+        .max(text_width(&c.title, 16.0) + 40.0);
+    let left = (width - cols as f64 * cell_w) / 2.0;
     // Legend layout: entries in rows fitting the width.
     let entry_w: Vec<f64> = c
         .legend
@@ -260,7 +263,7 @@ pub fn line_chart(c: &Chart) -> String {
     );
 
     for (pi, p) in c.panels.iter().enumerate() {
-        let ox = 10.0 + (pi % cols) as f64 * cell_w + ML;
+        let ox = left + (pi % cols) as f64 * cell_w + ML;
         let oy = title_h + (pi / cols) as f64 * cell_h + MT;
         panel(&mut s, c, p, ox, oy);
     }
@@ -417,7 +420,8 @@ fn panel(s: &mut Svg, c: &Chart, p: &Panel, ox: f64, oy: f64) {
         &format!(r#"transform="rotate(-90 {} {})""#, num(yx), num(yy)),
     );
 
-    // Bands, then lines, then reference lines on top.
+    // Bands (lighter when many overlap), then lines, then reference lines on top.
+    let band_opacity = (0.6 / p.series.len().max(1) as f64).clamp(0.08, 0.18);
     for se in &p.series {
         if se.band.len() < 2 {
             continue;
@@ -432,7 +436,7 @@ fn panel(s: &mut Svg, c: &Chart, p: &Panel, ox: f64, oy: f64) {
         pts.extend(se.band.iter().rev().map(|&(x, lo, _)| (sx(x), clip(lo))));
         s.polygon(
             &pts,
-            &format!(r#"fill="{col}" fill-opacity="0.18" stroke="none""#),
+            &format!(r#"fill="{col}" fill-opacity="{band_opacity:.2}" stroke="none""#),
         );
     }
     for se in &p.series {
@@ -489,7 +493,7 @@ pub fn greedy_actions(q: &[f64], n_actions: usize, s: usize) -> Vec<usize> {
 /// arrows for the greedy action(s), start and goal marked, wind per column shaded.
 pub fn q_grid(g: &QGrid) -> String {
     let l = g.layout;
-    let cell = 76.0;
+    let cell = 84.0;
     let legend =
         "bold: greedy value; arrows: greedy action(s); S start, G goal; blue shade: wind strength";
     let gw = l.width as f64 * cell;
@@ -604,15 +608,23 @@ pub fn q_grid(g: &QGrid) -> String {
             let (dx, dy) = l.actions.get(a).copied().unwrap_or((0, 0));
             let norm = ((dx * dx + dy * dy) as f64).sqrt().max(1.0);
             let (ux, uy) = (dx as f64 / norm, -(dy as f64) / norm);
-            // Value near the side the action points to.
-            let (tx, ty) = (mx + ux * cell * 0.34, my + uy * cell * 0.34 + 3.0);
+            // Value near the side the action points to; horizontal ones are anchored at
+            // the cell's edge so they never spill into the neighbour.
+            let (tx, anchor) = if dx > 0 && dy == 0 {
+                (x0 + cell - 3.0, "end")
+            } else if dx < 0 && dy == 0 {
+                (x0 + 3.0, "start")
+            } else {
+                (mx + ux * cell * 0.3, "middle")
+            };
+            let ty = my + uy * cell * 0.34 + 3.0;
             let v = g.q[st * g.n_actions + a];
             let is_g = greedy.contains(&a);
             s.text(
                 tx,
                 ty,
                 9.0,
-                "middle",
+                anchor,
                 &format!("{v:.1}"),
                 if is_g {
                     r##"font-weight="bold" fill="#000000""##
@@ -621,7 +633,7 @@ pub fn q_grid(g: &QGrid) -> String {
                 },
             );
             if is_g && (dx, dy) != (0, 0) {
-                let (ex, ey) = (mx + ux * cell * 0.2, my + uy * cell * 0.2);
+                let (ex, ey) = (mx + ux * cell * 0.15, my + uy * cell * 0.15);
                 s.line(mx, my, ex, ey, r##"stroke="#D55E00" stroke-width="2""##);
                 // Arrow head.
                 let (px, py) = (-uy, ux);
@@ -757,7 +769,10 @@ mod tests {
         assert!(a.contains(">reps = 50</text>"));
         assert!(a.contains("stroke-dasharray=\"7 4\""), "DP dashed line");
         assert!(a.contains("DP optimum 1.300"));
-        assert!(a.contains("fill-opacity=\"0.18\""), "CI band");
+        assert!(
+            a.contains("fill-opacity=\"0.18\" stroke=\"none\""),
+            "CI band"
+        );
         assert!(
             a.contains(">800</text>") && a.contains(">1000</text>"),
             "x ticks"

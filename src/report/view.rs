@@ -442,9 +442,49 @@ fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
         rows.push(json!({"param": p, "param_md": md_cell(p), "kind": "swept",
             "values": vals.join(", "), "values_md": md_cell(&format!("{{{}}}", vals.join(", ")))}));
     }
+    // Fixed environment parameters collapse into one row: `name: kind; k=v, ...`.
+    let env: Vec<(&String, &Value)> = e
+        .fixed
+        .iter()
+        .filter(|(p, _)| p.starts_with("environment."))
+        .collect();
     for (p, v) in &e.fixed {
+        if p.starts_with("environment.") {
+            continue;
+        }
         rows.push(json!({"param": p, "param_md": md_cell(p), "kind": "fixed",
             "values": fmt_value(v), "values_md": md_cell(&fmt_value(v))}));
+    }
+    if !env.is_empty() {
+        let mut names: Vec<&str> = Vec::new();
+        for c in &e.configs {
+            if !names.contains(&c.environment.as_str()) {
+                names.push(&c.environment);
+            }
+        }
+        let kind = env
+            .iter()
+            .find(|(p, _)| p.as_str() == "environment.kind")
+            .map(|(_, v)| fmt_value(v));
+        let rest: Vec<String> = env
+            .iter()
+            .filter(|(p, _)| p.as_str() != "environment.kind")
+            .map(|(p, v)| format!("{}={}", &p["environment.".len()..], fmt_value(v)))
+            .collect();
+        let mut text = names.join(", ");
+        if let Some(k) = kind {
+            if !text.is_empty() {
+                text.push_str(": ");
+            }
+            text.push_str(&k);
+        }
+        if !rest.is_empty() {
+            text.push_str(&format!(" ({})", rest.join(", ")));
+        }
+        rows.push(
+            json!({"param": "environment", "param_md": "environment", "kind": "fixed",
+            "values": text, "values_md": md_cell(&text)}),
+        );
     }
     rows
 }

@@ -127,6 +127,8 @@ fn plan() -> Plan {
                     ("algorithm.kind".to_string(), json!("q_learning")),
                     ("policy.epsilon".to_string(), json!(0.1)),
                     ("timesteps".to_string(), json!(T)),
+                    ("environment.kind".to_string(), json!("windy_gridworld")),
+                    ("environment.wind_probability".to_string(), json!(0.8)),
                 ]),
                 figures: vec![
                     FigureSpec {
@@ -355,6 +357,9 @@ fn report_snapshot() {
     assert!(md.contains("Welch's two-sample t-test"));
     assert!(md.contains("| V*(start) | 8.000 |"));
     assert!(md.contains("2 of 2 checks passed."));
+    assert!(
+        md.contains("| `environment` | fixed | windy: windy_gridworld (wind_probability=0.8) |")
+    );
     assert!(md.contains("| optimal average reward per timestep, exact | 2.667 |"));
 
     // HTML: self-contained, inline figures, table of contents.

@@ -214,16 +214,14 @@ const MR: f64 = 16.0;
 const MT: f64 = 30.0;
 const MB: f64 = 46.0;
 
-/// Render a line chart: panels in a grid (up to 2 per row, 3 when there are more than 4),
+/// Render a line chart: panels in a grid (up to 3 per row; 4 panels as 2 x 2),
 /// shared y-label and legend below.
 pub fn line_chart(c: &Chart) -> String {
     let n = c.panels.len().max(1);
-    let cols = if n <= 1 {
-        1
-    } else if n <= 4 {
-        2
-    } else {
-        3
+    let cols = match n {
+        1..=3 => n,
+        4 => 2,
+        _ => 3,
     };
     let rows = n.div_ceil(cols);
     let title_h = 34.0;

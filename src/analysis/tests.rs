@@ -328,3 +328,76 @@ fn command_quotes_overrides() {
         "rlsuite run 'my suite.yaml' --set report.points=10 --set 'a=b c'"
     );
 }
+
+#[test]
+fn full_size_configuration_is_fast() {
+    // 50 repetitions of 50 000 steps with the course's smoothing (window 1001, order 1).
+    let c = config("a", ql(), 50_000, 50);
+    let p = plan(vec![c.clone()], Smoothing::default(), 400);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    let start = std::time::Instant::now();
+    for k in 0..50u64 {
+        let mut runs = Vec::new();
+        let mut t = 0;
+        while t < 50_000 {
+            let len = (17 + (k + t) % 13).min(50_000 - t);
+            runs.push((-1.0, len - 1));
+            runs.push((35.0, 1));
+            t += len;
+        }
+        acc.push(&Outcome::Learning(LearningOutcome {
+            rewards: RewardRuns(runs),
+            episodes: vec![],
+            q: vec![],
+        }));
+    }
+    let r = acc.finish();
+    let elapsed = start.elapsed();
+    assert_eq!(r.curves[0].x.len(), 400);
+    assert_eq!(
+        r.metrics.unwrap().per_repetition.timesteps,
+        vec![50_000; 50]
+    );
+    // Generous bound (shared CI machines); typically well under a second.
+    assert!(elapsed.as_secs_f64() < 20.0, "{elapsed:?}");
+    eprintln!("50 x 50000 steps: {elapsed:?}");
+}
+
+#[test]
+fn episode_budget_gives_return_curve() {
+    let mut c = config("a", ql(), 0, 2);
+    c.budget = Budget {
+        timesteps: None,
+        episodes: Some(3),
+        max_episode_length: None,
+    };
+    let p = plan(vec![c.clone()], none(), 400);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    // rep0: episodes of 2, 1, 3 steps; rep1: 1, 1, 1 steps (shorter: 3 timesteps).
+    acc.push(&learning(
+        &[-1.0, 10.0, 10.0, -1.0, -1.0, 10.0],
+        &[(2, true), (3, true), (6, true)],
+    ));
+    acc.push(&learning(
+        &[10.0, 10.0, 10.0],
+        &[(1, true), (2, true), (3, true)],
+    ));
+    let r = acc.finish();
+    assert_eq!(r.episodes, Some(3));
+    // Mean timesteps per repetition: (6 + 3) / 2 = 4.5, rounded.
+    assert_eq!(r.timesteps, 5);
+    let ret = r
+        .curves
+        .iter()
+        .find(|c| c.metric == CurveMetric::Return)
+        .unwrap();
+    assert_eq!(ret.x, vec![1, 2, 3]);
+    assert_eq!(ret.mean, vec![(9.0 + 10.0) / 2.0, 10.0, (8.0 + 10.0) / 2.0]);
+    // The timestep axis is repetition 0's (6 steps); repetition 1 reaches 3 of them.
+    let reward = &r.curves[0];
+    assert_eq!(reward.x.len(), 6);
+    assert_eq!(reward.n, vec![2, 2, 2, 1, 1, 1]);
+    assert_eq!(reward.raw_mean[0], 4.5);
+    assert_eq!(reward.raw_mean[5], 10.0);
+    assert_eq!(r.metrics.unwrap().episodes_mean, 3.0);
+}

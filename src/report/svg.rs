@@ -214,22 +214,23 @@ const MR: f64 = 16.0;
 const MT: f64 = 30.0;
 const MB: f64 = 46.0;
 
-/// Render a line chart: panels in a grid (up to 2 per row, 3 when there are more than 4),
+/// Render a line chart: panels in a grid (up to 3 per row; 4 panels as 2 x 2),
 /// shared y-label and legend below.
 pub fn line_chart(c: &Chart) -> String {
     let n = c.panels.len().max(1);
-    let cols = if n <= 1 {
-        1
-    } else if n <= 4 {
-        2
-    } else {
-        3
+    let cols = match n {
+        1..=3 => n,
+        4 => 2,
+        _ => 3,
     };
     let rows = n.div_ceil(cols);
     let title_h = 34.0;
     let cell_w = PANEL_W + ML + MR;
     let cell_h = PANEL_H + MT + MB;
-    let width = cols as f64 * cell_w + 20.0;
+    let width = (cols as f64 * cell_w + 20.0)
+        .max(text_width(&c.note, 11.0) + 40.0)
+        .max(text_width(&c.title, 16.0) + 40.0);
+    let left = (width - cols as f64 * cell_w) / 2.0;
     // Legend layout: entries in rows fitting the width.
     let entry_w: Vec<f64> = c
         .legend
@@ -260,7 +261,7 @@ pub fn line_chart(c: &Chart) -> String {
     );
 
     for (pi, p) in c.panels.iter().enumerate() {
-        let ox = 10.0 + (pi % cols) as f64 * cell_w + ML;
+        let ox = left + (pi % cols) as f64 * cell_w + ML;
         let oy = title_h + (pi / cols) as f64 * cell_h + MT;
         panel(&mut s, c, p, ox, oy);
     }
@@ -320,15 +321,23 @@ fn panel(s: &mut Svg, c: &Chart, p: &Panel, ox: f64, oy: f64) {
             ymin = ymin.min(y);
             ymax = ymax.max(y);
         }
-        for &(_, lo, hi) in &se.band {
-            ymin = ymin.min(lo);
-            ymax = ymax.max(hi);
-        }
     }
     for (y, _) in &p.hlines {
         ymin = ymin.min(*y);
         ymax = ymax.max(*y);
     }
+    // Bands may widen the range by at most half the span of the lines (very wide bands,
+    // e.g. with two repetitions, are clipped to the plot area instead).
+    let span = (ymax - ymin).max(1e-9);
+    let (mut bmin, mut bmax) = (ymin, ymax);
+    for se in &p.series {
+        for &(_, lo, hi) in &se.band {
+            bmin = bmin.min(lo);
+            bmax = bmax.max(hi);
+        }
+    }
+    let mut ymin = bmin.max(ymin - 0.5 * span);
+    let mut ymax = bmax.min(ymax + 0.5 * span);
     if !xmin.is_finite() {
         (xmin, xmax, ymin, ymax) = (0.0, 1.0, 0.0, 1.0);
     }
@@ -409,17 +418,23 @@ fn panel(s: &mut Svg, c: &Chart, p: &Panel, ox: f64, oy: f64) {
         &format!(r#"transform="rotate(-90 {} {})""#, num(yx), num(yy)),
     );
 
-    // Bands, then lines, then reference lines on top.
+    // Bands (lighter when many overlap), then lines, then reference lines on top.
+    let band_opacity = (0.6 / p.series.len().max(1) as f64).clamp(0.08, 0.18);
     for se in &p.series {
         if se.band.len() < 2 {
             continue;
         }
         let (col, _) = style(se.key);
-        let mut pts: Vec<(f64, f64)> = se.band.iter().map(|&(x, _, hi)| (sx(x), sy(hi))).collect();
-        pts.extend(se.band.iter().rev().map(|&(x, lo, _)| (sx(x), sy(lo))));
+        let clip = |y: f64| sy(y.clamp(ymin, ymax));
+        let mut pts: Vec<(f64, f64)> = se
+            .band
+            .iter()
+            .map(|&(x, _, hi)| (sx(x), clip(hi)))
+            .collect();
+        pts.extend(se.band.iter().rev().map(|&(x, lo, _)| (sx(x), clip(lo))));
         s.polygon(
             &pts,
-            &format!(r#"fill="{col}" fill-opacity="0.18" stroke="none""#),
+            &format!(r#"fill="{col}" fill-opacity="{band_opacity:.2}" stroke="none""#),
         );
     }
     for se in &p.series {
@@ -476,12 +491,16 @@ pub fn greedy_actions(q: &[f64], n_actions: usize, s: usize) -> Vec<usize> {
 /// arrows for the greedy action(s), start and goal marked, wind per column shaded.
 pub fn q_grid(g: &QGrid) -> String {
     let l = g.layout;
-    let cell = 76.0;
-    let (ml, mt) = (30.0, 44.0);
+    let cell = 84.0;
+    let legend =
+        "bold: greedy value; arrows: greedy action(s); S start, G goal; blue shade: wind strength";
     let gw = l.width as f64 * cell;
     let gh = l.height as f64 * cell;
     let has_wind = l.wind.iter().any(|&w| w != 0);
-    let width = ml + gw + 20.0;
+    let width = (gw + 50.0)
+        .max(text_width(&g.title, 15.0) + 40.0)
+        .max(text_width(legend, 10.0) + 30.0);
+    let (ml, mt) = (((width - gw) / 2.0).max(30.0), 44.0);
     let height = mt + gh + if has_wind { 56.0 } else { 30.0 };
     let mut s = Svg::new(width, height);
     s.text(
@@ -587,15 +606,23 @@ pub fn q_grid(g: &QGrid) -> String {
             let (dx, dy) = l.actions.get(a).copied().unwrap_or((0, 0));
             let norm = ((dx * dx + dy * dy) as f64).sqrt().max(1.0);
             let (ux, uy) = (dx as f64 / norm, -(dy as f64) / norm);
-            // Value near the side the action points to.
-            let (tx, ty) = (mx + ux * cell * 0.34, my + uy * cell * 0.34 + 3.0);
+            // Value near the side the action points to; horizontal ones are anchored at
+            // the cell's edge so they never spill into the neighbour.
+            let (tx, anchor) = if dx > 0 && dy == 0 {
+                (x0 + cell - 3.0, "end")
+            } else if dx < 0 && dy == 0 {
+                (x0 + 3.0, "start")
+            } else {
+                (mx + ux * cell * 0.3, "middle")
+            };
+            let ty = my + uy * cell * 0.34 + 3.0;
             let v = g.q[st * g.n_actions + a];
             let is_g = greedy.contains(&a);
             s.text(
                 tx,
                 ty,
                 9.0,
-                "middle",
+                anchor,
                 &format!("{v:.1}"),
                 if is_g {
                     r##"font-weight="bold" fill="#000000""##
@@ -604,7 +631,7 @@ pub fn q_grid(g: &QGrid) -> String {
                 },
             );
             if is_g && (dx, dy) != (0, 0) {
-                let (ex, ey) = (mx + ux * cell * 0.2, my + uy * cell * 0.2);
+                let (ex, ey) = (mx + ux * cell * 0.15, my + uy * cell * 0.15);
                 s.line(mx, my, ex, ey, r##"stroke="#D55E00" stroke-width="2""##);
                 // Arrow head.
                 let (px, py) = (-uy, ux);
@@ -655,8 +682,6 @@ pub fn q_grid(g: &QGrid) -> String {
             r##"fill="#555555""##,
         );
     }
-    let legend =
-        "bold: greedy value; arrows: greedy action(s); S start, G goal; blue shade: wind strength";
     s.text(
         width / 2.0,
         height - 8.0,
@@ -742,12 +767,28 @@ mod tests {
         assert!(a.contains(">reps = 50</text>"));
         assert!(a.contains("stroke-dasharray=\"7 4\""), "DP dashed line");
         assert!(a.contains("DP optimum 1.300"));
-        assert!(a.contains("fill-opacity=\"0.18\""), "CI band");
+        assert!(
+            a.contains("fill-opacity=\"0.18\" stroke=\"none\""),
+            "CI band"
+        );
         assert!(
             a.contains(">800</text>") && a.contains(">1000</text>"),
             "x ticks"
         );
         assert_eq!(a.matches("<polyline").count(), 2);
+    }
+
+    #[test]
+    fn very_wide_bands_are_clipped() {
+        let mut c = chart();
+        c.panels.truncate(1);
+        c.panels[0].hlines.clear();
+        c.panels[0].series[0].band = vec![(1.0, -100.0, 100.0), (1000.0, -100.0, 100.0)];
+        let svg = line_chart(&c);
+        well_formed(&svg);
+        // Lines span [-1, 0.5], so the axis is [-1.75, 1.25] plus padding: ticks -1, 0, 1.
+        assert!(svg.contains(">-1</text>") && svg.contains(">1</text>"));
+        assert!(!svg.contains(">-2</text>") && !svg.contains(">2</text>"));
     }
 
     #[test]

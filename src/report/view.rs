@@ -347,24 +347,29 @@ pub fn github_anchor(s: &str) -> String {
 pub fn md_to_html(s: &str) -> String {
     let mut out = String::new();
     for para in s.split("\n\n").map(str::trim).filter(|p| !p.is_empty()) {
-        let esc = svg::esc(para);
-        let mut html = String::new();
-        for (i, seg) in esc.split('`').enumerate() {
-            if i % 2 == 1 {
-                html.push_str(&format!("<code>{seg}</code>"));
-            } else {
-                for (j, b) in seg.split("**").enumerate() {
-                    if j % 2 == 1 {
-                        html.push_str(&format!("<strong>{b}</strong>"));
-                    } else {
-                        html.push_str(b);
-                    }
+        out.push_str(&format!("<p>{}</p>\n", inline_md_html(para)));
+    }
+    out
+}
+
+/// Inline Markdown to HTML: `code` and **bold**, everything else escaped.
+pub fn inline_md_html(s: &str) -> String {
+    let esc = svg::esc(s);
+    let mut html = String::new();
+    for (i, seg) in esc.split('`').enumerate() {
+        if i % 2 == 1 {
+            html.push_str(&format!("<code>{seg}</code>"));
+        } else {
+            for (j, b) in seg.split("**").enumerate() {
+                if j % 2 == 1 {
+                    html.push_str(&format!("<strong>{b}</strong>"));
+                } else {
+                    html.push_str(b);
                 }
             }
         }
-        out.push_str(&format!("<p>{html}</p>\n"));
     }
-    out
+    html
 }
 
 fn action_name(d: (i32, i32)) -> (&'static str, &'static str) {
@@ -437,9 +442,49 @@ fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
         rows.push(json!({"param": p, "param_md": md_cell(p), "kind": "swept",
             "values": vals.join(", "), "values_md": md_cell(&format!("{{{}}}", vals.join(", ")))}));
     }
+    // Fixed environment parameters collapse into one row: `name: kind; k=v, ...`.
+    let env: Vec<(&String, &Value)> = e
+        .fixed
+        .iter()
+        .filter(|(p, _)| p.starts_with("environment."))
+        .collect();
     for (p, v) in &e.fixed {
+        if p.starts_with("environment.") {
+            continue;
+        }
         rows.push(json!({"param": p, "param_md": md_cell(p), "kind": "fixed",
             "values": fmt_value(v), "values_md": md_cell(&fmt_value(v))}));
+    }
+    if !env.is_empty() {
+        let mut names: Vec<&str> = Vec::new();
+        for c in &e.configs {
+            if !names.contains(&c.environment.as_str()) {
+                names.push(&c.environment);
+            }
+        }
+        let kind = env
+            .iter()
+            .find(|(p, _)| p.as_str() == "environment.kind")
+            .map(|(_, v)| fmt_value(v));
+        let rest: Vec<String> = env
+            .iter()
+            .filter(|(p, _)| p.as_str() != "environment.kind")
+            .map(|(p, v)| format!("{}={}", &p["environment.".len()..], fmt_value(v)))
+            .collect();
+        let mut text = names.join(", ");
+        if let Some(k) = kind {
+            if !text.is_empty() {
+                text.push_str(": ");
+            }
+            text.push_str(&k);
+        }
+        if !rest.is_empty() {
+            text.push_str(&format!(" ({})", rest.join(", ")));
+        }
+        rows.push(
+            json!({"param": "environment", "param_md": "environment", "kind": "fixed",
+            "values": text, "values_md": md_cell(&text)}),
+        );
     }
     rows
 }
@@ -574,14 +619,20 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             }
             SmoothingMethod::None => "none".into(),
         };
+        let title = if e.title.is_empty() {
+            e.id.clone()
+        } else {
+            e.title.clone()
+        };
         experiments.push(json!({
             "id": e.id,
-            "title": e.title,
-            "anchor": github_anchor(&e.title),
+            "title": title,
+            "anchor": github_anchor(&title),
             "description": e.description,
             "description_html": md_to_html(&e.description),
             "hyperparameters": hyper_rows(e),
             "summary": summary,
+            "ranking_text_html": ranking_text.as_deref().map(inline_md_html),
             "ranking_text": ranking_text,
             "figures": curve_figs,
             "dp": dps,
@@ -601,6 +652,17 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "command": results.command,
         "final_percent": format!("{}", (results.final_fraction * 1000.0).round() / 10.0),
         "ranking_test": crate::analysis::RANKING_TEST,
+        "checks": results.checks.iter().map(|c| json!({
+            "name": c.name,
+            "name_md": md_cell(&c.name),
+            "experiment": c.experiment,
+            "passed": c.passed,
+            "result": if c.passed { "pass" } else { "FAIL" },
+            "detail": c.detail,
+            "detail_md": md_cell(&c.detail),
+            "detail_html": inline_md_html(&c.detail),
+        })).collect::<Vec<_>>(),
+        "checks_passed": results.checks.iter().filter(|c| c.passed).count(),
         "experiments": experiments,
     })
 }

@@ -288,7 +288,7 @@ impl Environment for GridMap {
     fn reset(&self, _rng: &mut RunRng) -> usize {
         self.start
     }
-    #[inline]
+    #[inline(always)]
     fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
         let mut d = a;
         if self.slip > 0.0 && rng.bernoulli(self.slip) {

@@ -337,7 +337,7 @@ impl Environment for WindyGridworld {
     fn reset(&self, _rng: &mut RunRng) -> usize {
         self.start
     }
-    #[inline]
+    #[inline(always)]
     fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
         // the table holds exactly `land(moved(s, a), strength)` for each strength
         let m = &self.table[s * self.n_actions + a];

@@ -32,7 +32,7 @@ pub trait Policy: Send {
 /// (branch-free selects); when more than one bit is set, one `below(ties)` picks the
 /// `k`-th maximal action in index order. Beyond 64 actions it falls back to reservoir
 /// sampling (the `k`-th tie replaces the choice with probability `1/k`).
-#[inline]
+#[inline(always)]
 pub fn greedy_action(q: &[f64], rng: &mut RunRng) -> usize {
     if q.len() > 64 {
         return greedy_action_reservoir(q, rng);

@@ -594,7 +594,7 @@ pub fn q_grid(g: &QGrid) -> String {
             );
             s.text(
                 x0 + 5.0,
-                y0 + 14.0,
+                my - 10.0,
                 11.0,
                 "start",
                 "S",
@@ -602,26 +602,31 @@ pub fn q_grid(g: &QGrid) -> String {
             );
         }
         let greedy = greedy_actions(g.q, g.n_actions, st);
+        let font = if g.n_actions > 4 { 8.0 } else { 9.0 };
         for a in 0..g.n_actions {
             let (dx, dy) = l.actions.get(a).copied().unwrap_or((0, 0));
             let norm = ((dx * dx + dy * dy) as f64).sqrt().max(1.0);
             let (ux, uy) = (dx as f64 / norm, -(dy as f64) / norm);
-            // Value near the side the action points to; horizontal ones are anchored at
-            // the cell's edge so they never spill into the neighbour.
-            let (tx, anchor) = if dx > 0 && dy == 0 {
-                (x0 + cell - 3.0, "end")
-            } else if dx < 0 && dy == 0 {
-                (x0 + 3.0, "start")
-            } else {
-                (mx + ux * cell * 0.3, "middle")
+            // The value sits in the slot of a 3 x 3 layout the action points to: left and
+            // right columns anchored at the cell's edges (never spilling into the
+            // neighbour), top, middle and bottom rows; "stay" just below the centre.
+            let (tx, anchor) = match dx.signum() {
+                1 => (x0 + cell - 3.0, "end"),
+                -1 => (x0 + 3.0, "start"),
+                _ => (mx, "middle"),
             };
-            let ty = my + uy * cell * 0.34 + 3.0;
+            let ty = match dy.signum() {
+                1 => y0 + 16.0,
+                -1 => y0 + cell - 8.0,
+                _ if dx == 0 => my + 18.0,
+                _ => my + 3.5,
+            };
             let v = g.q[st * g.n_actions + a];
             let is_g = greedy.contains(&a);
             s.text(
                 tx,
                 ty,
-                9.0,
+                font,
                 anchor,
                 &format!("{v:.1}"),
                 if is_g {
@@ -631,7 +636,7 @@ pub fn q_grid(g: &QGrid) -> String {
                 },
             );
             if is_g && (dx, dy) != (0, 0) {
-                let (ex, ey) = (mx + ux * cell * 0.15, my + uy * cell * 0.15);
+                let (ex, ey) = (mx + ux * cell * 0.14, my + uy * cell * 0.14);
                 s.line(mx, my, ex, ey, r##"stroke="#D55E00" stroke-width="2""##);
                 // Arrow head.
                 let (px, py) = (-uy, ux);

@@ -40,11 +40,12 @@ fn ci(c: &Option<[f64; 2]>) -> String {
     }
 }
 
+/// `p = 0.0123`, or `p < 0.0001`.
 fn p_value(p: f64) -> String {
     if p < 0.0001 {
-        "< 0.0001".to_string()
+        "p < 0.0001".to_string()
     } else {
-        format!("{p:.4}")
+        format!("p = {p:.4}")
     }
 }
 
@@ -489,6 +490,17 @@ fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
     rows
 }
 
+fn smoothing_words(s: &crate::suite::model::Smoothing) -> String {
+    match s.method {
+        SmoothingMethod::SavitzkyGolay => format!(
+            "Savitzky-Golay, window {}, polynomial order {}",
+            s.window, s.order
+        ),
+        SmoothingMethod::MovingAverage => format!("centred moving average, window {}", s.window),
+        SmoothingMethod::None => "none".into(),
+    }
+}
+
 /// The template context.
 pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
     let mut experiments = Vec::new();
@@ -544,7 +556,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
                         _ => String::new(),
                     };
                     t.push_str(&format!(
-                        " Compared with the runner-up, {}, by Welch's two-sample t-test (unequal variances, two-sided) on the per-repetition final means: {}p = {}, so the difference is {} at the 0.05 level.",
+                        " Compared with the runner-up, {}, by Welch's two-sample t-test (unequal variances, two-sided) on the per-repetition final means: {}{}, so the difference is {} at the 0.05 level.",
                         label_of(ru),
                         stat,
                         p_value(p),
@@ -609,16 +621,27 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             .filter(|f| f.dp_config.is_none())
             .map(|f| json!({"path": f.path, "title": f.title, "svg": f.svg}))
             .collect();
-        let smoothing = match e.smoothing.method {
-            SmoothingMethod::SavitzkyGolay => format!(
-                "Savitzky-Golay, window {}, polynomial order {}",
-                e.smoothing.window, e.smoothing.order
-            ),
-            SmoothingMethod::MovingAverage => {
-                format!("centred moving average, window {}", e.smoothing.window)
-            }
-            SmoothingMethod::None => "none".into(),
-        };
+        let metrics: Vec<CurveMetric> = e.figures.iter().map(|f| f.metric).collect();
+        let mut figures_note = Vec::new();
+        if metrics.iter().any(|m| *m != CurveMetric::Episodes) {
+            figures_note.push(format!(
+                "Curves: mean over repetitions, smoothed ({}); shaded band: 95% CI across repetitions of each repetition's smoothed curve.",
+                smoothing_words(&e.smoothing)
+            ));
+        }
+        if metrics.contains(&CurveMetric::Episodes) {
+            figures_note.push(
+                "Episodes completed: mean over repetitions with a 95% CI band (not smoothed)."
+                    .to_string(),
+            );
+        }
+        if metrics.contains(&CurveMetric::Reward)
+            && e.configs.iter().any(|c| c.dp_reference.is_some())
+        {
+            figures_note
+                .push("Dashed line: the DP optimum's average reward per timestep.".to_string());
+        }
+        let smoothing = smoothing_words(&e.smoothing);
         let title = if e.title.is_empty() {
             e.id.clone()
         } else {
@@ -637,6 +660,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "figures": curve_figs,
             "dp": dps,
             "smoothing": smoothing,
+            "figures_note": figures_note.join(" "),
         }));
     }
     json!({

@@ -294,6 +294,29 @@ fn rel(dir: &Path, paths: &[std::path::PathBuf]) -> Vec<String> {
         .collect()
 }
 
+/// Tags balance (void elements aside) and attribute quotes pair up.
+fn assert_balanced(html: &str) {
+    let void = ["meta", "br", "img", "hr", "input", "link", "!DOCTYPE"];
+    let mut stack: Vec<String> = Vec::new();
+    let mut rest = html;
+    while let Some(i) = rest.find('<') {
+        rest = &rest[i + 1..];
+        let j = rest.find('>').expect("unclosed tag");
+        let tag = &rest[..j];
+        assert_eq!(tag.matches('"').count() % 2, 0, "quotes in <{tag}>");
+        if let Some(name) = tag.strip_prefix('/') {
+            assert_eq!(stack.pop().as_deref(), Some(name), "mismatched </{name}>");
+        } else if !tag.ends_with('/') {
+            let name = tag.split_whitespace().next().unwrap().to_string();
+            if !void.contains(&name.as_str()) {
+                stack.push(name);
+            }
+        }
+        rest = &rest[j + 1..];
+    }
+    assert!(stack.is_empty(), "unclosed {stack:?}");
+}
+
 fn read(dir: &Path, name: &str) -> String {
     std::fs::read_to_string(dir.join(name)).unwrap()
 }
@@ -365,6 +388,7 @@ fn report_snapshot() {
     // HTML: self-contained, inline figures, table of contents.
     let html = read(d.path(), "report.html");
     assert!(html.starts_with("<!DOCTYPE html>"));
+    assert_balanced(&html);
     assert_eq!(html.matches("<svg").count(), 5);
     assert!(!html.contains("src=") && !html.contains("href=\"http") && !html.contains("@import"));
     assert!(html.contains("<a href=\"#exp-explore\">Learning rates</a>"));

@@ -259,7 +259,7 @@ fn dp_outcome(avg: f64) -> Outcome {
 fn assemble_ranks_and_references_dp() {
     let dp_c = config(
         "dp",
-        json!({"kind": "q_value_iteration", "learning_rate": 0.25, "gamma": 1.0}),
+        json!({"kind": "q_value_iteration", "gamma": 1.0}),
         0,
         1,
     );

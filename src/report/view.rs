@@ -403,6 +403,9 @@ fn policy_grid(dp: &crate::analysis::DpSummary) -> Option<String> {
         }
         if l.goals.iter().any(|(p, _)| *p == (x, y)) {
             cell = "G".into();
+        } else if l.cliffs.contains(&(x, y)) {
+            // The agent never stands on a cliff cell: entering one sends it to the start.
+            cell = "C".into();
         }
         if y < l.height && x < l.width {
             grid[l.height - 1 - y][x] = cell;

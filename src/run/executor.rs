@@ -190,14 +190,14 @@ fn repetition(
     warnings: &Mutex<Vec<String>>,
 ) -> Outcome {
     let key = cache::key(plan.suite.seed, &e.id, &c.canonical, rep);
-    if let Some(cache) = cache {
-        if !fresh {
-            match cache.get(&key) {
-                Lookup::Hit(o) => return *o,
-                Lookup::Miss => {}
-                Lookup::Invalid(_) => {
-                    counters.invalid.fetch_add(1, Ordering::Relaxed);
-                }
+    if let Some(cache) = cache
+        && !fresh
+    {
+        match cache.get(&key) {
+            Lookup::Hit(o) => return *o,
+            Lookup::Miss => {}
+            Lookup::Invalid(_) => {
+                counters.invalid.fetch_add(1, Ordering::Relaxed);
             }
         }
     }
@@ -206,17 +206,15 @@ fn repetition(
     if let Outcome::Learning(l) = &outcome {
         counters.steps.fetch_add(l.rewards.len(), Ordering::Relaxed);
     }
-    if let Some(cache) = cache {
-        if let Err(err) = cache.put(&key, &outcome) {
-            if let Ok(mut w) = warnings.lock() {
-                if w.is_empty() {
-                    w.push(format!(
-                        "cannot write the cache entry {}: {err}",
-                        cache.path_of(&key).display()
-                    ));
-                }
-            }
-        }
+    if let Some(cache) = cache
+        && let Err(err) = cache.put(&key, &outcome)
+        && let Ok(mut w) = warnings.lock()
+        && w.is_empty()
+    {
+        w.push(format!(
+            "cannot write the cache entry {}: {err}",
+            cache.path_of(&key).display()
+        ));
     }
     outcome
 }
@@ -272,17 +270,17 @@ impl Reporter {
                 b.set_message(format!("{:.1} M steps/s", steps as f64 / secs / 1e6));
             }
         }
-        if let Some(p) = &self.plain {
-            if let Ok(mut last) = p.lock() {
-                if last.0.elapsed() >= Duration::from_secs(10) && done > last.1 {
-                    eprintln!(
-                        "progress: {done}/{} runs, {} environment steps",
-                        self.total,
-                        crate::cli::group(steps)
-                    );
-                    *last = (Instant::now(), done);
-                }
-            }
+        if let Some(p) = &self.plain
+            && let Ok(mut last) = p.lock()
+            && last.0.elapsed() >= Duration::from_secs(10)
+            && done > last.1
+        {
+            eprintln!(
+                "progress: {done}/{} runs, {} environment steps",
+                self.total,
+                crate::cli::group(steps)
+            );
+            *last = (Instant::now(), done);
         }
     }
 

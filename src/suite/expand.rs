@@ -328,62 +328,59 @@ fn assign(
         _ => None,
     };
     // Whole-object assignment to algorithm/policy: merge over the current object.
-    if at.len() == 1 {
-        if let (Seg::Key(k), Value::Object(new)) = (&at[0], &value) {
-            if let (Some(def), Some(Value::Object(old))) = (def_of(k), cfg.get(k.as_str())) {
-                let old = old.clone();
-                let merged = merge_kind_aware(ctx, def, &old, new);
-                let carried: Vec<(Vec<Seg>, Option<Path>)> = old
-                    .keys()
-                    .filter(|c| !new.contains_key(*c) && merged.contains_key(*c))
-                    .map(|c| {
-                        (
-                            vec![at[0].clone(), Seg::Key(c.clone())],
-                            prov.get(&[at[0].clone(), Seg::Key(c.clone())]),
-                        )
-                    })
-                    .collect();
-                prov.set(at, source, &value);
-                for (p, s) in carried {
-                    if let Some(s) = s {
-                        prov.0.insert(p, s);
-                    }
-                }
-                cfg.insert(k.clone(), Value::Object(merged));
-                return;
+    if at.len() == 1
+        && let (Seg::Key(k), Value::Object(new)) = (&at[0], &value)
+        && let (Some(def), Some(Value::Object(old))) = (def_of(k), cfg.get(k.as_str()))
+    {
+        let old = old.clone();
+        let merged = merge_kind_aware(ctx, def, &old, new);
+        let carried: Vec<(Vec<Seg>, Option<Path>)> = old
+            .keys()
+            .filter(|c| !new.contains_key(*c) && merged.contains_key(*c))
+            .map(|c| {
+                (
+                    vec![at[0].clone(), Seg::Key(c.clone())],
+                    prov.get(&[at[0].clone(), Seg::Key(c.clone())]),
+                )
+            })
+            .collect();
+        prov.set(at, source, &value);
+        for (p, s) in carried {
+            if let Some(s) = s {
+                prov.0.insert(p, s);
             }
         }
+        cfg.insert(k.clone(), Value::Object(merged));
+        return;
     }
     // `algorithm.kind` / `policy.kind`: a new kind keeps the parameters it also takes.
-    if at.len() == 2 {
-        if let (Seg::Key(obj), Seg::Key(field)) = (&at[0], &at[1]) {
-            if field == "kind" {
-                if let Some(def) = def_of(obj) {
-                    let mut new = Map::new();
-                    new.insert("kind".into(), value.clone());
-                    let old = cfg
-                        .get(obj.as_str())
-                        .and_then(Value::as_object)
-                        .cloned()
-                        .unwrap_or_default();
-                    let merged = merge_kind_aware(ctx, def, &old, &new);
-                    prov.0.retain(|k, _| {
-                        !(k.len() > 1
-                            && k[0] == at[0]
-                            && !merged.contains_key(match &k[1] {
-                                Seg::Key(s) => s.as_str(),
-                                _ => "",
-                            }))
-                    });
-                    if prov.get(&at[..1]).is_none() {
-                        prov.0.insert(at[..1].to_vec(), source.clone());
-                    }
-                    prov.0.insert(at.to_vec(), source);
-                    cfg.insert(obj.clone(), Value::Object(merged));
-                    return;
-                }
-            }
+    if at.len() == 2
+        && let (Seg::Key(obj), Seg::Key(field)) = (&at[0], &at[1])
+        && field == "kind"
+        && let Some(def) = def_of(obj)
+    {
+        let mut new = Map::new();
+        new.insert("kind".into(), value.clone());
+        let old = cfg
+            .get(obj.as_str())
+            .and_then(Value::as_object)
+            .cloned()
+            .unwrap_or_default();
+        let merged = merge_kind_aware(ctx, def, &old, &new);
+        prov.0.retain(|k, _| {
+            !(k.len() > 1
+                && k[0] == at[0]
+                && !merged.contains_key(match &k[1] {
+                    Seg::Key(s) => s.as_str(),
+                    _ => "",
+                }))
+        });
+        if prov.get(&at[..1]).is_none() {
+            prov.0.insert(at[..1].to_vec(), source.clone());
         }
+        prov.0.insert(at.to_vec(), source);
+        cfg.insert(obj.clone(), Value::Object(merged));
+        return;
     }
     prov.set(at, source, &value);
     set_path(cfg, at, value);

@@ -280,15 +280,15 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             .pointer(&format!("/experiments/{i}/smoothing/window"))
             .is_some()
             || doc.pointer("/report/smoothing/window").is_some();
-        if smoothing.method != model::SmoothingMethod::None {
-            if let Some(min) = configs.iter().filter_map(|c| c.budget.timesteps).min() {
-                if !window_given && smoothing.window as u64 > min {
-                    // The default window shrinks to the largest odd window the budget allows.
-                    smoothing.window = (if min % 2 == 1 { min } else { min - 1 }).max(1) as usize;
-                    smoothing.order = smoothing.order.min(smoothing.window.saturating_sub(1));
-                } else if smoothing.window as u64 > min {
-                    problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} timesteps; expected an odd window of at most {}", smoothing.window, if min % 2 == 1 { min } else { min - 1 }) });
-                }
+        if smoothing.method != model::SmoothingMethod::None
+            && let Some(min) = configs.iter().filter_map(|c| c.budget.timesteps).min()
+        {
+            if !window_given && smoothing.window as u64 > min {
+                // The default window shrinks to the largest odd window the budget allows.
+                smoothing.window = (if min % 2 == 1 { min } else { min - 1 }).max(1) as usize;
+                smoothing.order = smoothing.order.min(smoothing.window.saturating_sub(1));
+            } else if smoothing.window as u64 > min {
+                problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} timesteps; expected an odd window of at most {}", smoothing.window, if min % 2 == 1 { min } else { min - 1 }) });
             }
         }
         let mut fixed = std::collections::BTreeMap::new();
@@ -300,22 +300,22 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             }
         }
         for (j, f) in def.figures.iter().enumerate() {
-            if let Some(facet) = &f.facet {
-                if !configs.iter().any(|c| c.params.contains_key(facet)) {
-                    let mut message = format!("unknown facet parameter `{facet}`");
-                    if let Some(m) = schema::did_you_mean(facet, swept.iter().map(String::as_str)) {
-                        message.push_str(&format!(" (did you mean `{m}`?)"));
-                    }
-                    message.push_str(&format!("; swept parameters: {}", swept.join(", ")));
-                    problems.push(Problem {
-                        path: at("experiments")
-                            .index(i)
-                            .key("figures")
-                            .index(j)
-                            .key("facet"),
-                        message,
-                    });
+            if let Some(facet) = &f.facet
+                && !configs.iter().any(|c| c.params.contains_key(facet))
+            {
+                let mut message = format!("unknown facet parameter `{facet}`");
+                if let Some(m) = schema::did_you_mean(facet, swept.iter().map(String::as_str)) {
+                    message.push_str(&format!(" (did you mean `{m}`?)"));
                 }
+                message.push_str(&format!("; swept parameters: {}", swept.join(", ")));
+                problems.push(Problem {
+                    path: at("experiments")
+                        .index(i)
+                        .key("figures")
+                        .index(j)
+                        .key("facet"),
+                    message,
+                });
             }
         }
         experiments.push(PlannedExperiment {
@@ -428,7 +428,7 @@ fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>)
     if s.method == model::SmoothingMethod::None {
         return;
     }
-    if s.window % 2 == 0 {
+    if s.window.is_multiple_of(2) {
         problems.push(Problem {
             path: at.key("window"),
             message: format!("expected an odd window, found {}", s.window),

@@ -169,8 +169,8 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                         // Entries of this mapping start at the first line's content column.
                         let indent = fl.content_col;
                         let mut hit = None;
-                        for i in first..end {
-                            let Some(l) = &ls[i] else { continue };
+                        for (i, l) in ls.iter().enumerate().take(end).skip(first) {
+                            let Some(l) = l else { continue };
                             if l.content_col < indent && l.dashes.is_empty() && i > first {
                                 break;
                             }
@@ -181,15 +181,15 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                         }
                         let Some(i) = hit else {
                             // A flow mapping on the first line?
-                            if fl.text[fl.content_col..].starts_with('{') {
-                                if let Some(c) = flow_child(fl.text, fl.content_col, seg) {
-                                    found = Some((first + 1, c + 1));
-                                    node = Node::Inline {
-                                        line: first,
-                                        col: c,
-                                    };
-                                    continue;
-                                }
+                            if fl.text[fl.content_col..].starts_with('{')
+                                && let Some(c) = flow_child(fl.text, fl.content_col, seg)
+                            {
+                                found = Some((first + 1, c + 1));
+                                node = Node::Inline {
+                                    line: first,
+                                    col: c,
+                                };
+                                continue;
                             }
                             return found;
                         };
@@ -204,8 +204,9 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                                     if let Some(m) = &ls[j] {
                                         let lead =
                                             m.dashes.first().copied().unwrap_or(m.content_col);
-                                        if lead <= indent
-                                            && !(lead == indent && !m.dashes.is_empty())
+                                        // A line at or left of the key ends its block,
+                                        // except a `- ` item at the key's own indent.
+                                        if lead < indent || (lead == indent && m.dashes.is_empty())
                                         {
                                             break;
                                         }
@@ -302,9 +303,8 @@ fn locate_in_item(
     // Build a virtual source for the item where its first dash is replaced by spaces.
     let mut src = String::new();
     for l in ls.iter().take(end).skip(start) {
-        match l {
-            Some(l) => src.push_str(l.text),
-            None => {}
+        if let Some(l) = l {
+            src.push_str(l.text)
         }
         src.push('\n');
     }

@@ -92,13 +92,13 @@ pub fn validate(
                 names.join(", "),
                 describe(value)
             );
-            if let Some(s) = value.as_str() {
-                if let Some(m) = did_you_mean(s, names.iter().map(String::as_str)) {
-                    message = format!(
-                        "unknown value `{s}` (did you mean `{m}`?); expected one of {}",
-                        names.join(", ")
-                    );
-                }
+            if let Some(s) = value.as_str()
+                && let Some(m) = did_you_mean(s, names.iter().map(String::as_str))
+            {
+                message = format!(
+                    "unknown value `{s}` (did you mean `{m}`?); expected one of {}",
+                    names.join(", ")
+                );
             }
             out.push(Violation {
                 path: path.clone(),
@@ -130,25 +130,25 @@ pub fn validate(
     match value {
         Value::Object(map) => validate_object(map, obj, root, path, out),
         Value::Array(items) => {
-            if let Some(min) = obj.get("minItems").and_then(Value::as_u64) {
-                if (items.len() as u64) < min {
-                    out.push(Violation {
-                        path: path.clone(),
-                        message: format!(
-                            "expected at least {min} item{}, found {}",
-                            if min == 1 { "" } else { "s" },
-                            items.len()
-                        ),
-                    });
-                }
+            if let Some(min) = obj.get("minItems").and_then(Value::as_u64)
+                && (items.len() as u64) < min
+            {
+                out.push(Violation {
+                    path: path.clone(),
+                    message: format!(
+                        "expected at least {min} item{}, found {}",
+                        if min == 1 { "" } else { "s" },
+                        items.len()
+                    ),
+                });
             }
-            if let Some(max) = obj.get("maxItems").and_then(Value::as_u64) {
-                if (items.len() as u64) > max {
-                    out.push(Violation {
-                        path: path.clone(),
-                        message: format!("expected at most {max} items, found {}", items.len()),
-                    });
-                }
+            if let Some(max) = obj.get("maxItems").and_then(Value::as_u64)
+                && (items.len() as u64) > max
+            {
+                out.push(Violation {
+                    path: path.clone(),
+                    message: format!("expected at most {max} items, found {}", items.len()),
+                });
             }
             if let Some(item_schema) = obj.get("items") {
                 for (i, item) in items.iter().enumerate() {
@@ -158,29 +158,29 @@ pub fn validate(
         }
         Value::Number(n) => {
             let x = n.as_f64().unwrap_or(0.0);
-            if let Some(min) = obj.get("minimum").and_then(Value::as_f64) {
-                if x < min {
-                    out.push(Violation {
-                        path: path.clone(),
-                        message: format!("expected a value of at least {}, found {}", num(min), n),
-                    });
-                }
+            if let Some(min) = obj.get("minimum").and_then(Value::as_f64)
+                && x < min
+            {
+                out.push(Violation {
+                    path: path.clone(),
+                    message: format!("expected a value of at least {}, found {}", num(min), n),
+                });
             }
-            if let Some(max) = obj.get("maximum").and_then(Value::as_f64) {
-                if x > max {
-                    out.push(Violation {
-                        path: path.clone(),
-                        message: format!("expected a value of at most {}, found {}", num(max), n),
-                    });
-                }
+            if let Some(max) = obj.get("maximum").and_then(Value::as_f64)
+                && x > max
+            {
+                out.push(Violation {
+                    path: path.clone(),
+                    message: format!("expected a value of at most {}, found {}", num(max), n),
+                });
             }
-            if let Some(min) = obj.get("exclusiveMinimum").and_then(Value::as_f64) {
-                if x <= min {
-                    out.push(Violation {
-                        path: path.clone(),
-                        message: format!("expected a value above {}, found {}", num(min), n),
-                    });
-                }
+            if let Some(min) = obj.get("exclusiveMinimum").and_then(Value::as_f64)
+                && x <= min
+            {
+                out.push(Violation {
+                    path: path.clone(),
+                    message: format!("expected a value above {}, found {}", num(min), n),
+                });
             }
             let limit = match obj.get("format").and_then(Value::as_str) {
                 Some("uint8") => Some(u8::MAX as f64),
@@ -188,17 +188,13 @@ pub fn validate(
                 Some("uint32") => Some(u32::MAX as f64),
                 _ => None,
             };
-            if let Some(limit) = limit {
-                if x > limit {
-                    out.push(Violation {
-                        path: path.clone(),
-                        message: format!(
-                            "expected an integer of at most {}, found {}",
-                            num(limit),
-                            n
-                        ),
-                    });
-                }
+            if let Some(limit) = limit
+                && x > limit
+            {
+                out.push(Violation {
+                    path: path.clone(),
+                    message: format!("expected an integer of at most {}, found {}", num(limit), n),
+                });
             }
         }
         _ => {}

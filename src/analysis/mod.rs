@@ -567,6 +567,10 @@ fn find_config<'a>(pe: &'a PlannedExperiment, r: &ConfigResult) -> Option<&'a Ru
 
 /// Rank the learning configurations by `final_mean` (descending; ties keep plan order)
 /// and compare the best with the runner-up by Welch's test.
+///
+/// Configurations with fewer repetitions than the most in the experiment (the course's
+/// 2-repetition panel beside 50) rank after those with the most: a 2-repetition mean is
+/// too uncertain to be called best.
 pub fn rank(results: &[ConfigResult]) -> Option<Ranking> {
     let mut learners: Vec<(&ConfigResult, &Metrics)> = results
         .iter()
@@ -575,9 +579,19 @@ pub fn rank(results: &[ConfigResult]) -> Option<Ranking> {
     if learners.is_empty() {
         return None;
     }
-    learners.sort_by(|a, b| b.1.final_mean.total_cmp(&a.1.final_mean));
+    let most = learners
+        .iter()
+        .map(|(r, _)| r.repetitions)
+        .max()
+        .unwrap_or(0);
+    learners.sort_by(|a, b| {
+        (b.0.repetitions == most)
+            .cmp(&(a.0.repetitions == most))
+            .then(b.1.final_mean.total_cmp(&a.1.final_mean))
+    });
+    let fewer = learners.iter().any(|(r, _)| r.repetitions < most);
+    let runner = learners.get(1).filter(|r| r.0.repetitions == most);
     let best = learners[0];
-    let runner = learners.get(1);
     let test = runner.and_then(|r| {
         stats::welch_test(
             &stats::summarize(&best.1.per_repetition.final_),
@@ -585,8 +599,14 @@ pub fn rank(results: &[ConfigResult]) -> Option<Ranking> {
         )
     });
     Some(Ranking {
-        criterion: "final_mean (mean reward per timestep over the final segment), highest first"
-            .to_string(),
+        criterion: if fewer {
+            format!(
+                "final_mean (mean reward per timestep over the final segment), highest first, among the configurations with {most} repetitions; those with fewer follow"
+            )
+        } else {
+            "final_mean (mean reward per timestep over the final segment), highest first"
+                .to_string()
+        },
         order: learners.iter().map(|(r, _)| r.id.clone()).collect(),
         best: best.0.id.clone(),
         runner_up: runner.map(|r| r.0.id.clone()),

@@ -401,3 +401,40 @@ fn episode_budget_gives_return_curve() {
     assert_eq!(reward.raw_mean[5], 10.0);
     assert_eq!(r.metrics.unwrap().episodes_mean, 3.0);
 }
+
+#[test]
+fn fewer_repetitions_rank_after_the_most() {
+    // `few` has the highest mean but only 2 repetitions; the 3-repetition configurations
+    // are ranked first and the best is chosen among them.
+    let few = config("few", ql(), 10, 2);
+    let a = config("a", ql(), 10, 3);
+    let b = config("b", ql(), 10, 3);
+    let p = plan(vec![few.clone(), a.clone(), b.clone()], none(), 400);
+    let e = &p.experiments[0];
+    let run = |c: &RunConfig, finals: &[f64]| {
+        let mut acc = ConfigAccumulator::new(&p, e, c);
+        for &f in finals {
+            let mut r = vec![0.0; 10];
+            r[9] = f;
+            acc.push(&learning(&r, &[]));
+        }
+        acc.finish()
+    };
+    let results = assemble(
+        &p,
+        vec![vec![
+            run(&few, &[5.0, 6.0]),
+            run(&a, &[0.1, 0.2, 0.3]),
+            run(&b, &[1.0, 1.1, 1.2]),
+        ]],
+    );
+    let rank = results.experiments[0].ranking.as_ref().unwrap();
+    assert_eq!(rank.order, vec!["b", "a", "few"]);
+    assert_eq!(rank.best, "b");
+    assert_eq!(rank.runner_up.as_deref(), Some("a"));
+    assert!(
+        rank.criterion.contains("3 repetitions"),
+        "{}",
+        rank.criterion
+    );
+}

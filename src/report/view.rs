@@ -552,6 +552,13 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
                 label_of(&r.best),
                 best.map(|m| f3(m.final_mean)).unwrap_or_default()
             );
+            let reps = e.configs.iter().filter(|c| c.metrics.is_some()).map(|c| c.repetitions);
+            let most = reps.clone().max().unwrap_or(0);
+            if reps.clone().any(|n| n < most) {
+                t.push_str(&format!(
+                    " Configurations are ranked among those with {most} repetitions first; those with fewer follow, as their means are too uncertain to be called best."
+                ));
+            }
             match (&r.runner_up, r.p_value) {
                 (Some(ru), Some(p)) => {
                     let stat = match (r.t, r.df) {

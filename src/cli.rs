@@ -120,8 +120,9 @@ pub fn list_text() -> String {
     s
 }
 
+/// A doc comment on one line (its lines joined).
 fn first_line(s: &str) -> String {
-    s.lines().next().unwrap_or("").to_string()
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 fn type_name(p: &Value, root: &Value) -> String {

@@ -58,9 +58,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: one per core). Results do not depend on it.
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress output.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        threads: Option<u32>,
+        /// No progress output (the one summary line still goes to stderr).
         #[arg(long)]
         quiet: bool,
         /// Recompute everything, ignoring the cache in the output folder.
@@ -82,8 +82,10 @@ enum Command {
         args: SuiteArgs,
     },
     /// Print the JSON schema of suite files (committed as suites/schema.json).
+    #[command(after_help = EXIT_CODES)]
     Schema,
     /// Show a suite's expanded runs without running them: labels, repetitions, total steps.
+    #[command(after_help = EXIT_CODES)]
     Plan {
         /// The suite file.
         suite: String,
@@ -91,8 +93,10 @@ enum Command {
         args: SuiteArgs,
     },
     /// List environments, algorithms and policies with their parameters and defaults.
+    #[command(after_help = EXIT_CODES)]
     List,
     /// Re-render the reports of an output folder from its results.json.
+    #[command(after_help = EXIT_CODES)]
     Report {
         /// An output folder of `rlsuite run`.
         dir: PathBuf,
@@ -100,7 +104,8 @@ enum Command {
         #[arg(long)]
         templates: Option<PathBuf>,
     },
-    /// Rerun a suite and compare with committed results: exit 0 if identical, 1 if not.
+    /// Rerun a suite from scratch (no cache) and compare with committed results: exit 0 if
+    /// identical, 1 with the list of differences if not.
     #[command(after_help = EXIT_CODES)]
     Verify {
         /// The suite file.
@@ -108,10 +113,10 @@ enum Command {
         /// The folder holding the results to compare with (default: reports/<suite name>/).
         #[arg(long)]
         against: Option<PathBuf>,
-        /// Worker threads.
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress output.
+        /// Worker threads (default: one per core).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        threads: Option<u32>,
+        /// No progress output (the one summary line still goes to stderr).
         #[arg(long)]
         quiet: bool,
         #[command(flatten)]
@@ -163,7 +168,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                             rlsuite::cli::group(steps)
                         );
                     }
-                    Err(e @ Error::Invalid(_)) => {
+                    Err(e @ (Error::Invalid(_) | Error::Usage(_))) => {
                         eprintln!("{e}");
                         failed = true;
                     }
@@ -189,8 +194,11 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let plan = suite::load_plan(&s, &args.load())?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let templates = templates.or_else(|| suite_templates(&plan, &s));
+            // Everything that can fail without computing is checked before computing.
+            rlsuite::report::check_templates(templates.as_deref())?;
+            let _lock = lock_output(&out)?;
             let opts = RunOptions {
-                threads,
+                threads: threads.map(|t| t as usize),
                 cache: Some(rlsuite::run::cache::dir_for(&out)),
                 fresh,
                 progress: if quiet {
@@ -203,13 +211,17 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             eprintln!("{}", stats.summary());
             rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
             eprintln!("report: {}", out.join("report.html").display());
-            let failed: Vec<_> = results.checks.iter().filter(|c| !c.passed).collect();
+            let failed: Vec<_> = results
+                .checks
+                .iter()
+                .filter(|c| !c.passed && !c.skipped)
+                .collect();
+            for c in results.checks.iter().filter(|c| c.skipped) {
+                eprintln!("check skipped: {} ({})", c.name, c.detail);
+            }
             if !results.checks.is_empty() {
-                eprintln!(
-                    "checks: {} of {} passed",
-                    results.checks.len() - failed.len(),
-                    results.checks.len()
-                );
+                let passed = results.checks.iter().filter(|c| c.passed).count();
+                eprintln!("checks: {passed} of {} passed", results.checks.len());
             }
             for c in &failed {
                 eprintln!("check failed: {} ({}: {})", c.name, c.experiment, c.detail);
@@ -234,10 +246,13 @@ fn dispatch(command: Command) -> Result<i32, Error> {
         } => {
             let plan = suite::load_plan(&s, &args.load())?;
             let dir = against.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
+            // Fail before computing when there is nothing to compare with.
+            rlsuite::verify::read_results(&dir)?;
+            // Never trust a cache for verification: recompute everything.
             let opts = RunOptions {
-                threads,
-                cache: Some(rlsuite::run::cache::dir_for(&dir)),
-                fresh: false,
+                threads: threads.map(|t| t as usize),
+                cache: None,
+                fresh: true,
                 progress: if quiet {
                     Progress::Quiet
                 } else {
@@ -264,6 +279,47 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 Ok(EXIT_CHECK_FAILED)
             }
         }
+    }
+}
+
+/// Create the output folder and take its lock for the run: two runs writing into one
+/// folder would mix their outputs. The lock is released when the process ends, however
+/// it ends.
+fn lock_output(out: &std::path::Path) -> Result<std::fs::File, Error> {
+    if out.exists() && !out.is_dir() {
+        return Err(Error::Usage(format!(
+            "cannot use {} as the output folder: it exists and is not a folder",
+            out.display()
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(|e| {
+        Error::Usage(format!(
+            "cannot create the output folder {}: {e}",
+            out.display()
+        ))
+    })?;
+    let path = out.join(".lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| {
+            Error::Usage(format!(
+                "cannot write into the output folder {}: {e}",
+                out.display()
+            ))
+        })?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Usage(format!(
+            "another rlsuite run is writing into {}; wait for it or choose another --out",
+            out.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::Usage(format!(
+            "cannot lock the output folder {}: {e}",
+            out.display()
+        ))),
     }
 }
 

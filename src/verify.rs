@@ -11,13 +11,18 @@ const MAX_LISTED: usize = 50;
 /// The differences between `results` and `dir/results.json`, as readable lines
 /// (`experiments[1].configs[0].metrics.final_mean: expected 0.52, found 0.61`).
 /// Empty when they are identical.
+///
+/// The suite file's name and the command line (`file`, `command`) say how the suite was
+/// invoked, not what it computed, and are not compared; the suite's digest is.
 pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
-    let file = dir.join("results.json");
-    let text = std::fs::read_to_string(&file)
-        .map_err(|e| Error::Usage(format!("cannot read {}: {e}", file.display())))?;
-    let found: Value = serde_json::from_str(&text)
-        .map_err(|e| Error::Usage(format!("{}: not a results file: {e}", file.display())))?;
-    let expected = serde_json::to_value(results).map_err(|e| Error::Internal(e.to_string()))?;
+    let mut found = read_results(dir)?;
+    let mut expected = serde_json::to_value(results).map_err(|e| Error::Internal(e.to_string()))?;
+    for v in [&mut found, &mut expected] {
+        if let Some(m) = v.as_object_mut() {
+            m.remove("file");
+            m.remove("command");
+        }
+    }
     let mut out = Vec::new();
     diff(&expected, &found, String::new(), &mut out);
     if out.len() > MAX_LISTED {
@@ -26,6 +31,15 @@ pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
         out.push(format!("... and {more} more differences"));
     }
     Ok(out)
+}
+
+/// Read `dir/results.json` as JSON (a usage error when missing or unreadable).
+pub fn read_results(dir: &Path) -> Result<Value> {
+    let file = dir.join("results.json");
+    let text = std::fs::read_to_string(&file)
+        .map_err(|e| Error::Usage(format!("cannot read {}: {e}", file.display())))?;
+    serde_json::from_str(&text)
+        .map_err(|e| Error::Usage(format!("{}: not a results file: {e}", file.display())))
 }
 
 fn diff(expected: &Value, found: &Value, path: String, out: &mut Vec<String>) {

@@ -22,6 +22,16 @@ pub const METRICS: [&str; 8] = [
     "avg_reward_per_step",
     "avg_reward_per_step_rollouts",
 ];
+/// The metrics of learning configurations.
+pub const LEARNING_METRICS: [&str; 4] =
+    ["final_mean", "auc_mean", "episodes_mean", "gap_to_optimum"];
+/// The metrics of Q-value iteration.
+pub const DP_METRICS: [&str; 4] = [
+    "sweeps",
+    "v_start",
+    "avg_reward_per_step",
+    "avg_reward_per_step_rollouts",
+];
 
 /// The outcome of one check.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -29,6 +39,10 @@ pub struct CheckResult {
     pub name: String,
     pub experiment: String,
     pub passed: bool,
+    /// Not evaluated: under `--set` overrides its selector matches no configuration (say
+    /// after `repetitions=2`). A skipped check does not fail the run.
+    #[serde(default)]
+    pub skipped: bool,
     /// What was compared, with the numbers: `sweeps = 18, expected below 100`.
     pub detail: String,
 }
@@ -115,18 +129,26 @@ fn fmt(x: f64) -> String {
 }
 
 /// Evaluate every check on the experiments' results.
-pub fn evaluate(checks: &[CheckSpec], experiments: &[ExperimentResult]) -> Vec<CheckResult> {
+///
+/// `overridden`: the suite ran under `--set` overrides, so a selector matching nothing
+/// skips its check instead of failing it.
+pub fn evaluate(
+    checks: &[CheckSpec],
+    experiments: &[ExperimentResult],
+    overridden: bool,
+) -> Vec<CheckResult> {
     checks
         .iter()
-        .map(|c| evaluate_one(c, experiments))
+        .map(|c| evaluate_one(c, experiments, overridden))
         .collect()
 }
 
-fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult]) -> CheckResult {
+fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: bool) -> CheckResult {
     let result = |passed: bool, detail: String| CheckResult {
         name: c.name.clone(),
         experiment: c.experiment.clone(),
         passed,
+        skipped: false,
         detail,
     };
     let Some(e) = experiments.iter().find(|e| e.id == c.experiment) else {
@@ -144,6 +166,11 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult]) -> CheckResult 
     };
     let cfg = match pick(&c.config) {
         Ok(x) => x,
+        Err(why) if select(&e.configs, |c| &c.params, &c.config).is_empty() && overridden => {
+            let mut r = result(false, format!("skipped under the --set overrides: {why}"));
+            r.skipped = true;
+            return r;
+        }
         Err(why) => return result(false, why),
     };
     let mut parts = Vec::new();

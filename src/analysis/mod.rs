@@ -555,7 +555,7 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
         command: command_line(&plan.suite.file, &plan.suite.overrides),
         final_fraction: plan.report.final_fraction,
         points: plan.report.points,
-        checks: checks::evaluate(&plan.checks, &experiments),
+        checks: checks::evaluate(&plan.checks, &experiments, !plan.suite.overrides.is_empty()),
         experiments,
     }
 }

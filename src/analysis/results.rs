@@ -227,6 +227,6 @@ pub struct Ranking {
 impl Results {
     /// Whether any grading check failed.
     pub fn checks_failed(&self) -> bool {
-        self.checks.iter().any(|c| !c.passed)
+        self.checks.iter().any(|c| !c.passed && !c.skipped)
     }
 }

@@ -83,7 +83,9 @@ pub struct Context<'a> {
     pub environments: &'a Map<String, Value>,
     pub defaults: &'a Map<String, Value>,
     /// `--set` overrides of experiment settings: (config-relative path, value, its text).
-    pub forced: &'a [(Path, Value, String)],
+    /// `--set` overrides of experiment settings: (the experiment they are limited to, the
+    /// setting's path, the value, the override's text).
+    pub forced: &'a [(Option<usize>, Path, Value, String)],
 }
 
 /// An expanded configuration before its id and label are assigned.
@@ -212,14 +214,51 @@ pub fn expand_experiment(
         };
         let mut ordered: Vec<&(String, Value, Path)> = point.iter().collect();
         ordered.sort_by_key(|(k, _, _)| rank(k));
+        // `--set` overrides for this experiment: an environment name replaces the grid's
+        // before the environment is resolved; the rest apply after the grid.
+        let forced: Vec<&(Option<usize>, Path, Value, String)> = ctx
+            .forced
+            .iter()
+            .filter(|f| f.0.is_none_or(|i| i == index))
+            .collect();
+        let is_env_name = |p: &Path| p.0 == [Seg::Key("environment".into())];
+        let set_source = |text: &str| Path::root().key(&format!("--set {text}"));
         let mut resolved = false;
-        for (key, value, source) in ordered {
-            if !resolved && rank(key) > 0 {
+        let mut ok = true;
+        let mut pending = ordered.into_iter().peekable();
+        loop {
+            let next_is_env = pending.peek().is_some_and(|(k, _, _)| rank(k) == 0);
+            if !resolved && !next_is_env {
+                for (_, at, value, text) in forced.iter().filter(|f| is_env_name(&f.1)) {
+                    if value.is_string() {
+                        assign(
+                            ctx,
+                            &mut cfg,
+                            &mut cprov,
+                            &at.0,
+                            value.clone(),
+                            set_source(text),
+                        );
+                    } else {
+                        problems.push(Problem {
+                            path: set_source(text),
+                            message: format!(
+                                "expected the name of an environment under `environments`, found {}",
+                                schema::describe(value)
+                            ),
+                        });
+                        ok = false;
+                    }
+                }
                 resolved = true;
-                if !resolve_environment(ctx, &mut cfg, &mut cprov, &exp_path, problems) {
+                if !ok || !resolve_environment(ctx, &mut cfg, &mut cprov, &exp_path, problems) {
+                    ok = false;
                     break;
                 }
             }
+            let Some((key, value, source)) = pending.next() else {
+                break;
+            };
             let at = Path::parse(key).map(|p| p.0).unwrap_or_default();
             assign(
                 ctx,
@@ -230,17 +269,17 @@ pub fn expand_experiment(
                 source.clone(),
             );
         }
-        if !resolved && !resolve_environment(ctx, &mut cfg, &mut cprov, &exp_path, problems) {
+        if !ok {
             continue;
         }
-        for (at, value, text) in ctx.forced {
+        for (_, at, value, text) in forced.iter().filter(|f| !is_env_name(&f.1)) {
             assign(
                 ctx,
                 &mut cfg,
                 &mut cprov,
                 &at.0,
                 value.clone(),
-                Path::root().key(&format!("--set {text}")),
+                set_source(text),
             );
         }
         if let Some(c) = build_config(ctx, &cfg, &cprov, &exp_path, problems) {
@@ -505,7 +544,7 @@ fn build_config(
     let before = problems.len();
     let root = ctx.root_schema;
     let check = |key: &str, def: &str, problems: &mut Vec<Problem>| -> Option<Value> {
-        let v = cfg.get(key)?;
+        let v = cfg.get(key).filter(|v| !v.is_null())?;
         let mut vs = Vec::new();
         if let Some(s) = schema::definition(root, def) {
             schema::validate(v, s, root, &Path::root(), &mut vs);
@@ -524,7 +563,7 @@ fn build_config(
     let pol_v = check("policy", "PolicySpec", problems);
     let mut ints: BTreeMap<&str, u64> = BTreeMap::new();
     for key in ["timesteps", "episodes", "max_episode_length", "repetitions"] {
-        if let Some(v) = cfg.get(key) {
+        if let Some(v) = cfg.get(key).filter(|v| !v.is_null()) {
             let at = [Seg::Key(key.into())];
             match v.as_u64() {
                 Some(0) => {

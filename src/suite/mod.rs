@@ -49,12 +49,36 @@ pub fn load_plan(file: &str, opts: &LoadOptions) -> Result<Plan> {
             message: "the file is not valid UTF-8 text".into(),
         }])
     })?;
-    load_plan_from_str(file, &text, opts)
+    load_plan_from_str(&display_path(file), &text, opts)
+}
+
+/// How a suite file is named in diagnostics and outputs: relative to the current folder
+/// (`./a.yaml` is `a.yaml`); an absolute path outside it is reduced to the file name, so
+/// no absolute path reaches a report.
+pub fn display_path(file: &str) -> String {
+    let p = std::path::Path::new(file);
+    let rel = if p.is_absolute() {
+        match std::env::current_dir()
+            .ok()
+            .and_then(|cwd| p.strip_prefix(cwd).ok().map(|r| r.to_path_buf()))
+        {
+            Some(r) => r,
+            None => p
+                .file_name()
+                .map(std::path::PathBuf::from)
+                .unwrap_or_else(|| p.to_path_buf()),
+        }
+    } else {
+        p.components()
+            .filter(|c| !matches!(c, std::path::Component::CurDir))
+            .collect()
+    };
+    rel.to_string_lossy().into_owned()
 }
 
 /// Validate and expand suite `text`; `file` names it in diagnostics.
 pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<Plan> {
-    let diag = |path: &Path, message: String| Diagnostic {
+    let diag_in_file = |path: &Path, message: String| Diagnostic {
         file: file.into(),
         line: path::locate(text, path),
         path: path.to_string(),
@@ -83,6 +107,8 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         .map(|p| p.keys().cloned().collect())
         .unwrap_or_default();
     let mut forced = Vec::new();
+    // Document paths set by `--set`: problems under them are reported against the override.
+    let mut overridden: Vec<(Path, String)> = Vec::new();
     let mut set_errors = Vec::new();
     for o in &opts.overrides {
         let set_diag = |message: String| Diagnostic {
@@ -112,20 +138,45 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                 continue;
             }
         };
+        let path = join_grid_key(path);
         let Some(Seg::Key(first)) = path.0.first() else {
             continue;
         };
-        if top_keys.contains(first) {
+        // `experiments[i].<setting>...` overrides that experiment's setting after its grid,
+        // like `<setting>...` does for every experiment.
+        let scoped = match &path.0[..] {
+            [Seg::Key(e), Seg::Index(i), Seg::Key(k), ..]
+                if e == "experiments" && SETTINGS.contains(&k.as_str()) =>
+            {
+                Some(*i)
+            }
+            _ => None,
+        };
+        if let Some(i) = scoped {
+            let n = doc
+                .get("experiments")
+                .and_then(Value::as_array)
+                .map_or(0, Vec::len);
+            if i >= n {
+                set_errors.push(set_diag(format!(
+                    "the suite has {n} experiments; `experiments[{i}]` does not exist"
+                )));
+            } else {
+                forced.push((Some(i), Path(path.0[2..].to_vec()), value, o.clone()));
+            }
+        } else if top_keys.contains(first) {
             let ok = doc
                 .as_object_mut()
                 .is_some_and(|m| expand::set_path(m, &path.0, value));
-            if !ok {
+            if ok {
+                overridden.push((path.clone(), o.clone()));
+            } else {
                 set_errors.push(set_diag(format!(
                     "`{p}` does not exist in the suite (a list index out of range?)"
                 )));
             }
         } else if SETTINGS.contains(&first.as_str()) {
-            forced.push((path, value, o.clone()));
+            forced.push((None, path, value, o.clone()));
         } else {
             let mut cands: Vec<&str> = top_keys.iter().map(String::as_str).collect();
             cands.extend(SETTINGS);
@@ -140,6 +191,16 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     if !set_errors.is_empty() {
         return Err(Error::Invalid(set_errors));
     }
+    let diag =
+        |path: &Path, message: String| match overridden.iter().find(|(p, _)| path.starts_with(p)) {
+            Some((_, o)) => Diagnostic {
+                file: "--set".into(),
+                line: None,
+                path: o.clone(),
+                message: format!("{path}: {message}"),
+            },
+            None => diag_in_file(path, message),
+        };
 
     // 1. The schema.
     let mut violations = Vec::new();
@@ -280,15 +341,26 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             .pointer(&format!("/experiments/{i}/smoothing/window"))
             .is_some()
             || doc.pointer("/report/smoothing/window").is_some();
+        // The shortest curve: the timestep budget, or for an episode budget the episodes.
+        let shortest = configs
+            .iter()
+            .filter_map(|c| {
+                c.budget
+                    .timesteps
+                    .map(|t| (t, "timesteps"))
+                    .or(c.budget.episodes.map(|e| (e, "episodes")))
+            })
+            .min();
         if smoothing.method != model::SmoothingMethod::None
-            && let Some(min) = configs.iter().filter_map(|c| c.budget.timesteps).min()
+            && let Some((min, unit)) = shortest
         {
+            let odd = (if min % 2 == 1 { min } else { min - 1 }).max(1);
             if !window_given && smoothing.window as u64 > min {
                 // The default window shrinks to the largest odd window the budget allows.
-                smoothing.window = (if min % 2 == 1 { min } else { min - 1 }).max(1) as usize;
+                smoothing.window = odd as usize;
                 smoothing.order = smoothing.order.min(smoothing.window.saturating_sub(1));
             } else if smoothing.window as u64 > min {
-                problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} timesteps; expected an odd window of at most {}", smoothing.window, if min % 2 == 1 { min } else { min - 1 }) });
+                problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} {unit}; expected an odd window of at most {odd}", smoothing.window) });
             }
         }
         let mut fixed = std::collections::BTreeMap::new();
@@ -299,7 +371,51 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                 }
             }
         }
-        for (j, f) in def.figures.iter().enumerate() {
+        // Figures are checked against the configurations (when they could be built).
+        let figures: &[model::FigureSpec] = if configs.is_empty() {
+            &[]
+        } else {
+            &def.figures
+        };
+        for (j, f) in figures.iter().enumerate() {
+            let fpath = at("experiments").index(i).key("figures").index(j);
+            for (k, v) in &f.filter {
+                let known: Vec<&str> = configs
+                    .first()
+                    .map(|c| c.params.keys().map(String::as_str).collect())
+                    .unwrap_or_default();
+                if !known.contains(&k.as_str()) {
+                    let mut message = format!("unknown parameter `{k}`");
+                    if let Some(m) = schema::did_you_mean(k, known.iter().copied()) {
+                        message.push_str(&format!(" (did you mean `{m}`?)"));
+                    }
+                    problems.push(Problem {
+                        path: fpath.key("filter").key(k),
+                        message,
+                    });
+                } else if crate::analysis::checks::select(
+                    &configs,
+                    |c| &c.params,
+                    &std::collections::BTreeMap::from([(k.clone(), v.clone())]),
+                )
+                .is_empty()
+                {
+                    let mut values: Vec<String> = configs
+                        .iter()
+                        .filter_map(|c| c.params.get(k))
+                        .map(|v| v.to_string())
+                        .collect();
+                    values.sort();
+                    values.dedup();
+                    problems.push(Problem {
+                        path: fpath.key("filter").key(k),
+                        message: format!(
+                            "no configuration has `{k}` = {v}; its values are {}",
+                            values.join(", ")
+                        ),
+                    });
+                }
+            }
             if let Some(facet) = &f.facet
                 && !configs.iter().any(|c| c.params.contains_key(facet))
             {
@@ -355,7 +471,22 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             selectors.push(("beats", b));
         }
         for (field, sel) in selectors {
-            let n = crate::analysis::checks::select(&e.configs, |c| &c.params, sel).len();
+            let picked = crate::analysis::checks::select(&e.configs, |c| &c.params, sel);
+            if let ([one], Some(m)) = (&picked[..], &c.metric) {
+                let dp = !one.algorithm.needs_policy();
+                let dp_metric = crate::analysis::checks::DP_METRICS.contains(&m.as_str());
+                if dp != dp_metric && crate::analysis::checks::METRICS.contains(&m.as_str()) {
+                    problems.push(Problem {
+                        path: cp.key("metric"),
+                        message: if dp {
+                            format!("`{m}` is a learning metric, but `{}` is a Q-value iteration; expected one of {}", one.label, crate::analysis::checks::DP_METRICS.join(", "))
+                        } else {
+                            format!("`{m}` is a Q-value iteration metric, but `{}` learns; expected one of {}", one.label, crate::analysis::checks::LEARNING_METRICS.join(", "))
+                        },
+                    });
+                }
+            }
+            let n = picked.len();
             if n != 1 {
                 problems.push(Problem {
                     path: cp.key(field),
@@ -411,6 +542,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         checks: suite.checks.clone(),
     };
     let (runs, steps) = plan.size();
+    let steps = steps.saturating_add(plan.episode_step_bound());
     if !opts.allow_large && (runs > MAX_RUNS || steps > MAX_STEPS) {
         return Err(Error::Invalid(vec![Diagnostic {
             file: file.into(),
@@ -445,6 +577,33 @@ fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>)
     }
 }
 
+/// In `experiments[i].grid.algorithm.n` (or `grid[g]...`), everything after the grid is
+/// one grid key (`algorithm.n`), as grid keys are dotted paths themselves.
+fn join_grid_key(path: Path) -> Path {
+    let segs = path.0;
+    let Some(g) = segs.iter().position(|s| *s == Seg::Key("grid".into())) else {
+        return Path(segs);
+    };
+    let mut start = g + 1;
+    if matches!(segs.get(start), Some(Seg::Index(_))) {
+        start += 1;
+    }
+    let keys: Vec<&str> = segs[start..]
+        .iter()
+        .map_while(|s| match s {
+            Seg::Key(k) => Some(k.as_str()),
+            Seg::Index(_) => None,
+        })
+        .collect();
+    if keys.len() < 2 {
+        return Path(segs);
+    }
+    let mut out = segs[..start].to_vec();
+    out.push(Seg::Key(keys.join(".")));
+    out.extend(segs[start + keys.len()..].iter().cloned());
+    Path(out)
+}
+
 fn is_slug(s: &str) -> bool {
     !s.is_empty()
         && s.chars()
@@ -465,5 +624,22 @@ impl Plan {
             }
         }
         (runs, steps)
+    }
+
+    /// An upper bound of the environment steps of episode budgets: episodes times the
+    /// maximum episode length, over every repetition.
+    pub fn episode_step_bound(&self) -> u64 {
+        let mut bound = 0u64;
+        for c in self.experiments.iter().flat_map(|e| &e.configs) {
+            if let (None, Some(n), Some(t)) = (
+                c.budget.timesteps,
+                c.budget.episodes,
+                c.budget.max_episode_length,
+            ) {
+                bound =
+                    bound.saturating_add(n.saturating_mul(t).saturating_mul(c.repetitions as u64));
+            }
+        }
+        bound
     }
 }

@@ -310,6 +310,29 @@ fn validate_alternatives(
         }
         return;
     }
+    // Documented enums (every alternative a `const`): one of the values.
+    let consts: Vec<&Value> = non_null.iter().filter_map(|a| a.get("const")).collect();
+    if !consts.is_empty() && consts.len() == non_null.len() {
+        if !consts.contains(&value) {
+            let names: Vec<String> = consts.iter().map(|c| plain(c)).collect();
+            let mut message = match value.as_str() {
+                Some(s) => format!("unknown value `{s}`"),
+                None => format!("found {}", describe(value)),
+            };
+            if let Some(m) = value
+                .as_str()
+                .and_then(|s| did_you_mean(s, names.iter().map(String::as_str)))
+            {
+                message.push_str(&format!(" (did you mean `{m}`?)"));
+            }
+            message.push_str(&format!("; expected one of {}", names.join(", ")));
+            out.push(Violation {
+                path: path.clone(),
+                message,
+            });
+        }
+        return;
+    }
     // Untagged: the first alternative that produces no violations wins; otherwise report
     // against the first alternative whose top-level type fits.
     let mut best: Option<Vec<Violation>> = None;

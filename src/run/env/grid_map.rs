@@ -89,6 +89,10 @@ impl GridMapParams {
             return out;
         }
         let w0 = self.rows[0].chars().count();
+        if let Some(m) = crate::run::env::too_many_states(w0, self.rows.len()) {
+            out.push(("rows".into(), m));
+            return out;
+        }
         let mut starts = Vec::new();
         let mut goals = 0;
         for (r, row) in self.rows.iter().enumerate() {

@@ -16,6 +16,20 @@ use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+/// The most states a tabular environment may have (tables are dense: states x actions).
+pub const MAX_STATES: usize = 1_000_000;
+
+/// The problem of a grid too large for dense tables, if it is.
+pub fn too_many_states(width: usize, height: usize) -> Option<String> {
+    match width.checked_mul(height) {
+        Some(n) if n <= MAX_STATES => None,
+        n => Some(format!(
+            "a {width} x {height} grid has {} states; tabular environments have at most {MAX_STATES}",
+            n.map_or_else(|| "too many".to_string(), |n| n.to_string())
+        )),
+    }
+}
+
 /// The result of one environment step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Step {

@@ -140,6 +140,10 @@ impl WindyParams {
         if self.height == 0 {
             push("height", "must be at least 1, found 0".into());
         }
+        if let Some(m) = crate::run::env::too_many_states(self.width, self.height) {
+            push("width", m);
+            return out;
+        }
         if self.wind.len() != self.width {
             push(
                 "wind",

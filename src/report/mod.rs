@@ -1,9 +1,11 @@
 //! Reports: Tera templates rendering results to Markdown and HTML, with SVG figures.
 //!
-//! [`write_outputs`] writes, each atomically ([`write_atomic`]):
-//! `results.json`, `curves.csv`, `figures/*.svg`, `report.md` (GitHub Markdown linking the
-//! figures by relative path) and `report.html` (one self-contained file: inline SVG and
-//! CSS, no network). The templates are built in (`templates/` in the source tree,
+//! [`write_outputs`] renders everything in memory ([`render_outputs`]) and only then
+//! writes, each atomically ([`write_atomic`]): `results.json`, `curves.csv`,
+//! `figures/*.svg`, `report.md` (GitHub Markdown linking the figures by relative path)
+//! and `report.html` (one self-contained file: inline SVG and CSS, no network). A
+//! template error thus leaves an existing output folder untouched; [`check_templates`]
+//! finds syntax errors before anything is computed. The templates are built in (`templates/` in the source tree,
 //! embedded with `include_str!`); a templates folder replaces any built-in template of
 //! the same file name and may add partials.
 //!
@@ -85,33 +87,72 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// Tera with the built-in templates, each replaced by the file of the same name in
-/// `templates` when present; other `*.tera` files there are added (as partials).
-pub fn load_templates(templates: Option<&Path>) -> Result<tera::Tera> {
-    let mut list: Vec<(String, String)> = Vec::new();
-    for (name, content) in BUILTIN_TEMPLATES {
-        let mut text = content.to_string();
-        if let Some(dir) = templates {
-            let p = dir.join(name);
-            if p.is_file() {
-                text = std::fs::read_to_string(&p).map_err(|e| {
-                    Error::Usage(format!("{}: cannot read template: {e}", p.display()))
-                })?;
+/// The loaded templates and where the folder's files come from.
+struct Templates<'a> {
+    tera: tera::Tera,
+    /// The templates folder, if any.
+    dir: Option<&'a Path>,
+    /// Template name -> the file it was read from (built-in templates are absent).
+    files: Vec<(String, PathBuf)>,
+}
+
+impl Templates<'_> {
+    /// Render `name`; errors name the template file when it comes from the folder.
+    fn render(&self, name: &str, ctx: &tera::Context) -> Result<String> {
+        self.tera.render(name, ctx).map_err(|e| {
+            let msg = error_chain(&e);
+            match (self.files.iter().find(|(n, _)| n == name), self.dir) {
+                (Some((_, p)), _) => Error::Usage(format!(
+                    "{}: cannot render the template: {msg}",
+                    p.display()
+                )),
+                (None, Some(d)) => Error::Usage(format!("templates in {}: {msg}", d.display())),
+                (None, None) => Error::Internal(format!("built-in template {name}: {msg}")),
             }
+        })
+    }
+}
+
+/// Read and parse the templates: the built-in ones, each replaced by the file of the same
+/// name in `templates` when present, plus the folder's other `*.tera` files (partials).
+/// A missing folder, an unreadable file or a syntax error is a usage error naming it.
+fn load(templates: Option<&Path>) -> Result<Templates<'_>> {
+    if let Some(dir) = templates
+        && !dir.is_dir()
+    {
+        return Err(Error::Usage(if dir.exists() {
+            format!("{}: the templates folder is not a folder", dir.display())
+        } else {
+            format!("{}: templates folder not found", dir.display())
+        }));
+    }
+    let read = |p: &Path| {
+        std::fs::read_to_string(p)
+            .map_err(|e| Error::Usage(format!("{}: cannot read template: {e}", p.display())))
+    };
+    let mut list: Vec<(String, String)> = Vec::new();
+    let mut files: Vec<(String, PathBuf)> = Vec::new();
+    for (name, content) in BUILTIN_TEMPLATES {
+        let file = templates.map(|d| d.join(name)).filter(|p| p.exists());
+        let text = match &file {
+            Some(p) => read(p)?,
+            None => content.to_string(),
+        };
+        if let Some(p) = file {
+            files.push((name.to_string(), p));
         }
         list.push((name.to_string(), text));
     }
     if let Some(dir) = templates {
-        if !dir.is_dir() {
-            return Err(Error::Usage(format!(
-                "{}: templates folder not found",
-                dir.display()
-            )));
-        }
         let mut extra: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|e| Error::Usage(format!("{}: {e}", dir.display())))?
+            .map_err(|e| {
+                Error::Usage(format!(
+                    "{}: cannot read the templates folder: {e}",
+                    dir.display()
+                ))
+            })?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "tera") && p.is_file())
+            .filter(|p| p.extension().is_some_and(|x| x == "tera"))
             .collect();
         extra.sort();
         for p in extra {
@@ -119,18 +160,52 @@ pub fn load_templates(templates: Option<&Path>) -> Result<tera::Tera> {
             if list.iter().any(|(n, _)| *n == name) {
                 continue;
             }
-            let text = std::fs::read_to_string(&p)
-                .map_err(|e| Error::Usage(format!("{}: cannot read template: {e}", p.display())))?;
-            list.push((name, text));
+            list.push((name.clone(), read(&p)?));
+            files.push((name, p));
         }
     }
-    let mut t = tera::Tera::default();
-    t.add_raw_templates(list)
-        .map_err(|e| template_error(templates, &e))?;
-    Ok(t)
+    // Parse each template alone first, so a syntax error names its file.
+    for (name, text) in &list {
+        if let Err(e) = tera::Template::new(name, None, text) {
+            let msg = error_chain(&e);
+            return Err(match files.iter().find(|(n, _)| n == name) {
+                Some((_, p)) => {
+                    Error::Usage(format!("{}: template syntax error: {msg}", p.display()))
+                }
+                None => Error::Internal(format!("built-in template {name}: {msg}")),
+            });
+        }
+    }
+    let mut tera = tera::Tera::default();
+    tera.add_raw_templates(list).map_err(|e| {
+        let msg = error_chain(&e);
+        match templates {
+            Some(d) => Error::Usage(format!("templates in {}: {msg}", d.display())),
+            None => Error::Internal(format!("built-in templates: {msg}")),
+        }
+    })?;
+    Ok(Templates {
+        tera,
+        dir: templates,
+        files,
+    })
 }
 
-fn template_error(templates: Option<&Path>, e: &tera::Error) -> Error {
+/// Tera with the built-in templates, each replaced by the file of the same name in
+/// `templates` when present; other `*.tera` files there are added (as partials).
+pub fn load_templates(templates: Option<&Path>) -> Result<tera::Tera> {
+    Ok(load(templates)?.tera)
+}
+
+/// Load and parse the templates as [`write_outputs`] will, without rendering: for
+/// checking a templates folder before computing anything. A missing folder, an
+/// unreadable file or a Tera syntax error is an [`Error::Usage`] naming it.
+pub fn check_templates(templates: Option<&Path>) -> Result<()> {
+    load(templates).map(|_| ())
+}
+
+/// A Tera error with its causes, `: `-separated.
+fn error_chain(e: &tera::Error) -> String {
     let mut msg = e.to_string();
     let mut src = std::error::Error::source(e);
     while let Some(s) = src {
@@ -138,10 +213,7 @@ fn template_error(templates: Option<&Path>, e: &tera::Error) -> Error {
         msg.push_str(&s.to_string());
         src = s.source();
     }
-    match templates {
-        Some(d) => Error::Usage(format!("templates in {}: {msg}", d.display())),
-        None => Error::Internal(format!("built-in template: {msg}")),
-    }
+    msg
 }
 
 /// Render the Markdown and HTML reports.
@@ -150,15 +222,18 @@ pub fn render(
     figures: &[Vec<Figure>],
     templates: Option<&Path>,
 ) -> Result<(String, String)> {
-    let tera = load_templates(templates)?;
+    render_with(&load(templates)?, results, figures)
+}
+
+fn render_with(
+    t: &Templates,
+    results: &Results,
+    figures: &[Vec<Figure>],
+) -> Result<(String, String)> {
     let ctx = tera::Context::from_value(view(results, figures))
         .map_err(|e| Error::Internal(format!("report context: {e}")))?;
-    let md = tera
-        .render("report.md.tera", &ctx)
-        .map_err(|e| template_error(templates, &e))?;
-    let html = tera
-        .render("report.html.tera", &ctx)
-        .map_err(|e| template_error(templates, &e))?;
+    let md = t.render("report.md.tera", &ctx)?;
+    let html = t.render("report.html.tera", &ctx)?;
     Ok((tidy_markdown(&md), html))
 }
 
@@ -187,40 +262,84 @@ fn tidy_markdown(s: &str) -> String {
     format!("{trimmed}\n")
 }
 
+/// Every output rendered in memory, in the order [`write_outputs`] writes them:
+/// `(path relative to the output folder, content)` for `results.json`, `curves.csv`,
+/// `figures/*.svg`, `report.md` and `report.html`.
+pub fn render_outputs(
+    results: &Results,
+    templates: Option<&Path>,
+) -> Result<Vec<(PathBuf, String)>> {
+    let t = load(templates)?;
+    let mut files = vec![
+        (PathBuf::from("results.json"), results_json(results)?),
+        (PathBuf::from("curves.csv"), curves_csv(results)),
+    ];
+    let figures = build_figures(results);
+    for f in figures.iter().flatten() {
+        files.push((PathBuf::from(&f.path), f.svg.clone()));
+    }
+    let (md, html) = render_with(&t, results, &figures)?;
+    files.push((PathBuf::from("report.md"), md));
+    files.push((PathBuf::from("report.html"), html));
+    Ok(files)
+}
+
+/// Check that `out_dir` is, or can be created as, a folder: it must not be an existing
+/// file, nor lie under one. Nothing is created.
+pub fn check_output_folder(out_dir: &Path) -> Result<()> {
+    check_folder(out_dir, "output folder")
+}
+
+fn check_folder(dir: &Path, what: &str) -> Result<()> {
+    if dir.is_dir() {
+        return Ok(());
+    }
+    if dir.exists() {
+        return Err(Error::Usage(format!(
+            "cannot create the {what} {}: it exists and is not a folder",
+            dir.display()
+        )));
+    }
+    if let Some(a) = dir
+        .ancestors()
+        .skip(1)
+        .find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir())
+    {
+        return Err(Error::Usage(format!(
+            "cannot create the {what} {}: {} is not a folder",
+            dir.display(),
+            a.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Create the folder `dir` (and its parents); errors name it as the `what`.
+fn create_folder(dir: &Path, what: &str) -> Result<()> {
+    check_folder(dir, what)?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::Internal(format!("cannot create the {what} {}: {e}", dir.display())))
+}
+
 /// Write `results.json`, `curves.csv`, `figures/*.svg`, `report.md` and `report.html`
-/// into `out_dir` (created if missing), each atomically; returns the paths written.
+/// into `out_dir` (created if missing); returns the paths written.
+///
+/// Everything is rendered in memory first ([`render_outputs`]), so a template error
+/// leaves the folder as it was; then each file is written atomically ([`write_atomic`]).
 pub fn write_outputs(
     results: &Results,
     out_dir: &Path,
     templates: Option<&Path>,
 ) -> Result<Vec<PathBuf>> {
-    let fig_dir = out_dir.join("figures");
-    std::fs::create_dir_all(&fig_dir).map_err(|e| Error::io(&fig_dir, e))?;
+    let files = render_outputs(results, templates)?;
+    create_folder(out_dir, "output folder")?;
+    create_folder(&out_dir.join("figures"), "figures folder")?;
     let mut written = Vec::new();
-
-    let json = results_json(results)?;
-    let p = out_dir.join("results.json");
-    write_atomic(&p, json.as_bytes())?;
-    written.push(p);
-
-    let p = out_dir.join("curves.csv");
-    write_atomic(&p, curves_csv(results).as_bytes())?;
-    written.push(p);
-
-    let figures = build_figures(results);
-    for f in figures.iter().flatten() {
-        let p = out_dir.join(&f.path);
-        write_atomic(&p, f.svg.as_bytes())?;
+    for (rel, text) in files {
+        let p = out_dir.join(rel);
+        write_atomic(&p, text.as_bytes())?;
         written.push(p);
     }
-
-    let (md, html) = render(results, &figures, templates)?;
-    let p = out_dir.join("report.md");
-    write_atomic(&p, md.as_bytes())?;
-    written.push(p);
-    let p = out_dir.join("report.html");
-    write_atomic(&p, html.as_bytes())?;
-    written.push(p);
     Ok(written)
 }
 
@@ -297,8 +416,160 @@ pub fn render_from_dir(dir: &Path, templates: Option<&Path>) -> Result<Vec<PathB
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// The snapshot suite's results (`tests/suites/snapshot.yaml`), from its snapshot.
+    pub(crate) fn snapshot_results() -> Results {
+        let snap = include_str!("../../tests/snapshots/suite_snapshot__results_json.snap");
+        let json = snap.splitn(3, "---\n").nth(2).unwrap();
+        serde_json::from_str(json).unwrap()
+    }
+
+    fn files_of(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+        let mut out = Vec::new();
+        for e in walk(dir) {
+            out.push((
+                e.strip_prefix(dir).unwrap().to_path_buf(),
+                std::fs::read(&e).unwrap(),
+            ));
+        }
+        out.sort();
+        out
+    }
+
+    fn walk(dir: &Path) -> Vec<PathBuf> {
+        let mut v = Vec::new();
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                v.extend(walk(&p));
+            } else {
+                v.push(p);
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn a_template_error_leaves_the_output_folder_untouched() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("out");
+        let mut r = snapshot_results();
+        let written = write_outputs(&r, &out, None).unwrap();
+        assert_eq!(written.len(), 6);
+        let before = files_of(&out);
+
+        // A template that parses but fails to render (an unknown variable).
+        let t = d.path().join("templates");
+        std::fs::create_dir(&t).unwrap();
+        std::fs::write(t.join("report.html.tera"), "{{ no_such_variable }}").unwrap();
+        check_templates(Some(&t)).unwrap();
+        r.seed += 1;
+        let e = write_outputs(&r, &out, Some(&t)).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, Error::Usage(_)), "{msg}");
+        assert!(
+            msg.contains(&t.join("report.html.tera").display().to_string()),
+            "{msg}"
+        );
+        assert_eq!(
+            files_of(&out),
+            before,
+            "nothing written, no temporary files"
+        );
+
+        // The same from `rlsuite report DIR`.
+        let e = render_from_dir(&out, Some(&t)).unwrap_err();
+        assert!(matches!(e, Error::Usage(_)));
+        assert_eq!(files_of(&out), before);
+
+        // Into a new folder: the folder is not even created.
+        let fresh = d.path().join("fresh");
+        assert!(write_outputs(&r, &fresh, Some(&t)).is_err());
+        assert!(!fresh.exists());
+    }
+
+    #[test]
+    fn check_templates_names_the_faulty_file() {
+        let d = tempfile::tempdir().unwrap();
+        check_templates(None).unwrap();
+        check_templates(Some(d.path())).unwrap();
+
+        let missing = d.path().join("nope");
+        let e = check_templates(Some(&missing)).unwrap_err();
+        assert!(
+            matches!(e, Error::Usage(ref m) if m.contains("nope") && m.contains("not found")),
+            "{e}"
+        );
+
+        // A syntax error in a replaced partial, then in an added one.
+        let p = d.path().join("_dp.md.tera");
+        std::fs::write(&p, "{% if d.policy %}unclosed").unwrap();
+        let e = check_templates(Some(d.path())).unwrap_err();
+        assert!(
+            matches!(e, Error::Usage(ref m) if m.starts_with(&format!("{}: template syntax error", p.display()))),
+            "{e}"
+        );
+        std::fs::remove_file(&p).unwrap();
+        let p = d.path().join("_extra.md.tera");
+        std::fs::write(&p, "{{ broken ").unwrap();
+        let e = check_templates(Some(d.path())).unwrap_err();
+        assert!(
+            matches!(e, Error::Usage(ref m) if m.contains("_extra.md.tera")),
+            "{e}"
+        );
+        std::fs::remove_file(&p).unwrap();
+
+        // An unreadable template (a folder of that name) and a folder that is a file.
+        let p = d.path().join("report.md.tera");
+        std::fs::create_dir(&p).unwrap();
+        let e = check_templates(Some(d.path())).unwrap_err();
+        assert!(
+            matches!(e, Error::Usage(ref m) if m.contains(&format!("{}: cannot read template", p.display()))),
+            "{e}"
+        );
+        let f = d.path().join("file");
+        std::fs::write(&f, "").unwrap();
+        assert!(matches!(check_templates(Some(&f)), Err(Error::Usage(_))));
+
+        // write_outputs uses the same loader.
+        let out = d.path().join("out");
+        let e = write_outputs(&snapshot_results(), &out, Some(d.path())).unwrap_err();
+        assert!(matches!(e, Error::Usage(ref m) if m.contains("report.md.tera")));
+        assert!(!out.exists());
+    }
+
+    #[test]
+    fn an_output_folder_that_is_a_file_is_named() {
+        let d = tempfile::tempdir().unwrap();
+        let f = d.path().join("taken");
+        std::fs::write(&f, "x").unwrap();
+        let r = snapshot_results();
+        let e = write_outputs(&r, &f, None).unwrap_err();
+        assert!(matches!(e, Error::Usage(_)));
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "error: cannot create the output folder {}: it exists and is not a folder",
+                f.display()
+            )
+        );
+        assert_eq!(std::fs::read_to_string(&f).unwrap(), "x");
+        let under = f.join("sub");
+        let e = write_outputs(&r, &under, None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "error: cannot create the output folder {}: {} is not a folder",
+                under.display(),
+                f.display()
+            )
+        );
+        assert!(check_output_folder(&f).is_err());
+        assert!(check_output_folder(&d.path().join("new/deeper")).is_ok());
+        assert!(check_output_folder(d.path()).is_ok());
+    }
 
     #[test]
     fn write_atomic_replaces_and_leaves_no_temp() {

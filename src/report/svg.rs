@@ -43,9 +43,51 @@ pub fn esc(s: &str) -> String {
     o
 }
 
-/// Rough text width in pixels for a sans-serif font of `size` px.
+/// Advance width, in em, of `c` in DejaVu Sans (the first and widest of the figures'
+/// fonts; Helvetica and Arial are narrower), rounded up; other characters count as wide.
+fn char_em(c: char) -> f64 {
+    match c {
+        ' ' | ',' | '.' => 0.32,
+        '\'' | 'i' | 'j' | 'l' | '|' => 0.28,
+        'I' | 'J' => 0.30,
+        ':' | ';' | '/' | '\\' => 0.34,
+        'f' => 0.36,
+        '-' => 0.37,
+        '(' | ')' | '[' | ']' | 't' => 0.40,
+        '!' | 'r' => 0.42,
+        '"' => 0.46,
+        '*' | '_' | '`' => 0.50,
+        's' => 0.53,
+        'z' | '?' => 0.54,
+        'c' | 'L' => 0.56,
+        'F' | 'k' => 0.58,
+        'v' | 'x' | 'y' => 0.60,
+        'P' | 'T' | 'Y' => 0.62,
+        'a' | 'e' | 'o' | 'E' => 0.62,
+        '0'..='9' | 'b' | 'd' | 'g' | 'h' | 'n' | 'p' | 'q' | 'u' | '$' | '{' | '}' => 0.64,
+        'S' => 0.64,
+        'K' => 0.66,
+        'A' | 'B' | 'R' | 'V' | 'X' | 'Z' => 0.70,
+        'C' | 'U' | 'H' | 'N' => 0.76,
+        'D' | 'G' | 'O' | 'Q' | '&' => 0.79,
+        'w' => 0.82,
+        '#' | '+' | '<' | '=' | '>' | '^' | '~' => 0.84,
+        'M' => 0.87,
+        'm' | '%' => 0.98,
+        'W' | '@' => 1.0,
+        _ => 0.9,
+    }
+}
+
+/// Estimated text width in pixels for the figures' sans-serif font of `size` px (no font
+/// is measured: per-character widths of DejaVu Sans, the widest of the listed fonts).
 pub fn text_width(s: &str, size: f64) -> f64 {
-    s.chars().count() as f64 * size * 0.58
+    s.chars().map(char_em).sum::<f64>() * size
+}
+
+/// [`text_width`] for bold text (DejaVu Sans Bold is about 12% wider).
+pub fn bold_text_width(s: &str, size: f64) -> f64 {
+    text_width(s, size) * 1.12
 }
 
 /// An SVG document under construction.
@@ -213,6 +255,8 @@ const ML: f64 = 62.0;
 const MR: f64 = 16.0;
 const MT: f64 = 30.0;
 const MB: f64 = 46.0;
+/// The narrowest chart (one panel is 538 px wide).
+const MIN_CHART_W: f64 = 600.0;
 
 /// Render a line chart: panels in a grid (up to 3 per row; 4 panels as 2 x 2),
 /// shared y-label and legend below.
@@ -227,16 +271,20 @@ pub fn line_chart(c: &Chart) -> String {
     let title_h = 34.0;
     let cell_w = PANEL_W + ML + MR;
     let cell_h = PANEL_H + MT + MB;
-    let width = (cols as f64 * cell_w + 20.0)
-        .max(text_width(&c.note, 11.0) + 40.0)
-        .max(text_width(&c.title, 16.0) + 40.0);
-    let left = (width - cols as f64 * cell_w) / 2.0;
     // Legend layout: entries in rows fitting the width.
     let entry_w: Vec<f64> = c
         .legend
         .iter()
         .map(|l| 36.0 + text_width(l, 12.0) + 18.0)
         .collect();
+    // Wide enough for the panels, the title, the note and the widest legend entry.
+    let width = (cols as f64 * cell_w + 20.0)
+        .max(MIN_CHART_W)
+        .max(text_width(&c.note, 11.0) + 40.0)
+        .max(bold_text_width(&c.title, 16.0) + 40.0)
+        .max(entry_w.iter().cloned().fold(0.0, f64::max) + 40.0)
+        .ceil();
+    let left = (width - cols as f64 * cell_w) / 2.0;
     let mut legend_rows: Vec<Vec<usize>> = vec![Vec::new()];
     let mut used = 0.0;
     for (i, w) in entry_w.iter().enumerate() {
@@ -492,16 +540,17 @@ pub fn greedy_actions(q: &[f64], n_actions: usize, s: usize) -> Vec<usize> {
 pub fn q_grid(g: &QGrid) -> String {
     let l = g.layout;
     let cell = 84.0;
-    let legend =
-        "bold: greedy value; arrows: greedy action(s); S start, G goal; blue shade: wind strength";
     let gw = l.width as f64 * cell;
     let gh = l.height as f64 * cell;
     let has_wind = l.wind.iter().any(|&w| w != 0);
+    let legend = q_grid_legend(g);
     let width = (gw + 50.0)
-        .max(text_width(&g.title, 15.0) + 40.0)
-        .max(text_width(legend, 10.0) + 30.0);
+        .max(bold_text_width(&g.title, 15.0) + 40.0)
+        .max(text_width(&legend, 10.0) + 30.0)
+        .ceil();
     let (ml, mt) = (((width - gw) / 2.0).max(30.0), 44.0);
-    let height = mt + gh + if has_wind { 56.0 } else { 30.0 };
+    // Below the grid: the column indices, the wind strengths, then the legend.
+    let height = mt + gh + if has_wind { 56.0 } else { 42.0 };
     let mut s = Svg::new(width, height);
     s.text(
         width / 2.0,
@@ -581,7 +630,7 @@ pub fn q_grid(g: &QGrid) -> String {
             s.text(mx, my + 16.0, 11.0, "middle", &format!("{r:+}"), "");
             continue;
         }
-        if l.walls.contains(&(x, y)) || (st + 1) * g.n_actions > g.q.len() {
+        if !shows_values(g, st) {
             continue;
         }
         if (x, y) == l.start {
@@ -651,7 +700,7 @@ pub fn q_grid(g: &QGrid) -> String {
                 );
             }
         }
-        if greedy.len() == g.n_actions {
+        if g.n_actions > 1 && greedy.len() == g.n_actions {
             s.rect(mx - 2.0, my - 2.0, 4.0, 4.0, r##"fill="#D55E00""##);
         }
     }
@@ -692,10 +741,42 @@ pub fn q_grid(g: &QGrid) -> String {
         height - 8.0,
         10.0,
         "middle",
-        legend,
+        &legend,
         r##"fill="#444444""##,
     );
     s.finish(&g.title)
+}
+
+/// Whether state `st` is drawn with Q-values (not a goal, not a wall, values present).
+fn shows_values(g: &QGrid, st: usize) -> bool {
+    let l = g.layout;
+    let p = l.cells[st];
+    !l.goals.iter().any(|(q, _)| *q == p)
+        && !l.walls.contains(&p)
+        && (st + 1) * g.n_actions <= g.q.len()
+}
+
+/// The Q-grid's legend: only what the figure shows (ties, walls, cliffs, wind).
+fn q_grid_legend(g: &QGrid) -> String {
+    let l = g.layout;
+    let mut parts = vec!["bold: greedy value", "arrows: greedy action(s)"];
+    let tie = (0..l.cells.len())
+        .filter(|&st| shows_values(g, st))
+        .any(|st| g.n_actions > 1 && greedy_actions(g.q, g.n_actions, st).len() == g.n_actions);
+    if tie {
+        parts.push("centre square: all actions tie");
+    }
+    parts.push("S start, G goal");
+    if !l.walls.is_empty() {
+        parts.push("dark grey: wall");
+    }
+    if !l.cliffs.is_empty() {
+        parts.push("orange: cliff");
+    }
+    if l.wind.iter().any(|&w| w != 0) {
+        parts.push("blue shade: wind strength");
+    }
+    parts.join("; ")
 }
 
 #[cfg(test)]
@@ -794,6 +875,84 @@ mod tests {
         // Lines span [-1, 0.5], so the axis is [-1.75, 1.25] plus padding: ticks -1, 0, 1.
         assert!(svg.contains(">-1</text>") && svg.contains(">1</text>"));
         assert!(!svg.contains(">-2</text>") && !svg.contains(">2</text>"));
+    }
+
+    /// The `width` of a finished SVG.
+    fn svg_width(svg: &str) -> f64 {
+        let w = svg.split("width=\"").nth(1).unwrap();
+        w[..w.find('"').unwrap()].parse().unwrap()
+    }
+
+    #[test]
+    fn charts_are_wide_enough_for_their_texts() {
+        // Widths are estimated for DejaVu Sans: a bold title of this length is ~760 px.
+        assert!((bold_text_width("One learner with a rather long experiment title to test clipping: episodes completed", 16.0) - 762.0).abs() < 10.0);
+        assert!(text_width("Wm", 10.0) > text_width("il", 10.0) * 3.0);
+        for n in 1..=5 {
+            for (title, note, legend) in [
+                ("Short", "", "a"),
+                (
+                    "Example 6.6: Cliff Walking, SARSA against Q-learning: return per episode",
+                    "mean over repetitions, smoothed: Savitzky-Golay (window 101, polynomial order 1); band: 95% CI of the smoothed repetitions",
+                    "sarsa, epsilon_greedy epsilon=0.1, alpha=0.5, gamma=1.0, T=10000, repetitions=50",
+                ),
+            ] {
+                let mut c = chart();
+                c.title = title.into();
+                c.note = note.into();
+                c.legend = vec![legend.into(), "b".into()];
+                c.panels = (0..n).map(|_| chart().panels[0].clone()).collect();
+                let svg = line_chart(&c);
+                well_formed(&svg);
+                let w = svg_width(&svg);
+                assert!(w >= 600.0, "{n} panels: {w}");
+                assert!(w >= bold_text_width(title, 16.0) + 40.0, "{n}: title");
+                assert!(w >= text_width(note, 11.0) + 40.0, "{n}: note");
+                assert!(w >= text_width(legend, 12.0) + 94.0, "{n}: legend");
+            }
+        }
+    }
+
+    #[test]
+    fn q_grid_legend_lists_only_what_is_drawn() {
+        let layout = GridLayout {
+            width: 3,
+            height: 1,
+            cells: vec![(0, 0), (1, 0), (2, 0)],
+            start: (0, 0),
+            goals: vec![((2, 0), 1.0)],
+            walls: vec![(1, 0)],
+            cliffs: vec![],
+            wind: vec![0, 0, 0],
+            actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
+        };
+        let q = vec![0.0; 12];
+        let g = QGrid {
+            title: "a rather long title for so small a grid".into(),
+            layout: &layout,
+            n_actions: 4,
+            q: &q,
+        };
+        let svg = q_grid(&g);
+        well_formed(&svg);
+        let legend = "bold: greedy value; arrows: greedy action(s); centre square: all actions tie; S start, G goal; dark grey: wall";
+        assert!(svg.contains(&format!(">{legend}</text>")), "{svg}");
+        assert!(!svg.contains("wind") && !svg.contains("cliff"));
+        assert!(svg_width(&svg) >= text_width(legend, 10.0) + 30.0);
+        assert!(svg_width(&svg) >= bold_text_width(&g.title, 15.0) + 40.0);
+        // No Q-values are drawn in the wall: one tie square (the start), none in the wall.
+        assert_eq!(
+            svg.matches(r##"width="4.00" height="4.00" fill="#D55E00""##)
+                .count(),
+            1
+        );
+        // The legend sits well below the column indices (baselines 22 px apart).
+        let y_of = |needle: &str| -> f64 {
+            let line = svg.lines().find(|l| l.contains(needle)).unwrap();
+            let y = line.split(" y=\"").nth(1).unwrap();
+            y[..y.find('"').unwrap()].parse().unwrap()
+        };
+        assert!(y_of(&format!(">{legend}<")) - y_of(">x=0<") >= 20.0);
     }
 
     #[test]

@@ -16,6 +16,10 @@ pub struct Figure {
     pub svg: String,
     /// Which DP configuration it belongs to (Q-grid figures), by index in the experiment.
     pub dp_config: Option<usize>,
+    /// The metric of a learning-curve figure (`None` for Q-grids).
+    pub metric: Option<CurveMetric>,
+    /// Whether the figure draws a dashed DP-optimum reference line.
+    pub dp_line: bool,
 }
 
 /// A parameter value as text: strings bare, numbers as JSON prints them.
@@ -232,6 +236,8 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
                         title: chart.title.clone(),
                         svg: svg::line_chart(&chart),
                         dp_config: None,
+                        metric: Some(f.metric),
+                        dp_line: chart.panels.iter().any(|p| !p.hlines.is_empty()),
                     });
                 }
             }
@@ -257,6 +263,8 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
                         }),
                         title,
                         dp_config: Some(ci),
+                        metric: None,
+                        dp_line: false,
                     });
                 }
             }
@@ -343,34 +351,145 @@ pub fn github_anchor(s: &str) -> String {
         .collect()
 }
 
-/// A minimal Markdown-to-HTML conversion for descriptions: paragraphs, `code`, **bold**,
-/// everything else escaped.
+/// A minimal Markdown-to-HTML conversion for descriptions: paragraphs (blank-line
+/// separated), `- ` lists, and the inline forms of [`inline_md_html`]; everything else is
+/// escaped.
 pub fn md_to_html(s: &str) -> String {
     let mut out = String::new();
-    for para in s.split("\n\n").map(str::trim).filter(|p| !p.is_empty()) {
-        out.push_str(&format!("<p>{}</p>\n", inline_md_html(para)));
+    let mut para: Vec<&str> = Vec::new();
+    let mut items: Vec<String> = Vec::new();
+    fn flush_para(para: &mut Vec<&str>, out: &mut String) {
+        if !para.is_empty() {
+            out.push_str(&format!("<p>{}</p>\n", inline_md_html(&para.join("\n"))));
+            para.clear();
+        }
     }
+    fn flush_list(items: &mut Vec<String>, out: &mut String) {
+        if !items.is_empty() {
+            out.push_str("<ul>\n");
+            for i in items.iter() {
+                out.push_str(&format!("<li>{}</li>\n", inline_md_html(i)));
+            }
+            out.push_str("</ul>\n");
+            items.clear();
+        }
+    }
+    for line in s.lines() {
+        let t = line.trim();
+        if t.is_empty() {
+            flush_para(&mut para, &mut out);
+            flush_list(&mut items, &mut out);
+        } else if let Some(item) = t.strip_prefix("- ") {
+            flush_para(&mut para, &mut out);
+            items.push(item.trim().to_string());
+        } else if let Some(last) = items.last_mut().filter(|_| line.starts_with([' ', '\t'])) {
+            // An indented line continues the list item.
+            last.push('\n');
+            last.push_str(t);
+        } else {
+            flush_list(&mut items, &mut out);
+            para.push(t);
+        }
+    }
+    flush_para(&mut para, &mut out);
+    flush_list(&mut items, &mut out);
     out
 }
 
-/// Inline Markdown to HTML: `code` and **bold**, everything else escaped.
+/// Inline Markdown to HTML: `` `code` ``, `**bold**`, `*emphasis*` and `_emphasis_`
+/// (underscores only at word boundaries, so `snake_case` stays as it is); unmatched
+/// markers stay literal and everything else is escaped.
 pub fn inline_md_html(s: &str) -> String {
-    let esc = svg::esc(s);
-    let mut html = String::new();
-    for (i, seg) in esc.split('`').enumerate() {
-        if i % 2 == 1 {
-            html.push_str(&format!("<code>{seg}</code>"));
-        } else {
-            for (j, b) in seg.split("**").enumerate() {
-                if j % 2 == 1 {
-                    html.push_str(&format!("<strong>{b}</strong>"));
-                } else {
-                    html.push_str(b);
-                }
+    let c: Vec<char> = s.chars().collect();
+    let mut out = String::new();
+    inline_into(&c, &mut out);
+    out
+}
+
+fn inline_into(c: &[char], out: &mut String) {
+    let esc = |ch: char, out: &mut String| out.push_str(&svg::esc(ch.encode_utf8(&mut [0; 4])));
+    let mut i = 0;
+    while i < c.len() {
+        let ch = c[i];
+        if ch == '`'
+            && let Some(j) = (i + 1..c.len()).find(|&j| c[j] == '`')
+        {
+            out.push_str("<code>");
+            for &x in &c[i + 1..j] {
+                esc(x, out);
+            }
+            out.push_str("</code>");
+            i = j + 1;
+            continue;
+        }
+        if ch == '*' || ch == '_' {
+            let run = c[i..].iter().take_while(|&&x| x == ch).count();
+            let double = ch == '*' && run >= 2;
+            let n = if double { 2 } else { 1 };
+            if (ch == '*' || run == 1)
+                && let Some(j) = emphasis_close(c, i, n)
+            {
+                let tag = if double { "strong" } else { "em" };
+                out.push_str(&format!("<{tag}>"));
+                inline_into(&c[i + n..j], out);
+                out.push_str(&format!("</{tag}>"));
+                i = j + n;
+                continue;
+            }
+            // Not an emphasis: the markers are text.
+            let n = if ch == '_' { run } else { n };
+            for _ in 0..n {
+                esc(ch, out);
+            }
+            i += n;
+            continue;
+        }
+        esc(ch, out);
+        i += 1;
+    }
+}
+
+/// The index of the marker closing the emphasis opened by the `n` markers at `i`, if
+/// they open one: a non-space follows the opener and precedes the closer; for `_`, no
+/// letter or digit precedes the opener or follows the closer. Code spans are skipped;
+/// inside `*...*`, so are `**...**` pairs.
+fn emphasis_close(c: &[char], i: usize, n: usize) -> Option<usize> {
+    let m = c[i];
+    let alnum = |k: Option<&char>| k.is_some_and(|x| x.is_alphanumeric());
+    let space = |k: Option<&char>| k.is_none_or(|x| x.is_whitespace());
+    if space(c.get(i + n)) || (m == '_' && i > 0 && alnum(c.get(i - 1))) {
+        return None;
+    }
+    let mut j = i + n;
+    while j < c.len() {
+        if c[j] == '`'
+            && let Some(k) = (j + 1..c.len()).find(|&k| c[k] == '`')
+        {
+            j = k + 1;
+            continue;
+        }
+        let run = c[j..].iter().take_while(|&&x| x == m).count();
+        if run == 0 {
+            j += 1;
+            continue;
+        }
+        let closes = j > i + n && !space(c.get(j - 1)) && (m != '_' || !alnum(c.get(j + run)));
+        if m == '*' && n == 1 && run >= 2 {
+            // A `**...**` inside `*...*`: skip the whole pair.
+            if let Some(k) = emphasis_close(c, j, 2) {
+                j = k + 2;
+                continue;
             }
         }
+        // `_` emphasis closes with a single `_` (`__` is text).
+        let fits = if m == '_' { run == 1 } else { run >= n };
+        if closes && fits {
+            // `***` closing `**`: the last two close it (`**a *b***`).
+            return Some(if n == 2 { j + run - 2 } else { j });
+        }
+        j += run;
     }
-    html
+    None
 }
 
 fn action_name(d: (i32, i32)) -> (&'static str, &'static str) {
@@ -403,6 +522,9 @@ fn policy_grid(dp: &crate::analysis::DpSummary) -> Option<String> {
         }
         if l.goals.iter().any(|(p, _)| *p == (x, y)) {
             cell = "G".into();
+        } else if l.walls.contains(&(x, y)) {
+            // Walls are states the agent never enters.
+            cell = "#".into();
         } else if l.cliffs.contains(&(x, y)) {
             // The agent never stands on a cliff cell: entering one sends it to the start.
             cell = "C".into();
@@ -631,7 +753,8 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             .filter(|f| f.dp_config.is_none())
             .map(|f| json!({"path": f.path, "title": f.title, "svg": f.svg}))
             .collect();
-        let metrics: Vec<CurveMetric> = e.figures.iter().map(|f| f.metric).collect();
+        // The notes describe the figures drawn (a figure spec selecting nothing draws none).
+        let metrics: Vec<CurveMetric> = figs.iter().filter_map(|f| f.metric).collect();
         let mut figures_note = Vec::new();
         if metrics.iter().any(|m| *m != CurveMetric::Episodes) {
             figures_note.push(format!(
@@ -645,9 +768,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
                     .to_string(),
             );
         }
-        if metrics.contains(&CurveMetric::Reward)
-            && e.configs.iter().any(|c| c.dp_reference.is_some())
-        {
+        if figs.iter().any(|f| f.dp_line) {
             figures_note
                 .push("Dashed line: the DP optimum's average reward per timestep.".to_string());
         }
@@ -691,12 +812,14 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "name_md": md_cell(&c.name),
             "experiment": c.experiment,
             "passed": c.passed,
-            "result": if c.passed { "pass" } else { "FAIL" },
+            "skipped": c.skipped,
+            "result": if c.passed { "pass" } else if c.skipped { "skipped" } else { "FAIL" },
             "detail": c.detail,
             "detail_md": md_cell(&c.detail),
             "detail_html": inline_md_html(&c.detail),
         })).collect::<Vec<_>>(),
         "checks_passed": results.checks.iter().filter(|c| c.passed).count(),
+        "checks_skipped": results.checks.iter().filter(|c| c.skipped && !c.passed).count(),
         "experiments": experiments,
     })
 }
@@ -722,5 +845,86 @@ mod tests {
             "<p>Uses <code>x&lt;y</code> and <strong>bold</strong>.</p>\n<p>Second</p>\n"
         );
         assert_eq!(f3(-0.0001), "0.000");
+    }
+
+    #[test]
+    fn markdown_to_html() {
+        assert_eq!(
+            inline_md_html("a *em* b _em2_ **bold** `c*d*` <x> & \"q\""),
+            "a <em>em</em> b <em>em2</em> <strong>bold</strong> <code>c*d*</code> &lt;x&gt; &amp; &quot;q&quot;"
+        );
+        // Underscores inside words, lone and spaced markers, and `__` stay text.
+        assert_eq!(
+            inline_md_html("q_learning and epsilon_greedy, 2 * 3 * 4, *open, __init__"),
+            "q_learning and epsilon_greedy, 2 * 3 * 4, *open, __init__"
+        );
+        assert_eq!(
+            inline_md_html("*em with **bold** inside* and **bold with *em***"),
+            "<em>em with <strong>bold</strong> inside</em> and <strong>bold with <em>em</em></strong>"
+        );
+        assert_eq!(inline_md_html("`unclosed *x*"), "`unclosed <em>x</em>");
+        assert_eq!(
+            md_to_html(
+                "The wind of the column the agent *leaves*.\nSecond line.\n\n- one `x`\n- two\n  continued\n\nAfter."
+            ),
+            "<p>The wind of the column the agent <em>leaves</em>.\nSecond line.</p>\n<ul>\n<li>one <code>x</code></li>\n<li>two\ncontinued</li>\n</ul>\n<p>After.</p>\n"
+        );
+        assert_eq!(
+            md_to_html("Text\n- item"),
+            "<p>Text</p>\n<ul>\n<li>item</li>\n</ul>\n"
+        );
+        assert_eq!(md_to_html(""), "");
+    }
+
+    #[test]
+    fn policy_grid_marks_walls_cliffs_and_goals() {
+        let r = crate::report::tests::snapshot_results();
+        let mut dp = r.experiments[0].configs[0].dp.clone().unwrap();
+        let l = dp.layout.as_mut().unwrap();
+        // The corridor: 5 x 3, cliff (1..=3, 0), goal (4, 0); make (2, 1) a wall.
+        l.walls.push((2, 1));
+        let grid = policy_grid(&dp).unwrap();
+        let rows: Vec<&str> = grid.lines().collect();
+        assert_eq!(rows.len(), 3);
+        let cells: Vec<&str> = rows[1].split_whitespace().collect();
+        assert_eq!(cells[2], "#", "{grid}");
+        let bottom: Vec<&str> = rows[2].split_whitespace().collect();
+        assert_eq!(&bottom[1..], ["C", "C", "C", "G"], "{grid}");
+        assert_eq!(grid.matches('#').count(), 1);
+    }
+
+    #[test]
+    fn notes_and_captions_match_the_figures() {
+        let mut r = crate::report::tests::snapshot_results();
+        let note = |r: &Results| {
+            let v = view(r, &build_figures(r));
+            v["experiments"][1]["figures_note"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        };
+        assert!(note(&r).contains("Dashed line: the DP optimum"));
+        // No DP reference: no dashed line in the figure, none in the note.
+        for c in &mut r.experiments[1].configs {
+            c.dp_reference = None;
+        }
+        let figs = build_figures(&r);
+        assert!(!figs[1][0].dp_line && !figs[1][0].svg.contains("DP optimum"));
+        assert!(!note(&r).contains("Dashed"), "{}", note(&r));
+        // Episodes figures never have one, even with a DP reference.
+        let mut r = crate::report::tests::snapshot_results();
+        for f in &mut r.experiments[1].figures {
+            f.metric = CurveMetric::Episodes;
+        }
+        assert!(!build_figures(&r)[1][0].dp_line);
+        let n = note(&r);
+        assert!(
+            !n.contains("Dashed") && n.starts_with("Episodes completed"),
+            "{n}"
+        );
+        // The Q-grid of a grid without wind says nothing of wind, but of the cliff.
+        let q = &build_figures(&r)[0][0];
+        assert!(q.dp_config == Some(0));
+        assert!(!q.svg.contains("wind") && q.svg.contains("orange: cliff"));
     }
 }

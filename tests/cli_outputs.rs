@@ -266,3 +266,75 @@ fn an_interrupted_run_leaves_the_previous_outputs_intact() {
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(before, files(dir.path()));
 }
+
+#[test]
+fn verify_ignores_how_the_suite_path_is_spelled_and_writes_nothing_when_there_is_nothing_to_compare()
+ {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
+    let dotted = format!("./{SNAPSHOT_SUITE}");
+    let ok = rlsuite(&["verify", &dotted, "--against", d, "--quiet"]);
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stdout)
+    );
+    let absolute = format!("{}/{SNAPSHOT_SUITE}", env!("CARGO_MANIFEST_DIR"));
+    assert_eq!(
+        rlsuite(&["verify", &absolute, "--against", d, "--quiet"])
+            .status
+            .code(),
+        Some(0)
+    );
+    let empty = tempfile::tempdir().unwrap();
+    let o = rlsuite(&[
+        "verify",
+        SNAPSHOT_SUITE,
+        "--against",
+        empty.path().to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        std::fs::read_dir(empty.path()).unwrap().count(),
+        0,
+        "verify wrote into the folder"
+    );
+}
+
+#[test]
+fn a_second_run_into_a_busy_folder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let mut first = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .args([
+            "run",
+            "suites/assignment1.yaml",
+            "--out",
+            d,
+            "--quiet",
+            "--threads",
+            "1",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let second = rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert_eq!(second.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&second.stderr).contains("another rlsuite run is writing into")
+    );
+    // The lock dies with its process.
+    assert_eq!(
+        rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"])
+            .status
+            .code(),
+        Some(1)
+    );
+}

@@ -191,3 +191,62 @@ proptest! {
         let _ = suite::load_plan_from_str("fuzz.yaml", &text, &LoadOptions::default());
     }
 }
+
+#[test]
+fn set_overrides_reach_one_experiment_grid_entries_and_environment_names() {
+    let load = |sets: &[&str]| {
+        let opts = LoadOptions {
+            overrides: sets.iter().map(|s| s.to_string()).collect(),
+            allow_large: false,
+        };
+        suite::load_plan("suites/assignment1.yaml", &opts)
+    };
+    // Integration tests run in the package root, where the suite paths resolve.
+    // One experiment's setting, after its grid: on_off_policy collapses to 2 configurations.
+    let p = load(&["experiments[2].algorithm.learning_rate=0.1"]).unwrap();
+    assert_eq!(p.experiments[2].configs.len(), 2);
+    assert!(
+        p.experiments[2]
+            .configs
+            .iter()
+            .all(|c| c.params["algorithm.learning_rate"] == 0.1)
+    );
+    assert_eq!(
+        p.experiments[3].configs.len(),
+        35,
+        "other experiments keep their grids"
+    );
+    // A grid entry, whose key is a dotted path itself.
+    let p = load(&["experiments[3].grid[0].algorithm.n=[1, 5]"]).unwrap();
+    assert_eq!(p.experiments[3].configs.len(), 15);
+    // An environment by name, and an inline spec is refused with the override named.
+    let sb = suite::load_plan(
+        "suites/sutton_barto_ch6.yaml",
+        &LoadOptions {
+            overrides: vec!["environment=cliff".into()],
+            allow_large: false,
+        },
+    )
+    .unwrap();
+    assert!(
+        sb.experiments
+            .iter()
+            .flat_map(|e| &e.configs)
+            .all(|c| c.environment_name == "cliff")
+    );
+    let err = load(&["environment={kind: windy_gridworld}"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with(
+            "error: --set: environment={kind: windy_gridworld}: expected the name of an environment"
+        ),
+        "{err}"
+    );
+    // Problems with a document override name the override, not the file's line.
+    let err = load(&["seed=abc"]).unwrap_err().to_string();
+    assert_eq!(
+        err,
+        "error: --set: seed=abc: seed: expected an integer, found the string `abc`"
+    );
+}

@@ -74,8 +74,10 @@ pub struct ConfigResult {
     /// The episode budget, when the configuration has one.
     pub episodes: Option<u64>,
     /// Learning metrics (absent for Q-value iteration).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metrics: Option<Metrics>,
-    /// Q-value iteration's results.
+    /// Q-value iteration's results (present for Q-value iteration only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dp: Option<DpSummary>,
     /// Curves at the plotted points.
     pub curves: Vec<Curve>,

@@ -338,3 +338,22 @@ fn a_second_run_into_a_busy_folder_is_refused() {
         Some(1)
     );
 }
+
+#[test]
+fn figures_of_configurations_that_no_longer_exist_are_removed() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
+    let before = files(dir.path());
+    let stale = dir.path().join("figures/td-9.svg");
+    std::fs::write(&stale, "<svg/>").unwrap();
+    std::fs::write(dir.path().join("notes.txt"), "mine").unwrap();
+    rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
+    assert!(!stale.exists(), "a stale figure survived");
+    assert!(
+        dir.path().join("notes.txt").exists(),
+        "a file that is not a figure was removed"
+    );
+    std::fs::remove_file(dir.path().join("notes.txt")).unwrap();
+    assert_eq!(before, files(dir.path()));
+}

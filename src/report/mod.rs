@@ -340,7 +340,23 @@ pub fn write_outputs(
         write_atomic(&p, text.as_bytes())?;
         written.push(p);
     }
+    remove_stale_figures(&out_dir.join("figures"), &written);
     Ok(written)
+}
+
+/// Delete SVG files in `figures/` that this rendering did not write (figures of
+/// configurations or sweeps that no longer exist), so the folder holds exactly the
+/// report's figures. Other files are left alone.
+fn remove_stale_figures(dir: &Path, written: &[PathBuf]) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "svg") && !written.contains(&p) {
+            let _ = std::fs::remove_file(&p);
+        }
+    }
 }
 
 /// `results.json` text: indented objects, arrays of numbers and strings on one line

@@ -2,7 +2,8 @@
 //!
 //! Each finished (configuration, repetition) is stored under the output folder as
 //! `.cache/<k[0..2]>/<k>.bin`, where `k` is the hex SHA-256 of everything that determines
-//! the repetition's numbers: the cache format, the crate version, the seed derivation,
+//! the repetition's numbers: the cache format, the crate version, a fingerprint of the
+//! code of `src/run/` and the seed derivation (made by `build.rs`), the seed derivation,
 //! the suite seed, the experiment id, the configuration's canonical parameters (the
 //! environment, algorithm, policy and budget) and the repetition index.
 //!
@@ -27,6 +28,7 @@ pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> S
     for part in [
         "rlsuite/cache/v1",
         env!("CARGO_PKG_VERSION"),
+        env!("RLSUITE_RUN_CODE"),
         SEED_DERIVATION,
         &suite_seed.to_string(),
         experiment_id,

@@ -282,7 +282,7 @@ impl ConfigAccumulator {
             final_fraction: plan.report.final_fraction,
             points: plan.report.points,
             smoothing: experiment.smoothing.clone(),
-            layout: layout.map(GridLayout::from),
+            layout,
             pushed: 0,
             learning: LearningAcc {
                 reward: None,

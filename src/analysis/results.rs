@@ -5,7 +5,6 @@
 //! dates or absolute paths, and only ordered maps.
 
 use crate::analysis::smoothing::AppliedSmoothing;
-use crate::run::env::Layout;
 use crate::run::outcome::QSnapshot;
 use crate::suite::model::{CurveMetric, FigureSpec, Smoothing};
 use serde::{Deserialize, Serialize};
@@ -166,35 +165,8 @@ pub struct DpSummary {
     pub layout: Option<GridLayout>,
 }
 
-/// The grid drawing of a gridworld ([`Layout`], serialisable both ways).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GridLayout {
-    pub width: usize,
-    pub height: usize,
-    pub cells: Vec<(usize, usize)>,
-    pub start: (usize, usize),
-    pub goals: Vec<((usize, usize), f64)>,
-    pub walls: Vec<(usize, usize)>,
-    pub cliffs: Vec<(usize, usize)>,
-    pub wind: Vec<i32>,
-    pub actions: Vec<(i32, i32)>,
-}
-
-impl From<Layout> for GridLayout {
-    fn from(l: Layout) -> Self {
-        GridLayout {
-            width: l.width,
-            height: l.height,
-            cells: l.cells,
-            start: l.start,
-            goals: l.goals,
-            walls: l.walls,
-            cliffs: l.cliffs,
-            wind: l.wind,
-            actions: l.actions,
-        }
-    }
-}
+/// The grid drawing of a gridworld: the environment's layout, as results hold it.
+pub use crate::run::env::Layout as GridLayout;
 
 /// The DP optimum a learning configuration is compared with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

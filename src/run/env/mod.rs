@@ -141,7 +141,7 @@ impl Model {
 }
 
 /// What a report needs to draw the grid of a gridworld.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Layout {
     pub width: usize,
     pub height: usize,

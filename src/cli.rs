@@ -30,14 +30,19 @@ pub fn plan_text(plan: &Plan) -> String {
             let steps = c.budget.timesteps.unwrap_or(0) * reps;
             exp_runs += reps;
             exp_steps += steps;
+            // An episode budget's steps are known only as a bound.
+            let shown = match (
+                c.budget.timesteps,
+                c.budget.episodes,
+                c.budget.max_episode_length,
+            ) {
+                (None, Some(n), Some(t)) => format!("<= {}", group(n * t * reps)),
+                _ => group(steps),
+            };
             let _ = writeln!(
                 s,
                 "  {:<12} {:<60} {:>4} x {:<14} = {:>12} steps",
-                c.id,
-                c.label,
-                reps,
-                budget,
-                group(steps)
+                c.id, c.label, reps, budget, shown
             );
         }
         let _ = writeln!(
@@ -49,12 +54,18 @@ pub fn plan_text(plan: &Plan) -> String {
         );
     }
     let (runs, steps) = plan.size();
+    let bound = plan.episode_step_bound();
     let configs: usize = plan.experiments.iter().map(|e| e.configs.len()).sum();
     let _ = writeln!(
         s,
-        "\ntotal: {} experiments, {configs} configurations, {runs} runs, {} environment steps",
+        "\ntotal: {} experiments, {configs} configurations, {runs} runs, {} environment steps{}",
         plan.experiments.len(),
-        group(steps)
+        group(steps),
+        if bound > 0 {
+            format!(" (and at most {} more in episode budgets)", group(bound))
+        } else {
+            String::new()
+        }
     );
     s
 }

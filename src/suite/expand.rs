@@ -139,6 +139,16 @@ pub fn expand_experiment(
             .collect(),
         Some(_) => vec![],
     };
+    if exp
+        .get("grid")
+        .and_then(Value::as_array)
+        .is_some_and(Vec::is_empty)
+    {
+        problems.push(Problem {
+            path: grid_path.clone(),
+            message: "expected at least one mapping of parameter lists, found an empty list (leave `grid` out for a single configuration)".into(),
+        });
+    }
     let mut grid_keys: Vec<String> = Vec::new();
     let mut points: Vec<Vec<(String, Value, Path)>> = Vec::new();
     if mappings.is_empty() {

@@ -87,10 +87,13 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     let mut doc = match yaml::parse(text) {
         Ok(v) => v,
         Err(e) => {
+            let p = e.path.as_deref().and_then(Path::parse);
             return Err(Error::Invalid(vec![Diagnostic {
                 file: file.into(),
-                line: e.line,
-                path: String::new(),
+                line: e
+                    .line
+                    .or_else(|| p.as_ref().and_then(|p| path::locate(text, p))),
+                path: e.path.unwrap_or_default(),
                 message: e.message,
             }]));
         }

@@ -11,6 +11,16 @@ use serde_json::{Map, Number, Value};
 pub struct YamlError {
     pub message: String,
     pub line: Option<(usize, usize)>,
+    /// The path of the offending value (`a.b[2]`), for problems found after parsing.
+    pub path: Option<String>,
+}
+
+fn at(path: &str, message: String) -> YamlError {
+    YamlError {
+        message,
+        line: None,
+        path: Some(path.to_string()),
+    }
 }
 
 /// Parse YAML text into a JSON value tree (mapping keys become strings).
@@ -25,6 +35,7 @@ pub fn parse(text: &str) -> Result<Value, YamlError> {
         YamlError {
             message: format!("YAML syntax error: {message}"),
             line,
+            path: None,
         }
     })?;
     to_json(v, "")
@@ -54,10 +65,7 @@ fn to_json(v: serde_yaml::Value, path: &str) -> Result<Value, YamlError> {
                 match Number::from_f64(f) {
                     Some(n) => Value::Number(n),
                     None => {
-                        return Err(YamlError {
-                            message: format!("{path}: expected a finite number, found {f}"),
-                            line: None,
-                        });
+                        return Err(at(path, format!("expected a finite number, found {f}")));
                     }
                 }
             }
@@ -78,14 +86,18 @@ fn to_json(v: serde_yaml::Value, path: &str) -> Result<Value, YamlError> {
                     Y::Number(n) => n.to_string(),
                     Y::Bool(b) => b.to_string(),
                     other => {
-                        return Err(YamlError {
-                            message: format!(
-                                "{path}: mapping keys must be plain strings, found {other:?}"
-                            ),
-                            line: None,
-                        });
+                        return Err(at(
+                            path,
+                            format!("mapping keys must be plain strings, found {other:?}"),
+                        ));
                     }
                 };
+                if key == "<<" {
+                    return Err(at(
+                        path,
+                        "YAML merge keys (`<<`) are not supported; write the keys out".into(),
+                    ));
+                }
                 let child = if path.is_empty() {
                     key.clone()
                 } else {
@@ -97,10 +109,10 @@ fn to_json(v: serde_yaml::Value, path: &str) -> Result<Value, YamlError> {
             Value::Object(out)
         }
         Y::Tagged(t) => {
-            return Err(YamlError {
-                message: format!("{path}: YAML tags are not supported, found `{}`", t.tag),
-                line: None,
-            });
+            return Err(at(
+                path,
+                format!("YAML tags are not supported, found `{}`", t.tag),
+            ));
         }
     })
 }

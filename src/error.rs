@@ -3,10 +3,9 @@
 //! Exit codes (documented in `--help` and the README):
 //! * `0` success;
 //! * `1` a check or verification failed (grading checks, `verify` differences);
-//! * `2` invalid input or usage (bad suite file, bad flag, unreadable file).
-//!
-//! Any other failure (an I/O error while writing outputs, say) also exits `2` when it
-//! is the user's input that is at fault, and `3` for an internal failure.
+//! * `2` invalid input or usage (bad suite file, bad flag, unreadable file);
+//! * `3` an internal or I/O failure not caused by the input (a disk that fills up while
+//!   writing outputs, say).
 
 use std::fmt;
 

@@ -62,8 +62,14 @@ pub struct Recorder {
 }
 
 impl Recorder {
+    /// A recorder with room for a typical repetition (a few thousand reward runs and
+    /// episodes), so the step loop rarely has to grow its buffers.
     pub fn new() -> Self {
-        Self::default()
+        Recorder {
+            runs: Vec::with_capacity(4096),
+            episodes: Vec::with_capacity(2048),
+            ..Self::default()
+        }
     }
 
     /// Record the reward of one environment step.

@@ -88,11 +88,6 @@ pub struct Context<'a> {
     pub forced: &'a [(Option<usize>, Path, Value, String)],
 }
 
-/// An expanded configuration before its id and label are assigned.
-pub struct Expanded {
-    pub config: RunConfig,
-}
-
 /// Expand experiment `index` (its JSON object) into configurations.
 /// Returns the configurations and the grid keys in written order.
 pub fn expand_experiment(

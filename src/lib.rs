@@ -18,6 +18,7 @@
 //! The binary (`src/main.rs`) is a thin command-line layer over this library.
 
 pub mod analysis;
+pub mod atomic;
 pub mod cli;
 pub mod error;
 pub mod report;

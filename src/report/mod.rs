@@ -19,7 +19,6 @@ mod view;
 
 use crate::analysis::Results;
 use crate::error::{Error, Result};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub use view::{Figure, build_figures, curves_csv, view};
@@ -57,34 +56,7 @@ pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
 /// fsynced, then renamed over `path` (readers see the old file or the new one, never a
 /// partial one).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::Internal(format!("{}: not a file path", path.display())))?
-        .to_string_lossy()
-        .into_owned();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.flush()?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)?;
-        // Persist the rename (best effort: not every platform can open a folder).
-        if let Ok(d) = std::fs::File::open(&dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    Ok(())
+    crate::atomic::write(path, bytes, true).map_err(|e| Error::io(path, e))
 }
 
 /// The loaded templates and where the folder's files come from.

@@ -9,15 +9,15 @@
 //!
 //! An entry is `MAGIC`, the key (64 hex bytes), the SHA-256 of the payload (32 bytes) and
 //! the payload: for a learning repetition a compact little-endian binary encoding (the
-//! reward runs, the episodes, the final Q-table: a few kilobytes), for anything else JSON. On read, the magic, the key and the checksum are
+//! reward runs, the episodes, the final Q-table: a few kilobytes), for anything else
+//! JSON. On read, the magic, the key and the checksum are
 //! checked and the payload parsed; an entry failing any of these (corrupt, truncated,
 //! foreign) is reported as [`Lookup::Invalid`] and recomputed, never trusted. Entries are
-//! written atomically (temporary file, then rename).
+//! written atomically ([`crate::atomic`]).
 
 use crate::run::outcome::{EpisodeRecord, LearningOutcome, Outcome, RewardRuns};
 use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 16] = b"rlsuite-cache-1\n";
@@ -88,12 +88,7 @@ impl Cache {
         bytes.extend_from_slice(key.as_bytes());
         bytes.extend_from_slice(&Sha256::digest(&payload));
         bytes.extend_from_slice(&payload);
-        let tmp = dir.join(format!(".{key}.{}.tmp", std::process::id()));
-        {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(&bytes)?;
-        }
-        std::fs::rename(&tmp, &path)
+        crate::atomic::write(&path, &bytes, false)
     }
 }
 

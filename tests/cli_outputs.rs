@@ -40,6 +40,26 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     out
 }
 
+/// The full assignment on one thread, from scratch, into `out`: seconds of work to
+/// interrupt or to collide with.
+fn spawn_long_run(out: &str) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .args([
+            "run",
+            "suites/assignment1.yaml",
+            "--out",
+            out,
+            "--quiet",
+            "--fresh",
+            "--threads",
+            "1",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
 #[test]
 fn outputs_are_byte_identical_across_thread_counts() {
     let a = tempfile::tempdir().unwrap();
@@ -234,21 +254,7 @@ fn an_interrupted_run_leaves_the_previous_outputs_intact() {
     rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
     let before = files(dir.path());
     // A long run into the same folder, killed while it computes.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
-        .args([
-            "run",
-            "suites/assignment1.yaml",
-            "--out",
-            d,
-            "--quiet",
-            "--fresh",
-            "--threads",
-            "1",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_long_run(d);
     std::thread::sleep(std::time::Duration::from_millis(700));
     assert!(
         child.try_wait().unwrap().is_none(),
@@ -308,20 +314,7 @@ fn verify_ignores_how_the_suite_path_is_spelled_and_writes_nothing_when_there_is
 fn a_second_run_into_a_busy_folder_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().to_str().unwrap();
-    let mut first = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
-        .args([
-            "run",
-            "suites/assignment1.yaml",
-            "--out",
-            d,
-            "--quiet",
-            "--threads",
-            "1",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut first = spawn_long_run(d);
     std::thread::sleep(std::time::Duration::from_millis(500));
     let second = rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
     first.kill().unwrap();

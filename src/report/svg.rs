@@ -27,6 +27,15 @@ pub fn num(x: f64) -> String {
     if s == "-0.00" { "0.00".to_string() } else { s }
 }
 
+/// `x,y x,y ...` of an SVG `points` attribute.
+fn points(pts: &[(f64, f64)]) -> String {
+    let p: Vec<String> = pts
+        .iter()
+        .map(|&(x, y)| format!("{},{}", num(x), num(y)))
+        .collect();
+    p.join(" ")
+}
+
 /// XML-escape text.
 pub fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
@@ -132,26 +141,16 @@ impl Svg {
         if pts.is_empty() {
             return;
         }
-        let p: Vec<String> = pts
-            .iter()
-            .map(|&(x, y)| format!("{},{}", num(x), num(y)))
-            .collect();
-        let _ = writeln!(
-            self.body,
-            r#"<polyline fill="none" points="{}" {attrs}/>"#,
-            p.join(" ")
-        );
+        let p = points(pts);
+        let _ = writeln!(self.body, r#"<polyline fill="none" points="{p}" {attrs}/>"#);
     }
 
     pub fn polygon(&mut self, pts: &[(f64, f64)], attrs: &str) {
         if pts.is_empty() {
             return;
         }
-        let p: Vec<String> = pts
-            .iter()
-            .map(|&(x, y)| format!("{},{}", num(x), num(y)))
-            .collect();
-        let _ = writeln!(self.body, r#"<polygon points="{}" {attrs}/>"#, p.join(" "));
+        let p = points(pts);
+        let _ = writeln!(self.body, r#"<polygon points="{p}" {attrs}/>"#);
     }
 
     /// Text at `(x, y)`; `anchor` is `start`, `middle` or `end`.

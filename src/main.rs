@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use rlsuite::error::{EXIT_CHECK_FAILED, EXIT_INVALID, EXIT_OK, Error};
-use rlsuite::run::executor::{self, Progress, RunOptions};
+use rlsuite::exec::executor::{self, Progress, RunOptions};
 use rlsuite::suite::{self, LoadOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -199,7 +199,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let _lock = lock_output(&out)?;
             let opts = RunOptions {
                 threads: threads.map(|t| t as usize),
-                cache: Some(rlsuite::run::cache::dir_for(&out)),
+                cache: Some(rlsuite::exec::cache::dir_for(&out)),
                 fresh,
                 progress: if quiet {
                     Progress::Quiet

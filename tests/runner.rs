@@ -1,7 +1,7 @@
 //! The runner: determinism across thread counts, the cache (hits, partial reruns after an
 //! edit, corrupt entries), and seed stability under edits to other parts of the suite.
 
-use rlsuite::run::executor::{self, Progress, RunOptions, RunStats};
+use rlsuite::exec::executor::{self, Progress, RunOptions, RunStats};
 use rlsuite::suite::{self, LoadOptions};
 use std::path::Path;
 

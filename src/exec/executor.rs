@@ -12,7 +12,7 @@
 
 use crate::analysis::{self, ConfigAccumulator, ConfigResult, Results};
 use crate::error::{Error, Result};
-use crate::run::cache::{self, Cache, Lookup};
+use crate::exec::cache::{self, Cache, Lookup};
 use crate::run::outcome::Outcome;
 use crate::run::rng::RunRng;
 use crate::suite::plan::{Plan, PlannedExperiment, RunConfig};

@@ -196,7 +196,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let templates = templates.or_else(|| suite_templates(&plan, &s));
             // Everything that can fail without computing is checked before computing.
             rlsuite::report::check_templates(templates.as_deref())?;
-            let _lock = lock_output(&out)?;
+            let _lock = rlsuite::outdir::lock(&out)?;
             let opts = RunOptions {
                 threads: threads.map(|t| t as usize),
                 cache: Some(rlsuite::exec::cache::dir_for(&out)),
@@ -279,47 +279,6 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 Ok(EXIT_CHECK_FAILED)
             }
         }
-    }
-}
-
-/// Create the output folder and take its lock for the run: two runs writing into one
-/// folder would mix their outputs. The lock is released when the process ends, however
-/// it ends.
-fn lock_output(out: &std::path::Path) -> Result<std::fs::File, Error> {
-    if out.exists() && !out.is_dir() {
-        return Err(Error::Usage(format!(
-            "cannot use {} as the output folder: it exists and is not a folder",
-            out.display()
-        )));
-    }
-    std::fs::create_dir_all(out).map_err(|e| {
-        Error::Usage(format!(
-            "cannot create the output folder {}: {e}",
-            out.display()
-        ))
-    })?;
-    let path = out.join(".lock");
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .map_err(|e| {
-            Error::Usage(format!(
-                "cannot write into the output folder {}: {e}",
-                out.display()
-            ))
-        })?;
-    match file.try_lock() {
-        Ok(()) => Ok(file),
-        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Usage(format!(
-            "another rlsuite run is writing into {}; wait for it or choose another --out",
-            out.display()
-        ))),
-        Err(std::fs::TryLockError::Error(e)) => Err(Error::Usage(format!(
-            "cannot lock the output folder {}: {e}",
-            out.display()
-        ))),
     }
 }
 

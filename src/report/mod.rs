@@ -297,7 +297,10 @@ fn create_folder(dir: &Path, what: &str) -> Result<()> {
 /// into `out_dir` (created if missing); returns the paths written.
 ///
 /// Everything is rendered in memory first ([`render_outputs`]), so a template error
-/// leaves the folder as it was; then each file is written atomically ([`write_atomic`]).
+/// leaves the folder as it was; then the whole set is switched into place as a unit
+/// ([`crate::outdir::commit`]): the `figures/` folder is replaced whole, so it holds
+/// exactly the report's figures. Callers that may race another writer hold
+/// [`crate::outdir::lock`].
 pub fn write_outputs(
     results: &Results,
     out_dir: &Path,
@@ -305,30 +308,7 @@ pub fn write_outputs(
 ) -> Result<Vec<PathBuf>> {
     let files = render_outputs(results, templates)?;
     create_folder(out_dir, "output folder")?;
-    create_folder(&out_dir.join("figures"), "figures folder")?;
-    let mut written = Vec::new();
-    for (rel, text) in files {
-        let p = out_dir.join(rel);
-        write_atomic(&p, text.as_bytes())?;
-        written.push(p);
-    }
-    remove_stale_figures(&out_dir.join("figures"), &written);
-    Ok(written)
-}
-
-/// Delete SVG files in `figures/` that this rendering did not write (figures of
-/// configurations or sweeps that no longer exist), so the folder holds exactly the
-/// report's figures. Other files are left alone.
-fn remove_stale_figures(dir: &Path, written: &[PathBuf]) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let p = e.path();
-        if p.extension().is_some_and(|x| x == "svg") && !written.contains(&p) {
-            let _ = std::fs::remove_file(&p);
-        }
-    }
+    crate::outdir::commit(out_dir, &files)
 }
 
 /// `results.json` text: indented objects, arrays of numbers and strings on one line
@@ -393,9 +373,36 @@ fn pretty(v: &serde_json::Value, depth: usize, out: &mut String) {
     }
 }
 
+/// The largest `results.json` that `rlsuite report` reads.
+pub const MAX_RESULTS_BYTES: u64 = 512 << 20;
+
 /// Read `dir/results.json` and write every output again (`rlsuite report DIR`).
 pub fn render_from_dir(dir: &Path, templates: Option<&Path>) -> Result<Vec<PathBuf>> {
+    if !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: not an output folder of `rlsuite run`",
+            dir.display()
+        )));
+    }
+    // The same lock as `run`: two writers never interleave.
+    let _lock = crate::outdir::lock(dir)?;
     let p = dir.join("results.json");
+    match std::fs::symlink_metadata(&p) {
+        Ok(m) if !m.is_file() => {
+            return Err(Error::Usage(format!(
+                "{}: not a regular file (a symlink, a folder or a device); refusing to read it",
+                p.display()
+            )));
+        }
+        Ok(m) if m.len() > MAX_RESULTS_BYTES => {
+            return Err(Error::Usage(format!(
+                "{}: {} bytes, more than the {MAX_RESULTS_BYTES} a results file may have",
+                p.display(),
+                m.len()
+            )));
+        }
+        _ => {}
+    }
     let text = std::fs::read_to_string(&p)
         .map_err(|e| Error::Usage(format!("{}: cannot read results: {e}", p.display())))?;
     let results: Results = serde_json::from_str(&text)
@@ -430,6 +437,9 @@ pub(crate) mod tests {
         let mut v = Vec::new();
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
+            if p.file_name().is_some_and(|n| n == ".lock") {
+                continue;
+            }
             if p.is_dir() {
                 v.extend(walk(&p));
             } else {

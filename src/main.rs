@@ -193,7 +193,10 @@ fn dispatch(command: Command) -> Result<i32, Error> {
         } => {
             let plan = suite::load_plan(&s, &args.load())?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
-            let templates = templates.or_else(|| suite_templates(&plan, &s));
+            let templates = match templates {
+                Some(t) => Some(t),
+                None => suite_templates(&plan, &s)?,
+            };
             // Everything that can fail without computing is checked before computing.
             rlsuite::report::check_templates(templates.as_deref())?;
             let _lock = rlsuite::outdir::lock(&out)?;
@@ -282,11 +285,16 @@ fn dispatch(command: Command) -> Result<i32, Error> {
     }
 }
 
-/// The suite's own template folder (`report.templates`), relative to the suite file.
-fn suite_templates(plan: &rlsuite::suite::plan::Plan, suite_file: &str) -> Option<PathBuf> {
-    let t = plan.report.templates.as_ref()?;
-    let base = std::path::Path::new(suite_file)
-        .parent()
-        .unwrap_or(std::path::Path::new("."));
-    Some(base.join(t))
+/// The suite's own template folder (`report.templates`), relative to the suite file and
+/// inside its folder tree.
+fn suite_templates(
+    plan: &rlsuite::suite::plan::Plan,
+    suite_file: &str,
+) -> Result<Option<PathBuf>, Error> {
+    let Some(t) = plan.report.templates.as_ref() else {
+        return Ok(None);
+    };
+    rlsuite::report::sandbox::suite_templates_dir(std::path::Path::new(suite_file), t)
+        .map(Some)
+        .map_err(|m| Error::Usage(format!("{}: {m}", plan.suite.file)))
 }

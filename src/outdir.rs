@@ -321,7 +321,10 @@ mod tests {
             "md 2"
         );
         assert_eq!(names(&out.join("figures")), ["a.svg"]);
-        assert_eq!(names(out), [".lock", "figures", "report.md", "results.json"]);
+        assert_eq!(
+            names(out),
+            [".lock", "figures", "report.md", "results.json"]
+        );
     }
 
     #[test]
@@ -373,7 +376,10 @@ mod tests {
             std::fs::read_to_string(out.join("figures/a.svg")).unwrap(),
             "svg 3"
         );
-        assert_eq!(names(out), [".lock", "figures", "report.md", "results.json"]);
+        assert_eq!(
+            names(out),
+            [".lock", "figures", "report.md", "results.json"]
+        );
     }
 
     #[cfg(unix)]
@@ -396,7 +402,11 @@ mod tests {
             std::fs::read_to_string(victim.path().join("file")).unwrap(),
             "victim"
         );
-        assert!(!std::fs::symlink_metadata(out.join("figures")).unwrap().is_symlink());
+        assert!(
+            !std::fs::symlink_metadata(out.join("figures"))
+                .unwrap()
+                .is_symlink()
+        );
         assert_eq!(
             std::fs::read_to_string(out.join("figures/a.svg")).unwrap(),
             "svg 1"
@@ -437,7 +447,10 @@ mod tests {
         std::fs::write(d.path().join(".lock"), "stale").unwrap();
         let l = lock(d.path()).unwrap();
         let e = lock(d.path()).unwrap_err();
-        assert!(e.to_string().contains("another rlsuite run is writing"), "{e}");
+        assert!(
+            e.to_string().contains("another rlsuite run is writing"),
+            "{e}"
+        );
         drop(l);
         lock(d.path()).unwrap();
     }

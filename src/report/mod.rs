@@ -14,6 +14,7 @@
 //! custom templates stay simple. Nothing in the outputs depends on the clock, the
 //! machine or absolute paths.
 
+pub mod sandbox;
 pub mod svg;
 mod view;
 
@@ -71,8 +72,7 @@ struct Templates<'a> {
 impl Templates<'_> {
     /// Render `name`; errors name the template file when it comes from the folder.
     fn render(&self, name: &str, ctx: &tera::Context) -> Result<String> {
-        self.tera.render(name, ctx).map_err(|e| {
-            let msg = error_chain(&e);
+        sandbox::render(&self.tera, name, ctx).map_err(|msg| {
             match (self.files.iter().find(|(n, _)| n == name), self.dir) {
                 (Some((_, p)), _) => Error::Usage(format!(
                     "{}: cannot render the template: {msg}",
@@ -99,13 +99,14 @@ fn load(templates: Option<&Path>) -> Result<Templates<'_>> {
         }));
     }
     let read = |p: &Path| {
-        std::fs::read_to_string(p)
-            .map_err(|e| Error::Usage(format!("{}: cannot read template: {e}", p.display())))
+        sandbox::read_template(p).map_err(|e| Error::Usage(format!("{}: {e}", p.display())))
     };
     let mut list: Vec<(String, String)> = Vec::new();
     let mut files: Vec<(String, PathBuf)> = Vec::new();
     for (name, content) in BUILTIN_TEMPLATES {
-        let file = templates.map(|d| d.join(name)).filter(|p| p.exists());
+        let file = templates
+            .map(|d| d.join(name))
+            .filter(|p| std::fs::symlink_metadata(p).is_ok());
         let text = match &file {
             Some(p) => read(p)?,
             None => content.to_string(),
@@ -116,17 +117,8 @@ fn load(templates: Option<&Path>) -> Result<Templates<'_>> {
         list.push((name.to_string(), text));
     }
     if let Some(dir) = templates {
-        let mut extra: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|e| {
-                Error::Usage(format!(
-                    "{}: cannot read the templates folder: {e}",
-                    dir.display()
-                ))
-            })?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "tera"))
-            .collect();
-        extra.sort();
+        let extra = sandbox::list_folder(dir)
+            .map_err(|e| Error::Usage(format!("{}: {e}", dir.display())))?;
         for p in extra {
             let name = p.file_name().unwrap().to_string_lossy().into_owned();
             if list.iter().any(|(n, _)| *n == name) {
@@ -137,18 +129,33 @@ fn load(templates: Option<&Path>) -> Result<Templates<'_>> {
         }
     }
     // Parse each template alone first, so a syntax error names its file.
+    let mut parsed = Vec::with_capacity(list.len());
     for (name, text) in &list {
-        if let Err(e) = tera::Template::new(name, None, text) {
-            let msg = error_chain(&e);
-            return Err(match files.iter().find(|(n, _)| n == name) {
-                Some((_, p)) => {
-                    Error::Usage(format!("{}: template syntax error: {msg}", p.display()))
-                }
-                None => Error::Internal(format!("built-in template {name}: {msg}")),
-            });
+        match tera::Template::new(name, None, text) {
+            Ok(t) => parsed.push((name.clone(), t)),
+            Err(e) => {
+                let msg = error_chain(&e);
+                return Err(match files.iter().find(|(n, _)| n == name) {
+                    Some((_, p)) => {
+                        Error::Usage(format!("{}: template syntax error: {msg}", p.display()))
+                    }
+                    None => Error::Internal(format!("built-in template {name}: {msg}")),
+                });
+            }
         }
     }
+    // What the sandbox forbids (recursion, unknown includes, get_env, ...).
+    if let Err((name, msg)) = sandbox::check(&parsed) {
+        return Err(match files.iter().find(|(n, _)| *n == name) {
+            Some((_, p)) => Error::Usage(format!("{}: {msg}", p.display())),
+            None => match templates {
+                Some(d) => Error::Usage(format!("templates in {} ({name}): {msg}", d.display())),
+                None => Error::Internal(format!("built-in template {name}: {msg}")),
+            },
+        });
+    }
     let mut tera = tera::Tera::default();
+    sandbox::harden(&mut tera);
     tera.add_raw_templates(list).map_err(|e| {
         let msg = error_chain(&e);
         match templates {

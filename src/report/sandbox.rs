@@ -1,0 +1,683 @@
+//! The template sandbox: what a templates folder handed in by a stranger may do.
+//!
+//! * Templates are read only from the folder itself: every file must be a regular file
+//!   (a symlink is refused, whatever it points to), at most [`MAX_TEMPLATE_BYTES`] long,
+//!   and at most [`MAX_TEMPLATES`] of them. Tera is built from these strings in memory,
+//!   so an `include`, `import` or `extends` can only name one of them; a name that is
+//!   not one (an absolute path, `../x`) is refused when the folder is loaded.
+//! * No function reads the file system or the environment: `get_env` is replaced by one
+//!   that fails, and the crate's Tera has no `now`/`get_random` (no default features).
+//!   A template that calls them is refused when it is loaded.
+//! * Rendering is bounded: include, import and macro recursion is refused when loaded
+//!   (a cycle in the call graph), `for` loops nest at most [`MAX_LOOP_DEPTH`] deep in a
+//!   template, `range` yields at most [`MAX_RANGE`] numbers per call and
+//!   [`MAX_RANGE_TOTAL`] per rendering, `concat` at most [`MAX_RANGE_TOTAL`] items, a
+//!   rendered file at most [`MAX_OUTPUT_BYTES`], and a rendering that runs longer than
+//!   [`MAX_RENDER_SECONDS`] or grows the process by more than [`MAX_RENDER_MEMORY`] bytes
+//!   is stopped with an error. Rendering happens before anything is written, so hitting
+//!   a limit leaves the output folder as it was.
+//!
+//! Everything static ([`check`]) runs in `check_templates`, before any computing.
+
+use std::cell::Cell;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::path::{Path, PathBuf};
+use tera::ast::{Expr, ExprVal, Node};
+
+/// The most templates a folder may hold.
+pub const MAX_TEMPLATES: usize = 200;
+/// The largest template file.
+pub const MAX_TEMPLATE_BYTES: u64 = 1 << 20;
+/// The deepest nesting of `for` loops inside one template.
+pub const MAX_LOOP_DEPTH: usize = 4;
+/// The most numbers one `range` call yields.
+pub const MAX_RANGE: i64 = 100_000;
+/// The most numbers all `range` calls of one rendering yield (and the longest `concat`).
+pub const MAX_RANGE_TOTAL: i64 = 1_000_000;
+/// The largest rendered file.
+pub const MAX_OUTPUT_BYTES: usize = 64 << 20;
+/// The longest a rendering may run.
+pub const MAX_RENDER_SECONDS: u64 = 60;
+/// The most a rendering may grow the process's resident memory.
+pub const MAX_RENDER_MEMORY: u64 = 1 << 30;
+
+/// Functions a template may not call (they read the environment, the clock or entropy).
+const FORBIDDEN: &[&str] = &["get_env", "now", "get_random"];
+
+/// Read one template file of a folder: a regular file (never a symlink) of bounded size.
+pub fn read_template(p: &Path) -> Result<String, String> {
+    let m = std::fs::symlink_metadata(p).map_err(|e| format!("cannot read template: {e}"))?;
+    if m.file_type().is_symlink() {
+        return Err(
+            "a symlink; templates must be regular files inside the templates folder".into(),
+        );
+    }
+    if !m.is_file() {
+        return Err("cannot read template: not a regular file".into());
+    }
+    if m.len() > MAX_TEMPLATE_BYTES {
+        return Err(format!(
+            "{} bytes, more than the {MAX_TEMPLATE_BYTES} a template may have",
+            m.len()
+        ));
+    }
+    std::fs::read_to_string(p).map_err(|e| format!("cannot read template: {e}"))
+}
+
+/// The `*.tera` files of a folder (sorted), at most [`MAX_TEMPLATES`].
+pub fn list_folder(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(|e| format!("cannot read the templates folder: {e}"))? {
+        let Ok(e) = e else { continue };
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "tera") {
+            v.push(p);
+            if v.len() > MAX_TEMPLATES {
+                return Err(format!(
+                    "more than {MAX_TEMPLATES} templates in the templates folder"
+                ));
+            }
+        }
+    }
+    v.sort();
+    Ok(v)
+}
+
+/// The folder a suite's `report.templates` names, which must lie inside the suite
+/// file's folder tree (after resolving symlinks); the command line's `--templates` is
+/// not restricted.
+pub fn suite_templates_dir(suite_file: &Path, rel: &str) -> Result<PathBuf, String> {
+    let rp = Path::new(rel);
+    if rp.is_absolute()
+        || rp
+            .components()
+            .any(|c| matches!(c, std::path::Component::ParentDir))
+    {
+        return Err(format!(
+            "report.templates: `{rel}` must be a folder inside the suite file's folder (no absolute path, no `..`); name another folder with --templates"
+        ));
+    }
+    let base = match suite_file.parent() {
+        Some(b) if !b.as_os_str().is_empty() => b.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let dir = base.join(rp);
+    if let (Ok(b), Ok(d)) = (base.canonicalize(), dir.canonicalize())
+        && !d.starts_with(&b)
+    {
+        return Err(format!(
+            "report.templates: `{rel}` resolves to {} outside the suite file's folder {} (a symlink?); name it with --templates to use it",
+            d.display(),
+            b.display()
+        ));
+    }
+    Ok(dir)
+}
+
+/// Register the sandboxed functions and filters on `tera`.
+pub fn harden(tera: &mut tera::Tera) {
+    tera.register_function("get_env", |_: &HashMap<String, tera::Value>| {
+        Err(tera::Error::msg(
+            "get_env is disabled: templates cannot read the environment",
+        ))
+    });
+    tera.register_function("range", range);
+    tera.register_filter("concat", concat);
+}
+
+thread_local! {
+    /// Numbers `range` may still yield in this thread's rendering.
+    static BUDGET: Cell<i64> = const { Cell::new(MAX_RANGE_TOTAL) };
+}
+
+fn int_arg(
+    args: &HashMap<String, tera::Value>,
+    k: &str,
+    default: Option<i64>,
+) -> tera::Result<i64> {
+    match args.get(k) {
+        Some(v) => v
+            .as_i64()
+            .ok_or_else(|| tera::Error::msg(format!("range: `{k}` must be an integer, found {v}"))),
+        None => default.ok_or_else(|| tera::Error::msg(format!("range: `{k}` is required"))),
+    }
+}
+
+fn range(args: &HashMap<String, tera::Value>) -> tera::Result<tera::Value> {
+    let start = int_arg(args, "start", Some(0))?;
+    let end = int_arg(args, "end", None)?;
+    let step = int_arg(args, "step_by", Some(1))?;
+    if step <= 0 {
+        return Err(tera::Error::msg("range: `step_by` must be positive"));
+    }
+    let n = if end > start {
+        (end as i128 - start as i128 + step as i128 - 1) / step as i128
+    } else {
+        0
+    };
+    if n > MAX_RANGE as i128 {
+        return Err(tera::Error::msg(format!(
+            "range: {n} numbers, more than the {MAX_RANGE} a range may yield"
+        )));
+    }
+    let n = n as i64;
+    let left = BUDGET.with(|b| {
+        let left = b.get() - n;
+        b.set(left);
+        left
+    });
+    if left < 0 {
+        return Err(tera::Error::msg(format!(
+            "range: the rendering asked for more than {MAX_RANGE_TOTAL} numbers in all (nested loops?)"
+        )));
+    }
+    Ok(tera::Value::Array(
+        (0..n).map(|i| (start + i * step).into()).collect(),
+    ))
+}
+
+fn concat(value: &tera::Value, args: &HashMap<String, tera::Value>) -> tera::Result<tera::Value> {
+    let mut arr = match value {
+        tera::Value::Array(a) => a.clone(),
+        _ => return Err(tera::Error::msg("concat: expected an array")),
+    };
+    match args.get("with") {
+        Some(tera::Value::Array(w)) => arr.extend(w.iter().cloned()),
+        Some(v) => arr.push(v.clone()),
+        None => return Err(tera::Error::msg("concat: `with` is required")),
+    }
+    if arr.len() as i64 > MAX_RANGE_TOTAL {
+        return Err(tera::Error::msg(format!(
+            "concat: more than {MAX_RANGE_TOTAL} items"
+        )));
+    }
+    Ok(tera::Value::Array(arr))
+}
+
+/// Render `name` on a thread of its own with a large stack, bounded in time and memory.
+pub fn render(tera: &tera::Tera, name: &str, ctx: &tera::Context) -> Result<String, String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let (t, n, c) = (tera.clone(), name.to_string(), ctx.clone());
+    let spawned = std::thread::Builder::new()
+        .name("render".into())
+        .stack_size(256 << 20)
+        .spawn(move || {
+            let r = t.render(&n, &c).map_err(|e| super::error_chain(&e));
+            let _ = tx.send(r);
+        });
+    if spawned.is_err() {
+        // No thread to spare: render here (the static checks still bound recursion).
+        return tera
+            .render(name, ctx)
+            .map_err(|e| super::error_chain(&e))
+            .and_then(|s| check_size(name, s));
+    }
+    let start = std::time::Instant::now();
+    let base = resident_bytes();
+    loop {
+        match rx.recv_timeout(std::time::Duration::from_millis(50)) {
+            Ok(r) => return r.and_then(|s| check_size(name, s)),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err("the rendering stopped without a result".into());
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+        }
+        if start.elapsed().as_secs() >= MAX_RENDER_SECONDS {
+            return Err(format!(
+                "the rendering ran longer than {MAX_RENDER_SECONDS} s; stopped"
+            ));
+        }
+        if let (Some(b), Some(now)) = (base, resident_bytes())
+            && now.saturating_sub(b) > MAX_RENDER_MEMORY
+        {
+            return Err(format!(
+                "the rendering used more than {} MB of memory; stopped",
+                MAX_RENDER_MEMORY >> 20
+            ));
+        }
+    }
+}
+
+fn check_size(name: &str, s: String) -> Result<String, String> {
+    if s.len() > MAX_OUTPUT_BYTES {
+        return Err(format!(
+            "{name} rendered to {} bytes, more than the {MAX_OUTPUT_BYTES} a report may have",
+            s.len()
+        ));
+    }
+    Ok(s)
+}
+
+/// The process's resident memory in bytes, where the platform tells (Linux).
+fn resident_bytes() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = s.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
+}
+
+/// Static checks of parsed templates `(name, template)`: forbidden functions, includes
+/// of unknown names, loops nested too deep, `range` with literal bounds over the limit,
+/// and recursion through includes, imports and macros. Returns the template at fault
+/// and the message.
+pub fn check(templates: &[(String, tera::Template)]) -> Result<(), (String, String)> {
+    let names: BTreeSet<&str> = templates.iter().map(|(n, _)| n.as_str()).collect();
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (name, t) in templates {
+        for (file, _) in &t.imported_macro_files {
+            if !names.contains(file.as_str()) {
+                return Err((name.clone(), unknown(file)));
+            }
+        }
+        if let Some(p) = &t.parent
+            && !names.contains(p.as_str())
+        {
+            return Err((name.clone(), unknown(p)));
+        }
+        let mut w = Walker {
+            template: t,
+            names: &names,
+            graph: &mut graph,
+        };
+        w.nodes(&t.ast, name, 0).map_err(|m| (name.clone(), m))?;
+        for (m, def) in &t.macros {
+            w.nodes(&def.body, &format!("{name}::{m}"), 0)
+                .map_err(|msg| (name.clone(), msg))?;
+        }
+    }
+    // A cycle in the graph is unbounded recursion.
+    let mut state: BTreeMap<&str, u8> = BTreeMap::new();
+    for start in graph.keys() {
+        if let Some(cycle) = find_cycle(&graph, start, &mut state, &mut Vec::new()) {
+            let template = cycle[0].split("::").next().unwrap_or("").to_string();
+            return Err((
+                template,
+                format!(
+                    "recursion is not allowed in templates: {}",
+                    cycle.join(" -> ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn unknown(n: &str) -> String {
+    format!(
+        "`{n}` is not a template of this folder or a built-in one (only those can be included, imported or extended)"
+    )
+}
+
+fn find_cycle<'a>(
+    g: &'a BTreeMap<String, BTreeSet<String>>,
+    n: &'a str,
+    state: &mut BTreeMap<&'a str, u8>,
+    stack: &mut Vec<&'a str>,
+) -> Option<Vec<String>> {
+    match state.get(n) {
+        Some(2) => return None,
+        Some(1) => {
+            let i = stack.iter().position(|s| *s == n).unwrap_or(0);
+            let mut c: Vec<String> = stack[i..].iter().map(|s| s.to_string()).collect();
+            c.push(n.to_string());
+            return Some(c);
+        }
+        _ => {}
+    }
+    state.insert(n, 1);
+    stack.push(n);
+    if let Some(next) = g.get(n) {
+        for m in next {
+            if let Some(c) = find_cycle(g, m, state, stack) {
+                return Some(c);
+            }
+        }
+    }
+    stack.pop();
+    state.insert(n, 2);
+    None
+}
+
+/// Whether `e` appends the variable `key` to something (`key ~ ...`, `key | concat`).
+fn grows(e: &Expr, key: &str) -> bool {
+    fn mentions(v: &ExprVal, key: &str) -> bool {
+        match v {
+            ExprVal::Ident(i) => i == key || i.starts_with(&format!("{key}.")),
+            ExprVal::StringConcat(s) => s.values.iter().any(|v| mentions(v, key)),
+            ExprVal::Math(m) => mentions(&m.lhs.val, key) || mentions(&m.rhs.val, key),
+            ExprVal::Array(a) => a.iter().any(|x| mentions(&x.val, key)),
+            ExprVal::FunctionCall(f) => f.args.values().any(|x| mentions(&x.val, key)),
+            ExprVal::MacroCall(f) => f.args.values().any(|x| mentions(&x.val, key)),
+            _ => false,
+        }
+    }
+    let concat = e.filters.iter().any(|f| f.name == "concat");
+    let joined = matches!(e.val, ExprVal::StringConcat(_));
+    (concat || joined) && mentions(&e.val, key)
+        || e.filters
+            .iter()
+            .any(|f| f.name == "concat" && f.args.values().any(|x| mentions(&x.val, key)))
+}
+
+struct Walker<'a> {
+    template: &'a tera::Template,
+    names: &'a BTreeSet<&'a str>,
+    graph: &'a mut BTreeMap<String, BTreeSet<String>>,
+}
+
+impl Walker<'_> {
+    fn edge(&mut self, from: &str, to: String) {
+        self.graph.entry(from.to_string()).or_default().insert(to);
+    }
+
+    fn nodes(&mut self, nodes: &[Node], ctx: &str, depth: usize) -> Result<(), String> {
+        for n in nodes {
+            match n {
+                Node::VariableBlock(_, e) => self.expr(e, ctx)?,
+                Node::Include(_, targets, _) => {
+                    for t in targets {
+                        if !self.names.contains(t.as_str()) {
+                            return Err(unknown(t));
+                        }
+                        self.edge(ctx, t.clone());
+                    }
+                }
+                Node::Extends(_, p) => self.edge(ctx, p.clone()),
+                Node::ImportMacro(..) | Node::MacroDefinition(..) => {}
+                Node::Set(_, s) => {
+                    if depth > 0 && grows(&s.value, &s.key) {
+                        return Err(format!(
+                            "`set {}` inside a loop appends `{}` to itself (`~` or `concat`), which can grow without bound",
+                            s.key, s.key
+                        ));
+                    }
+                    self.expr(&s.value, ctx)?
+                }
+                Node::FilterSection(_, f, _) => {
+                    self.call_args(&f.filter.args, ctx)?;
+                    self.nodes(&f.body, ctx, depth)?;
+                }
+                Node::Block(_, b, _) => self.nodes(&b.body, ctx, depth)?,
+                Node::Forloop(_, f, _) => {
+                    if depth + 1 > MAX_LOOP_DEPTH {
+                        return Err(format!(
+                            "`for` loops nested more than {MAX_LOOP_DEPTH} deep"
+                        ));
+                    }
+                    self.expr(&f.container, ctx)?;
+                    self.nodes(&f.body, ctx, depth + 1)?;
+                    if let Some(b) = &f.empty_body {
+                        self.nodes(b, ctx, depth)?;
+                    }
+                }
+                Node::If(i, _) => {
+                    for (_, e, body) in &i.conditions {
+                        self.expr(e, ctx)?;
+                        self.nodes(body, ctx, depth)?;
+                    }
+                    if let Some((_, body)) = &i.otherwise {
+                        self.nodes(body, ctx, depth)?;
+                    }
+                }
+                Node::Super
+                | Node::Text(_)
+                | Node::Raw(..)
+                | Node::Break(_)
+                | Node::Continue(_)
+                | Node::Comment(..) => {}
+            }
+        }
+        Ok(())
+    }
+
+    fn call_args(&mut self, args: &HashMap<String, Expr>, ctx: &str) -> Result<(), String> {
+        for e in args.values() {
+            self.expr(e, ctx)?;
+        }
+        Ok(())
+    }
+
+    fn expr(&mut self, e: &Expr, ctx: &str) -> Result<(), String> {
+        for f in &e.filters {
+            self.call_args(&f.args, ctx)?;
+        }
+        match &e.val {
+            ExprVal::FunctionCall(f) => {
+                if FORBIDDEN.contains(&f.name.as_str()) {
+                    return Err(format!(
+                        "`{}` is not available: templates cannot read the environment, the clock or the file system",
+                        f.name
+                    ));
+                }
+                if f.name == "range" {
+                    let lit = |k: &str| match f.args.get(k).map(|e| &e.val) {
+                        Some(ExprVal::Int(i)) => Some(*i),
+                        _ => None,
+                    };
+                    if let Some(end) = lit("end") {
+                        let start = lit("start").unwrap_or(0);
+                        let step = lit("step_by").unwrap_or(1).max(1);
+                        if (end as i128 - start as i128) / step as i128 > MAX_RANGE as i128 {
+                            return Err(format!(
+                                "range(end={end}) yields more than the {MAX_RANGE} numbers a range may"
+                            ));
+                        }
+                    }
+                }
+                self.call_args(&f.args, ctx)
+            }
+            ExprVal::MacroCall(m) => {
+                let file = if m.namespace == "self" {
+                    Some(self.template.name.clone())
+                } else {
+                    self.template
+                        .imported_macro_files
+                        .iter()
+                        .find(|(_, ns)| *ns == m.namespace)
+                        .map(|(f, _)| f.clone())
+                };
+                if let Some(f) = file {
+                    self.edge(ctx, format!("{f}::{}", m.name));
+                }
+                self.call_args(&m.args, ctx)
+            }
+            ExprVal::Math(m) => {
+                self.expr(&m.lhs, ctx)?;
+                self.expr(&m.rhs, ctx)
+            }
+            ExprVal::Logic(m) => {
+                self.expr(&m.lhs, ctx)?;
+                self.expr(&m.rhs, ctx)
+            }
+            ExprVal::In(m) => {
+                self.expr(&m.lhs, ctx)?;
+                self.expr(&m.rhs, ctx)
+            }
+            ExprVal::Test(t) => {
+                for a in &t.args {
+                    self.expr(a, ctx)?;
+                }
+                Ok(())
+            }
+            ExprVal::Array(a) => {
+                for x in a {
+                    self.expr(x, ctx)?;
+                }
+                Ok(())
+            }
+            ExprVal::StringConcat(s) => {
+                for v in &s.values {
+                    self.expr(&Expr::new(v.clone()), ctx)?;
+                }
+                Ok(())
+            }
+            ExprVal::String(_)
+            | ExprVal::Int(_)
+            | ExprVal::Float(_)
+            | ExprVal::Bool(_)
+            | ExprVal::Ident(_) => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::error::Error;
+    use crate::report::{check_templates, write_outputs};
+    use std::path::Path;
+
+    fn folder(files: &[(&str, &str)]) -> tempfile::TempDir {
+        let d = tempfile::tempdir().unwrap();
+        for (n, t) in files {
+            std::fs::write(d.path().join(n), t).unwrap();
+        }
+        d
+    }
+
+    fn refused(files: &[(&str, &str)], needle: &str) {
+        let d = folder(files);
+        let e = check_templates(Some(d.path())).unwrap_err();
+        assert!(matches!(e, Error::Usage(_)), "{e}");
+        assert!(e.to_string().contains(needle), "{needle}: {e}");
+    }
+
+    /// Renders with the snapshot results into a fresh folder; returns the error text.
+    fn render_error(files: &[(&str, &str)]) -> String {
+        let d = folder(files);
+        check_templates(Some(d.path())).unwrap();
+        let out = d.path().join("out");
+        let r = crate::report::tests::snapshot_results();
+        let e = write_outputs(&r, &out, Some(d.path())).unwrap_err();
+        assert!(matches!(e, Error::Usage(_)), "{e}");
+        assert!(!out.join("report.md").exists());
+        e.to_string()
+    }
+
+    #[test]
+    fn templates_cannot_read_the_environment_or_files() {
+        refused(
+            &[("report.md.tera", "{{ get_env(name=\"HOME\") }}")],
+            "get_env",
+        );
+        refused(
+            &[("report.md.tera", "{{ now() }}")],
+            "`now` is not available",
+        );
+        refused(
+            &[("report.md.tera", "{% include \"/etc/passwd\" %}")],
+            "is not a template of this folder",
+        );
+        refused(
+            &[("report.md.tera", "{% include \"../secret.tera\" %}")],
+            "is not a template of this folder",
+        );
+        refused(
+            &[("report.md.tera", "{% import \"../m.tera\" as m %}x")],
+            "is not a template of this folder",
+        );
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn symlinked_templates_are_refused() {
+        let outside = tempfile::tempdir().unwrap();
+        let secret = outside.path().join("secret.txt");
+        std::fs::write(&secret, "secret").unwrap();
+        let d = tempfile::tempdir().unwrap();
+        std::os::unix::fs::symlink(&secret, d.path().join("report.md.tera")).unwrap();
+        let e = check_templates(Some(d.path())).unwrap_err();
+        assert!(e.to_string().contains("a symlink"), "{e}");
+        let d = tempfile::tempdir().unwrap();
+        std::os::unix::fs::symlink(&secret, d.path().join("_leak.tera")).unwrap();
+        let e = check_templates(Some(d.path())).unwrap_err();
+        assert!(e.to_string().contains("a symlink"), "{e}");
+    }
+
+    #[test]
+    fn recursion_is_refused_when_loading() {
+        refused(
+            &[("report.md.tera", "{% include \"report.md.tera\" %}")],
+            "recursion",
+        );
+        refused(
+            &[
+                ("_a.tera", "{% include \"_b.tera\" %}"),
+                ("_b.tera", "{% include \"_a.tera\" %}"),
+            ],
+            "recursion",
+        );
+        refused(
+            &[(
+                "report.md.tera",
+                "{% macro f(n) %}{{ self::f(n=n) }}{% endmacro f %}{{ self::f(n=1) }}",
+            )],
+            "recursion",
+        );
+        refused(
+            &[
+                (
+                    "_m.tera",
+                    "{% macro g() %}{% include \"_i.tera\" %}{% endmacro g %}",
+                ),
+                ("_i.tera", "{% import \"_m.tera\" as m %}{{ m::g() }}"),
+            ],
+            "recursion",
+        );
+    }
+
+    #[test]
+    fn loops_and_ranges_are_bounded() {
+        refused(
+            &[(
+                "report.md.tera",
+                "{% for i in range(end=100000000) %}x{% endfor %}",
+            )],
+            "range(end=100000000)",
+        );
+        let deep = "{% for a in experiments %}{% for b in experiments %}{% for c in experiments %}{% for d in experiments %}{% for e in experiments %}x{% endfor %}{% endfor %}{% endfor %}{% endfor %}{% endfor %}";
+        refused(&[("report.md.tera", deep)], "nested more than");
+        refused(
+            &[(
+                "report.md.tera",
+                "{% set s = \"x\" %}{% for i in range(end=64) %}{% set_global s = s ~ s %}{% endfor %}",
+            )],
+            "grow without bound",
+        );
+        refused(
+            &[(
+                "report.md.tera",
+                "{% set a = [1] %}{% for i in range(end=64) %}{% set_global a = a | concat(with=a) %}{% endfor %}",
+            )],
+            "grow without bound",
+        );
+        // Bounds that depend on data are found while rendering, before any write.
+        let e = render_error(&[(
+            "report.md.tera",
+            "{% set n = 100000000 %}{% for i in range(end=n) %}x{% endfor %}",
+        )]);
+        assert!(e.contains("more than the 100000 a range may yield"), "{e}");
+        let e = render_error(&[(
+            "report.md.tera",
+            "{% for i in range(end=2000) %}{% for j in range(end=2000) %}{% endfor %}{% endfor %}",
+        )]);
+        assert!(e.contains("nested loops"), "{e}");
+    }
+
+    #[test]
+    fn a_suite_folder_must_lie_inside_the_suite_tree() {
+        let d = tempfile::tempdir().unwrap();
+        let suite = d.path().join("s.yaml");
+        assert!(super::suite_templates_dir(&suite, "t").is_ok());
+        for bad in ["../t", "/etc", "a/../../t"] {
+            let e = super::suite_templates_dir(&suite, bad).unwrap_err();
+            assert!(e.contains("inside the suite file's folder"), "{bad}: {e}");
+        }
+        #[cfg(unix)]
+        {
+            let outside = tempfile::tempdir().unwrap();
+            std::os::unix::fs::symlink(outside.path(), d.path().join("link")).unwrap();
+            let e = super::suite_templates_dir(&suite, "link").unwrap_err();
+            assert!(e.contains("outside the suite file's folder"), "{e}");
+        }
+        assert!(super::suite_templates_dir(Path::new("s.yaml"), "t").is_ok());
+    }
+}

@@ -27,17 +27,15 @@ pub fn plan_text(plan: &Plan) -> String {
                 (None, Some(n)) => format!("{n} episodes"),
                 (None, None) => "to convergence".to_string(),
             };
-            let steps = c.budget.timesteps.unwrap_or(0) * reps;
-            exp_runs += reps;
-            exp_steps += steps;
-            // An episode budget's steps are known only as a bound.
-            let shown = match (
-                c.budget.timesteps,
-                c.budget.episodes,
-                c.budget.max_episode_length,
-            ) {
-                (None, Some(n), Some(t)) => format!("<= {}", group(n * t * reps)),
-                _ => group(steps),
+            let steps = c.budget.timesteps.unwrap_or(0).saturating_mul(reps);
+            exp_runs = exp_runs.saturating_add(reps);
+            exp_steps = exp_steps.saturating_add(steps);
+            // An episode budget's steps (and greedy rollouts) are known only as a bound.
+            let bound = crate::suite::config_step_bound(c);
+            let shown = if bound > 0 && c.budget.timesteps.is_none() {
+                format!("<= {}", group(bound))
+            } else {
+                group(steps)
             };
             let _ = writeln!(
                 s,
@@ -62,7 +60,10 @@ pub fn plan_text(plan: &Plan) -> String {
         plan.experiments.len(),
         group(steps),
         if bound > 0 {
-            format!(" (and at most {} more in episode budgets)", group(bound))
+            format!(
+                " (and at most {} more in episode budgets and greedy rollouts)",
+                group(bound)
+            )
         } else {
             String::new()
         }

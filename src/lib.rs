@@ -27,5 +27,6 @@ pub mod exec;
 pub mod outdir;
 pub mod report;
 pub mod run;
+pub mod signals;
 pub mod suite;
 pub mod verify;

@@ -14,6 +14,9 @@ Exit codes:
   2  invalid input or usage (the errors name the file, line and path)
   3  an internal or I/O failure";
 
+/// The most worker threads `--threads` accepts.
+const MAX_THREADS: i64 = 1024;
+
 /// Declarative, deterministic benchmarks for tabular reinforcement learning.
 ///
 /// A suite file (YAML) declares environments, algorithms, hyperparameter grids,
@@ -58,7 +61,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: one per core). Results do not depend on it.
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS))]
         threads: Option<u32>,
         /// No progress output (the one summary line still goes to stderr).
         #[arg(long)]
@@ -114,7 +117,7 @@ enum Command {
         #[arg(long)]
         against: Option<PathBuf>,
         /// Worker threads (default: one per core).
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS))]
         threads: Option<u32>,
         /// No progress output (the one summary line still goes to stderr).
         #[arg(long)]
@@ -200,6 +203,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             // Everything that can fail without computing is checked before computing.
             rlsuite::report::check_templates(templates.as_deref())?;
             let _lock = rlsuite::outdir::lock(&out)?;
+            rlsuite::signals::install(Some(out.clone()));
             let opts = RunOptions {
                 threads: threads.map(|t| t as usize),
                 cache: Some(rlsuite::exec::cache::dir_for(&out)),
@@ -236,6 +240,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             })
         }
         Command::Report { dir, templates } => {
+            rlsuite::signals::install(Some(dir.clone()));
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;
             eprintln!("report: {}", dir.join("report.html").display());
             Ok(EXIT_OK)
@@ -251,6 +256,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let dir = against.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             // Fail before computing when there is nothing to compare with.
             rlsuite::verify::read_results(&dir)?;
+            rlsuite::signals::install(None);
             // Never trust a cache for verification: recompute everything.
             let opts = RunOptions {
                 threads: threads.map(|t| t as usize),

@@ -28,6 +28,16 @@ pub const MAX_RUNS: u64 = 20_000;
 /// Environment steps above which a suite needs `--allow-large` to run.
 pub const MAX_STEPS: u64 = 5_000_000_000;
 
+/// The largest suite file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+/// The most configurations a suite may expand to, even with `--allow-large` (counted
+/// from the grids before anything is expanded).
+pub const HARD_MAX_CONFIGS: u64 = 1_000_000;
+/// The most runs, even with `--allow-large` (memory grows with them).
+pub const HARD_MAX_RUNS: u64 = 100_000_000;
+/// The longest experiment id and suite name (they name files and folders).
+pub const MAX_ID_LEN: usize = 100;
+
 /// Options of loading.
 #[derive(Clone, Debug, Default)]
 pub struct LoadOptions {
@@ -39,8 +49,7 @@ pub struct LoadOptions {
 
 /// Read, validate and expand the suite file at `file`.
 pub fn load_plan(file: &str, opts: &LoadOptions) -> Result<Plan> {
-    let bytes = std::fs::read(file)
-        .map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
+    let bytes = read_suite_file(file)?;
     let text = String::from_utf8(bytes).map_err(|_| {
         Error::Invalid(vec![Diagnostic {
             file: file.into(),
@@ -49,7 +58,63 @@ pub fn load_plan(file: &str, opts: &LoadOptions) -> Result<Plan> {
             message: "the file is not valid UTF-8 text".into(),
         }])
     })?;
-    load_plan_from_str(&display_path(file), &text, opts)
+    // A UTF-8 byte-order mark (some editors write one) is not part of the YAML.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    load_plan_from_str(&display_path(file), text, opts)
+}
+
+/// Read a suite file: a regular file (a FIFO, a device or a folder is refused without
+/// reading it) of at most [`MAX_FILE_BYTES`].
+fn read_suite_file(file: &str) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let m = std::fs::metadata(file)
+        .map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
+    if !m.is_file() {
+        return Err(Error::Usage(format!(
+            "cannot read suite file {file}: not a regular file (a folder, a FIFO or a device)"
+        )));
+    }
+    let too_big = |n: u64| {
+        Error::Invalid(vec![Diagnostic {
+            file: display_path(file),
+            line: None,
+            path: String::new(),
+            message: format!(
+                "the file has {n} bytes; a suite file may have at most {MAX_FILE_BYTES}"
+            ),
+        }])
+    };
+    if m.len() > MAX_FILE_BYTES {
+        return Err(too_big(m.len()));
+    }
+    let f = std::fs::File::open(file)
+        .map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
+    let mut bytes = Vec::new();
+    f.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+/// The number of configurations the grids of experiment `e` expand to, computed from the
+/// list lengths without expanding anything (saturating).
+fn grid_size(e: &Value) -> u64 {
+    let product = |m: &Map<String, Value>| {
+        m.values().fold(1u64, |acc, v| {
+            acc.saturating_mul(v.as_array().map_or(1, |a| a.len().max(1) as u64))
+        })
+    };
+    match e.get("grid") {
+        Some(Value::Object(m)) => product(m),
+        Some(Value::Array(list)) => list
+            .iter()
+            .filter_map(Value::as_object)
+            .fold(0u64, |acc, m| acc.saturating_add(product(m))),
+        _ => 1,
+    }
 }
 
 /// How a suite file is named in diagnostics and outputs: relative to the current folder
@@ -294,6 +359,65 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                 message,
             });
         }
+    }
+
+    // Sizes, from the document before anything is expanded.
+    let mut total_configs = 0u64;
+    for (i, e) in doc
+        .get("experiments")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let n = grid_size(e);
+        total_configs = total_configs.saturating_add(n);
+        let limit = if opts.allow_large {
+            HARD_MAX_CONFIGS
+        } else {
+            MAX_RUNS
+        };
+        if n > limit {
+            return Err(Error::Invalid(vec![diag(
+                &at("experiments").index(i).key("grid"),
+                format!(
+                    "the grid expands to {n} configurations, more than {limit}{}",
+                    if opts.allow_large {
+                        " (the limit even with --allow-large)"
+                    } else {
+                        "; pass --allow-large to confirm a large suite"
+                    }
+                ),
+            )]));
+        }
+    }
+    if total_configs > HARD_MAX_CONFIGS {
+        return Err(Error::Invalid(vec![diag(
+            &at("experiments"),
+            format!(
+                "the grids expand to {total_configs} configurations in all, more than {HARD_MAX_CONFIGS} (the limit even with --allow-large)"
+            ),
+        )]));
+    }
+    for (i, e) in suite.experiments.iter().enumerate() {
+        if e.id.len() > MAX_ID_LEN {
+            problems.push(Problem {
+                path: at("experiments").index(i).key("id"),
+                message: format!(
+                    "expected at most {MAX_ID_LEN} characters (it names figure files), found {}",
+                    e.id.len()
+                ),
+            });
+        }
+    }
+    if suite.name.len() > MAX_ID_LEN {
+        problems.push(Problem {
+            path: at("name"),
+            message: format!(
+                "expected at most {MAX_ID_LEN} characters (it names the output folder), found {}",
+                suite.name.len()
+            ),
+        });
     }
 
     // 3. Expansion.
@@ -546,6 +670,16 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     };
     let (runs, steps) = plan.size();
     let steps = steps.saturating_add(plan.episode_step_bound());
+    if runs > HARD_MAX_RUNS {
+        return Err(Error::Invalid(vec![Diagnostic {
+            file: file.into(),
+            line: None,
+            path: "experiments".into(),
+            message: format!(
+                "the suite expands to {runs} runs, more than {HARD_MAX_RUNS} (the limit even with --allow-large)"
+            ),
+        }]));
+    }
     if !opts.allow_large && (runs > MAX_RUNS || steps > MAX_STEPS) {
         return Err(Error::Invalid(vec![Diagnostic {
             file: file.into(),
@@ -621,7 +755,7 @@ impl Plan {
         let mut steps = 0u64;
         for e in &self.experiments {
             for c in &e.configs {
-                runs += c.repetitions as u64;
+                runs = runs.saturating_add(c.repetitions as u64);
                 let per = c.budget.timesteps.unwrap_or(0);
                 steps = steps.saturating_add(per.saturating_mul(c.repetitions as u64));
             }
@@ -629,20 +763,31 @@ impl Plan {
         (runs, steps)
     }
 
-    /// An upper bound of the environment steps of episode budgets: episodes times the
-    /// maximum episode length, over every repetition.
+    /// An upper bound of the environment steps of episode budgets (episodes times the
+    /// maximum episode length) and of Q-value iteration's greedy rollouts
+    /// (`rollout_episodes` times `rollout_max_length`), over every repetition.
     pub fn episode_step_bound(&self) -> u64 {
-        let mut bound = 0u64;
-        for c in self.experiments.iter().flat_map(|e| &e.configs) {
-            if let (None, Some(n), Some(t)) = (
-                c.budget.timesteps,
-                c.budget.episodes,
-                c.budget.max_episode_length,
-            ) {
-                bound =
-                    bound.saturating_add(n.saturating_mul(t).saturating_mul(c.repetitions as u64));
-            }
-        }
-        bound
+        self.experiments
+            .iter()
+            .flat_map(|e| &e.configs)
+            .fold(0u64, |b, c| b.saturating_add(config_step_bound(c)))
     }
+}
+
+/// The bound [`Plan::episode_step_bound`] counts for one configuration (all repetitions).
+pub fn config_step_bound(c: &plan::RunConfig) -> u64 {
+    let reps = c.repetitions as u64;
+    let per = match (
+        c.budget.timesteps,
+        c.budget.episodes,
+        c.budget.max_episode_length,
+        &c.algorithm,
+    ) {
+        (_, _, _, crate::run::algo::AlgorithmSpec::QValueIteration(p)) => {
+            p.rollout_episodes.saturating_mul(p.rollout_max_length)
+        }
+        (None, Some(n), Some(t), _) => n.saturating_mul(t),
+        _ => 0,
+    };
+    per.saturating_mul(reps)
 }

@@ -23,8 +23,55 @@ fn at(path: &str, message: String) -> YamlError {
     }
 }
 
+/// The deepest nesting of mappings and lists a suite may have.
+pub const MAX_DEPTH: usize = 64;
+
+/// Find flow collections (`[`, `{`) nested deeper than [`MAX_DEPTH`] with a linear scan,
+/// before the parser (which takes very long on deep flow nesting) sees the text.
+fn check_flow_depth(text: &str) -> Result<(), YamlError> {
+    let (mut depth, mut quote, mut line, mut col) = (0usize, None::<char>, 1usize, 0usize);
+    let mut prev = ' ';
+    let mut comment = false;
+    for c in text.chars() {
+        col += 1;
+        if c == '\n' {
+            line += 1;
+            col = 0;
+            comment = false;
+            prev = c;
+            continue;
+        }
+        if comment {
+            continue;
+        }
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '#') if prev.is_whitespace() => comment = true,
+            (None, '"' | '\'') if depth > 0 || prev.is_whitespace() || prev == ':' => {
+                quote = Some(c)
+            }
+            (None, '[' | '{') => {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Err(YamlError {
+                        message: format!("lists and mappings nested more than {MAX_DEPTH} deep"),
+                        line: Some((line, col)),
+                        path: None,
+                    });
+                }
+            }
+            (None, ']' | '}') => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        prev = c;
+    }
+    Ok(())
+}
+
 /// Parse YAML text into a JSON value tree (mapping keys become strings).
 pub fn parse(text: &str) -> Result<Value, YamlError> {
+    check_flow_depth(text)?;
     let v: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| {
         let line = e.location().map(|l| (l.line(), l.column()));
         // serde_yaml appends " at line L column C"; the location is reported separately.
@@ -38,7 +85,7 @@ pub fn parse(text: &str) -> Result<Value, YamlError> {
             path: None,
         }
     })?;
-    to_json(v, "")
+    to_json(v, "", 0)
 }
 
 /// Parse a single value given on the command line (`--set path=VALUE`): YAML scalar or
@@ -50,8 +97,14 @@ pub fn parse_value(text: &str) -> Result<Value, YamlError> {
     parse(text)
 }
 
-fn to_json(v: serde_yaml::Value, path: &str) -> Result<Value, YamlError> {
+fn to_json(v: serde_yaml::Value, path: &str, depth: usize) -> Result<Value, YamlError> {
     use serde_yaml::Value as Y;
+    if depth > MAX_DEPTH {
+        return Err(at(
+            path,
+            format!("lists and mappings nested more than {MAX_DEPTH} deep"),
+        ));
+    }
     Ok(match v {
         Y::Null => Value::Null,
         Y::Bool(b) => Value::Bool(b),
@@ -74,7 +127,7 @@ fn to_json(v: serde_yaml::Value, path: &str) -> Result<Value, YamlError> {
         Y::Sequence(items) => {
             let mut out = Vec::with_capacity(items.len());
             for (i, item) in items.into_iter().enumerate() {
-                out.push(to_json(item, &format!("{path}[{i}]"))?);
+                out.push(to_json(item, &format!("{path}[{i}]"), depth + 1)?);
             }
             Value::Array(out)
         }
@@ -103,7 +156,7 @@ fn to_json(v: serde_yaml::Value, path: &str) -> Result<Value, YamlError> {
                 } else {
                     format!("{path}.{key}")
                 };
-                let value = to_json(v, &child)?;
+                let value = to_json(v, &child, depth + 1)?;
                 out.insert(key, value);
             }
             Value::Object(out)
@@ -135,6 +188,25 @@ mod tests {
         let e = parse("a: 1\nb: [1, 2\nc: 3\n").unwrap_err();
         assert!(e.line.is_some(), "{e:?}");
         assert!(e.message.starts_with("YAML syntax error"), "{e:?}");
+    }
+
+    #[test]
+    fn deep_nesting_is_refused_quickly() {
+        let t = std::time::Instant::now();
+        let deep = format!("a: {}{}\n", "[".repeat(100_000), "]".repeat(100_000));
+        let e = parse(&deep).unwrap_err();
+        assert!(e.message.contains("nested more than"), "{e:?}");
+        assert_eq!(e.line, Some((1, 4 + MAX_DEPTH)));
+        let mut block = String::new();
+        for i in 0..200 {
+            block.push_str(&" ".repeat(i));
+            block.push_str("k:\n");
+        }
+        assert!(parse(&block).is_err());
+        assert!(t.elapsed().as_secs() < 5);
+        // Brackets in quotes and comments do not count.
+        let q = format!("a: \"{}\" # {}\nb: [1]\n", "[".repeat(100), "{".repeat(100));
+        assert!(parse(&q).is_ok());
     }
 
     #[test]

@@ -165,7 +165,7 @@ pub fn rollouts<E: Environment>(
     max_length: u64,
     rng: &mut RunRng,
 ) -> RolloutEstimate {
-    let mut eps: Vec<(f64, f64)> = Vec::with_capacity(episodes as usize);
+    let mut eps: Vec<(f64, f64)> = Vec::with_capacity(episodes.min(1 << 16) as usize);
     for _ in 0..episodes {
         let (mut s, mut ret, mut len) = (start, 0.0, 0u64);
         while len < max_length && !env.is_terminal(s) {

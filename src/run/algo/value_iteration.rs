@@ -72,6 +72,9 @@ pub struct ValueIterationParams {
     pub rollout_max_length: u64,
 }
 
+/// The most greedy rollout episodes (their returns are kept for the estimate).
+pub const MAX_ROLLOUT_EPISODES: u64 = 10_000_000;
+
 fn default_threshold() -> f64 {
     0.001
 }
@@ -130,6 +133,15 @@ impl ValueIterationParams {
         }
         if self.rollout_episodes == 0 {
             bad("rollout_episodes", "must be at least 1, found 0".into());
+        }
+        if self.rollout_episodes > MAX_ROLLOUT_EPISODES {
+            bad(
+                "rollout_episodes",
+                format!(
+                    "must be at most {MAX_ROLLOUT_EPISODES} (each is kept for the estimate), found {}",
+                    self.rollout_episodes
+                ),
+            );
         }
         if self.rollout_max_length == 0 {
             bad("rollout_max_length", "must be at least 1, found 0".into());

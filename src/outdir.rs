@@ -88,6 +88,7 @@ pub fn lock(out: &Path) -> Result<OutputLock> {
         }
     }
     recover(out)?;
+    unlink_cache_symlinks(out)?;
     preflight(out)?;
     Ok(OutputLock { _file: file })
 }
@@ -123,14 +124,18 @@ pub fn preflight(out: &Path) -> Result<()> {
 /// temporary files (in `out`, `out/figures` and the cache). Needs the lock.
 pub fn recover(out: &Path) -> Result<()> {
     if let Ok(entries) = std::fs::read_dir(out) {
-        let mut staged: Vec<PathBuf> = entries
-            .flatten()
-            .filter(|e| {
-                e.file_name().to_string_lossy().starts_with(STAGING_PREFIX)
-                    && e.file_type().is_ok_and(|t| t.is_dir())
-            })
-            .map(|e| e.path())
-            .collect();
+        let mut staged: Vec<PathBuf> = Vec::new();
+        for e in entries.flatten() {
+            if !e.file_name().to_string_lossy().starts_with(STAGING_PREFIX) {
+                continue;
+            }
+            if e.file_type().is_ok_and(|t| t.is_dir()) {
+                staged.push(e.path());
+            } else {
+                // Not one of ours (a planted symlink or file): removed, never followed.
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
         staged.sort();
         for s in staged {
             if std::fs::symlink_metadata(s.join(MANIFEST)).is_ok_and(|m| m.is_file()) {
@@ -144,6 +149,35 @@ pub fn recover(out: &Path) -> Result<()> {
         if std::fs::symlink_metadata(&d).is_ok_and(|m| m.is_dir()) {
             crate::atomic::remove_stale_temporaries(&d);
         }
+    }
+    Ok(())
+}
+
+/// The cache folder and its subfolders belong to rlsuite: a symlink planted there (which
+/// would make cache writes land outside the output folder) is removed, never followed;
+/// a `.cache` that is a file is refused.
+fn unlink_cache_symlinks(out: &Path) -> Result<()> {
+    let cache = out.join(".cache");
+    match std::fs::symlink_metadata(&cache) {
+        Ok(m) if m.file_type().is_symlink() => {
+            std::fs::remove_file(&cache).map_err(|e| Error::io(&cache, e))?;
+        }
+        Ok(m) if !m.is_dir() => {
+            return Err(Error::Usage(format!(
+                "{}: the cache folder is not a folder; remove it",
+                cache.display()
+            )));
+        }
+        Ok(_) => {
+            if let Ok(entries) = std::fs::read_dir(&cache) {
+                for e in entries.flatten() {
+                    if e.file_type().is_ok_and(|t| t.is_symlink()) {
+                        let _ = std::fs::remove_file(e.path());
+                    }
+                }
+            }
+        }
+        Err(_) => {}
     }
     Ok(())
 }

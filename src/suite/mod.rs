@@ -270,6 +270,16 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             None => diag_in_file(path, message),
         };
 
+    // 0. Numbers of extreme magnitude, wherever they are (rewards of 1e308 overflow a
+    // return; a temperature of 1e300 overflows an exponential).
+    let mut extreme = Vec::new();
+    extreme_numbers(&doc, &Path::root(), &mut extreme);
+    if !extreme.is_empty() {
+        return Err(Error::Invalid(
+            extreme.into_iter().map(|(p, m)| diag(&p, m)).collect(),
+        ));
+    }
+
     // 1. The schema.
     let mut violations = Vec::new();
     schema::validate(
@@ -691,6 +701,39 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         }]));
     }
     Ok(plan)
+}
+
+/// The largest magnitude of a fractional number in a suite: beyond it sums over a budget
+/// overflow or lose all precision.
+pub const MAX_MAGNITUDE: f64 = 1e12;
+
+/// Collect fractional numbers of magnitude above [`MAX_MAGNITUDE`] (integers are bounded
+/// by their types and the step limits).
+fn extreme_numbers(v: &Value, at: &Path, out: &mut Vec<(Path, String)>) {
+    match v {
+        Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(0.0);
+            if x.abs() > MAX_MAGNITUDE {
+                out.push((
+                    at.clone(),
+                    format!(
+                        "expected a number of magnitude at most {MAX_MAGNITUDE:e}, found {x:e}"
+                    ),
+                ));
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                extreme_numbers(x, &at.index(i), out);
+            }
+        }
+        Value::Object(m) => {
+            for (k, x) in m {
+                extreme_numbers(x, &at.key(k), out);
+            }
+        }
+        _ => {}
+    }
 }
 
 fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>) {

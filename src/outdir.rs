@@ -362,6 +362,28 @@ mod tests {
     }
 
     #[test]
+    fn a_failure_half_way_leaves_the_previous_set() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path();
+        let _l = lock(out).unwrap();
+        commit(out, &set("1")).unwrap();
+        // The third file cannot be written (the same name twice: the exclusive creation
+        // fails after two files are staged), as a full disk would fail it.
+        let mut bad = set("2");
+        bad.push((PathBuf::from("report.md"), "again".into()));
+        assert!(commit(out, &bad).is_err());
+        assert_eq!(
+            std::fs::read_to_string(out.join("report.md")).unwrap(),
+            "md 1"
+        );
+        assert_eq!(
+            std::fs::read_to_string(out.join("results.json")).unwrap(),
+            "results 1"
+        );
+        assert_eq!(names(out), [".lock", "figures", "report.md", "results.json"]);
+    }
+
+    #[test]
     fn hostile_relative_paths_are_refused_before_writing() {
         let d = tempfile::tempdir().unwrap();
         for bad in [

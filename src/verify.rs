@@ -36,6 +36,16 @@ pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
 /// Read `dir/results.json` as JSON (a usage error when missing or unreadable).
 pub fn read_results(dir: &Path) -> Result<Value> {
     let file = dir.join("results.json");
+    // A FIFO, a device or a huge file is refused without reading it.
+    if let Ok(m) = std::fs::metadata(&file)
+        && (!m.is_file() || m.len() > crate::report::MAX_RESULTS_BYTES)
+    {
+        return Err(Error::Usage(format!(
+            "cannot read {}: not a regular file of at most {} bytes",
+            file.display(),
+            crate::report::MAX_RESULTS_BYTES
+        )));
+    }
     let text = std::fs::read_to_string(&file)
         .map_err(|e| Error::Usage(format!("cannot read {}: {e}", file.display())))?;
     serde_json::from_str(&text)

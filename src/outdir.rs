@@ -380,7 +380,10 @@ mod tests {
             std::fs::read_to_string(out.join("results.json")).unwrap(),
             "results 1"
         );
-        assert_eq!(names(out), [".lock", "figures", "report.md", "results.json"]);
+        assert_eq!(
+            names(out),
+            [".lock", "figures", "report.md", "results.json"]
+        );
     }
 
     #[test]

@@ -194,8 +194,33 @@ fn concat(value: &tera::Value, args: &HashMap<String, tera::Value>) -> tera::Res
     Ok(tera::Value::Array(arr))
 }
 
+/// Bounds of one rendering.
+#[derive(Clone, Copy, Debug)]
+pub struct Bounds {
+    pub seconds: f64,
+    pub memory: u64,
+    pub output: usize,
+}
+
+/// The bounds reports are rendered with.
+pub const BOUNDS: Bounds = Bounds {
+    seconds: MAX_RENDER_SECONDS as f64,
+    memory: MAX_RENDER_MEMORY,
+    output: MAX_OUTPUT_BYTES,
+};
+
 /// Render `name` on a thread of its own with a large stack, bounded in time and memory.
 pub fn render(tera: &tera::Tera, name: &str, ctx: &tera::Context) -> Result<String, String> {
+    render_bounded(tera, name, ctx, BOUNDS)
+}
+
+/// [`render`] with explicit bounds.
+pub fn render_bounded(
+    tera: &tera::Tera,
+    name: &str,
+    ctx: &tera::Context,
+    bounds: Bounds,
+) -> Result<String, String> {
     let (tx, rx) = std::sync::mpsc::channel();
     let (t, n, c) = (tera.clone(), name.to_string(), ctx.clone());
     let spawned = std::thread::Builder::new()
@@ -210,38 +235,39 @@ pub fn render(tera: &tera::Tera, name: &str, ctx: &tera::Context) -> Result<Stri
         return tera
             .render(name, ctx)
             .map_err(|e| super::error_chain(&e))
-            .and_then(|s| check_size(name, s));
+            .and_then(|s| check_size(name, s, bounds.output));
     }
     let start = std::time::Instant::now();
     let base = resident_bytes();
     loop {
         match rx.recv_timeout(std::time::Duration::from_millis(50)) {
-            Ok(r) => return r.and_then(|s| check_size(name, s)),
+            Ok(r) => return r.and_then(|s| check_size(name, s, bounds.output)),
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
                 return Err("the rendering stopped without a result".into());
             }
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
         }
-        if start.elapsed().as_secs() >= MAX_RENDER_SECONDS {
+        if start.elapsed().as_secs_f64() >= bounds.seconds {
             return Err(format!(
-                "the rendering ran longer than {MAX_RENDER_SECONDS} s; stopped"
+                "the rendering ran longer than {} s; stopped",
+                bounds.seconds
             ));
         }
         if let (Some(b), Some(now)) = (base, resident_bytes())
-            && now.saturating_sub(b) > MAX_RENDER_MEMORY
+            && now.saturating_sub(b) > bounds.memory
         {
             return Err(format!(
                 "the rendering used more than {} MB of memory; stopped",
-                MAX_RENDER_MEMORY >> 20
+                bounds.memory >> 20
             ));
         }
     }
 }
 
-fn check_size(name: &str, s: String) -> Result<String, String> {
-    if s.len() > MAX_OUTPUT_BYTES {
+fn check_size(name: &str, s: String, limit: usize) -> Result<String, String> {
+    if s.len() > limit {
         return Err(format!(
-            "{name} rendered to {} bytes, more than the {MAX_OUTPUT_BYTES} a report may have",
+            "{name} rendered to {} bytes, more than the {limit} a report may have",
             s.len()
         ));
     }
@@ -660,6 +686,31 @@ mod tests {
             "{% for i in range(end=2000) %}{% for j in range(end=2000) %}{% endfor %}{% endfor %}",
         )]);
         assert!(e.contains("nested loops"), "{e}");
+    }
+
+    #[test]
+    fn rendering_is_bounded_in_time_memory_and_size() {
+        let mut tera = tera::Tera::default();
+        super::harden(&mut tera);
+        let four = "{% for a in l %}{% for b in l %}{% for c in l %}{% for d in l %}{% endfor %}{% endfor %}{% endfor %}{% endfor %}";
+        tera.add_raw_template("slow", four).unwrap();
+        tera.add_raw_template("big", "{% for a in l %}xxxxxxxxxx{% endfor %}")
+            .unwrap();
+        let mut ctx = tera::Context::new();
+        ctx.insert("l", &(0..1000).collect::<Vec<u32>>());
+        let tight = super::Bounds {
+            seconds: 0.3,
+            memory: super::MAX_RENDER_MEMORY,
+            output: 1000,
+        };
+        let t = std::time::Instant::now();
+        let e = super::render_bounded(&tera, "slow", &ctx, tight).unwrap_err();
+        assert!(e.contains("ran longer than"), "{e}");
+        assert!(t.elapsed().as_secs() < 5);
+        let e = super::render_bounded(&tera, "big", &ctx, tight).unwrap_err();
+        assert!(e.contains("10000 bytes, more than the 1000"), "{e}");
+        let ok = super::render_bounded(&tera, "big", &ctx, super::BOUNDS).unwrap();
+        assert_eq!(ok.len(), 10_000);
     }
 
     #[test]

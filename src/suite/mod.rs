@@ -34,7 +34,10 @@ pub const MAX_FILE_BYTES: u64 = 16 << 20;
 /// from the grids before anything is expanded).
 pub const HARD_MAX_CONFIGS: u64 = 1_000_000;
 /// The most runs, even with `--allow-large` (memory grows with them).
-pub const HARD_MAX_RUNS: u64 = 100_000_000;
+pub const HARD_MAX_RUNS: u64 = 10_000_000;
+/// The most repetitions of one configuration, even with `--allow-large` (a
+/// configuration's repetitions are aggregated together).
+pub const HARD_MAX_REPETITIONS: u32 = 100_000;
 /// The longest experiment id and suite name (they name files and folders).
 pub const MAX_ID_LEN: usize = 100;
 
@@ -680,6 +683,21 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     };
     let (runs, steps) = plan.size();
     let steps = steps.saturating_add(plan.episode_step_bound());
+    for (i, e) in plan.experiments.iter().enumerate() {
+        if let Some(c) = e
+            .configs
+            .iter()
+            .find(|c| c.repetitions > HARD_MAX_REPETITIONS)
+        {
+            return Err(Error::Invalid(vec![diag(
+                &at("experiments").index(i),
+                format!(
+                    "`{}` has {} repetitions, more than {HARD_MAX_REPETITIONS} (the limit even with --allow-large)",
+                    c.label, c.repetitions
+                ),
+            )]));
+        }
+    }
     if runs > HARD_MAX_RUNS {
         return Err(Error::Invalid(vec![Diagnostic {
             file: file.into(),

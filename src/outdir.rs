@@ -28,6 +28,10 @@ const STAGING_PREFIX: &str = ".generation-";
 const MANIFEST: &str = "MANIFEST";
 /// The longest file name written (bytes); most file systems allow 255.
 pub const MAX_NAME_BYTES: usize = 255;
+/// The length of the pre-flight probe's name: longer than any name a valid suite makes
+/// (experiment ids have at most 100 characters; a figure adds at most about 31), short
+/// enough for file systems with a limit below 255 (eCryptfs: 143).
+pub const PROBE_NAME_BYTES: usize = 140;
 
 /// Serialises the switch with the signal handler: a process is never stopped half-way
 /// through switching a generation into place.
@@ -94,12 +98,12 @@ pub fn lock(out: &Path) -> Result<OutputLock> {
 }
 
 /// Check that files can be created, written and renamed in `out` (a read-only folder is
-/// found here, before any computing): a probe file with a name of the longest length
-/// this crate writes is created exclusively and removed.
+/// found here, before any computing): a probe file with a name of [`PROBE_NAME_BYTES`]
+/// is created exclusively, renamed and removed.
 pub fn preflight(out: &Path) -> Result<()> {
     let tag = crate::atomic::random_hex();
     let mut name = format!(".probe{}{tag}", crate::atomic::TEMP_MARKER);
-    while name.len() < MAX_NAME_BYTES {
+    while name.len() < PROBE_NAME_BYTES {
         name.push('x');
     }
     let probe = out.join(&name);
@@ -107,7 +111,7 @@ pub fn preflight(out: &Path) -> Result<()> {
         let mut f = crate::atomic::create_exclusive(&probe)?;
         f.write_all(b"probe")?;
         drop(f);
-        let moved = out.join(format!("{}-", &name[..MAX_NAME_BYTES - 1]));
+        let moved = out.join(format!("{}-", &name[..PROBE_NAME_BYTES - 1]));
         std::fs::rename(&probe, &moved)?;
         std::fs::remove_file(&moved)
     })();

@@ -66,6 +66,9 @@ fn interrupt_a_long_run(sig: i32, code: i32) {
             "--fresh",
             "--threads",
             "1",
+            // Long enough on any machine to be interrupted half-way.
+            "--set",
+            "repetitions=200",
         ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stderr(std::process::Stdio::piped())
@@ -124,6 +127,9 @@ fn report_takes_the_runs_lock() {
             "--fresh",
             "--threads",
             "1",
+            // Long enough on any machine to be interrupted half-way.
+            "--set",
+            "repetitions=200",
         ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stderr(std::process::Stdio::null())

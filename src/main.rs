@@ -12,7 +12,8 @@ Exit codes:
   0  success
   1  a grading check or a verification failed
   2  invalid input or usage (the errors name the file, line and path)
-  3  an internal or I/O failure";
+  3  an internal or I/O failure
+  130, 143  interrupted by SIGINT or SIGTERM (previous outputs and finished cache entries kept)";
 
 /// The most worker threads `--threads` accepts.
 const MAX_THREADS: i64 = 1024;

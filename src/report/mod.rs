@@ -391,9 +391,16 @@ pub fn render_from_dir(dir: &Path, templates: Option<&Path>) -> Result<Vec<PathB
             dir.display()
         )));
     }
+    let p = dir.join("results.json");
+    // Nothing to re-render: say so without creating a lock file there.
+    if let Err(e) = std::fs::symlink_metadata(&p) {
+        return Err(Error::Usage(format!(
+            "{}: cannot read results: {e}",
+            p.display()
+        )));
+    }
     // The same lock as `run`: two writers never interleave.
     let _lock = crate::outdir::lock(dir)?;
-    let p = dir.join("results.json");
     match std::fs::symlink_metadata(&p) {
         Ok(m) if !m.is_file() => {
             return Err(Error::Usage(format!(
@@ -593,6 +600,11 @@ pub(crate) mod tests {
         let d = tempfile::tempdir().unwrap();
         let e = render_from_dir(d.path(), None).unwrap_err();
         assert!(matches!(e, Error::Usage(ref m) if m.contains("results.json")));
+        assert_eq!(
+            std::fs::read_dir(d.path()).unwrap().count(),
+            0,
+            "wrote a lock"
+        );
         std::fs::write(d.path().join("results.json"), "{").unwrap();
         let e = render_from_dir(d.path(), None).unwrap_err();
         assert!(matches!(e, Error::Usage(ref m) if m.contains("invalid results file")));

@@ -10,8 +10,9 @@
 //! into a fresh staging folder `<out>/.generation-<random>/` (exclusively created, so
 //! nothing planted is followed), then a `MANIFEST` listing them is written there: the
 //! commit point. Then each top-level file is renamed into place and the `figures/`
-//! folder is swapped whole (the old one is moved into the staging folder and deleted with
-//! it; a `figures` entry that is a symlink or a file is moved away, never followed).
+//! folder is swapped whole (the old one is moved into the staging folder; what it held
+//! besides SVG files is carried over, its SVG files are stale figures and are deleted
+//! with it; a `figures` entry that is a symlink or a file is moved away, never followed).
 //! A failure before the manifest (disk full, permission denied, a file name too long)
 //! removes the staging folder and leaves the previous outputs as they were. A kill
 //! during the handful of renames after it is rolled forward by the next process that
@@ -295,6 +296,24 @@ fn switch(out: &Path, staging: &Path) -> Result<()> {
         }
         std::fs::rename(&figs, &to).map_err(|e| Error::io(&to, e))?;
     }
+    // What the old `figures/` held besides SVG files (a user's notes) is carried over;
+    // old SVG files are stale figures and go. A planted symlink is not looked into.
+    let old = staging.join("old-figures");
+    let to = out.join("figures");
+    if std::fs::symlink_metadata(&old).is_ok_and(|m| m.is_dir())
+        && std::fs::symlink_metadata(&to).is_ok_and(|m| m.is_dir())
+        && let Ok(entries) = std::fs::read_dir(&old)
+    {
+        for e in entries.flatten() {
+            let p = e.path();
+            let svg = e.file_type().is_ok_and(|t| t.is_file())
+                && p.extension().is_some_and(|x| x == "svg");
+            let dest = to.join(e.file_name());
+            if !svg && std::fs::symlink_metadata(&dest).is_err() {
+                let _ = std::fs::rename(&p, &dest);
+            }
+        }
+    }
     sync_dir(out);
     // The generation is in place; the staging folder now holds only what it replaced.
     // `remove_dir_all` never follows symlinks.
@@ -353,7 +372,13 @@ mod tests {
         let _l = lock(out).unwrap();
         commit(out, &set("1")).unwrap();
         std::fs::write(out.join("figures/stale.svg"), "old").unwrap();
+        std::fs::write(out.join("figures/notes.txt"), "mine").unwrap();
         commit(out, &set("2")).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(out.join("figures/notes.txt")).unwrap(),
+            "mine"
+        );
+        std::fs::remove_file(out.join("figures/notes.txt")).unwrap();
         assert_eq!(
             std::fs::read_to_string(out.join("report.md")).unwrap(),
             "md 2"

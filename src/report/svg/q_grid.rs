@@ -1,0 +1,440 @@
+//! The Q-value grid of a gridworld: per cell, the Q-values at the sides their actions
+//! point to (up to four actions), or, with more actions (king's moves) or small cells, a
+//! heatmap of the state value with the greedy value; greedy arrows, start, goals, walls,
+//! cliffs and wind marked. The legend names only what the figure contains.
+
+use super::text::{bold_text_width, fit};
+use super::{MAX_WIDTH, Svg};
+use crate::analysis::GridLayout;
+
+/// Input of the Q-value grid figure.
+#[derive(Clone, Debug)]
+pub struct QGrid<'a> {
+    pub title: String,
+    pub layout: &'a GridLayout,
+    pub n_actions: usize,
+    /// `q[s * n_actions + a]`.
+    pub q: &'a [f64],
+}
+
+/// The greedy actions of state `s` (all within 1e-9 of the maximum; none when the
+/// table has no row for `s`).
+pub fn greedy_actions(q: &[f64], n_actions: usize, s: usize) -> Vec<usize> {
+    let Some(row) = q.get(s * n_actions..(s + 1) * n_actions) else {
+        return Vec::new();
+    };
+    let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    (0..n_actions)
+        .filter(|&a| row[a] >= m - 1e-9 * m.abs().max(1.0))
+        .collect()
+}
+
+/// A Q-value as text: one decimal (none from 100 on), no negative zero.
+fn value_text(v: f64) -> String {
+    let s = if v.abs() >= 99.95 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.1}")
+    };
+    match s.as_str() {
+        "-0.0" => "0.0".into(),
+        "-0" => "0".into(),
+        _ => s.replace('-', "−"),
+    }
+}
+
+/// What each grid position holds.
+#[derive(Clone, Copy, PartialEq)]
+enum Cell {
+    None,
+    State(usize),
+}
+
+/// Arrows from `(mx, my)` in the directions of `dirs`, `len` px long.
+pub(crate) fn arrows(s: &mut Svg, mx: f64, my: f64, dirs: &[(i32, i32)], len: f64, colour: &str) {
+    for &(dx, dy) in dirs {
+        if (dx, dy) == (0, 0) {
+            continue;
+        }
+        let norm = ((dx * dx + dy * dy) as f64).sqrt();
+        let (ux, uy) = (dx as f64 / norm, -(dy as f64) / norm);
+        let (ex, ey) = (mx + ux * len, my + uy * len);
+        s.line(
+            mx,
+            my,
+            ex - ux * 3.0,
+            ey - uy * 3.0,
+            &format!(r#"stroke="{colour}" stroke-width="2""#),
+        );
+        let head = (len * 0.45).clamp(4.0, 7.0);
+        let (px, py) = (-uy, ux);
+        let hb = (ex - ux * head, ey - uy * head);
+        s.polygon(
+            &[
+                (ex, ey),
+                (hb.0 + px * head * 0.55, hb.1 + py * head * 0.55),
+                (hb.0 - px * head * 0.55, hb.1 - py * head * 0.55),
+            ],
+            &format!(r#"fill="{colour}""#),
+        );
+    }
+}
+
+/// Per grid position `(x, y)`, the state there (row-major from the bottom).
+fn cell_index(l: &GridLayout) -> Vec<Cell> {
+    let mut idx = vec![Cell::None; l.width.saturating_mul(l.height)];
+    for (st, &(x, y)) in l.cells.iter().enumerate() {
+        if x < l.width && y < l.height {
+            idx[y * l.width + x] = Cell::State(st);
+        }
+    }
+    idx
+}
+
+/// The Q-value grid.
+pub fn q_grid(g: &QGrid) -> String {
+    let l = g.layout;
+    let (w, h) = (l.width.max(1), l.height.max(1));
+    let cell = ((MAX_WIDTH - 70.0) / w as f64).floor().clamp(14.0, 84.0);
+    let values = g.n_actions <= 4 && cell >= 64.0;
+    let gw = w as f64 * cell;
+    let gh = h as f64 * cell;
+    let has_wind = l.wind.iter().any(|&x| x != 0);
+    let legend = q_grid_legend(g, values);
+    let width = (gw + 70.0).max(360.0).min(MAX_WIDTH.max(gw + 70.0)).ceil();
+    let legend_lines = super::text::wrap(&legend, 11.0, width - 20.0);
+    let (ml, mt) = (((width - gw) / 2.0).max(40.0), 44.0);
+    let below = 22.0 + if has_wind { 16.0 } else { 0.0 };
+    let height = mt + gh + below + legend_lines.len() as f64 * 16.0 + 8.0;
+    let mut s = Svg::new(width, height);
+    let tsize = if bold_text_width(&g.title, 14.0) <= width - 20.0 {
+        14.0
+    } else {
+        12.0
+    };
+    s.text(
+        width / 2.0,
+        24.0,
+        tsize,
+        "middle",
+        &fit(&g.title, tsize * 1.12, width - 20.0),
+        r#"font-weight="bold""#,
+    );
+    let cx = |x: usize| ml + x as f64 * cell;
+    let cy = |y: usize| mt + (h - 1 - y.min(h - 1)) as f64 * cell;
+    let max_w = l.wind.iter().map(|x| x.unsigned_abs()).max().unwrap_or(0).max(1) as f64;
+    for x in 0..w {
+        let wv = l.wind.get(x).copied().unwrap_or(0);
+        if wv != 0 {
+            let op = 0.28 * wv.unsigned_abs() as f64 / max_w;
+            s.rect(cx(x), mt, cell, gh, &format!(r##"fill="#56B4E9" fill-opacity="{op:.3}""##));
+        }
+    }
+    let idx = cell_index(l);
+    // Heatmap of the state value (max over actions) when the values are not printed.
+    let v_of = |st: usize| {
+        g.q.get(st * g.n_actions..(st + 1) * g.n_actions)
+            .map(|r| r.iter().cloned().fold(f64::NEG_INFINITY, f64::max))
+            .filter(|v| v.is_finite())
+    };
+    if !values {
+        let vs: Vec<f64> = (0..l.cells.len()).filter(|&st| shows_values(g, st)).filter_map(v_of).collect();
+        let lo = vs.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = vs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        for (st, &(x, y)) in l.cells.iter().enumerate() {
+            if !shows_values(g, st) || x >= w || y >= h {
+                continue;
+            }
+            if let Some(v) = v_of(st) {
+                let t = if hi > lo { (v - lo) / (hi - lo) } else { 1.0 };
+                s.rect(
+                    cx(x),
+                    cy(y),
+                    cell,
+                    cell,
+                    &format!(r##"fill="{}" fill-opacity="0.55""##, super::palette::ordered(3, (t * 100.0) as usize, 101)),
+                );
+            }
+        }
+    }
+    for y in 0..h {
+        for x in 0..w {
+            if idx[y * w + x] == Cell::None {
+                s.rect(cx(x), cy(y), cell, cell, r##"fill="#555555""##);
+            }
+        }
+    }
+    for &(x, y) in &l.walls {
+        if x < w && y < h {
+            s.rect(cx(x), cy(y), cell, cell, r##"fill="#555555""##);
+        }
+    }
+    for &(x, y) in &l.cliffs {
+        if x < w && y < h {
+            s.rect(cx(x), cy(y), cell, cell, r##"fill="#D55E00" fill-opacity="0.35""##);
+        }
+    }
+    for &((x, y), _) in &l.goals {
+        if x < w && y < h {
+            s.rect(cx(x), cy(y), cell, cell, r##"fill="#009E73" fill-opacity="0.35""##);
+        }
+    }
+    for x in 0..=w {
+        let xx = cx(0) + x as f64 * cell;
+        s.line(xx, mt, xx, mt + gh, r##"stroke="#999999""##);
+    }
+    for y in 0..=h {
+        let yy = mt + y as f64 * cell;
+        s.line(ml, yy, ml + gw, yy, r##"stroke="#999999""##);
+    }
+    let goal_at = |p: (usize, usize)| l.goals.iter().find(|(q, _)| *q == p).map(|q| q.1);
+    for (st, &(x, y)) in l.cells.iter().enumerate() {
+        if x >= w || y >= h {
+            continue;
+        }
+        let (x0, y0) = (cx(x), cy(y));
+        let (mx, my) = (x0 + cell / 2.0, y0 + cell / 2.0);
+        if let Some(r) = goal_at((x, y)) {
+            if cell >= 30.0 {
+                s.text(mx, my + 1.0, 14.0, "middle", "G", r#"font-weight="bold""#);
+                s.text(mx, my + 16.0, 11.0, "middle", &format!("{r:+}"), "");
+            }
+            continue;
+        }
+        if !shows_values(g, st) {
+            continue;
+        }
+        if (x, y) == l.start {
+            s.rect(
+                x0 + 2.0,
+                y0 + 2.0,
+                cell - 4.0,
+                cell - 4.0,
+                r##"fill="none" stroke="#E69F00" stroke-width="3""##,
+            );
+            if cell >= 30.0 {
+                s.text(x0 + 6.0, y0 + 14.0, 11.0, "start", "S", r#"font-weight="bold""#);
+            }
+        }
+        let greedy = greedy_actions(g.q, g.n_actions, st);
+        let dirs: Vec<(i32, i32)> = greedy
+            .iter()
+            .map(|&a| l.actions.get(a).copied().unwrap_or((0, 0)))
+            .collect();
+        if values {
+            for a in 0..g.n_actions {
+                let (dx, dy) = l.actions.get(a).copied().unwrap_or((0, 0));
+                // The value sits at the side the action points to; left and right values
+                // anchored at the cell's edges, never spilling into the neighbour.
+                let (tx, anchor) = match dx.signum() {
+                    1 => (x0 + cell - 3.0, "end"),
+                    -1 => (x0 + 3.0, "start"),
+                    _ => (mx, "middle"),
+                };
+                let ty = match dy.signum() {
+                    1 => y0 + 13.0,
+                    -1 => y0 + cell - 5.0,
+                    _ if dx == 0 => my + 18.0,
+                    _ => my + 4.0,
+                };
+                let is_g = greedy.contains(&a);
+                s.text(
+                    tx,
+                    ty,
+                    11.0,
+                    anchor,
+                    &value_text(g.q[st * g.n_actions + a]),
+                    if is_g {
+                        r##"font-weight="bold" fill="#000000""##
+                    } else {
+                        r##"fill="#555555""##
+                    },
+                );
+            }
+            arrows(&mut s, mx, my, &dirs, cell * 0.15, "#D55E00");
+        } else {
+            arrows(&mut s, mx, my, &dirs, cell * 0.38, "#D55E00");
+            if cell >= 60.0
+                && let Some(v) = v_of(st)
+            {
+                s.text(mx, y0 + cell - 5.0, 11.0, "middle", &value_text(v), r#"font-weight="bold""#);
+            }
+        }
+        if g.n_actions > 1 && greedy.len() == g.n_actions {
+            s.rect(mx - 2.5, my - 2.5, 5.0, 5.0, r##"fill="#D55E00""##);
+        }
+    }
+    // Column and row indices (every k-th when cells are small), wind strengths.
+    let every = (30.0 / cell).ceil().max(1.0) as usize;
+    for x in (0..w).step_by(every) {
+        s.text(cx(x) + cell / 2.0, mt + gh + 15.0, 11.0, "middle", &format!("{x}"), r##"fill="#555555""##);
+        if has_wind && cell >= 40.0 {
+            let wv = l.wind.get(x).copied().unwrap_or(0);
+            s.text(cx(x) + cell / 2.0, mt + gh + 31.0, 11.0, "middle", &format!("wind {wv}"), "");
+        }
+    }
+    for y in (0..h).step_by(every) {
+        s.text(ml - 6.0, cy(y) + cell / 2.0 + 4.0, 11.0, "end", &format!("{y}"), r##"fill="#555555""##);
+    }
+    let mut ly = mt + gh + below + 12.0;
+    for line in &legend_lines {
+        s.text(width / 2.0, ly, 11.0, "middle", line, r##"fill="#444444""##);
+        ly += 16.0;
+    }
+    s.finish(&g.title)
+}
+
+/// Whether state `st` is drawn with Q-values (not a goal, not a wall, values present).
+fn shows_values(g: &QGrid, st: usize) -> bool {
+    let l = g.layout;
+    let Some(&p) = l.cells.get(st) else {
+        return false;
+    };
+    !l.goals.iter().any(|(q, _)| *q == p)
+        && !l.walls.contains(&p)
+        && (st + 1) * g.n_actions <= g.q.len()
+}
+
+/// The Q-grid's legend: only what the figure shows (ties, walls, cliffs, wind).
+fn q_grid_legend(g: &QGrid, values: bool) -> String {
+    let l = g.layout;
+    let mut parts: Vec<&str> = if values {
+        vec!["bold: greedy value", "arrows: greedy action(s)"]
+    } else {
+        vec!["shade and number: state value max Q", "arrows: greedy action(s)"]
+    };
+    let tie = (0..l.cells.len())
+        .filter(|&st| shows_values(g, st))
+        .any(|st| g.n_actions > 1 && greedy_actions(g.q, g.n_actions, st).len() == g.n_actions);
+    if tie {
+        parts.push("centre square: all actions tie");
+    }
+    parts.push(if l.goals.is_empty() { "S start" } else { "S start, G goal" });
+    let holes = l.width.saturating_mul(l.height) > l.cells.len();
+    if !l.walls.is_empty() || holes {
+        parts.push("dark grey: wall");
+    }
+    if !l.cliffs.is_empty() {
+        parts.push("orange: cliff");
+    }
+    if l.wind.iter().any(|&w| w != 0) {
+        parts.push("blue shade: wind strength");
+    }
+    parts.join("; ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{svg_width, well_formed};
+    use super::*;
+
+    fn corridor() -> GridLayout {
+        GridLayout {
+            width: 3,
+            height: 1,
+            cells: vec![(0, 0), (1, 0), (2, 0)],
+            start: (0, 0),
+            goals: vec![((2, 0), 1.0)],
+            walls: vec![(1, 0)],
+            cliffs: vec![],
+            wind: vec![0, 0, 0],
+            actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
+        }
+    }
+
+    #[test]
+    fn q_grid_legend_lists_only_what_is_drawn() {
+        let layout = corridor();
+        let q = vec![0.0; 12];
+        let g = QGrid {
+            title: "a rather long title for so small a grid".into(),
+            layout: &layout,
+            n_actions: 4,
+            q: &q,
+        };
+        let svg = q_grid(&g);
+        well_formed(&svg);
+        let legend = "bold: greedy value; arrows: greedy action(s); centre square: all actions tie; S start, G goal; dark grey: wall";
+        assert!(svg.contains(&format!(">{legend}</text>")), "{svg}");
+        assert!(!svg.contains("wind") && !svg.contains("cliff"));
+        assert!(svg_width(&svg) >= bold_text_width(&g.title, 14.0) + 20.0);
+        // No Q-values are drawn in the wall: one tie square (the start), none in the wall.
+        assert_eq!(svg.matches(r##"width="5" height="5" fill="#D55E00""##).count(), 1);
+    }
+
+    #[test]
+    fn q_grid_marks_start_goal_greedy_and_wind() {
+        let layout = GridLayout {
+            width: 2,
+            height: 2,
+            cells: vec![(0, 0), (0, 1), (1, 0), (1, 1)],
+            start: (0, 0),
+            goals: vec![((1, 1), 10.0)],
+            walls: vec![],
+            cliffs: vec![],
+            wind: vec![0, 1],
+            actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
+        };
+        // State 0 (0,0): greedy up (0) and right (1) tie.
+        let q = vec![
+            5.0, 5.0, 1.0, 1.0, //
+            2.0, 9.0, 0.0, 0.0, //
+            9.0, 0.0, 0.0, 0.0, //
+            0.0, 0.0, 0.0, 0.0,
+        ];
+        let g = QGrid {
+            title: "Q at sweep 3".into(),
+            layout: &layout,
+            n_actions: 4,
+            q: &q,
+        };
+        let svg = q_grid(&g);
+        well_formed(&svg);
+        assert_eq!(svg, q_grid(&g));
+        assert!(svg.contains(">S</text>") && svg.contains(">G</text>") && svg.contains(">+10</text>"));
+        assert!(svg.contains(">wind 1</text>"));
+        assert!(svg.contains(r#"fill-opacity="0.280""#), "windiest column shaded");
+        // Greedy arrows: 2 in state 0, 1 in state 1, 1 in state 2; none in the goal.
+        assert_eq!(svg.matches(r##"stroke="#D55E00" stroke-width="2""##).count(), 4);
+        assert_eq!(greedy_actions(&q, 4, 0), vec![0, 1]);
+        assert!(greedy_actions(&q, 4, 9).is_empty());
+        assert!(svg.contains(r##"font-weight="bold" fill="#000000">9.0</text>"##));
+    }
+
+    #[test]
+    fn kings_moves_draw_a_heatmap_with_arrows() {
+        let mut layout = corridor();
+        layout.walls.clear();
+        layout.actions = vec![(0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1)];
+        let q: Vec<f64> = (0..24).map(|i| i as f64).collect();
+        let g = QGrid { title: "kings".into(), layout: &layout, n_actions: 8, q: &q };
+        let svg = q_grid(&g);
+        well_formed(&svg);
+        assert!(svg.contains("shade and number: state value max Q"));
+        // Values 7 and 15 (the maxima of states 0 and 1) only, not all 8 per cell.
+        assert!(svg.contains(">7.0</text>") && svg.contains(">15.0</text>"));
+        assert!(!svg.contains(">3.0</text>"));
+    }
+
+    #[test]
+    fn wide_grids_stay_within_the_width() {
+        let (w, h) = (30usize, 20usize);
+        let cells: Vec<(usize, usize)> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).collect();
+        let layout = GridLayout {
+            width: w,
+            height: h,
+            cells,
+            start: (0, 0),
+            goals: vec![((29, 19), 1.0)],
+            walls: vec![],
+            cliffs: vec![],
+            wind: vec![],
+            actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
+        };
+        let q = vec![0.5; w * h * 4];
+        let svg = q_grid(&QGrid { title: "big".into(), layout: &layout, n_actions: 4, q: &q });
+        well_formed(&svg);
+        assert!(svg_width(&svg) <= MAX_WIDTH, "{}", svg_width(&svg));
+        assert!(!svg.contains("dark grey"));
+    }
+}

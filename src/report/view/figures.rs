@@ -1,0 +1,302 @@
+//! The report's figures: learning-curve charts (styled so curves differ without colour:
+//! a dash pattern per family, an ordered colour scale for ordered parameters, labels at
+//! the line ends), policy maps and Q-value grids, with size limits for huge grids.
+
+use super::labels::{display_label, fmt_value, param_text, short_param, varying};
+use crate::analysis::{ConfigResult, Curve, ExperimentResult, Results};
+use crate::report::svg::{self, Chart, LegendEntry, LineStyle, Panel, PolicyMap, QGrid, Series, palette};
+use crate::suite::model::{CurveMetric, FigureSpec};
+use serde_json::Value;
+
+/// Grids up to this many columns and rows get Q-value grid figures.
+pub const Q_GRID_MAX_SIDE: usize = 30;
+/// Grids up to this many columns and rows get a policy map (and the text policy).
+pub const POLICY_MAX_SIDE: usize = 70;
+
+/// What a figure shows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FigureKind {
+    Curves,
+    Policy,
+    QGrid,
+}
+
+/// A figure: its file (relative to the report) and SVG text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Figure {
+    /// `figures/<name>.svg`.
+    pub path: String,
+    pub title: String,
+    pub svg: String,
+    pub kind: FigureKind,
+    /// Which DP configuration it belongs to (policy and Q-grid figures), by index.
+    pub dp_config: Option<usize>,
+    /// The metric of a learning-curve figure (`None` for the others).
+    pub metric: Option<CurveMetric>,
+    /// Whether the figure draws a dashed DP-optimum reference line.
+    pub dp_line: bool,
+    /// Whether the figure has wide bands drawn as outlines (few repetitions).
+    pub few_reps: bool,
+}
+
+pub(crate) fn values_equal(a: &Value, b: &Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+fn curve_of(c: &ConfigResult, m: CurveMetric) -> Option<&Curve> {
+    c.curves.iter().find(|k| k.metric == m)
+}
+
+/// Legend entries of `configs`, styled: the family (the categorical parameters) picks
+/// the dash pattern, the ordered parameters an ordered colour scale of the family's hue
+/// (light to dark); without ordered parameters, families take distinct colours.
+fn legend_of(e: &ExperimentResult, configs: &[&ConfigResult], exclude: &[String]) -> Vec<(String, LegendEntry)> {
+    struct Item {
+        label: String,
+        family: String,
+        family_name: String,
+        order: Vec<f64>,
+        ordered_text: String,
+    }
+    let mut items: Vec<Item> = Vec::new();
+    for c in configs {
+        let label = display_label(e, c, exclude);
+        if items.iter().any(|i| i.label == label) {
+            continue;
+        }
+        let (cat, ord) = varying(e, c, exclude);
+        let family_name = cat.iter().map(|(p, v)| param_text(p, v)).collect::<Vec<_>>().join(", ");
+        let family = cat.iter().map(|(p, v)| format!("{p}={v}")).collect::<Vec<_>>().join(";");
+        items.push(Item {
+            label,
+            family,
+            family_name,
+            order: ord.iter().filter_map(|(_, v)| v.as_f64()).collect(),
+            ordered_text: ord.iter().map(|(p, v)| param_text(p, v)).collect::<Vec<_>>().join(", "),
+        });
+    }
+    let mut families: Vec<String> = Vec::new();
+    for i in &items {
+        if !families.contains(&i.family) {
+            families.push(i.family.clone());
+        }
+    }
+    let any_ordered = items.iter().any(|i| !i.order.is_empty());
+    items
+        .iter()
+        .map(|i| {
+            let f = families.iter().position(|x| *x == i.family).unwrap_or(0);
+            let colour = if any_ordered {
+                let mut ranks: Vec<&Vec<f64>> = items.iter().filter(|j| j.family == i.family).map(|j| &j.order).collect();
+                ranks.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+                ranks.dedup();
+                let r = ranks.iter().position(|o| **o == i.order).unwrap_or(0);
+                palette::ordered(f, r, ranks.len())
+            } else {
+                palette::categorical(f).to_string()
+            };
+            let direct = if !i.ordered_text.is_empty() {
+                i.ordered_text.clone()
+            } else {
+                i.family_name.clone()
+            };
+            (
+                i.label.clone(),
+                LegendEntry {
+                    label: i.label.clone(),
+                    style: LineStyle { colour, dash: palette::dash(f) },
+                    direct,
+                },
+            )
+        })
+        .collect()
+}
+
+/// The learning-curve chart of one figure spec, and whether its bands are wide.
+fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> {
+    let selected: Vec<&ConfigResult> = e
+        .configs
+        .iter()
+        .filter(|c| {
+            f.filter
+                .iter()
+                .all(|(k, v)| c.params.get(k).is_some_and(|x| values_equal(x, v)))
+        })
+        .filter(|c| curve_of(c, f.metric).is_some())
+        .collect();
+    if selected.is_empty() {
+        return None;
+    }
+    let mut exclude: Vec<String> = f.filter.keys().cloned().collect();
+    if let Some(facet) = &f.facet {
+        exclude.push(facet.clone());
+    }
+    // Panels by facet value, in order of first appearance.
+    let mut panels: Vec<(Option<Value>, Vec<&ConfigResult>)> = Vec::new();
+    for c in &selected {
+        let key = f
+            .facet
+            .as_ref()
+            .map(|k| c.params.get(k).cloned().unwrap_or(Value::Null));
+        match panels.iter_mut().find(|(k, _)| match (k, &key) {
+            (Some(a), Some(b)) => values_equal(a, b),
+            (None, None) => true,
+            _ => false,
+        }) {
+            Some((_, v)) => v.push(c),
+            None => panels.push((key, vec![c])),
+        }
+    }
+    let legend = legend_of(e, &selected, &exclude);
+    let mut out_panels = Vec::new();
+    for (key, configs) in &panels {
+        let mut p = Panel {
+            title: match (&f.facet, key) {
+                (Some(facet), Some(v)) if facet == "repetitions" => format!("{} repetitions", fmt_value(v)),
+                (Some(facet), Some(v)) => format!("{} = {}", short_param(facet), fmt_value(v)),
+                _ => String::new(),
+            },
+            ..Default::default()
+        };
+        let mut opt: Vec<f64> = Vec::new();
+        for c in configs {
+            let label = display_label(e, c, &exclude);
+            let k = legend.iter().position(|(l, _)| *l == label).unwrap_or(0);
+            let Some(cv) = curve_of(c, f.metric) else { continue };
+            let points = cv.x.iter().zip(&cv.mean).map(|(&x, &y)| (x as f64, y)).collect();
+            let band = cv
+                .x
+                .iter()
+                .zip(cv.ci_low.iter().zip(&cv.ci_high))
+                .filter_map(|(&x, (lo, hi))| Some((x as f64, (*lo)?, (*hi)?)))
+                .collect();
+            p.series.push(Series { key: k, points, band });
+            if f.metric == CurveMetric::Reward
+                && let Some(d) = &c.dp_reference
+                && !opt.contains(&d.avg_reward_per_step)
+            {
+                opt.push(d.avg_reward_per_step);
+            }
+        }
+        p.hlines = opt
+            .iter()
+            .map(|v| (*v, format!("DP optimum {}", super::f3(*v))))
+            .collect();
+        out_panels.push(p);
+    }
+    let (x_label, y_label) = match f.metric {
+        CurveMetric::Reward => ("timestep", "reward per timestep"),
+        CurveMetric::Episodes => ("timestep", "episodes completed"),
+        CurveMetric::Return => ("episode", "return per episode"),
+    };
+    let title = f.title.clone().unwrap_or_else(|| match f.metric {
+        CurveMetric::Reward => format!("{}: learning curves", e.title),
+        CurveMetric::Episodes => format!("{}: episodes completed", e.title),
+        CurveMetric::Return => format!("{}: return per episode", e.title),
+    });
+    Some(Chart {
+        id: id.to_string(),
+        title,
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        legend: legend.into_iter().map(|(_, l)| l).collect(),
+        panels: out_panels,
+        note: String::new(),
+    })
+}
+
+/// Whether a chart has bands wider than a fifth of its y-range (as drawn: outlines).
+fn wide_bands(c: &Chart) -> bool {
+    let r = svg::line_chart::chart_y_range(c);
+    let span = (r.hi - r.lo).max(1e-12);
+    c.panels.iter().flat_map(|p| &p.series).any(|se| {
+        let mut w: Vec<f64> = se.band.iter().map(|b| (b.2 - b.1).min(span)).collect();
+        if w.is_empty() {
+            return false;
+        }
+        w.sort_by(f64::total_cmp);
+        w[w.len() / 2] > 0.2 * span
+    })
+}
+
+/// Every figure of every experiment (outer index: experiment).
+pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
+    results
+        .experiments
+        .iter()
+        .map(|e| {
+            let mut figs = Vec::new();
+            for (k, f) in e.figures.iter().enumerate() {
+                let id = format!("{}-{}", e.id, k + 1);
+                if let Some(chart) = curve_chart(e, f, &id) {
+                    figs.push(Figure {
+                        path: format!("figures/{id}.svg"),
+                        title: chart.title.clone(),
+                        svg: svg::line_chart(&chart),
+                        kind: FigureKind::Curves,
+                        dp_config: None,
+                        metric: Some(f.metric),
+                        dp_line: chart.panels.iter().any(|p| !p.hlines.is_empty()),
+                        few_reps: wide_bands(&chart),
+                    });
+                }
+            }
+            for (ci, c) in e.configs.iter().enumerate() {
+                let Some(dp) = &c.dp else { continue };
+                let Some(layout) = &dp.layout else { continue };
+                let name = display_label(e, c, &[]);
+                let side = layout.width.max(layout.height);
+                if side <= POLICY_MAX_SIDE && !dp.greedy.is_empty() {
+                    let title = format!("{name}: greedy policy after sweep {}", dp.sweeps);
+                    figs.push(Figure {
+                        path: format!("figures/{}-c{}-policy.svg", e.id, ci + 1),
+                        svg: svg::policy_map(&PolicyMap {
+                            title: title.clone(),
+                            layout,
+                            n_actions: dp.n_actions,
+                            greedy: &dp.greedy,
+                        }),
+                        title,
+                        kind: FigureKind::Policy,
+                        dp_config: Some(ci),
+                        metric: None,
+                        dp_line: false,
+                        few_reps: false,
+                    });
+                }
+                if side > Q_GRID_MAX_SIDE {
+                    continue;
+                }
+                for snap in &dp.snapshots {
+                    if snap.q.len() < layout.cells.len() * dp.n_actions {
+                        continue;
+                    }
+                    let title = if snap.sweep == dp.sweeps {
+                        format!("{name}: Q-values after sweep {} (final)", snap.sweep)
+                    } else {
+                        format!("{name}: Q-values after sweep {}", snap.sweep)
+                    };
+                    figs.push(Figure {
+                        path: format!("figures/{}-c{}-q-sweep{}.svg", e.id, ci + 1, snap.sweep),
+                        svg: svg::q_grid(&QGrid {
+                            title: title.clone(),
+                            layout,
+                            n_actions: dp.n_actions,
+                            q: &snap.q,
+                        }),
+                        title,
+                        kind: FigureKind::QGrid,
+                        dp_config: Some(ci),
+                        metric: None,
+                        dp_line: false,
+                        few_reps: false,
+                    });
+                }
+            }
+            figs
+        })
+        .collect()
+}

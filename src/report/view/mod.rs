@@ -1,0 +1,326 @@
+//! From results to what the templates and files need: figures, `curves.csv`, and the
+//! template context with every number formatted and every suite-supplied text escaped
+//! for its format (`*_md` fields for Markdown, `*_html` fields already HTML).
+//!
+//! - [`labels`]: names for people (ε, α, "Q-learning"), configuration labels;
+//! - [`figures`]: the SVG figures and their styling;
+//! - [`tables`]: hyperparameters, summary, pivot table;
+//! - [`dp`]: dynamic-programming results;
+//! - [`markdown`]: Markdown escaping and the description converter;
+//! - [`csv`]: `curves.csv`.
+
+pub mod csv;
+pub mod dp;
+pub mod figures;
+pub mod labels;
+pub mod markdown;
+pub mod tables;
+
+pub use csv::curves_csv;
+pub use figures::{Figure, FigureKind, build_figures};
+pub use markdown::{github_anchor, inline_md_html, md_to_html};
+
+use crate::analysis::{ConfigResult, Results};
+use crate::report::svg::esc;
+use crate::suite::model::CurveMetric;
+use labels::display_label;
+use markdown::{md_block, md_code, md_fence, md_text};
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+
+/// Fixed three decimals, no negative zero.
+pub fn f3(x: f64) -> String {
+    let s = format!("{x:.3}");
+    if s == "-0.000" { "0.000".into() } else { s }
+}
+
+fn ci(c: &Option<[f64; 2]>) -> String {
+    match c {
+        Some([lo, hi]) => format!("[{}, {}]", f3(*lo), f3(*hi)),
+        None => "n/a (1 repetition)".to_string(),
+    }
+}
+
+/// `p = 0.0123`, or `p < 0.0001`.
+fn p_value(p: f64) -> String {
+    if p < 0.0001 {
+        "p < 0.0001".to_string()
+    } else {
+        format!("p = {p:.4}")
+    }
+}
+
+/// The ranking paragraph, with labels and emphasis in one format: `name` escapes a
+/// label, `bold` wraps text in bold.
+fn ranking_text(
+    e: &crate::analysis::ExperimentResult,
+    by_id: &BTreeMap<&str, (usize, &ConfigResult)>,
+    name: &dyn Fn(&str) -> String,
+    bold: &dyn Fn(&str) -> String,
+) -> Option<String> {
+    let r = e.ranking.as_ref()?;
+    let label_of = |id: &str| {
+        by_id
+            .get(id)
+            .map(|(_, c)| name(&display_label(e, c, &[])))
+            .unwrap_or_default()
+    };
+    let best = by_id.get(r.best.as_str()).and_then(|(_, c)| c.metrics.as_ref());
+    let mut t = format!(
+        "Best configuration by final mean: {} ({}).",
+        bold(&label_of(&r.best)),
+        best.map(|m| f3(m.final_mean)).unwrap_or_default()
+    );
+    let reps = e.configs.iter().filter(|c| c.metrics.is_some()).map(|c| c.repetitions);
+    let most = reps.clone().max().unwrap_or(0);
+    if reps.clone().any(|n| n < most) {
+        t.push_str(&format!(
+            " Configurations are ranked among those with {most} repetitions first; those with fewer follow, as their means are too uncertain to be called best."
+        ));
+    }
+    match (&r.runner_up, r.p_value) {
+        (Some(ru), Some(p)) => {
+            let stat = match (r.t, r.df) {
+                (Some(tv), Some(df)) => format!("t = {:.3}, df = {:.1}, ", tv, df),
+                _ => String::new(),
+            };
+            t.push_str(&format!(
+                " Compared with the runner-up, {}, by Welch's two-sample t-test (unequal variances, two-sided) on the per-repetition final means: {}{}, so the difference is {} at the 0.05 level.",
+                label_of(ru),
+                stat,
+                p_value(p),
+                if p < 0.05 { "statistically significant" } else { "not statistically significant" }
+            ));
+        }
+        (Some(ru), None) => t.push_str(&format!(
+            " It cannot be tested against the runner-up, {}, with Welch's t-test: fewer than two repetitions.",
+            label_of(ru)
+        )),
+        _ => {}
+    }
+    Some(t)
+}
+
+/// The template context.
+pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
+    let mut experiments = Vec::new();
+    for (ei, e) in results.experiments.iter().enumerate() {
+        let figs = figures.get(ei).map(Vec::as_slice).unwrap_or(&[]);
+        let by_id: BTreeMap<&str, (usize, &ConfigResult)> = e
+            .configs
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (c.id.as_str(), (i, c)))
+            .collect();
+        let summary = tables::summary_rows(e, &by_id);
+        let ranking_md = ranking_text(e, &by_id, &|s| md_text(s), &|s| format!("**{s}**"));
+        let ranking_html = ranking_text(e, &by_id, &|s| esc(s), &|s| format!("<strong>{s}</strong>"));
+        let dps: Vec<Value> = e
+            .configs
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| Some(dp::dp_view(e, c, i, c.dp.as_ref()?, figs)))
+            .collect();
+        let curve_figs: Vec<Value> = figs
+            .iter()
+            .filter(|f| f.kind == FigureKind::Curves)
+            .map(|f| json!({"path": f.path, "title": f.title, "title_md": md_text(&f.title), "svg": f.svg}))
+            .collect();
+        // The notes describe the figures drawn (a figure spec selecting nothing draws none).
+        let metrics: Vec<CurveMetric> = figs.iter().filter_map(|f| f.metric).collect();
+        let mut figures_note = Vec::new();
+        if metrics.iter().any(|m| *m != CurveMetric::Episodes) {
+            figures_note.push(format!(
+                "Curves: mean over repetitions, smoothed ({}); shaded band: 95% CI across repetitions of each repetition's smoothed curve.",
+                tables::smoothing_words(&e.smoothing)
+            ));
+        }
+        if metrics.contains(&CurveMetric::Episodes) {
+            figures_note.push(
+                "Episodes completed: mean over repetitions with a 95% CI band (not smoothed)."
+                    .to_string(),
+            );
+        }
+        if figs.iter().any(|f| f.few_reps) {
+            figures_note.push(
+                "Bands wider than a fifth of the axis (few repetitions) are drawn lighter, with dotted edges, and cut at the axis.".to_string(),
+            );
+        }
+        if figs.iter().any(|f| f.dp_line) {
+            figures_note
+                .push("Dashed line: the DP optimum's average reward per timestep.".to_string());
+        }
+        let title = if e.title.is_empty() {
+            e.id.clone()
+        } else {
+            e.title.clone()
+        };
+        let note = figures_note.join(" ");
+        experiments.push(json!({
+            "id": e.id,
+            "id_md": md_code(&e.id),
+            "title": title,
+            "title_md": md_text(&title),
+            "anchor": github_anchor(&title),
+            "description": e.description,
+            "description_md": md_block(&e.description),
+            "description_html": md_to_html(&e.description),
+            "hyperparameters": tables::hyper_rows(e),
+            "summary": summary,
+            "pivot": tables::pivot(e),
+            "ranking_text_html": ranking_html,
+            "ranking_text": ranking_md,
+            "figures": curve_figs,
+            "dp": dps,
+            "smoothing": tables::smoothing_words(&e.smoothing),
+            "figures_note": note,
+            "figures_note_md": md_text(&note),
+        }));
+    }
+    let title = if results.title.is_empty() {
+        results.suite.clone()
+    } else {
+        results.title.clone()
+    };
+    json!({
+        "suite": results.suite,
+        "title": title,
+        "title_md": md_text(&title),
+        "description": results.description,
+        "description_md": md_block(&results.description),
+        "description_html": md_to_html(&results.description),
+        "digest": results.digest,
+        "digest_md": md_code(&results.digest),
+        "seed": results.seed,
+        "version": results.rlsuite_version,
+        "version_md": md_text(&results.rlsuite_version),
+        "file": results.file,
+        "file_md": md_code(&results.file),
+        "overrides": results.overrides,
+        "overrides_md": results.overrides.iter().map(|o| md_code(o)).collect::<Vec<_>>().join(", "),
+        "command": results.command,
+        "command_fence": md_fence(&results.command),
+        "final_percent": format!("{}", (results.final_fraction * 1000.0).round() / 10.0),
+        "ranking_test": crate::analysis::RANKING_TEST,
+        "checks": results.checks.iter().map(|c| json!({
+            "name": c.name,
+            "name_md": md_text(&c.name),
+            "experiment": c.experiment,
+            "experiment_md": md_code(&c.experiment),
+            "passed": c.passed,
+            "skipped": c.skipped,
+            "result": if c.passed { "pass" } else if c.skipped { "skipped" } else { "FAIL" },
+            "detail": c.detail,
+            "detail_md": md_text(&c.detail),
+            "detail_html": inline_md_html(&c.detail),
+        })).collect::<Vec<_>>(),
+        "checks_passed": results.checks.iter().filter(|c| c.passed).count(),
+        "checks_skipped": results.checks.iter().filter(|c| c.skipped && !c.passed).count(),
+        "experiments": experiments,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn helpers() {
+        assert_eq!(
+            github_anchor("2. On-policy vs off-policy (SARSA)"),
+            "2-on-policy-vs-off-policy-sarsa"
+        );
+        assert_eq!(csv_field("a, b"), "\"a, b\"");
+        assert_eq!(csv_field("x\"y"), "\"x\"\"y\"");
+        assert_eq!(fmt_value(&json!(0.05)), "0.05");
+        assert_eq!(fmt_value(&json!("q_learning")), "q_learning");
+        assert_eq!(short_param("algorithm.learning_rate"), "alpha");
+        assert_eq!(md_cell("a|b"), "a\\|b");
+        assert_eq!(
+            md_to_html("Uses `x<y` and **bold**.\n\nSecond"),
+            "<p>Uses <code>x&lt;y</code> and <strong>bold</strong>.</p>\n<p>Second</p>\n"
+        );
+        assert_eq!(f3(-0.0001), "0.000");
+    }
+
+    #[test]
+    fn markdown_to_html() {
+        assert_eq!(
+            inline_md_html("a *em* b _em2_ **bold** `c*d*` <x> & \"q\""),
+            "a <em>em</em> b <em>em2</em> <strong>bold</strong> <code>c*d*</code> &lt;x&gt; &amp; &quot;q&quot;"
+        );
+        // Underscores inside words, lone and spaced markers, and `__` stay text.
+        assert_eq!(
+            inline_md_html("q_learning and epsilon_greedy, 2 * 3 * 4, *open, __init__"),
+            "q_learning and epsilon_greedy, 2 * 3 * 4, *open, __init__"
+        );
+        assert_eq!(
+            inline_md_html("*em with **bold** inside* and **bold with *em***"),
+            "<em>em with <strong>bold</strong> inside</em> and <strong>bold with <em>em</em></strong>"
+        );
+        assert_eq!(inline_md_html("`unclosed *x*"), "`unclosed <em>x</em>");
+        assert_eq!(
+            md_to_html(
+                "The wind of the column the agent *leaves*.\nSecond line.\n\n- one `x`\n- two\n  continued\n\nAfter."
+            ),
+            "<p>The wind of the column the agent <em>leaves</em>.\nSecond line.</p>\n<ul>\n<li>one <code>x</code></li>\n<li>two\ncontinued</li>\n</ul>\n<p>After.</p>\n"
+        );
+        assert_eq!(
+            md_to_html("Text\n- item"),
+            "<p>Text</p>\n<ul>\n<li>item</li>\n</ul>\n"
+        );
+        assert_eq!(md_to_html(""), "");
+    }
+
+    #[test]
+    fn policy_grid_marks_walls_cliffs_and_goals() {
+        let r = crate::report::tests::snapshot_results();
+        let mut dp = r.experiments[0].configs[0].dp.clone().unwrap();
+        let l = dp.layout.as_mut().unwrap();
+        // The corridor: 5 x 3, cliff (1..=3, 0), goal (4, 0); make (2, 1) a wall.
+        l.walls.push((2, 1));
+        let grid = policy_grid(&dp).unwrap();
+        let rows: Vec<&str> = grid.lines().collect();
+        assert_eq!(rows.len(), 3);
+        let cells: Vec<&str> = rows[1].split_whitespace().collect();
+        assert_eq!(cells[2], "#", "{grid}");
+        let bottom: Vec<&str> = rows[2].split_whitespace().collect();
+        assert_eq!(&bottom[1..], ["C", "C", "C", "G"], "{grid}");
+        assert_eq!(grid.matches('#').count(), 1);
+    }
+
+    #[test]
+    fn notes_and_captions_match_the_figures() {
+        let mut r = crate::report::tests::snapshot_results();
+        let note = |r: &Results| {
+            let v = view(r, &build_figures(r));
+            v["experiments"][1]["figures_note"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        };
+        assert!(note(&r).contains("Dashed line: the DP optimum"));
+        // No DP reference: no dashed line in the figure, none in the note.
+        for c in &mut r.experiments[1].configs {
+            c.dp_reference = None;
+        }
+        let figs = build_figures(&r);
+        assert!(!figs[1][0].dp_line && !figs[1][0].svg.contains("DP optimum"));
+        assert!(!note(&r).contains("Dashed"), "{}", note(&r));
+        // Episodes figures never have one, even with a DP reference.
+        let mut r = crate::report::tests::snapshot_results();
+        for f in &mut r.experiments[1].figures {
+            f.metric = CurveMetric::Episodes;
+        }
+        assert!(!build_figures(&r)[1][0].dp_line);
+        let n = note(&r);
+        assert!(
+            !n.contains("Dashed") && n.starts_with("Episodes completed"),
+            "{n}"
+        );
+        // The Q-grid of a grid without wind says nothing of wind, but of the cliff.
+        let q = &build_figures(&r)[0][0];
+        assert!(q.dp_config == Some(0));
+        assert!(!q.svg.contains("wind") && q.svg.contains("orange: cliff"));
+    }
+}

@@ -335,6 +335,7 @@ fn report_snapshot() {
         vec![
             "results.json",
             "curves.csv",
+            "figures/dp-c1-policy.svg",
             "figures/dp-c1-q-sweep1.svg",
             "figures/dp-c1-q-sweep2.svg",
             "figures/dp-c1-q-sweep4.svg",
@@ -384,15 +385,47 @@ fn report_snapshot() {
         md.contains("| `environment` | fixed | windy: windy_gridworld (wind_probability=0.8) |")
     );
     assert!(md.contains("| optimal average reward per timestep, exact | 2.667 |"));
+    // The contents list names every section, as in the HTML.
+    assert!(md.contains("- [Reproducibility](#reproducibility)\n- [Checks](#checks)\n"));
+    // Labels for people, fixed parameters left out.
+    assert!(
+        md.contains("| α = 0.5, repetitions = 3** (best)")
+            || md.contains("**α = 0.5, repetitions = 3** (best)"),
+        "{md}"
+    );
 
     // HTML: self-contained, inline figures, table of contents.
     let html = read(d.path(), "report.html");
     assert!(html.starts_with("<!DOCTYPE html>"));
     assert_balanced(&html);
-    assert_eq!(html.matches("<svg").count(), 5);
+    assert_eq!(html.matches("<svg").count(), 6);
     assert!(!html.contains("src=") && !html.contains("href=\"http") && !html.contains("@import"));
     assert!(html.contains("<a href=\"#exp-explore\">Learning rates</a>"));
     assert!(html.contains("<tr class=\"best\">"));
+    // Interval cells never wrap; tables scroll in their own box.
+    assert!(html.contains("<td class=\"ci\">["));
+    assert!(html.contains("<div class=\"scroll\">\n<table class=\"summary\">"));
+    // Every figure fits the Markdown view's width, with text of 11 px or more.
+    for f in written
+        .iter()
+        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+    {
+        let svg = std::fs::read_to_string(f).unwrap();
+        let w: f64 = svg
+            .split("width=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(w <= 880.0, "{}: {w}", f.display());
+        for fs in svg.split("font-size=\"").skip(1) {
+            let v: f64 = fs.split('"').next().unwrap().parse().unwrap();
+            assert!(v >= 11.0, "{}: font-size {v}", f.display());
+        }
+    }
 
     // CSV: tidy, union of swept parameters.
     let csv = read(d.path(), "curves.csv");
@@ -448,4 +481,63 @@ fn templates_folder_overrides_by_name() {
     std::fs::write(t.path().join("report.md.tera"), "{% if %}").unwrap();
     let e = write_outputs(&r, d.path(), Some(t.path())).unwrap_err();
     assert_eq!(e.exit_code(), rlsuite::error::EXIT_INVALID);
+}
+
+/// Everything the suite supplies reaches report.md escaped: no raw HTML passes, neither
+/// from titles, names and labels nor from a description (which stays Markdown).
+#[test]
+fn suite_text_cannot_inject_html_into_the_reports() {
+    let mut r = results();
+    let evil = "<script>alert(1)</script><img src=x onerror=alert(2)>";
+    r.title = format!("Title {evil}");
+    r.description = format!("Intro *ok* {evil}\n\n<div onclick=x>raw block</div>");
+    r.file = "suites/`evil`.yaml".into();
+    r.command = "rlsuite run x\n```\n<b>out</b>".into();
+    for e in &mut r.experiments {
+        e.title = format!("Exp {evil} [link](javascript:alert(3))");
+        e.description = format!("Desc {evil}");
+        for c in &mut e.configs {
+            c.label = format!("{} {evil}", c.label);
+            c.environment = format!("env {evil}");
+        }
+    }
+    for c in &mut r.checks {
+        c.name = format!("check {evil}");
+        c.detail = format!("detail {evil}");
+    }
+    let d = tempfile::tempdir().unwrap();
+    write_outputs(&r, d.path(), None).unwrap();
+    let md = read(d.path(), "report.md");
+    // Outside code (fenced blocks and spans, which GitHub shows literally), no tag opens.
+    let mut fence: Option<usize> = None;
+    for line in md.lines() {
+        let ticks = line.chars().take_while(|&c| c == '`').count();
+        match fence {
+            Some(n) if ticks >= n && line.trim_end().len() == ticks => fence = None,
+            Some(_) => {}
+            None if ticks >= 3 => fence = Some(ticks),
+            None => {}
+        }
+        if fence.is_some() || ticks >= 3 {
+            continue;
+        }
+        let outside: String = line.split('`').step_by(2).collect();
+        for tag in ["<script", "<img", "<div", "<b>"] {
+            assert!(!outside.contains(tag), "raw HTML in report.md: {line}");
+        }
+        assert!(
+            !outside.replace("\\](", "").contains("](javascript:"),
+            "link injected: {line}"
+        );
+    }
+    assert!(md.contains("&lt;script>") || md.contains("&lt;script&gt;"));
+    assert!(md.contains("*ok*"), "the description stays Markdown");
+    let html = read(d.path(), "report.html");
+    for tag in ["<script", "<img", "<div onclick"] {
+        assert!(!html.contains(tag), "raw HTML in report.html: {tag}");
+    }
+    for f in std::fs::read_dir(d.path().join("figures")).unwrap() {
+        let svg = std::fs::read_to_string(f.unwrap().path()).unwrap();
+        assert!(!svg.contains("<script") && !svg.contains("<img"));
+    }
 }

@@ -147,9 +147,14 @@ mod tests {
         ys.extend((0..500).map(|i| -20.0 - 40.0 * ((i % 7) as f64 / 6.0)));
         let r = y_range(&ys, &[], &[]);
         assert_eq!(r.clipped_low, Some(-470.0));
-        assert!(r.lo > -70.0 && r.lo < -59.0 && r.hi > -20.0 && r.hi < -18.0, "{r:?}");
+        assert!(
+            r.lo > -70.0 && r.lo < -59.0 && r.hi > -20.0 && r.hi < -18.0,
+            "{r:?}"
+        );
         // A gradual learning curve keeps its whole range.
-        let ys: Vec<f64> = (0..400).map(|i| -1.0 + 1.5 * (i as f64 / 100.0).min(1.0)).collect();
+        let ys: Vec<f64> = (0..400)
+            .map(|i| -1.0 + 1.5 * (i as f64 / 100.0).min(1.0))
+            .collect();
         let r = y_range(&ys, &[], &[0.7]);
         assert_eq!((r.clipped_low, r.clipped_high), (None, None));
         assert!(r.lo < -1.0 && r.hi > 0.7);

@@ -136,11 +136,18 @@ pub fn line_chart(c: &Chart) -> String {
     if !xmin.is_finite() {
         (xmin, xmax) = (0.0, 1.0);
     }
-    if xmin <= 1.0 && xmin >= 0.0 {
+    if (0.0..=1.0).contains(&xmin) {
         xmin = 0.0;
     }
     if xmax <= xmin {
         xmax = xmin + 1.0;
+    }
+    // End the axis at a tick when one lies just beyond the data.
+    if let Some(&t) = nice_ticks(xmin, xmax * 1.03, if cols == 1 { 8 } else { 4 }).last()
+        && t > xmax
+        && t <= xmax * 1.03
+    {
+        xmax = t;
     }
     let yr = y_range(&ys, &bands, &refs);
 
@@ -227,12 +234,8 @@ pub fn line_chart(c: &Chart) -> String {
     }
     let note_lines = wrap(&note, 11.0, width - 40.0);
     let xlabel_h = 22.0;
-    let height = TITLE_H
-        + rows as f64 * cell_h
-        + xlabel_h
-        + legend_h
-        + note_lines.len() as f64 * 16.0
-        + 8.0;
+    let height =
+        TITLE_H + rows as f64 * cell_h + xlabel_h + legend_h + note_lines.len() as f64 * 16.0 + 8.0;
     let mut s = Svg::new(width, height);
     let tsize = if bold_text_width(&c.title, 15.0) <= width - 30.0 {
         15.0
@@ -254,11 +257,10 @@ pub fn line_chart(c: &Chart) -> String {
     let xstep = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
     let yt = nice_ticks(yr.lo, yr.hi, 6);
     let ystep = if yt.len() > 1 { yt[1] - yt[0] } else { 1.0 };
-    let id: String = c
-        .id
-        .chars()
-        .map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '-' })
-        .collect();
+    let id: String =
+        c.id.chars()
+            .map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '-' })
+            .collect();
 
     for (pi, p) in c.panels.iter().enumerate() {
         let ox = ML + (pi % cols) as f64 * cell_w;
@@ -271,11 +273,24 @@ pub fn line_chart(c: &Chart) -> String {
             &fit(&p.title, 13.0 * 1.12, plot_w),
             r#"font-weight="bold""#,
         );
-        s.rect(ox, oy, plot_w, plot_h, r##"fill="#fbfbfb" stroke="#888888""##);
+        s.rect(
+            ox,
+            oy,
+            plot_w,
+            plot_h,
+            r##"fill="#fbfbfb" stroke="#888888""##,
+        );
         for &t in &xt {
             let x = ox + sx(t);
             s.line(x, oy, x, oy + plot_h, r##"stroke="#e6e6e6""##);
-            s.text(x, oy + plot_h + 16.0, 11.0, "middle", &tick_label(t, xstep), "");
+            s.text(
+                x,
+                oy + plot_h + 16.0,
+                11.0,
+                "middle",
+                &tick_label(t, xstep),
+                "",
+            );
         }
         for &t in &yt {
             let y = oy + sy(t);
@@ -316,18 +331,11 @@ pub fn line_chart(c: &Chart) -> String {
             let wide = widths[widths.len() / 2] > 0.2 * plot_h;
             let upper = simplify(&upper, 0.4);
             let mut lower = simplify(&lower, 0.4);
-            if wide {
-                let attrs = format!(
-                    r#"stroke="{col}" stroke-width="0.8" stroke-opacity="0.7" stroke-dasharray="1 2""#
-                );
-                s.polyline(&upper, &attrs);
-                s.polyline(&lower, &attrs);
-            }
             lower.reverse();
             let mut pts = upper;
             pts.extend(lower);
             let op = if wide {
-                0.05
+                0.045
             } else {
                 (0.5 / n_series).clamp(0.07, 0.16)
             };
@@ -365,9 +373,11 @@ pub fn line_chart(c: &Chart) -> String {
                 yy,
                 r##"stroke="#333333" stroke-width="1.4" stroke-dasharray="7 4""##,
             );
+            // Above the line, or below it when the line is near the top.
+            let ty = if yy - oy < 16.0 { yy + 14.0 } else { yy - 5.0 };
             s.text(
                 ox + 6.0,
-                yy - 5.0,
+                ty,
                 11.0,
                 "start",
                 label,
@@ -376,7 +386,9 @@ pub fn line_chart(c: &Chart) -> String {
         }
         if let Some(Some(labels)) = direct.get(pi) {
             for &(y, k) in labels {
-                let Some(entry) = c.legend.get(k) else { continue };
+                let Some(entry) = c.legend.get(k) else {
+                    continue;
+                };
                 s.text(
                     ox + plot_w + 5.0,
                     oy + y + 4.0,
@@ -474,4 +486,161 @@ pub fn chart_y_range(c: &Chart) -> YRange {
         refs.extend(p.hlines.iter().map(|h| h.0));
     }
     y_range(&ys, &bands, &refs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{svg_width, well_formed};
+    use super::*;
+
+    fn entry(label: &str, colour: &str, dash: Option<&'static str>) -> LegendEntry {
+        LegendEntry {
+            label: label.into(),
+            style: LineStyle {
+                colour: colour.into(),
+                dash,
+            },
+            direct: label.into(),
+        }
+    }
+
+    pub(crate) fn chart() -> Chart {
+        Chart {
+            id: "t-1".into(),
+            title: "Curves <&>".into(),
+            x_label: "timestep".into(),
+            y_label: "reward".into(),
+            legend: vec![
+                entry("α = 0.1", "#0072B2", None),
+                entry("α = 0.2", "#E69F00", Some("7 3")),
+            ],
+            panels: vec![
+                Panel {
+                    title: "2 repetitions".into(),
+                    series: vec![Series {
+                        key: 0,
+                        points: vec![(1.0, -1.0), (500.0, 0.2), (1000.0, 0.5)],
+                        band: vec![(1.0, -1.2, -0.8), (500.0, 0.0, 0.4), (1000.0, 0.4, 0.6)],
+                    }],
+                    hlines: vec![(1.3, "DP optimum 1.300".into())],
+                },
+                Panel {
+                    title: "50 repetitions".into(),
+                    series: vec![Series {
+                        key: 1,
+                        points: vec![(1.0, -1.0), (1000.0, 0.4)],
+                        band: vec![],
+                    }],
+                    hlines: vec![],
+                },
+            ],
+            note: String::new(),
+        }
+    }
+
+    #[test]
+    fn chart_is_well_formed_deterministic_with_legend_axes() {
+        let a = line_chart(&chart());
+        assert_eq!(a, line_chart(&chart()));
+        well_formed(&a);
+        assert!(a.contains("Curves &lt;&amp;&gt;"));
+        assert!(a.contains(">α = 0.1</text>") && a.contains(">α = 0.2</text>"));
+        // Axis labels once each, shared by the panels.
+        assert_eq!(a.matches(">timestep</text>").count(), 1);
+        assert_eq!(a.matches(">reward</text>").count(), 1);
+        assert!(a.contains(">50 repetitions</text>"));
+        assert!(a.contains("stroke-dasharray=\"7 4\""), "DP dashed line");
+        assert!(a.contains("DP optimum 1.300"));
+        assert!(
+            a.contains("stroke-dasharray=\"7 3\""),
+            "second family dashed"
+        );
+        assert!(
+            a.contains(r##"fill="#0072B2" fill-opacity="0.16""##),
+            "CI band"
+        );
+        assert!(
+            a.contains(">1000</text>") || a.contains(">1k</text>"),
+            "x ticks"
+        );
+        // Curves are paths in relative coordinates.
+        assert_eq!(a.matches("<path fill=\"none\"").count(), 2);
+        assert!(svg_width(&a) <= MAX_WIDTH);
+    }
+
+    #[test]
+    fn panels_share_one_y_range_and_tick_labels() {
+        let a = line_chart(&chart());
+        // y tick labels on the first column only: "1.0" once, not per panel.
+        assert_eq!(a.matches(">1.0</text>").count(), 1, "{a}");
+    }
+
+    #[test]
+    fn very_wide_bands_do_not_stretch_the_axis() {
+        let mut c = chart();
+        c.panels.truncate(1);
+        c.panels[0].hlines.clear();
+        c.panels[0].series[0].band = vec![(1.0, -100.0, 100.0), (1000.0, -100.0, 100.0)];
+        let svg = line_chart(&c);
+        well_formed(&svg);
+        assert!(
+            !svg.contains(">−2</text>") && !svg.contains(">2</text>"),
+            "{svg}"
+        );
+        assert!(
+            svg.contains(r#"fill-opacity="0.04""#) || svg.contains(r#"fill-opacity="0.05""#),
+            "light band"
+        );
+    }
+
+    #[test]
+    fn a_clipped_axis_says_so() {
+        let mut c = chart();
+        c.panels.truncate(1);
+        let mut pts: Vec<(f64, f64)> = vec![(1.0, -470.0)];
+        pts.extend((2..400).map(|i| (i as f64, -25.0 - (i % 5) as f64)));
+        c.panels[0].series[0].points = pts;
+        c.panels[0].series[0].band.clear();
+        c.panels[0].hlines.clear();
+        let svg = line_chart(&c);
+        well_formed(&svg);
+        assert!(
+            svg.contains("y-axis clipped: means down to −470")
+                || svg.contains("y-axis clipped: means down to -470"),
+            "{svg}"
+        );
+        assert!(!svg.contains(">−400</text>"));
+    }
+
+    #[test]
+    fn legend_goes_into_an_empty_slot_and_direct_labels_where_they_fit() {
+        let mut c = chart();
+        c.panels.push(c.panels[1].clone());
+        let svg = line_chart(&c);
+        well_formed(&svg);
+        // Three panels as 2 x 2: the legend sits in the fourth slot, not below the axes.
+        let y_of = |needle: &str| -> f64 {
+            let line = svg.lines().find(|l| l.contains(needle)).unwrap();
+            let y = line.split(" y=\"").nth(1).unwrap();
+            y[..y.find('"').unwrap()].parse().unwrap()
+        };
+        assert!(y_of(">α = 0.1</text>") < y_of(">timestep</text>"));
+        // Direct labels at the line ends of the right column (panel 2), in its colour.
+        assert!(svg.contains(r##"fill="#E69F00">α = 0.2</text>"##), "{svg}");
+        for n in 1..=7 {
+            let mut c = chart();
+            c.title = "Example 6.6: Cliff Walking, SARSA against Q-learning: return per episode, a rather long title indeed".into();
+            c.panels = (0..n).map(|_| chart().panels[0].clone()).collect();
+            let svg = line_chart(&c);
+            well_formed(&svg);
+            assert!(svg_width(&svg) <= MAX_WIDTH, "{n}");
+        }
+    }
+
+    #[test]
+    fn direct_labels_spread_or_give_up() {
+        let l = direct_labels(&[(100.0, 0), (102.0, 1), (104.0, 2)], 0.0, 300.0).unwrap();
+        assert!(l.windows(2).all(|w| w[1].0 - w[0].0 >= 14.0 - 1e-9));
+        assert!(direct_labels(&[(100.0, 0); 8], 0.0, 300.0).is_none());
+    }
 }

@@ -254,7 +254,11 @@ pub(crate) mod tests {
             let j = rest.find('>').expect("unclosed tag");
             let tag = &rest[..j];
             assert!(!tag.contains('<'), "nested < in {tag}");
-            assert_eq!(tag.matches('"').count() % 2, 0, "unbalanced quotes in {tag}");
+            assert_eq!(
+                tag.matches('"').count() % 2,
+                0,
+                "unbalanced quotes in {tag}"
+            );
             if let Some(name) = tag.strip_prefix('/') {
                 assert_eq!(stack.pop().as_deref(), Some(name), "mismatched </{name}>");
             } else if !tag.ends_with('/') {
@@ -286,9 +290,14 @@ pub(crate) mod tests {
             path_data(&[(1.0, 2.0), (1.5, 1.0), (3.0, 1.04), (3.0, 1.0)], false),
             "M1 2l.5-1 1.5 0"
         );
-        assert_eq!(path_data(&[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], true), "M0 0l1 0 0 1z");
+        assert_eq!(
+            path_data(&[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], true),
+            "M0 0l1 0 0 1z"
+        );
         // Relative steps add up exactly: the endpoint of a long walk is where it should be.
-        let pts: Vec<(f64, f64)> = (0..1000).map(|i| (i as f64 * 0.37, (i as f64).sin())).collect();
+        let pts: Vec<(f64, f64)> = (0..1000)
+            .map(|i| (i as f64 * 0.37, (i as f64).sin()))
+            .collect();
         let d = path_data(&pts, false);
         let mut nums = d[1..].split(['l', ' ']).flat_map(|t| {
             let mut v = Vec::new();

@@ -12,19 +12,29 @@ pub const DASHES: [Option<&str>; 4] = [None, Some("7 3"), Some("2 2.5"), Some("8
 
 /// Ordered scales: `(lightest, darkest)` of one hue per family (blue, orange, green,
 /// purple). The lightest stays dark enough to read on white.
-const SCALES: [((u8, u8, u8), (u8, u8, u8)); 4] = [
-    ((0x8F, 0xC6, 0xF0), (0x08, 0x2A, 0x6B)),
-    ((0xF5, 0xB0, 0x5A), (0x7A, 0x2A, 0x00)),
-    ((0x8E, 0xD8, 0xA8), (0x00, 0x44, 0x22)),
-    ((0xD9, 0xA6, 0xE0), (0x4A, 0x10, 0x5A)),
+type Rgb = (u8, u8, u8);
+const SCALES: [(Rgb, Rgb); 4] = [
+    ((0x5A, 0xA8, 0xE0), (0x08, 0x2A, 0x6B)),
+    ((0xE8, 0x96, 0x2E), (0x7A, 0x2A, 0x00)),
+    ((0x4F, 0xB8, 0x7A), (0x00, 0x44, 0x22)),
+    ((0xC0, 0x7C, 0xCC), (0x4A, 0x10, 0x5A)),
 ];
 
 /// The colour of position `i` of `n` ordered values in the scale of `family`.
 pub fn ordered(family: usize, i: usize, n: usize) -> String {
     let (a, b) = SCALES[family % SCALES.len()];
-    let t = if n <= 1 { 1.0 } else { i as f64 / (n - 1) as f64 };
+    let t = if n <= 1 {
+        1.0
+    } else {
+        i as f64 / (n - 1) as f64
+    };
     let mix = |x: u8, y: u8| (x as f64 + (y as f64 - x as f64) * t).round() as u8;
-    format!("#{:02X}{:02X}{:02X}", mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    format!(
+        "#{:02X}{:02X}{:02X}",
+        mix(a.0, b.0),
+        mix(a.1, b.1),
+        mix(a.2, b.2)
+    )
 }
 
 /// The `i`-th categorical colour.
@@ -43,7 +53,7 @@ mod tests {
 
     #[test]
     fn scales_run_light_to_dark() {
-        assert_eq!(ordered(0, 0, 3), "#8FC6F0");
+        assert_eq!(ordered(0, 0, 3), "#5AA8E0");
         assert_eq!(ordered(0, 2, 3), "#082A6B");
         assert_eq!(ordered(1, 0, 1), "#7A2A00");
         assert_eq!(dash(1), Some("7 3"));

@@ -19,7 +19,9 @@ pub struct PolicyMap<'a> {
 
 /// Cell size in px of a map `width` cells wide: at most 44, at least 12.
 pub fn cell_size(width: usize) -> f64 {
-    ((MAX_WIDTH - 60.0) / width.max(1) as f64).floor().clamp(12.0, 44.0)
+    ((MAX_WIDTH - 60.0) / width.max(1) as f64)
+        .floor()
+        .clamp(12.0, 44.0)
 }
 
 /// The policy map.
@@ -39,7 +41,12 @@ pub fn policy_map(p: &PolicyMap) -> String {
     let mut tie = false;
     for (st, &(x, y)) in l.cells.iter().enumerate() {
         let g = p.greedy.get(st).map(Vec::len).unwrap_or(0);
-        if p.n_actions > 1 && g == p.n_actions && !is_goal((x, y)) && !l.walls.contains(&(x, y)) && !l.cliffs.contains(&(x, y)) {
+        if p.n_actions > 1
+            && g == p.n_actions
+            && !is_goal((x, y))
+            && !l.walls.contains(&(x, y))
+            && !l.cliffs.contains(&(x, y))
+        {
             tie = true;
         }
     }
@@ -47,7 +54,11 @@ pub fn policy_map(p: &PolicyMap) -> String {
     if tie {
         parts.push("dot: all actions tie");
     }
-    parts.push(if l.goals.is_empty() { "S start" } else { "S start, G goal" });
+    parts.push(if l.goals.is_empty() {
+        "S start"
+    } else {
+        "S start, G goal"
+    });
     if !l.walls.is_empty() || holes {
         parts.push("dark grey: wall");
     }
@@ -59,8 +70,19 @@ pub fn policy_map(p: &PolicyMap) -> String {
     let (ml, mt) = ((width - gw) / 2.0, 40.0);
     let height = mt + gh + 22.0 + legend.len() as f64 * 16.0 + 6.0;
     let mut s = Svg::new(width, height);
-    let ts = if bold_text_width(&p.title, 14.0) <= width - 20.0 { 14.0 } else { 12.0 };
-    s.text(width / 2.0, 24.0, ts, "middle", &fit(&p.title, ts * 1.12, width - 20.0), r#"font-weight="bold""#);
+    let ts = if bold_text_width(&p.title, 14.0) <= width - 20.0 {
+        14.0
+    } else {
+        12.0
+    };
+    s.text(
+        width / 2.0,
+        24.0,
+        ts,
+        "middle",
+        &fit(&p.title, ts * 1.12, width - 20.0),
+        r#"font-weight="bold""#,
+    );
     let cx = |x: usize| ml + x as f64 * cell;
     let cy = |y: usize| mt + (h - 1 - y.min(h - 1)) as f64 * cell;
     s.rect(ml, mt, gw, gh, r##"fill="#ffffff" stroke="#999999""##);
@@ -78,12 +100,24 @@ pub fn policy_map(p: &PolicyMap) -> String {
     }
     for &(x, y) in &l.cliffs {
         if x < w && y < h {
-            s.rect(cx(x), cy(y), cell, cell, r##"fill="#D55E00" fill-opacity="0.35""##);
+            s.rect(
+                cx(x),
+                cy(y),
+                cell,
+                cell,
+                r##"fill="#D55E00" fill-opacity="0.35""##,
+            );
         }
     }
     for &((x, y), _) in &l.goals {
         if x < w && y < h {
-            s.rect(cx(x), cy(y), cell, cell, r##"fill="#009E73" fill-opacity="0.35""##);
+            s.rect(
+                cx(x),
+                cy(y),
+                cell,
+                cell,
+                r##"fill="#009E73" fill-opacity="0.35""##,
+            );
         }
     }
     if cell >= 16.0 {
@@ -108,9 +142,22 @@ pub fn policy_map(p: &PolicyMap) -> String {
             continue;
         }
         if (x, y) == l.start {
-            s.rect(cx(x) + 1.5, cy(y) + 1.5, cell - 3.0, cell - 3.0, r##"fill="none" stroke="#E69F00" stroke-width="2.5""##);
+            s.rect(
+                cx(x) + 1.5,
+                cy(y) + 1.5,
+                cell - 3.0,
+                cell - 3.0,
+                r##"fill="none" stroke="#E69F00" stroke-width="2.5""##,
+            );
             if cell >= 36.0 {
-                s.text(cx(x) + 4.0, cy(y) + 13.0, 11.0, "start", "S", r#"font-weight="bold""#);
+                s.text(
+                    cx(x) + 4.0,
+                    cy(y) + 13.0,
+                    11.0,
+                    "start",
+                    "S",
+                    r#"font-weight="bold""#,
+                );
             }
         }
         let g = p.greedy.get(st).cloned().unwrap_or_default();
@@ -118,15 +165,37 @@ pub fn policy_map(p: &PolicyMap) -> String {
             s.rect(mx - 2.5, my - 2.5, 5.0, 5.0, r##"fill="#0072B2""##);
             continue;
         }
-        let dirs: Vec<(i32, i32)> = g.iter().filter_map(|&a| l.actions.get(a).copied()).collect();
-        arrows(&mut s, mx, my, &dirs, cell * 0.4, "#0072B2");
+        let dirs: Vec<(i32, i32)> = g
+            .iter()
+            .filter_map(|&a| l.actions.get(a).copied())
+            .collect();
+        let len = if dirs.len() == 1 {
+            cell * 0.6
+        } else {
+            cell * 0.4
+        };
+        arrows(&mut s, mx, my, &dirs, len, "#0072B2");
     }
     let every = (30.0 / cell).ceil().max(1.0) as usize;
     for x in (0..w).step_by(every) {
-        s.text(cx(x) + cell / 2.0, mt + gh + 15.0, 11.0, "middle", &format!("{x}"), r##"fill="#555555""##);
+        s.text(
+            cx(x) + cell / 2.0,
+            mt + gh + 15.0,
+            11.0,
+            "middle",
+            &format!("{x}"),
+            r##"fill="#555555""##,
+        );
     }
     for y in (0..h).step_by(every) {
-        s.text(ml - 5.0, cy(y) + cell / 2.0 + 4.0, 11.0, "end", &format!("{y}"), r##"fill="#555555""##);
+        s.text(
+            ml - 5.0,
+            cy(y) + cell / 2.0 + 4.0,
+            11.0,
+            "end",
+            &format!("{y}"),
+            r##"fill="#555555""##,
+        );
     }
     let mut ly = mt + gh + 22.0 + 12.0;
     for line in &legend {
@@ -155,10 +224,19 @@ mod tests {
             actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
         };
         let greedy = vec![vec![0, 1], vec![1], vec![0], vec![1], vec![0, 1, 2, 3]];
-        let svg = policy_map(&PolicyMap { title: "policy".into(), layout: &layout, n_actions: 4, greedy: &greedy });
+        let svg = policy_map(&PolicyMap {
+            title: "policy".into(),
+            layout: &layout,
+            n_actions: 4,
+            greedy: &greedy,
+        });
         well_formed(&svg);
         // Two arrows at the start, one at (0, 1); none on the cliff or the goal.
-        assert_eq!(svg.matches(r##"stroke="#0072B2" stroke-width="2""##).count(), 3);
+        assert_eq!(
+            svg.matches(r##"stroke="#0072B2" stroke-width="2""##)
+                .count(),
+            3
+        );
         assert!(svg.contains("dot: all actions tie") && svg.contains("orange: cliff"));
         // (2, 1) holds no state: drawn as a wall.
         assert!(svg.contains("dark grey: wall"));

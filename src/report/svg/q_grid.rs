@@ -51,13 +51,20 @@ enum Cell {
 }
 
 /// Arrows from `(mx, my)` in the directions of `dirs`, `len` px long.
+/// A single arrow is centred on `(mx, my)` instead.
 pub(crate) fn arrows(s: &mut Svg, mx: f64, my: f64, dirs: &[(i32, i32)], len: f64, colour: &str) {
+    let single = dirs.iter().filter(|d| **d != (0, 0)).count() == 1;
     for &(dx, dy) in dirs {
         if (dx, dy) == (0, 0) {
             continue;
         }
         let norm = ((dx * dx + dy * dy) as f64).sqrt();
         let (ux, uy) = (dx as f64 / norm, -(dy as f64) / norm);
+        let (mx, my) = if single {
+            (mx - ux * len / 2.0, my - uy * len / 2.0)
+        } else {
+            (mx, my)
+        };
         let (ex, ey) = (mx + ux * len, my + uy * len);
         s.line(
             mx,
@@ -122,12 +129,24 @@ pub fn q_grid(g: &QGrid) -> String {
     );
     let cx = |x: usize| ml + x as f64 * cell;
     let cy = |y: usize| mt + (h - 1 - y.min(h - 1)) as f64 * cell;
-    let max_w = l.wind.iter().map(|x| x.unsigned_abs()).max().unwrap_or(0).max(1) as f64;
+    let max_w = l
+        .wind
+        .iter()
+        .map(|x| x.unsigned_abs())
+        .max()
+        .unwrap_or(0)
+        .max(1) as f64;
     for x in 0..w {
         let wv = l.wind.get(x).copied().unwrap_or(0);
         if wv != 0 {
             let op = 0.28 * wv.unsigned_abs() as f64 / max_w;
-            s.rect(cx(x), mt, cell, gh, &format!(r##"fill="#56B4E9" fill-opacity="{op:.3}""##));
+            s.rect(
+                cx(x),
+                mt,
+                cell,
+                gh,
+                &format!(r##"fill="#56B4E9" fill-opacity="{op:.3}""##),
+            );
         }
     }
     let idx = cell_index(l);
@@ -138,7 +157,10 @@ pub fn q_grid(g: &QGrid) -> String {
             .filter(|v| v.is_finite())
     };
     if !values {
-        let vs: Vec<f64> = (0..l.cells.len()).filter(|&st| shows_values(g, st)).filter_map(v_of).collect();
+        let vs: Vec<f64> = (0..l.cells.len())
+            .filter(|&st| shows_values(g, st))
+            .filter_map(v_of)
+            .collect();
         let lo = vs.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = vs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         for (st, &(x, y)) in l.cells.iter().enumerate() {
@@ -152,7 +174,10 @@ pub fn q_grid(g: &QGrid) -> String {
                     cy(y),
                     cell,
                     cell,
-                    &format!(r##"fill="{}" fill-opacity="0.55""##, super::palette::ordered(3, (t * 100.0) as usize, 101)),
+                    &format!(
+                        r##"fill="{}" fill-opacity="0.55""##,
+                        super::palette::ordered(3, (t * 100.0) as usize, 101)
+                    ),
                 );
             }
         }
@@ -171,12 +196,24 @@ pub fn q_grid(g: &QGrid) -> String {
     }
     for &(x, y) in &l.cliffs {
         if x < w && y < h {
-            s.rect(cx(x), cy(y), cell, cell, r##"fill="#D55E00" fill-opacity="0.35""##);
+            s.rect(
+                cx(x),
+                cy(y),
+                cell,
+                cell,
+                r##"fill="#D55E00" fill-opacity="0.35""##,
+            );
         }
     }
     for &((x, y), _) in &l.goals {
         if x < w && y < h {
-            s.rect(cx(x), cy(y), cell, cell, r##"fill="#009E73" fill-opacity="0.35""##);
+            s.rect(
+                cx(x),
+                cy(y),
+                cell,
+                cell,
+                r##"fill="#009E73" fill-opacity="0.35""##,
+            );
         }
     }
     for x in 0..=w {
@@ -213,7 +250,14 @@ pub fn q_grid(g: &QGrid) -> String {
                 r##"fill="none" stroke="#E69F00" stroke-width="3""##,
             );
             if cell >= 30.0 {
-                s.text(x0 + 6.0, y0 + 14.0, 11.0, "start", "S", r#"font-weight="bold""#);
+                s.text(
+                    x0 + 6.0,
+                    y0 + 14.0,
+                    11.0,
+                    "start",
+                    "S",
+                    r#"font-weight="bold""#,
+                );
             }
         }
         let greedy = greedy_actions(g.q, g.n_actions, st);
@@ -257,7 +301,14 @@ pub fn q_grid(g: &QGrid) -> String {
             if cell >= 60.0
                 && let Some(v) = v_of(st)
             {
-                s.text(mx, y0 + cell - 5.0, 11.0, "middle", &value_text(v), r#"font-weight="bold""#);
+                s.text(
+                    mx,
+                    y0 + cell - 5.0,
+                    11.0,
+                    "middle",
+                    &value_text(v),
+                    r#"font-weight="bold""#,
+                );
             }
         }
         if g.n_actions > 1 && greedy.len() == g.n_actions {
@@ -267,14 +318,35 @@ pub fn q_grid(g: &QGrid) -> String {
     // Column and row indices (every k-th when cells are small), wind strengths.
     let every = (30.0 / cell).ceil().max(1.0) as usize;
     for x in (0..w).step_by(every) {
-        s.text(cx(x) + cell / 2.0, mt + gh + 15.0, 11.0, "middle", &format!("{x}"), r##"fill="#555555""##);
+        s.text(
+            cx(x) + cell / 2.0,
+            mt + gh + 15.0,
+            11.0,
+            "middle",
+            &format!("{x}"),
+            r##"fill="#555555""##,
+        );
         if has_wind && cell >= 40.0 {
             let wv = l.wind.get(x).copied().unwrap_or(0);
-            s.text(cx(x) + cell / 2.0, mt + gh + 31.0, 11.0, "middle", &format!("wind {wv}"), "");
+            s.text(
+                cx(x) + cell / 2.0,
+                mt + gh + 31.0,
+                11.0,
+                "middle",
+                &format!("wind {wv}"),
+                "",
+            );
         }
     }
     for y in (0..h).step_by(every) {
-        s.text(ml - 6.0, cy(y) + cell / 2.0 + 4.0, 11.0, "end", &format!("{y}"), r##"fill="#555555""##);
+        s.text(
+            ml - 6.0,
+            cy(y) + cell / 2.0 + 4.0,
+            11.0,
+            "end",
+            &format!("{y}"),
+            r##"fill="#555555""##,
+        );
     }
     let mut ly = mt + gh + below + 12.0;
     for line in &legend_lines {
@@ -301,7 +373,10 @@ fn q_grid_legend(g: &QGrid, values: bool) -> String {
     let mut parts: Vec<&str> = if values {
         vec!["bold: greedy value", "arrows: greedy action(s)"]
     } else {
-        vec!["shade and number: state value max Q", "arrows: greedy action(s)"]
+        vec![
+            "shade and number: state value max Q",
+            "arrows: greedy action(s)",
+        ]
     };
     let tie = (0..l.cells.len())
         .filter(|&st| shows_values(g, st))
@@ -309,7 +384,11 @@ fn q_grid_legend(g: &QGrid, values: bool) -> String {
     if tie {
         parts.push("centre square: all actions tie");
     }
-    parts.push(if l.goals.is_empty() { "S start" } else { "S start, G goal" });
+    parts.push(if l.goals.is_empty() {
+        "S start"
+    } else {
+        "S start, G goal"
+    });
     let holes = l.width.saturating_mul(l.height) > l.cells.len();
     if !l.walls.is_empty() || holes {
         parts.push("dark grey: wall");
@@ -354,12 +433,26 @@ mod tests {
         };
         let svg = q_grid(&g);
         well_formed(&svg);
-        let legend = "bold: greedy value; arrows: greedy action(s); centre square: all actions tie; S start, G goal; dark grey: wall";
-        assert!(svg.contains(&format!(">{legend}</text>")), "{svg}");
+        // The legend, wrapped to the figure's width.
+        let legend = q_grid_legend(&g, true);
+        assert_eq!(
+            legend,
+            "bold: greedy value; arrows: greedy action(s); centre square: all actions tie; S start, G goal; dark grey: wall"
+        );
+        let lines: Vec<&str> = svg
+            .lines()
+            .filter(|l| l.contains(r##"fill="#444444""##))
+            .map(|l| &l[l.find('>').unwrap() + 1..l.rfind("</text>").unwrap()])
+            .collect();
+        assert_eq!(lines.join(" "), legend);
         assert!(!svg.contains("wind") && !svg.contains("cliff"));
         assert!(svg_width(&svg) >= bold_text_width(&g.title, 14.0) + 20.0);
         // No Q-values are drawn in the wall: one tie square (the start), none in the wall.
-        assert_eq!(svg.matches(r##"width="5" height="5" fill="#D55E00""##).count(), 1);
+        assert_eq!(
+            svg.matches(r##"width="5" height="5" fill="#D55E00""##)
+                .count(),
+            1
+        );
     }
 
     #[test]
@@ -391,11 +484,20 @@ mod tests {
         let svg = q_grid(&g);
         well_formed(&svg);
         assert_eq!(svg, q_grid(&g));
-        assert!(svg.contains(">S</text>") && svg.contains(">G</text>") && svg.contains(">+10</text>"));
+        assert!(
+            svg.contains(">S</text>") && svg.contains(">G</text>") && svg.contains(">+10</text>")
+        );
         assert!(svg.contains(">wind 1</text>"));
-        assert!(svg.contains(r#"fill-opacity="0.280""#), "windiest column shaded");
+        assert!(
+            svg.contains(r#"fill-opacity="0.280""#),
+            "windiest column shaded"
+        );
         // Greedy arrows: 2 in state 0, 1 in state 1, 1 in state 2; none in the goal.
-        assert_eq!(svg.matches(r##"stroke="#D55E00" stroke-width="2""##).count(), 4);
+        assert_eq!(
+            svg.matches(r##"stroke="#D55E00" stroke-width="2""##)
+                .count(),
+            4
+        );
         assert_eq!(greedy_actions(&q, 4, 0), vec![0, 1]);
         assert!(greedy_actions(&q, 4, 9).is_empty());
         assert!(svg.contains(r##"font-weight="bold" fill="#000000">9.0</text>"##));
@@ -405,9 +507,23 @@ mod tests {
     fn kings_moves_draw_a_heatmap_with_arrows() {
         let mut layout = corridor();
         layout.walls.clear();
-        layout.actions = vec![(0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1)];
+        layout.actions = vec![
+            (0, 1),
+            (1, 1),
+            (1, 0),
+            (1, -1),
+            (0, -1),
+            (-1, -1),
+            (-1, 0),
+            (-1, 1),
+        ];
         let q: Vec<f64> = (0..24).map(|i| i as f64).collect();
-        let g = QGrid { title: "kings".into(), layout: &layout, n_actions: 8, q: &q };
+        let g = QGrid {
+            title: "kings".into(),
+            layout: &layout,
+            n_actions: 8,
+            q: &q,
+        };
         let svg = q_grid(&g);
         well_formed(&svg);
         assert!(svg.contains("shade and number: state value max Q"));
@@ -432,7 +548,12 @@ mod tests {
             actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
         };
         let q = vec![0.5; w * h * 4];
-        let svg = q_grid(&QGrid { title: "big".into(), layout: &layout, n_actions: 4, q: &q });
+        let svg = q_grid(&QGrid {
+            title: "big".into(),
+            layout: &layout,
+            n_actions: 4,
+            q: &q,
+        });
         well_formed(&svg);
         assert!(svg_width(&svg) <= MAX_WIDTH, "{}", svg_width(&svg));
         assert!(!svg.contains("dark grey"));

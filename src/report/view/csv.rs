@@ -69,4 +69,3 @@ pub fn curves_csv(results: &Results) -> String {
     }
     out
 }
-

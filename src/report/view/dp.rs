@@ -10,7 +10,11 @@ use serde_json::{Value, json};
 
 /// `3.22e-4`; `0` for zero.
 pub fn sci(x: f64) -> String {
-    if x == 0.0 { "0".into() } else { format!("{x:.2e}") }
+    if x == 0.0 {
+        "0".into()
+    } else {
+        format!("{x:.2e}")
+    }
 }
 
 pub fn action_name(d: (i32, i32)) -> (&'static str, &'static str) {
@@ -74,10 +78,19 @@ pub fn policy_grid(dp: &DpSummary) -> Option<String> {
     Some(lines.join("\n"))
 }
 
-
 /// The template view of one DP configuration `c` (index `ci`) of `e`.
-pub fn dp_view(e: &ExperimentResult, c: &ConfigResult, ci: usize, dp: &DpSummary, figs: &[Figure]) -> Value {
-    let actions: Vec<(i32, i32)> = dp.layout.as_ref().map(|l| l.actions.clone()).unwrap_or_default();
+pub fn dp_view(
+    e: &ExperimentResult,
+    c: &ConfigResult,
+    ci: usize,
+    dp: &DpSummary,
+    figs: &[Figure],
+) -> Value {
+    let actions: Vec<(i32, i32)> = dp
+        .layout
+        .as_ref()
+        .map(|l| l.actions.clone())
+        .unwrap_or_default();
     let q_start: Vec<Value> = dp
         .q_start
         .iter()
@@ -93,9 +106,16 @@ pub fn dp_view(e: &ExperimentResult, c: &ConfigResult, ci: usize, dp: &DpSummary
     let [rm, rlo, rhi] = dp.avg_reward_per_step_rollouts;
     let fig = |f: &Figure| json!({"path": f.path, "title": f.title, "title_md": md_text(&f.title), "svg": f.svg});
     let mine = |k: FigureKind| -> Vec<Value> {
-        figs.iter().filter(|f| f.dp_config == Some(ci) && f.kind == k).map(fig).collect()
+        figs.iter()
+            .filter(|f| f.dp_config == Some(ci) && f.kind == k)
+            .map(fig)
+            .collect()
     };
-    let side = dp.layout.as_ref().map(|l| l.width.max(l.height)).unwrap_or(0);
+    let side = dp
+        .layout
+        .as_ref()
+        .map(|l| l.width.max(l.height))
+        .unwrap_or(0);
     let size_note = dp.layout.as_ref().and_then(|l| {
         if side > POLICY_MAX_SIDE {
             Some(format!(

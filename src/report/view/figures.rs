@@ -4,7 +4,9 @@
 
 use super::labels::{display_label, fmt_value, param_text, short_param, varying};
 use crate::analysis::{ConfigResult, Curve, ExperimentResult, Results};
-use crate::report::svg::{self, Chart, LegendEntry, LineStyle, Panel, PolicyMap, QGrid, Series, palette};
+use crate::report::svg::{
+    self, Chart, LegendEntry, LineStyle, Panel, PolicyMap, QGrid, Series, palette,
+};
 use crate::suite::model::{CurveMetric, FigureSpec};
 use serde_json::Value;
 
@@ -53,7 +55,11 @@ fn curve_of(c: &ConfigResult, m: CurveMetric) -> Option<&Curve> {
 /// Legend entries of `configs`, styled: the family (the categorical parameters) picks
 /// the dash pattern, the ordered parameters an ordered colour scale of the family's hue
 /// (light to dark); without ordered parameters, families take distinct colours.
-fn legend_of(e: &ExperimentResult, configs: &[&ConfigResult], exclude: &[String]) -> Vec<(String, LegendEntry)> {
+fn legend_of(
+    e: &ExperimentResult,
+    configs: &[&ConfigResult],
+    exclude: &[String],
+) -> Vec<(String, LegendEntry)> {
     struct Item {
         label: String,
         family: String,
@@ -68,14 +74,26 @@ fn legend_of(e: &ExperimentResult, configs: &[&ConfigResult], exclude: &[String]
             continue;
         }
         let (cat, ord) = varying(e, c, exclude);
-        let family_name = cat.iter().map(|(p, v)| param_text(p, v)).collect::<Vec<_>>().join(", ");
-        let family = cat.iter().map(|(p, v)| format!("{p}={v}")).collect::<Vec<_>>().join(";");
+        let family_name = cat
+            .iter()
+            .map(|(p, v)| param_text(p, v))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let family = cat
+            .iter()
+            .map(|(p, v)| format!("{p}={v}"))
+            .collect::<Vec<_>>()
+            .join(";");
         items.push(Item {
             label,
             family,
             family_name,
             order: ord.iter().filter_map(|(_, v)| v.as_f64()).collect(),
-            ordered_text: ord.iter().map(|(p, v)| param_text(p, v)).collect::<Vec<_>>().join(", "),
+            ordered_text: ord
+                .iter()
+                .map(|(p, v)| param_text(p, v))
+                .collect::<Vec<_>>()
+                .join(", "),
         });
     }
     let mut families: Vec<String> = Vec::new();
@@ -90,7 +108,11 @@ fn legend_of(e: &ExperimentResult, configs: &[&ConfigResult], exclude: &[String]
         .map(|i| {
             let f = families.iter().position(|x| *x == i.family).unwrap_or(0);
             let colour = if any_ordered {
-                let mut ranks: Vec<&Vec<f64>> = items.iter().filter(|j| j.family == i.family).map(|j| &j.order).collect();
+                let mut ranks: Vec<&Vec<f64>> = items
+                    .iter()
+                    .filter(|j| j.family == i.family)
+                    .map(|j| &j.order)
+                    .collect();
                 ranks.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
                 ranks.dedup();
                 let r = ranks.iter().position(|o| **o == i.order).unwrap_or(0);
@@ -107,7 +129,10 @@ fn legend_of(e: &ExperimentResult, configs: &[&ConfigResult], exclude: &[String]
                 i.label.clone(),
                 LegendEntry {
                     label: i.label.clone(),
-                    style: LineStyle { colour, dash: palette::dash(f) },
+                    style: LineStyle {
+                        colour,
+                        dash: palette::dash(f),
+                    },
                     direct,
                 },
             )
@@ -155,7 +180,9 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
     for (key, configs) in &panels {
         let mut p = Panel {
             title: match (&f.facet, key) {
-                (Some(facet), Some(v)) if facet == "repetitions" => format!("{} repetitions", fmt_value(v)),
+                (Some(facet), Some(v)) if facet == "repetitions" => {
+                    format!("{} repetitions", fmt_value(v))
+                }
                 (Some(facet), Some(v)) => format!("{} = {}", short_param(facet), fmt_value(v)),
                 _ => String::new(),
             },
@@ -165,15 +192,24 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
         for c in configs {
             let label = display_label(e, c, &exclude);
             let k = legend.iter().position(|(l, _)| *l == label).unwrap_or(0);
-            let Some(cv) = curve_of(c, f.metric) else { continue };
-            let points = cv.x.iter().zip(&cv.mean).map(|(&x, &y)| (x as f64, y)).collect();
-            let band = cv
-                .x
-                .iter()
-                .zip(cv.ci_low.iter().zip(&cv.ci_high))
-                .filter_map(|(&x, (lo, hi))| Some((x as f64, (*lo)?, (*hi)?)))
-                .collect();
-            p.series.push(Series { key: k, points, band });
+            let Some(cv) = curve_of(c, f.metric) else {
+                continue;
+            };
+            let points =
+                cv.x.iter()
+                    .zip(&cv.mean)
+                    .map(|(&x, &y)| (x as f64, y))
+                    .collect();
+            let band =
+                cv.x.iter()
+                    .zip(cv.ci_low.iter().zip(&cv.ci_high))
+                    .filter_map(|(&x, (lo, hi))| Some((x as f64, (*lo)?, (*hi)?)))
+                    .collect();
+            p.series.push(Series {
+                key: k,
+                points,
+                band,
+            });
             if f.metric == CurveMetric::Reward
                 && let Some(d) = &c.dp_reference
                 && !opt.contains(&d.avg_reward_per_step)

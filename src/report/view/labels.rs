@@ -56,13 +56,16 @@ pub fn param_text(path: &str, v: &Value) -> String {
     }
 }
 
+/// Parameters as `(path, value)`.
+pub type Params<'a> = Vec<(&'a str, &'a Value)>;
+
 /// The swept parameters of `c` (except `exclude`), in the experiment's order: the
 /// categorical ones (kinds, names) and the ordered ones (numbers), as `(path, value)`.
 pub fn varying<'a>(
     e: &'a ExperimentResult,
     c: &'a ConfigResult,
     exclude: &[String],
-) -> (Vec<(&'a str, &'a Value)>, Vec<(&'a str, &'a Value)>) {
+) -> (Params<'a>, Params<'a>) {
     let mut cat = Vec::new();
     let mut ord = Vec::new();
     for p in e.swept.iter().filter(|p| !exclude.contains(p)) {
@@ -121,7 +124,10 @@ mod tests {
         assert_eq!(short_param("policy.epsilon"), "ε");
         assert_eq!(short_param("policy.tau"), "τ");
         assert_eq!(short_param("max_episode_length"), "T");
-        assert_eq!(param_text("algorithm.kind", &json!("n_step_q_learning")), "n-step Q-learning");
+        assert_eq!(
+            param_text("algorithm.kind", &json!("n_step_q_learning")),
+            "n-step Q-learning"
+        );
         assert_eq!(param_text("policy.epsilon", &json!(0.05)), "ε = 0.05");
         assert_eq!(fmt_value(&json!("q_learning")), "q_learning");
     }

@@ -256,4 +256,3 @@ fn emphasis_close(c: &[char], i: usize, n: usize) -> Option<usize> {
     }
     None
 }
-

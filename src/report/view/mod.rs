@@ -7,7 +7,7 @@
 //! - [`tables`]: hyperparameters, summary, pivot table;
 //! - [`dp`]: dynamic-programming results;
 //! - [`markdown`]: Markdown escaping and the description converter;
-//! - [`csv`]: `curves.csv`.
+//! - [`csv`]: the curves file, `curves.csv`.
 
 pub mod csv;
 pub mod dp;
@@ -65,13 +65,19 @@ fn ranking_text(
             .map(|(_, c)| name(&display_label(e, c, &[])))
             .unwrap_or_default()
     };
-    let best = by_id.get(r.best.as_str()).and_then(|(_, c)| c.metrics.as_ref());
+    let best = by_id
+        .get(r.best.as_str())
+        .and_then(|(_, c)| c.metrics.as_ref());
     let mut t = format!(
         "Best configuration by final mean: {} ({}).",
         bold(&label_of(&r.best)),
         best.map(|m| f3(m.final_mean)).unwrap_or_default()
     );
-    let reps = e.configs.iter().filter(|c| c.metrics.is_some()).map(|c| c.repetitions);
+    let reps = e
+        .configs
+        .iter()
+        .filter(|c| c.metrics.is_some())
+        .map(|c| c.repetitions);
     let most = reps.clone().max().unwrap_or(0);
     if reps.clone().any(|n| n < most) {
         t.push_str(&format!(
@@ -114,7 +120,8 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             .collect();
         let summary = tables::summary_rows(e, &by_id);
         let ranking_md = ranking_text(e, &by_id, &|s| md_text(s), &|s| format!("**{s}**"));
-        let ranking_html = ranking_text(e, &by_id, &|s| esc(s), &|s| format!("<strong>{s}</strong>"));
+        let ranking_html =
+            ranking_text(e, &by_id, &|s| esc(s), &|s| format!("<strong>{s}</strong>"));
         let dps: Vec<Value> = e
             .configs
             .iter()
@@ -143,7 +150,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         }
         if figs.iter().any(|f| f.few_reps) {
             figures_note.push(
-                "Bands wider than a fifth of the axis (few repetitions) are drawn lighter, with dotted edges, and cut at the axis.".to_string(),
+                "Bands wider than a fifth of the axis (few repetitions) are drawn lighter and cut at the axis.".to_string(),
             );
         }
         if figs.iter().any(|f| f.dp_line) {
@@ -223,6 +230,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use markdown::md_text;
 
     #[test]
     fn helpers() {
@@ -230,17 +238,14 @@ mod tests {
             github_anchor("2. On-policy vs off-policy (SARSA)"),
             "2-on-policy-vs-off-policy-sarsa"
         );
-        assert_eq!(csv_field("a, b"), "\"a, b\"");
-        assert_eq!(csv_field("x\"y"), "\"x\"\"y\"");
-        assert_eq!(fmt_value(&json!(0.05)), "0.05");
-        assert_eq!(fmt_value(&json!("q_learning")), "q_learning");
-        assert_eq!(short_param("algorithm.learning_rate"), "alpha");
-        assert_eq!(md_cell("a|b"), "a\\|b");
+        assert_eq!(md_text("a|b"), "a\\|b");
         assert_eq!(
             md_to_html("Uses `x<y` and **bold**.\n\nSecond"),
             "<p>Uses <code>x&lt;y</code> and <strong>bold</strong>.</p>\n<p>Second</p>\n"
         );
         assert_eq!(f3(-0.0001), "0.000");
+        assert_eq!(dp::sci(0.0), "0");
+        assert_eq!(dp::sci(3.2e-4), "3.20e-4");
     }
 
     #[test]
@@ -273,13 +278,37 @@ mod tests {
     }
 
     #[test]
+    fn markdown_escaping_lets_no_raw_html_through() {
+        use markdown::{md_block, md_code, md_fence};
+        let hostile = "<script>alert(1)</script> <img src=x onerror=alert(1)> [x](javascript:alert(1)) &amp; |";
+        let t = md_text(hostile);
+        assert!(
+            !t.contains('<') && !t.contains("&amp;amp;") || !t.contains('<'),
+            "{t}"
+        );
+        assert!(!t.contains("](") || t.contains("\\]("), "{t}");
+        // Descriptions stay Markdown, but tags become text (outside code, where GitHub
+        // shows them literally anyway).
+        let d = md_block("*ok* <b>bold</b> `a<b` &copy;\n```\n<raw>\n```\n<i>");
+        assert_eq!(
+            d,
+            "*ok* &lt;b>bold&lt;/b> `a<b` &amp;copy;\n```\n<raw>\n```\n&lt;i>"
+        );
+        // An unclosed fence is closed so it cannot swallow the report.
+        assert!(md_block("```\n<x>").ends_with("\n```"));
+        assert_eq!(md_code("a`b"), "`` a`b ``");
+        assert_eq!(md_code("plain"), "`plain`");
+        assert_eq!(md_fence("x ``` y"), "````");
+    }
+
+    #[test]
     fn policy_grid_marks_walls_cliffs_and_goals() {
         let r = crate::report::tests::snapshot_results();
-        let mut dp = r.experiments[0].configs[0].dp.clone().unwrap();
-        let l = dp.layout.as_mut().unwrap();
+        let mut d = r.experiments[0].configs[0].dp.clone().unwrap();
+        let l = d.layout.as_mut().unwrap();
         // The corridor: 5 x 3, cliff (1..=3, 0), goal (4, 0); make (2, 1) a wall.
         l.walls.push((2, 1));
-        let grid = policy_grid(&dp).unwrap();
+        let grid = dp::policy_grid(&d).unwrap();
         let rows: Vec<&str> = grid.lines().collect();
         assert_eq!(rows.len(), 3);
         let cells: Vec<&str> = rows[1].split_whitespace().collect();
@@ -319,8 +348,45 @@ mod tests {
             "{n}"
         );
         // The Q-grid of a grid without wind says nothing of wind, but of the cliff.
-        let q = &build_figures(&r)[0][0];
+        let figs = build_figures(&r);
+        let q = figs[0]
+            .iter()
+            .find(|f| f.kind == FigureKind::QGrid)
+            .unwrap();
         assert!(q.dp_config == Some(0));
         assert!(!q.svg.contains("wind") && q.svg.contains("orange: cliff"));
+        let p = figs[0]
+            .iter()
+            .find(|f| f.kind == FigureKind::Policy)
+            .unwrap();
+        assert!(p.svg.contains("arrows: greedy action(s)"));
+    }
+
+    #[test]
+    fn huge_grids_are_summarised_not_drawn() {
+        let mut r = crate::report::tests::snapshot_results();
+        let d = r.experiments[0].configs[0].dp.as_mut().unwrap();
+        let l = d.layout.as_mut().unwrap();
+        let (w, h) = (1000usize, 1000usize);
+        l.width = w;
+        l.height = h;
+        l.cells = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).collect();
+        d.greedy = vec![vec![0]; w * h];
+        let figs = build_figures(&r);
+        assert!(
+            figs[0].iter().all(|f| f.dp_config.is_none()),
+            "no grid figures"
+        );
+        let v = view(&r, &figs);
+        let dpv = &v["experiments"][0]["dp"][0];
+        assert!(dpv["policy"].is_null());
+        assert!(
+            dpv["size_note"]
+                .as_str()
+                .unwrap()
+                .contains("1000 x 1000 (1000000 states)")
+        );
+        let size: usize = figs.iter().flatten().map(|f| f.svg.len()).sum();
+        assert!(size < 2_000_000, "{size}");
     }
 }

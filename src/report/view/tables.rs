@@ -26,8 +26,10 @@ pub fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
                 }
             }
         }
-        rows.push(json!({"param": p, "param_md": md_cell(p), "param_code_md": md_code(p), "kind": "swept",
-            "values": vals.join(", "), "values_md": md_cell(&format!("{{{}}}", vals.join(", ")))}));
+        rows.push(
+            json!({"param": p, "param_md": md_cell(p), "param_code_md": md_code(p), "kind": "swept",
+            "values": vals.join(", "), "values_md": md_cell(&format!("{{{}}}", vals.join(", ")))}),
+        );
     }
     // Fixed environment parameters collapse into one row: `name: kind; k=v, ...`.
     let env: Vec<(&String, &Value)> = e
@@ -39,8 +41,10 @@ pub fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
         if p.starts_with("environment.") {
             continue;
         }
-        rows.push(json!({"param": p, "param_md": md_cell(p), "param_code_md": md_code(p), "kind": "fixed",
-            "values": fmt_value(v), "values_md": md_cell(&fmt_value(v))}));
+        rows.push(
+            json!({"param": p, "param_md": md_cell(p), "param_code_md": md_code(p), "kind": "fixed",
+            "values": fmt_value(v), "values_md": md_cell(&fmt_value(v))}),
+        );
     }
     if !env.is_empty() {
         let mut names: Vec<&str> = Vec::new();
@@ -87,7 +91,6 @@ pub fn smoothing_words(s: &crate::suite::model::Smoothing) -> String {
     }
 }
 
-
 /// Why a windy gridworld lists both `stochastic_wind` and `wind_probability`.
 fn env_note(e: &ExperimentResult) -> Option<String> {
     let kind = e.fixed.get("environment.kind").map(fmt_value);
@@ -100,7 +103,10 @@ fn env_note(e: &ExperimentResult) -> Option<String> {
 }
 
 /// The ranked summary rows of `e`.
-pub fn summary_rows(e: &ExperimentResult, by_id: &BTreeMap<&str, (usize, &ConfigResult)>) -> Vec<Value> {
+pub fn summary_rows(
+    e: &ExperimentResult,
+    by_id: &BTreeMap<&str, (usize, &ConfigResult)>,
+) -> Vec<Value> {
     let mut summary = Vec::new();
     let Some(r) = &e.ranking else { return summary };
     for (rank, id) in r.order.iter().enumerate() {
@@ -137,7 +143,11 @@ pub fn pivot(e: &ExperimentResult) -> Option<Value> {
     if e.swept.len() < 2 {
         return None;
     }
-    let numeric = |p: &String| e.configs.iter().any(|c| c.params.get(p).is_some_and(Value::is_number));
+    let numeric = |p: &String| {
+        e.configs
+            .iter()
+            .any(|c| c.params.get(p).is_some_and(Value::is_number))
+    };
     let col = e
         .figures
         .iter()
@@ -148,7 +158,9 @@ pub fn pivot(e: &ExperimentResult) -> Option<Value> {
     let mut rows: Vec<String> = Vec::new();
     let mut cells: Vec<(usize, usize, f64)> = Vec::new();
     for c in &e.configs {
-        let (Some(v), Some(m)) = (c.params.get(&col), &c.metrics) else { continue };
+        let (Some(v), Some(m)) = (c.params.get(&col), &c.metrics) else {
+            continue;
+        };
         let ci_ = match cols.iter().position(|x| values_equal(x, v)) {
             Some(i) => i,
             None => {
@@ -172,13 +184,24 @@ pub fn pivot(e: &ExperimentResult) -> Option<Value> {
     // Columns in numeric order when they are numbers.
     let mut order: Vec<usize> = (0..cols.len()).collect();
     if cols.iter().all(Value::is_number) {
-        order.sort_by(|&a, &b| cols[a].as_f64().unwrap_or(0.0).total_cmp(&cols[b].as_f64().unwrap_or(0.0)));
+        order.sort_by(|&a, &b| {
+            cols[a]
+                .as_f64()
+                .unwrap_or(0.0)
+                .total_cmp(&cols[b].as_f64().unwrap_or(0.0))
+        });
     }
     let lo = cells.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
     let hi = cells.iter().map(|c| c.2).fold(f64::NEG_INFINITY, f64::max);
     let best: Vec<f64> = order
         .iter()
-        .map(|&k| cells.iter().filter(|c| c.1 == k).map(|c| c.2).fold(f64::NEG_INFINITY, f64::max))
+        .map(|&k| {
+            cells
+                .iter()
+                .filter(|c| c.1 == k)
+                .map(|c| c.2)
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
         .collect();
     let out_rows: Vec<Value> = rows
         .iter()

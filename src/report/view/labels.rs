@@ -68,7 +68,19 @@ pub fn varying<'a>(
 ) -> (Params<'a>, Params<'a>) {
     let mut cat = Vec::new();
     let mut ord = Vec::new();
-    for p in e.swept.iter().filter(|p| !exclude.contains(p)) {
+    // The algorithm's parameters, then the policy's, then the others (repetitions, T).
+    let group = |p: &str| {
+        if p.starts_with("algorithm.") {
+            0
+        } else if p.starts_with("policy.") {
+            1
+        } else {
+            2
+        }
+    };
+    let mut swept: Vec<&String> = e.swept.iter().collect();
+    swept.sort_by_key(|p| group(p));
+    for p in swept.into_iter().filter(|p| !exclude.contains(p)) {
         let Some(v) = c.params.get(p) else { continue };
         if v.is_number() {
             ord.push((p.as_str(), v));

@@ -110,6 +110,7 @@ fn ranking_text(
 /// The template context.
 pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
     let mut experiments = Vec::new();
+    let mut notes_given: Vec<String> = Vec::new();
     for (ei, e) in results.experiments.iter().enumerate() {
         let figs = figures.get(ei).map(Vec::as_slice).unwrap_or(&[]);
         let by_id: BTreeMap<&str, (usize, &ConfigResult)> = e
@@ -172,7 +173,17 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "description": e.description,
             "description_md": md_block(&e.description),
             "description_html": md_to_html(&e.description),
-            "hyperparameters": tables::hyper_rows(e),
+            "hyperparameters": tables::hyper_rows(e).into_iter().map(|mut h| {
+                // A note on a parameter is given once, where it first appears.
+                if let Some(n) = h.get("note").and_then(Value::as_str).map(str::to_string) {
+                    if notes_given.contains(&n) {
+                        h["note"] = Value::Null;
+                    } else {
+                        notes_given.push(n);
+                    }
+                }
+                h
+            }).collect::<Vec<_>>(),
             "summary": summary,
             "pivot": tables::pivot(e),
             "ranking_text_html": ranking_html,

@@ -14,13 +14,28 @@ fn md_cell(s: &str) -> String {
     md_text(s)
 }
 
+/// Values longer than this many characters are cut in the hyperparameter table (a
+/// 1000 x 1000 map would otherwise put megabytes into every report).
+pub const MAX_VALUE_CHARS: usize = 240;
+
+/// `v` as text, cut at [`MAX_VALUE_CHARS`] with a note.
+fn value_text(v: &Value) -> String {
+    let s = fmt_value(v);
+    let n = s.chars().count();
+    if n <= MAX_VALUE_CHARS {
+        return s;
+    }
+    let head: String = s.chars().take(MAX_VALUE_CHARS).collect();
+    format!("{head}… ({n} characters; in full in results.json)")
+}
+
 pub fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
     let mut rows = Vec::new();
     for p in &e.swept {
         let mut vals: Vec<String> = Vec::new();
         for c in &e.configs {
             if let Some(v) = c.params.get(p) {
-                let s = fmt_value(v);
+                let s = value_text(v);
                 if !vals.contains(&s) {
                     vals.push(s);
                 }
@@ -43,7 +58,7 @@ pub fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
         }
         rows.push(
             json!({"param": p, "param_md": md_cell(p), "param_code_md": md_code(p), "kind": "fixed",
-            "values": fmt_value(v), "values_md": md_cell(&fmt_value(v))}),
+            "values": value_text(v), "values_md": md_cell(&value_text(v))}),
         );
     }
     if !env.is_empty() {
@@ -60,7 +75,7 @@ pub fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
         let rest: Vec<String> = env
             .iter()
             .filter(|(p, _)| p.as_str() != "environment.kind")
-            .map(|(p, v)| format!("{}={}", &p["environment.".len()..], fmt_value(v)))
+            .map(|(p, v)| format!("{}={}", &p["environment.".len()..], value_text(v)))
             .collect();
         let mut text = names.join(", ");
         if let Some(k) = kind {
@@ -228,4 +243,18 @@ pub fn pivot(e: &ExperimentResult) -> Option<Value> {
         "columns": order.iter().map(|&k| format!("{name} = {}", fmt_value(&cols[k]))).collect::<Vec<_>>(),
         "rows": out_rows,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_values_are_cut() {
+        let rows: Vec<Value> = (0..1000).map(|_| Value::String(".".repeat(1000))).collect();
+        let t = value_text(&Value::Array(rows));
+        assert!(t.chars().count() < MAX_VALUE_CHARS + 60, "{t}");
+        assert!(t.ends_with("characters; in full in results.json)"));
+        assert_eq!(value_text(&serde_json::json!(0.5)), "0.5");
+    }
 }

@@ -1,6 +1,7 @@
 //! Axes: "nice" ticks, tick labels, and the y-range a chart's panels share.
 
-/// Evenly spaced "nice" ticks (steps of 1, 2 or 5 times a power of ten) covering `[lo, hi]`.
+/// Evenly spaced "nice" ticks (steps of 1, 2 or 5 times a power of ten, about `target`
+/// of them) covering `[lo, hi]`.
 pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
         return vec![lo];
@@ -10,7 +11,7 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     let step = [1.0, 2.0, 5.0, 10.0]
         .iter()
         .map(|m| m * mag)
-        .find(|s| *s >= raw)
+        .find(|s| *s >= raw * 0.75)
         .unwrap_or(10.0 * mag);
     let start = (lo / step).ceil() as i64;
     let end = (hi / step).floor() as i64;

@@ -399,5 +399,14 @@ mod tests {
         );
         let size: usize = figs.iter().flatten().map(|f| f.svg.len()).sum();
         assert!(size < 2_000_000, "{size}");
+        // The reports themselves stay small.
+        let (md, html) = crate::report::render(&r, &figs, None).unwrap();
+        assert!(
+            md.len() + html.len() < 20_000_000,
+            "{} + {}",
+            md.len(),
+            html.len()
+        );
+        assert!(md.contains("1000 x 1000 (1000000 states)"));
     }
 }

@@ -541,3 +541,21 @@ fn suite_text_cannot_inject_html_into_the_reports() {
         assert!(!svg.contains("<script") && !svg.contains("<img"));
     }
 }
+
+/// The assignment's report.html, re-rendered from its committed results, weighs less
+/// than 500 KB (it was 1.25 MB with absolute two-decimal coordinates and every point).
+#[test]
+fn assignment_report_weighs_under_500_kb() {
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/assignment1/results.json");
+    if !committed.is_file() {
+        println!("skipped: no reports/assignment1/results.json");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    std::fs::copy(&committed, d.path().join("results.json")).unwrap();
+    render_from_dir(d.path(), None).unwrap();
+    let html = std::fs::metadata(d.path().join("report.html"))
+        .unwrap()
+        .len();
+    assert!(html < 500_000, "report.html is {html} bytes");
+}

@@ -6,8 +6,9 @@
 //! Markdown view and in the HTML report, and its text is displayed at its drawn size.
 
 use super::axes::{YRange, nice_ticks, tick_label, y_range};
+use super::curves::{Frame, dash_attr, draw_curves};
 use super::text::{bold_text_width, fit, text_width, wrap};
-use super::{MAX_WIDTH, Svg, num, simplify};
+use super::{MAX_WIDTH, Svg, num};
 
 /// How a curve is drawn: its colour and dash pattern (`None`: solid).
 #[derive(Clone, Debug, PartialEq)]
@@ -101,11 +102,6 @@ fn direct_labels(ends: &[(f64, usize)], top: f64, bottom: f64) -> Option<Vec<(f6
     let ok = pos.first().is_none_or(|&p| p >= top)
         && v.iter().zip(&pos).all(|(e, p)| (e.0 - p).abs() <= 30.0);
     ok.then(|| pos.into_iter().zip(v.iter().map(|e| e.1)).collect())
-}
-
-fn dash_attr(d: Option<&str>) -> String {
-    d.map(|d| format!(r#" stroke-dasharray="{d}""#))
-        .unwrap_or_default()
 }
 
 /// Render a line chart.
@@ -300,67 +296,15 @@ pub fn line_chart(c: &Chart) -> String {
                 s.text(ox - 7.0, y + 4.0, 11.0, "end", &tick_label(t, ystep), "");
             }
         }
-        let clip = format!("c-{id}-{pi}");
-        s.raw(&format!(
-            "<clipPath id=\"{clip}\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"/></clipPath>\n<g clip-path=\"url(#{clip})\">\n",
-            num(ox),
-            num(oy),
-            num(plot_w),
-            num(plot_h)
-        ));
-        let to_px = |x: f64, y: f64| {
-            (
-                ox + sx(x),
-                oy + sy(y.clamp(yr.lo - (yr.hi - yr.lo), yr.hi + (yr.hi - yr.lo))),
-            )
+        let frame = Frame {
+            ox,
+            oy,
+            w: plot_w,
+            h: plot_h,
+            x: (xmin, xmax),
+            y: (yr.lo, yr.hi),
         };
-        // Bands: lighter when many overlap; very wide ones (few repetitions) as outlines.
-        let n_series = p.series.len().max(1) as f64;
-        for se in &p.series {
-            if se.band.len() < 2 {
-                continue;
-            }
-            let Some(entry) = c.legend.get(se.key) else {
-                continue;
-            };
-            let col = &entry.style.colour;
-            let upper: Vec<(f64, f64)> = se.band.iter().map(|&(x, _, hi)| to_px(x, hi)).collect();
-            let lower: Vec<(f64, f64)> = se.band.iter().map(|&(x, lo, _)| to_px(x, lo)).collect();
-            let mut widths: Vec<f64> = upper.iter().zip(&lower).map(|(u, l)| l.1 - u.1).collect();
-            widths.sort_by(f64::total_cmp);
-            let wide = widths[widths.len() / 2] > 0.2 * plot_h;
-            let upper = simplify(&upper, 0.4);
-            let mut lower = simplify(&lower, 0.4);
-            lower.reverse();
-            let mut pts = upper;
-            pts.extend(lower);
-            let op = if wide {
-                0.045
-            } else {
-                (0.5 / n_series).clamp(0.07, 0.16)
-            };
-            s.polygon(&pts, &format!(r#"fill="{col}" fill-opacity="{op:.2}""#));
-        }
-        for se in &p.series {
-            let Some(entry) = c.legend.get(se.key) else {
-                continue;
-            };
-            let pts: Vec<(f64, f64)> = se
-                .points
-                .iter()
-                .filter(|q| q.1.is_finite())
-                .map(|&(x, y)| to_px(x, y))
-                .collect();
-            s.polyline(
-                &simplify(&pts, 0.25),
-                &format!(
-                    r#"stroke="{}" stroke-width="1.8" stroke-linejoin="round"{}"#,
-                    entry.style.colour,
-                    dash_attr(entry.style.dash)
-                ),
-            );
-        }
-        s.raw("</g>\n");
+        draw_curves(&mut s, c, p, &frame, &format!("c-{id}-{pi}"));
         for (y, label) in &p.hlines {
             if *y < yr.lo || *y > yr.hi {
                 continue;

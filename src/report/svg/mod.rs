@@ -6,11 +6,13 @@
 //! per-character advances, [`text`]), and palettes are fixed ([`palette`]).
 //!
 //! - [`axes`]: nice ticks, tick labels, the robust y-range of a chart;
-//! - [`line_chart`]: learning curves in a grid of panels with bands and a legend;
+//! - [`line_chart`]: learning curves in a grid of panels with a legend (the bands and
+//!   lines of a panel are drawn by `curves`);
 //! - [`q_grid`]: the Q-value grid of a gridworld;
 //! - [`policy_map`]: the greedy policy as a grid of arrows.
 
 pub mod axes;
+mod curves;
 pub mod line_chart;
 pub mod palette;
 pub mod policy_map;

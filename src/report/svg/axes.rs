@@ -24,6 +24,16 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
 /// Tick label: integers (with a `k` suffix for thousands), else enough decimals for the
 /// step; a minus sign, not a hyphen.
 pub fn tick_label(v: f64, step: f64) -> String {
+    if !v.is_finite() {
+        return String::new();
+    }
+    if step >= 1e6 || (step > 0.0 && step < 1e-4) {
+        return if v == 0.0 {
+            "0".into()
+        } else {
+            format!("{v:.1e}").replace('-', "−")
+        };
+    }
     if step >= 1000.0 && (v / 1000.0).fract() == 0.0 && v != 0.0 {
         return format!("{}k", (v / 1000.0) as i64).replace('-', "−");
     }
@@ -60,9 +70,21 @@ pub struct YRange {
 /// reported). Bands widen the range by at most a quarter of the span; wider bands are
 /// clipped to the axis. A margin of 4% is added on each side.
 pub fn y_range(ys: &[f64], bands: &[(f64, f64)], refs: &[f64]) -> YRange {
-    let mut v: Vec<f64> = ys.iter().copied().filter(|y| y.is_finite()).collect();
+    // Values beyond ±1e300 are drawn at ±1e300: spans and margins stay finite.
+    const BIG: f64 = 1e300;
+    let mut v: Vec<f64> = ys
+        .iter()
+        .copied()
+        .filter(|y| y.is_finite())
+        .map(|y| y.clamp(-BIG, BIG))
+        .collect();
     v.sort_by(f64::total_cmp);
-    let refs: Vec<f64> = refs.iter().copied().filter(|y| y.is_finite()).collect();
+    let refs: Vec<f64> = refs
+        .iter()
+        .copied()
+        .filter(|y| y.is_finite())
+        .map(|y| y.clamp(-BIG, BIG))
+        .collect();
     if v.is_empty() && refs.is_empty() {
         return YRange {
             lo: 0.0,
@@ -102,10 +124,10 @@ pub fn y_range(ys: &[f64], bands: &[(f64, f64)], refs: &[f64]) -> YRange {
     let (mut blo, mut bhi) = (lo, hi);
     for &(a, b) in bands {
         if a.is_finite() {
-            blo = blo.min(a);
+            blo = blo.min(a.clamp(-BIG, BIG));
         }
         if b.is_finite() {
-            bhi = bhi.max(b);
+            bhi = bhi.max(b.clamp(-BIG, BIG));
         }
     }
     lo = blo.max(lo - 0.25 * span);
@@ -139,6 +161,8 @@ mod tests {
         assert_eq!(tick_label(0.25, 0.05), "0.25");
         assert_eq!(tick_label(-0.5, 0.5), "−0.5");
         assert_eq!(nice_ticks(0.0, 1e300, 5).len(), 6);
+        assert_eq!(tick_label(2e7, 1e7), "2.0e7");
+        assert_eq!(tick_label(f64::NAN, 1.0), "");
     }
 
     #[test]

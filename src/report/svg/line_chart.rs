@@ -588,3 +588,34 @@ mod tests {
         assert!(direct_labels(&[(100.0, 0); 8], 0.0, 300.0).is_none());
     }
 }
+
+#[cfg(test)]
+mod degenerate {
+    use super::super::tests::well_formed;
+    use super::*;
+
+    #[test]
+    fn degenerate_and_extreme_data_draw_without_panics() {
+        let base = super::tests::chart();
+        let cases: Vec<Vec<(f64, f64)>> = vec![
+            vec![],
+            vec![(1.0, f64::NAN)],
+            vec![(1.0, f64::INFINITY), (2.0, f64::NEG_INFINITY)],
+            vec![(1.0, 1e308), (2.0, -1e308)],
+            vec![(1.0, 5.0), (1.0, 5.0)],
+            vec![(0.0, 0.0), (1e18, 1e-300)],
+        ];
+        for pts in cases {
+            let mut c = base.clone();
+            c.panels[0].series[0].points = pts.clone();
+            c.panels[0].series[0].band = pts.iter().map(|&(x, y)| (x, y - 1.0, y + 1.0)).collect();
+            c.panels[1].series.clear();
+            let svg = line_chart(&c);
+            well_formed(&svg);
+        }
+        let mut c = base;
+        c.panels.clear();
+        c.legend.clear();
+        well_formed(&line_chart(&c));
+    }
+}

@@ -31,6 +31,9 @@ pub fn greedy_actions(q: &[f64], n_actions: usize, s: usize) -> Vec<usize> {
 
 /// A Q-value as text: one decimal (none from 100 on), no negative zero.
 fn value_text(v: f64) -> String {
+    if !v.is_finite() {
+        return "—".into();
+    }
     let s = if v.abs() >= 99.95 {
         format!("{v:.0}")
     } else {
@@ -234,7 +237,18 @@ pub fn q_grid(g: &QGrid) -> String {
         if let Some(r) = goal_at((x, y)) {
             if cell >= 30.0 {
                 s.text(mx, my + 1.0, 14.0, "middle", "G", r#"font-weight="bold""#);
-                s.text(mx, my + 16.0, 11.0, "middle", &format!("{r:+}"), "");
+                s.text(
+                    mx,
+                    my + 16.0,
+                    11.0,
+                    "middle",
+                    &if r.is_finite() {
+                        format!("{r:+}")
+                    } else {
+                        "—".into()
+                    },
+                    "",
+                );
             }
             continue;
         }
@@ -530,6 +544,34 @@ mod tests {
         // Values 7 and 15 (the maxima of states 0 and 1) only, not all 8 per cell.
         assert!(svg.contains(">7.0</text>") && svg.contains(">15.0</text>"));
         assert!(!svg.contains(">3.0</text>"));
+    }
+
+    #[test]
+    fn non_finite_values_draw_as_dashes() {
+        let mut layout = corridor();
+        layout.goals = vec![((2, 0), f64::NAN)];
+        let q = vec![
+            f64::NAN,
+            f64::INFINITY,
+            1.0,
+            2.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        let svg = q_grid(&QGrid {
+            title: "nan".into(),
+            layout: &layout,
+            n_actions: 4,
+            q: &q,
+        });
+        well_formed(&svg);
+        assert!(svg.contains(">—</text>"));
     }
 
     #[test]

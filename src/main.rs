@@ -2,7 +2,11 @@
 
 use clap::{Parser, Subcommand};
 use rlsuite::error::{EXIT_CHECK_FAILED, EXIT_INVALID, EXIT_OK, Error};
+use rlsuite::exec::cache::Cache;
+use rlsuite::exec::emit::{Emit, quote};
 use rlsuite::exec::executor::{self, Progress, RunOptions};
+use rlsuite::exec::shard::Shard;
+use rlsuite::exec::status;
 use rlsuite::suite::{self, LoadOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -70,7 +74,33 @@ enum Command {
         #[arg(long)]
         templates: Option<PathBuf>,
         #[command(flatten)]
+        scale: ScaleArgs,
+        #[command(flatten)]
         args: SuiteArgs,
+    },
+    /// How many repetitions of each experiment the cache holds, and which shards miss some:
+    /// exit 0 when complete, 1 when repetitions are missing.
+    #[command(after_help = EXIT_CODES)]
+    Status {
+        /// The suite file.
+        suite: String,
+        /// The cache folder (default: <out>/.cache).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Output folder whose cache to look at (default: reports/<suite name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also report shards of an N-way division (shard runs' own marks are always read).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        shards: Option<u32>,
+        #[command(flatten)]
+        args: SuiteArgs,
+    },
+    /// Manage the result cache.
+    #[command(after_help = EXIT_CODES)]
+    Cache {
+        #[command(subcommand)]
+        action: CacheCommand,
     },
     /// Check suite files against the schema and semantically; exit 0, or 2 with the errors.
     #[command(after_help = EXIT_CODES)]
@@ -84,11 +114,28 @@ enum Command {
     /// Print the JSON schema of suite files (committed as suites/schema.json).
     #[command(after_help = EXIT_CODES)]
     Schema,
-    /// Show a suite's expanded runs without running them: labels, repetitions, total steps.
+    /// Show a suite's expanded runs without running them: labels, repetitions, total steps;
+    /// or (--emit) a Slurm script or GNU parallel command line running it in shards.
     #[command(after_help = EXIT_CODES)]
     Plan {
         /// The suite file.
         suite: String,
+        /// Print a script instead: `slurm` (a job array and a dependent merge job) or
+        /// `parallel` (a GNU parallel command line and the merge).
+        #[arg(long, value_enum)]
+        emit: Option<EmitKind>,
+        /// Number of shards of --emit.
+        #[arg(long, value_name = "N", default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        shards: u32,
+        /// The cache folder the shards write into, shared by every machine (with --emit).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Output folder of the merge (with --emit; default: reports/<suite name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads of each shard (with --emit).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1024))]
+        threads: u32,
         #[command(flatten)]
         args: SuiteArgs,
     },
@@ -122,6 +169,46 @@ enum Command {
         #[command(flatten)]
         args: SuiteArgs,
     },
+}
+
+/// Where the cache lives and which part of the plan to compute.
+#[derive(clap::Args, Clone)]
+struct ScaleArgs {
+    /// The cache folder (default: <out>/.cache); any folder, shared by shards on many machines.
+    #[arg(long)]
+    cache: Option<PathBuf>,
+    /// Compute only shard I of N (0-based) into the cache and write no report; `slurm` takes
+    /// I and N from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "I/N|slurm", conflicts_with = "merge")]
+    shard: Option<String>,
+    /// Merge N shards: compute nothing; fail (exit 1) naming every shard with repetitions
+    /// missing from the cache, else write the report.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    merge: Option<u32>,
+}
+
+#[derive(Subcommand)]
+enum CacheCommand {
+    /// Remove the entries no given suite refers to (and stale temporary files).
+    Prune {
+        /// The suites whose entries to keep.
+        #[arg(required = true)]
+        suites: Vec<String>,
+        /// The cache folder (default: reports/<first suite's name>/.cache).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Only say what would be removed.
+        #[arg(long)]
+        dry_run: bool,
+        #[command(flatten)]
+        args: SuiteArgs,
+    },
+}
+
+#[derive(clap::ValueEnum, Clone, Copy)]
+enum EmitKind {
+    Slurm,
+    Parallel,
 }
 
 fn main() -> ExitCode {
@@ -177,9 +264,94 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             }
             Ok(if failed { EXIT_INVALID } else { EXIT_OK })
         }
-        Command::Plan { suite: s, args } => {
+        Command::Plan {
+            suite: s,
+            emit,
+            shards,
+            cache,
+            out,
+            threads,
+            args,
+        } => {
             let plan = suite::load_plan(&s, &args.load())?;
-            print!("{}", rlsuite::cli::plan_text(&plan));
+            let Some(kind) = emit else {
+                print!("{}", rlsuite::cli::plan_text(&plan));
+                return Ok(EXIT_OK);
+            };
+            let out_dir = out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
+            let cache = cache.unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out_dir));
+            let e = Emit {
+                suite: &s,
+                overrides: &args.set,
+                allow_large: args.allow_large,
+                shards,
+                cache: &cache,
+                out: out.as_deref(),
+                threads,
+            };
+            match kind {
+                EmitKind::Slurm => print!("{}", e.slurm(&plan)),
+                EmitKind::Parallel => print!("{}", e.parallel()),
+            }
+            Ok(EXIT_OK)
+        }
+        Command::Status {
+            suite: s,
+            cache,
+            out,
+            shards,
+            args,
+        } => {
+            let plan = suite::load_plan(&s, &args.load())?;
+            let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
+            let cache = Cache::new(cache.unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out)));
+            let mut counts = status::marked_counts(&cache, &plan);
+            counts.extend(shards);
+            counts.sort_unstable();
+            counts.dedup();
+            let st = status::scan(&plan, &cache, &counts);
+            print!(
+                "{}",
+                st.text(cache.dir(), &rerun_prefix(&s, &args, cache.dir()))
+            );
+            let (files, bytes) = status::size_of(cache.dir());
+            println!("cache size: {files} files, {bytes} bytes");
+            Ok(if st.complete() {
+                EXIT_OK
+            } else {
+                EXIT_CHECK_FAILED
+            })
+        }
+        Command::Cache {
+            action:
+                CacheCommand::Prune {
+                    suites,
+                    cache,
+                    dry_run,
+                    args,
+                },
+        } => {
+            let plans = suites
+                .iter()
+                .map(|s| suite::load_plan(s, &args.load()))
+                .collect::<Result<Vec<_>, _>>()?;
+            let dir = cache.unwrap_or_else(|| {
+                rlsuite::exec::cache::dir_for(&PathBuf::from("reports").join(&plans[0].suite.name))
+            });
+            let refs: Vec<_> = plans.iter().collect();
+            let p = status::prune(&dir, &refs, dry_run).map_err(|e| Error::io(&dir, e))?;
+            println!(
+                "{}{}: {} entries ({} bytes) {}removed, {} entries ({} bytes) kept",
+                if dry_run { "dry run: " } else { "" },
+                dir.display(),
+                p.removed,
+                p.removed_bytes,
+                if dry_run { "would be " } else { "" },
+                p.kept,
+                p.kept_bytes
+            );
             Ok(EXIT_OK)
         }
         Command::Run {
@@ -189,17 +361,18 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             quiet,
             fresh,
             templates,
+            scale,
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load())?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
-            let templates = templates.or_else(|| suite_templates(&plan, &s));
-            // Everything that can fail without computing is checked before computing.
-            rlsuite::report::check_templates(templates.as_deref())?;
-            let _lock = lock_output(&out)?;
+            let cache_dir = scale
+                .cache
+                .clone()
+                .unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out));
             let opts = RunOptions {
                 threads: threads.map(|t| t as usize),
-                cache: Some(rlsuite::exec::cache::dir_for(&out)),
+                cache: Some(cache_dir.clone()),
                 fresh,
                 progress: if quiet {
                     Progress::Quiet
@@ -207,6 +380,37 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                     Progress::Auto
                 },
             };
+            if let Some(spec) = &scale.shard {
+                // A shard writes cache entries only (atomically): no output folder, no lock.
+                let shard = Shard::parse(spec)?;
+                let cache = Cache::new(&cache_dir);
+                status::mark_shards(&cache, &plan, shard.count)
+                    .map_err(|e| Error::io(&cache_dir, e))?;
+                let stats = executor::compute_shard(&plan, &opts, shard)?;
+                eprintln!("shard {shard}: {}", stats.summary());
+                return Ok(EXIT_OK);
+            }
+            let templates = templates.or_else(|| suite_templates(&plan, &s));
+            // Everything that can fail without computing is checked before computing.
+            rlsuite::report::check_templates(templates.as_deref())?;
+            let _lock = lock_output(&out)?;
+            if let Some(n) = scale.merge {
+                let cache = Cache::new(&cache_dir);
+                let st = status::scan(&plan, &cache, &[n]);
+                if !st.complete() {
+                    eprint!(
+                        "{}",
+                        st.text(cache.dir(), &rerun_prefix(&s, &args, cache.dir()))
+                    );
+                    eprintln!(
+                        "error: cannot merge: {} of {} repetitions are missing from {}; no report written",
+                        st.total() - st.done(),
+                        st.total(),
+                        cache_dir.display()
+                    );
+                    return Ok(EXIT_CHECK_FAILED);
+                }
+            }
             let (results, stats) = executor::execute(&plan, &opts)?;
             eprintln!("{}", stats.summary());
             rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
@@ -321,6 +525,21 @@ fn lock_output(out: &std::path::Path) -> Result<std::fs::File, Error> {
             out.display()
         ))),
     }
+}
+
+/// `rlsuite run SUITE [--set ...] --cache DIR`, to show how to compute a missing shard.
+fn rerun_prefix(suite: &str, args: &SuiteArgs, cache: &std::path::Path) -> String {
+    let mut s = format!("rlsuite run {}", quote(suite));
+    for o in &args.set {
+        s.push_str(" --set ");
+        s.push_str(&quote(o));
+    }
+    if args.allow_large {
+        s.push_str(" --allow-large");
+    }
+    s.push_str(" --cache ");
+    s.push_str(&quote(&cache.to_string_lossy()));
+    s
 }
 
 /// The suite's own template folder (`report.templates`), relative to the suite file.

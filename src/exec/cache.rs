@@ -1,32 +1,49 @@
-//! The per-repetition result cache.
+//! The per-repetition, content-addressed result cache.
 //!
-//! Each finished (configuration, repetition) is stored under the output folder as
-//! `.cache/<k[0..2]>/<k>.bin`, where `k` is the hex SHA-256 of everything that determines
-//! the repetition's numbers: the cache format, the crate version, a fingerprint of the
-//! code of `src/run/` and the seed derivation (made by `build.rs`), the seed derivation,
-//! the suite seed, the experiment id, the configuration's canonical parameters (the
-//! environment, algorithm, policy and budget) and the repetition index.
+//! Each finished (configuration, repetition) is one file `<dir>/<k[0..2]>/<k>.bin`, where
+//! `k` is the hex SHA-256 of everything that determines the repetition's numbers: the
+//! cache format, the crate version, a fingerprint of the code of `src/run/` and the seed
+//! derivation (made by `build.rs`), the seed derivation, the suite seed, the experiment
+//! id, the configuration's canonical parameters (the environment, algorithm, policy and
+//! budget) and the repetition index. The folder is `<out>/.cache` unless `--cache DIR`
+//! names another; since entries are files named by their key, shards on many machines
+//! can write into one folder, and separate folders merge by copying (a union).
 //!
-//! An entry is `MAGIC`, the key (64 hex bytes), the SHA-256 of the payload (32 bytes) and
-//! the payload: for a learning repetition a compact little-endian binary encoding (the
-//! reward runs, the episodes, the final Q-table: a few kilobytes), for anything else
-//! JSON. On read, the magic, the key and the checksum are
-//! checked and the payload parsed; an entry failing any of these (corrupt, truncated,
-//! foreign) is reported as [`Lookup::Invalid`] and recomputed, never trusted. Entries are
-//! written atomically ([`crate::atomic`]).
+//! An entry is [`MAGIC`] (8 bytes), the key (32 raw bytes), the SHA-256 of the payload
+//! (32 bytes) and the payload, encoded compactly by [`crate::exec::codec`] (a 50 000-step
+//! gridworld repetition takes about 3 KB).
+//!
+//! Reading trusts nothing: the entry is opened without following symlinks and without
+//! blocking, and ignored unless it is a regular file no larger than its configuration's
+//! budget allows ([`Limits`]), checked on the open handle before anything is read; then
+//! the magic, the key, the checksum and the payload are checked, and the decoded outcome
+//! must fit the budget (the timesteps or episodes it asks for, the Q-table's size). An
+//! entry failing any of these is [`Lookup::Invalid`] and recomputed, never trusted.
+//!
+//! Writing is atomic: the entry goes to a temporary file with an unpredictable name,
+//! created exclusively without following symlinks, then renamed into place; the cache
+//! folder gets a `CACHEDIR.TAG` so backup tools skip it.
 
-use crate::run::outcome::{EpisodeRecord, LearningOutcome, Outcome, RewardRuns};
+use crate::exec::codec;
+use crate::run::algo::{AlgorithmSpec, Budget};
+use crate::run::env::{EnvSpec, EnvVisitor, Environment};
+use crate::run::outcome::Outcome;
+use crate::suite::plan::RunConfig;
 use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
+use std::io::{Read, Write};
+use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 
-const MAGIC: &[u8; 16] = b"rlsuite-cache-1\n";
+/// The first bytes of every entry of this format.
+pub const MAGIC: &[u8; 8] = b"rlsc-v2\n";
+const HEAD: usize = MAGIC.len() + 32 + 32;
 
-/// The cache key of one repetition.
+/// The cache key of one repetition (64 hex digits).
 pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> String {
     let mut h = Sha256::new();
     for part in [
-        "rlsuite/cache/v1",
+        "rlsuite/cache/v2",
         env!("CARGO_PKG_VERSION"),
         env!("RLSUITE_RUN_CODE"),
         SEED_DERIVATION,
@@ -39,6 +56,96 @@ pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> S
         h.update(b"\n");
     }
     hex(&h.finalize())
+}
+
+/// What a configuration's entries may hold, from its budget and environment.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    budget: Budget,
+    dp: bool,
+    /// The most timesteps a repetition can take.
+    max_steps: u64,
+    /// The Q-table's exact length (states x actions).
+    q_len: usize,
+}
+
+/// Entries are never larger than this, whatever the budget says.
+const MAX_ENTRY_BYTES: u64 = 1 << 30;
+
+impl Limits {
+    pub fn for_config(c: &RunConfig) -> Self {
+        let b = &c.budget;
+        let by_episodes = match (b.episodes, b.max_episode_length) {
+            (Some(e), Some(l)) => e.saturating_mul(l),
+            _ => u64::MAX,
+        };
+        Limits {
+            budget: *b,
+            dp: matches!(c.algorithm, AlgorithmSpec::QValueIteration(_)),
+            max_steps: b.timesteps.unwrap_or(u64::MAX).min(by_episodes),
+            q_len: table_len(&c.environment),
+        }
+    }
+
+    /// The largest entry an honest repetition of this configuration can produce.
+    pub fn max_bytes(&self) -> u64 {
+        let q = self.q_len as u64;
+        let body = if self.dp {
+            // JSON of a few Q-tables, greedy actions and scalars.
+            (1u64 << 20).saturating_add(q.saturating_mul(1024))
+        } else {
+            // At most a run and an episode per step (about 60 bytes in the worst form).
+            self.max_steps
+                .saturating_mul(60)
+                .saturating_add(q.saturating_mul(9))
+                .saturating_add(4096)
+        };
+        (HEAD as u64).saturating_add(body).min(MAX_ENTRY_BYTES)
+    }
+
+    /// Why a decoded outcome does not fit the budget, if it does not.
+    fn misfit(&self, o: &Outcome) -> Option<String> {
+        match o {
+            Outcome::Dp(d) if self.dp => (d.q.len() != self.q_len)
+                .then(|| format!("a Q-table of {} values, expected {}", d.q.len(), self.q_len)),
+            Outcome::Learning(l) if !self.dp => {
+                let (t, e) = (l.rewards.len(), l.episodes.len() as u64);
+                let b = &self.budget;
+                let ok = match (b.timesteps, b.episodes) {
+                    (Some(bt), None) => t == bt,
+                    (None, Some(be)) => e == be && t <= self.max_steps,
+                    (Some(bt), Some(be)) => t <= bt && e <= be && (t == bt || e == be),
+                    (None, None) => false,
+                };
+                if !ok {
+                    Some(format!(
+                        "{t} timesteps and {e} episodes do not fit the budget"
+                    ))
+                } else if l.q.len() != self.q_len {
+                    Some(format!(
+                        "a Q-table of {} values, expected {}",
+                        l.q.len(),
+                        self.q_len
+                    ))
+                } else {
+                    None
+                }
+            }
+            _ => Some("the entry is of another kind of algorithm".into()),
+        }
+    }
+}
+
+/// States x actions of an environment.
+fn table_len(env: &EnvSpec) -> usize {
+    struct Size;
+    impl EnvVisitor for Size {
+        type Output = usize;
+        fn visit<E: Environment>(self, env: &E) -> usize {
+            env.n_states().saturating_mul(env.n_actions())
+        }
+    }
+    env.visit(Size)
 }
 
 /// The result of looking a key up.
@@ -61,149 +168,173 @@ impl Cache {
         Cache { dir: dir.into() }
     }
 
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     pub fn path_of(&self, key: &str) -> PathBuf {
         self.dir.join(&key[..2]).join(format!("{key}.bin"))
     }
 
-    pub fn get(&self, key: &str) -> Lookup {
+    /// Look an entry up, checking it against `limits`.
+    pub fn get(&self, key: &str, limits: &Limits) -> Lookup {
         let path = self.path_of(key);
-        let bytes = match std::fs::read(&path) {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Lookup::Miss,
-            Err(e) => return Lookup::Invalid(format!("{}: {e}", path.display())),
+        let bytes = match read_bounded(&path, limits.max_bytes()) {
+            Ok(Some(b)) => b,
+            Ok(None) => return Lookup::Miss,
+            Err(why) => return Lookup::Invalid(format!("{}: {why}", path.display())),
         };
-        match decode(&bytes, key) {
+        match decode(&bytes, key, limits) {
             Ok(o) => Lookup::Hit(Box::new(o)),
             Err(why) => Lookup::Invalid(format!("{}: {why}", path.display())),
         }
     }
 
+    /// Store an entry atomically.
     pub fn put(&self, key: &str, outcome: &Outcome) -> std::io::Result<()> {
-        let path = self.path_of(key);
-        let dir = path.parent().expect("cache entries live in a subfolder");
-        std::fs::create_dir_all(dir)?;
-        let payload = encode(outcome)?;
-        let mut bytes = Vec::with_capacity(payload.len() + 112);
+        self.put_encoded(key, &codec::encode(outcome))
+    }
+
+    /// Store an already encoded payload ([`codec::encode`]) atomically.
+    pub fn put_encoded(&self, key: &str, payload: &[u8]) -> std::io::Result<()> {
+        let raw = raw_key(key).ok_or_else(|| std::io::Error::other("malformed cache key"))?;
+        let mut bytes = Vec::with_capacity(payload.len() + HEAD);
         bytes.extend_from_slice(MAGIC);
-        bytes.extend_from_slice(key.as_bytes());
-        bytes.extend_from_slice(&Sha256::digest(&payload));
-        bytes.extend_from_slice(&payload);
-        crate::atomic::write(&path, &bytes, false)
+        bytes.extend_from_slice(&raw);
+        bytes.extend_from_slice(&Sha256::digest(payload));
+        bytes.extend_from_slice(payload);
+        let path = self.path_of(key);
+        let sub = self.dir.join(&key[..2]);
+        real_dir(&self.dir)?;
+        tag(&self.dir);
+        real_dir(&sub)?;
+        write_exclusive(&sub, &path, &bytes)
     }
 }
 
-fn decode(bytes: &[u8], key: &str) -> Result<Outcome, String> {
-    let head = MAGIC.len() + 64 + 32;
-    if bytes.len() < head || &bytes[..MAGIC.len()] != MAGIC {
+/// Create `dir` if needed and refuse it unless it is a real folder (not a symlink).
+fn real_dir(dir: &Path) -> std::io::Result<()> {
+    match std::fs::create_dir(dir) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            if std::fs::symlink_metadata(dir)?.is_dir() {
+                Ok(())
+            } else {
+                Err(std::io::Error::other(format!(
+                    "{} is not a folder (a symlink or a file); refusing to write through it",
+                    dir.display()
+                )))
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            std::fs::create_dir_all(dir)?;
+            real_dir(dir)
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Mark the folder as a cache (<https://bford.info/cachedir/>), once.
+fn tag(dir: &Path) {
+    let p = dir.join("CACHEDIR.TAG");
+    if std::fs::symlink_metadata(&p).is_err() {
+        let _ = write_exclusive(
+            dir,
+            &p,
+            b"Signature: 8a477f597d28d172789f06886806bc55\n# rlsuite's result cache: entries are recomputed when missing.\n",
+        );
+    }
+}
+
+/// Write `bytes` to a fresh, exclusively created temporary file of `dir` with an
+/// unpredictable name, then rename it to `path`.
+pub(crate) fn write_exclusive(dir: &Path, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    let tmp = dir.join(format!(".{name}.tmp-{:016x}", rand::random::<u64>()));
+    let result = (|| {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(&tmp)?;
+        f.write_all(bytes)?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Whether a file name is one of the temporary files [`write_exclusive`] makes.
+pub(crate) fn is_temporary(name: &str) -> bool {
+    name.starts_with('.') && name.contains(".tmp-")
+}
+
+/// Read a regular file of at most `max` bytes without following a symlink or blocking on
+/// a FIFO; `Ok(None)` when there is none. Metadata is checked on the open handle first.
+fn read_bounded(path: &Path, max: u64) -> Result<Option<Vec<u8>>, String> {
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+        .open(path);
+    let mut file = match file {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) if e.raw_os_error() == Some(libc::ELOOP) => return Err("a symlink, ignored".into()),
+        Err(e) => return Err(e.to_string()),
+    };
+    let meta = file.metadata().map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file, ignored".into());
+    }
+    if meta.len() > max {
+        return Err(format!(
+            "{} bytes, more than this configuration's entries can take ({max}); ignored unread",
+            meta.len()
+        ));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    // Never more than `max` (the file may grow after the check).
+    Read::by_ref(&mut file)
+        .take(max + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > max {
+        return Err("grew past its limit while being read; ignored".into());
+    }
+    Ok(Some(bytes))
+}
+
+fn raw_key(key: &str) -> Option<[u8; 32]> {
+    if key.len() != 64 {
+        return None;
+    }
+    let mut raw = [0u8; 32];
+    for (i, b) in raw.iter_mut().enumerate() {
+        *b = u8::from_str_radix(key.get(2 * i..2 * i + 2)?, 16).ok()?;
+    }
+    Some(raw)
+}
+
+fn decode(bytes: &[u8], key: &str, limits: &Limits) -> Result<Outcome, String> {
+    if bytes.len() < HEAD || &bytes[..MAGIC.len()] != MAGIC {
         return Err("not an rlsuite cache entry of this format".into());
     }
-    if &bytes[MAGIC.len()..MAGIC.len() + 64] != key.as_bytes() {
+    if raw_key(key).as_ref().map(|k| &k[..]) != Some(&bytes[MAGIC.len()..MAGIC.len() + 32]) {
         return Err("the entry belongs to another key".into());
     }
-    let sum = &bytes[MAGIC.len() + 64..head];
-    let payload = &bytes[head..];
+    let sum = &bytes[MAGIC.len() + 32..HEAD];
+    let payload = &bytes[HEAD..];
     if Sha256::digest(payload).as_slice() != sum {
         return Err("checksum mismatch (corrupt or truncated)".into());
     }
-    decode_payload(payload).ok_or_else(|| "unreadable payload".to_string())
-}
-
-fn encode(outcome: &Outcome) -> std::io::Result<Vec<u8>> {
-    let Outcome::Learning(l) = outcome else {
-        let mut out = vec![b'J'];
-        out.extend(serde_json::to_vec(outcome).map_err(std::io::Error::other)?);
-        return Ok(out);
-    };
-    let mut out =
-        Vec::with_capacity(16 + l.rewards.0.len() * 16 + l.episodes.len() * 17 + l.q.len() * 8);
-    out.push(b'L');
-    out.extend((l.rewards.0.len() as u64).to_le_bytes());
-    for &(r, n) in &l.rewards.0 {
-        out.extend(r.to_bits().to_le_bytes());
-        out.extend(n.to_le_bytes());
-    }
-    out.extend((l.episodes.len() as u64).to_le_bytes());
-    for e in &l.episodes {
-        out.extend(e.end.to_le_bytes());
-        out.extend(e.length.to_le_bytes());
-        out.extend(e.ret.to_bits().to_le_bytes());
-        out.push(u8::from(e.terminated));
-    }
-    out.extend((l.q.len() as u64).to_le_bytes());
-    for q in &l.q {
-        out.extend(q.to_bits().to_le_bytes());
-    }
-    Ok(out)
-}
-
-/// A cursor over a payload; every read checks the length.
-struct Reader<'a>(&'a [u8]);
-
-impl Reader<'_> {
-    fn u64(&mut self) -> Option<u64> {
-        let (head, rest) = self.0.split_first_chunk::<8>()?;
-        self.0 = rest;
-        Some(u64::from_le_bytes(*head))
-    }
-    fn f64(&mut self) -> Option<f64> {
-        self.u64().map(f64::from_bits)
-    }
-    fn u8(&mut self) -> Option<u8> {
-        let (&b, rest) = self.0.split_first()?;
-        self.0 = rest;
-        Some(b)
-    }
-    /// A count of items of `size` bytes each that must fit in what is left.
-    fn count(&mut self, size: usize) -> Option<usize> {
-        let n = usize::try_from(self.u64()?).ok()?;
-        (n.checked_mul(size)? <= self.0.len()).then_some(n)
-    }
-}
-
-fn decode_payload(payload: &[u8]) -> Option<Outcome> {
-    let (&tag, rest) = payload.split_first()?;
-    match tag {
-        b'J' => serde_json::from_slice(rest).ok(),
-        b'L' => {
-            let mut r = Reader(rest);
-            let n = r.count(16)?;
-            let mut runs = Vec::with_capacity(n);
-            for _ in 0..n {
-                runs.push((r.f64()?, r.u64()?));
-            }
-            let n = r.count(25)?;
-            let mut episodes = Vec::with_capacity(n);
-            for _ in 0..n {
-                let end = r.u64()?;
-                let length = r.u64()?;
-                let ret = r.f64()?;
-                let terminated = match r.u8()? {
-                    0 => false,
-                    1 => true,
-                    _ => return None,
-                };
-                episodes.push(EpisodeRecord {
-                    end,
-                    ret,
-                    length,
-                    terminated,
-                });
-            }
-            let n = r.count(8)?;
-            let mut q = Vec::with_capacity(n);
-            for _ in 0..n {
-                q.push(r.f64()?);
-            }
-            if !r.0.is_empty() {
-                return None;
-            }
-            Some(Outcome::Learning(LearningOutcome {
-                rewards: RewardRuns(runs),
-                episodes,
-                q,
-            }))
-        }
-        _ => None,
+    let o = codec::decode(payload, limits.max_steps, limits.q_len)
+        .ok_or_else(|| "unreadable payload".to_string())?;
+    match limits.misfit(&o) {
+        Some(why) => Err(format!("{why}; recomputed")),
+        None => Ok(o),
     }
 }
 
@@ -215,42 +346,137 @@ pub fn dir_for(out: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::run::outcome::{LearningOutcome, RewardRuns};
+    use crate::run::outcome::Recorder;
 
-    fn outcome() -> Outcome {
-        Outcome::Learning(LearningOutcome {
-            rewards: RewardRuns(vec![(-1.0, 9), (35.0, 1)]),
-            episodes: vec![],
-            q: vec![0.5; 4],
-        })
+    fn limits(timesteps: u64, q_len: usize) -> Limits {
+        Limits {
+            budget: Budget::timesteps(timesteps),
+            dp: false,
+            max_steps: timesteps,
+            q_len,
+        }
+    }
+
+    fn outcome(steps: u64) -> Outcome {
+        let mut rec = Recorder::new();
+        for t in 0..steps {
+            rec.step(if t % 9 == 8 { 35.0 } else { -1.0 });
+            if t % 9 == 8 {
+                rec.end_episode(true);
+            }
+        }
+        Outcome::Learning(rec.finish(vec![0.5; 4]))
     }
 
     #[test]
     fn round_trips_and_rejects_corruption_and_foreign_entries() {
         let dir = tempfile::tempdir().unwrap();
         let cache = Cache::new(dir.path());
+        let lim = limits(10, 4);
         let k = key(1, "e", "{}", 0);
-        assert!(matches!(cache.get(&k), Lookup::Miss));
-        cache.put(&k, &outcome()).unwrap();
-        match cache.get(&k) {
-            Lookup::Hit(o) => assert_eq!(*o, outcome()),
+        assert!(matches!(cache.get(&k, &lim), Lookup::Miss));
+        cache.put(&k, &outcome(10)).unwrap();
+        match cache.get(&k, &lim) {
+            Lookup::Hit(o) => assert_eq!(*o, outcome(10)),
             other => panic!("{other:?}"),
         }
+        assert!(dir.path().join("CACHEDIR.TAG").is_file());
         // Flip one payload byte: the checksum catches it.
         let p = cache.path_of(&k);
         let mut b = std::fs::read(&p).unwrap();
         let last = b.len() - 2;
         b[last] ^= 1;
         std::fs::write(&p, &b).unwrap();
-        assert!(matches!(cache.get(&k), Lookup::Invalid(_)));
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("checksum")));
         // An entry copied from another key is foreign.
         let k2 = key(1, "e", "{}", 1);
-        cache.put(&k2, &outcome()).unwrap();
+        cache.put(&k2, &outcome(10)).unwrap();
         std::fs::copy(cache.path_of(&k2), &p).unwrap();
-        assert!(matches!(cache.get(&k), Lookup::Invalid(m) if m.contains("another key")));
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("another key")));
         // Truncated.
         std::fs::write(&p, b"rlsuite").unwrap();
-        assert!(matches!(cache.get(&k), Lookup::Invalid(_)));
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
+        // No temporary file is left behind.
+        let leftovers = std::fs::read_dir(p.parent().unwrap())
+            .unwrap()
+            .filter(|e| is_temporary(&e.as_ref().unwrap().file_name().to_string_lossy()))
+            .count();
+        assert_eq!(leftovers, 0);
+    }
+
+    #[test]
+    fn an_entry_that_does_not_fit_its_budget_is_recomputed_though_its_checksum_matches() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path());
+        let k = key(1, "e", "{}", 0);
+        // A well-formed entry with 9 timesteps where the budget asks for 10.
+        cache.put(&k, &outcome(9)).unwrap();
+        assert!(
+            matches!(cache.get(&k, &limits(10, 4)), Lookup::Invalid(m) if m.contains("do not fit the budget"))
+        );
+        // The right length but a Q-table of the wrong size.
+        cache.put(&k, &outcome(10)).unwrap();
+        assert!(
+            matches!(cache.get(&k, &limits(10, 5)), Lookup::Invalid(m) if m.contains("Q-table"))
+        );
+        // An episode budget: the number of episodes must match (outcome(10) has a
+        // terminated episode of 9 steps and a truncated one of 1).
+        let mut lim = limits(10, 4);
+        lim.budget = Budget::episodes(3);
+        lim.max_steps = 1000;
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
+        lim.budget = Budget::episodes(1);
+        cache.put(&k, &outcome(9)).unwrap();
+        assert!(matches!(cache.get(&k, &lim), Lookup::Hit(_)));
+    }
+
+    #[test]
+    fn non_regular_and_oversized_entries_are_ignored_unread() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path());
+        let lim = limits(10, 4);
+        let k = key(1, "e", "{}", 0);
+        let p = cache.path_of(&k);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        // A symlink to a valid entry elsewhere is not followed.
+        let elsewhere = dir.path().join("elsewhere.bin");
+        cache.put(&k, &outcome(10)).unwrap();
+        std::fs::rename(&p, &elsewhere).unwrap();
+        std::os::unix::fs::symlink(&elsewhere, &p).unwrap();
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("symlink")));
+        std::fs::remove_file(&p).unwrap();
+        // A FIFO neither blocks nor is read.
+        let c = std::ffi::CString::new(p.as_os_str().as_encoded_bytes()).unwrap();
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        assert!(
+            matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("not a regular file"))
+        );
+        std::fs::remove_file(&p).unwrap();
+        // A folder.
+        std::fs::create_dir(&p).unwrap();
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
+        std::fs::remove_dir(&p).unwrap();
+        // A sparse file far larger than the budget allows: refused from its metadata.
+        let f = std::fs::File::create(&p).unwrap();
+        f.set_len(50 << 30).unwrap();
+        let t = std::time::Instant::now();
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("ignored unread")));
+        assert!(t.elapsed() < std::time::Duration::from_secs(1));
+        // put replaces whatever is there (the sparse file) atomically.
+        cache.put(&k, &outcome(10)).unwrap();
+        assert!(matches!(cache.get(&k, &lim), Lookup::Hit(_)));
+    }
+
+    #[test]
+    fn writing_refuses_a_symlinked_subfolder() {
+        let dir = tempfile::tempdir().unwrap();
+        let outside = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path().join("c"));
+        let k = key(1, "e", "{}", 0);
+        std::fs::create_dir_all(dir.path().join("c")).unwrap();
+        std::os::unix::fs::symlink(outside.path(), dir.path().join("c").join(&k[..2])).unwrap();
+        assert!(cache.put(&k, &outcome(10)).is_err());
+        assert_eq!(std::fs::read_dir(outside.path()).unwrap().count(), 0);
     }
 
     #[test]
@@ -261,5 +487,6 @@ mod tests {
         assert_ne!(k, key(1, "e", "{\"a\":1}", 0));
         assert_ne!(k, key(1, "e", "{}", 1));
         assert_eq!(k.len(), 64);
+        assert!(raw_key(&k).is_some());
     }
 }

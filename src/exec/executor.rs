@@ -1,4 +1,4 @@
-//! Executes a plan on rayon, deterministically, with the per-repetition cache.
+//! Executes a plan on worker threads, deterministically, with the per-repetition cache.
 //!
 //! Determinism: a repetition's numbers depend only on its seed (derived from the suite
 //! seed and its identity, [`crate::suite::seed`]); repetitions run in any order on any
@@ -6,23 +6,28 @@
 //! reduction happens in a fixed order and `--threads 1` and `--threads 8` give the same
 //! bytes.
 //!
-//! Memory: configurations are processed as rayon tasks; a configuration's repetition
-//! outcomes (compact, run-length encoded) are held only until its accumulator has taken
-//! them, so at any time only the configurations being worked on are in memory.
+//! Memory: work units (repetitions, [`crate::exec::shard::Unit`]) are claimed in plan
+//! order through a window of `2 x threads + 2`; an outcome lives from its computation
+//! until its configuration's accumulator has taken it, so at most a window of outcomes
+//! and the accumulators of the configurations in progress are in memory, however many
+//! repetitions the plan has.
+//!
+//! [`run_repetition`] is the one function that computes a repetition.
 
 use crate::analysis::{self, ConfigAccumulator, ConfigResult, Results};
 use crate::error::{Error, Result};
-use crate::exec::cache::{self, Cache, Lookup};
+use crate::exec::cache::{Cache, Limits, Lookup};
+use crate::exec::shard::{self, Shard, Unit};
 use crate::run::outcome::Outcome;
 use crate::run::rng::RunRng;
-use crate::suite::plan::{Plan, PlannedExperiment, RunConfig};
+use crate::suite::plan::{Plan, RunConfig};
 use crate::suite::seed;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 /// How progress is shown on stderr.
@@ -93,75 +98,145 @@ impl RunStats {
 
 /// Run every repetition of the plan and analyse the results.
 pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
-    let threads = opts
-        .threads
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Internal(format!("cannot start {threads} worker threads: {e}")))?;
-    let start = Instant::now();
-    let (runs, _) = plan.size();
-    let progress = Reporter::new(opts.progress, runs);
-    let counters = Counters::default();
-    let cache = opts.cache.as_ref().map(Cache::new);
-    let warnings = Mutex::new(Vec::<String>::new());
-
-    let jobs: Vec<(&PlannedExperiment, &RunConfig)> = plan
-        .experiments
-        .iter()
-        .flat_map(|e| e.configs.iter().map(move |c| (e, c)))
-        .collect();
-    let results: Vec<ConfigResult> = pool.install(|| {
-        jobs.par_iter()
-            .map(|(e, c)| {
-                let outcomes: Vec<Outcome> = (0..c.repetitions)
-                    .into_par_iter()
-                    .map(|rep| {
-                        let o = repetition(
-                            plan,
-                            e,
-                            c,
-                            rep,
-                            cache.as_ref(),
-                            opts.fresh,
-                            &counters,
-                            &warnings,
-                        );
-                        let steps = match &o {
-                            Outcome::Learning(l) => l.rewards.len(),
-                            Outcome::Dp(_) => 0,
-                        };
-                        progress.inc(1, steps);
-                        o
-                    })
-                    .collect();
-                let mut acc = ConfigAccumulator::new(plan, e, c);
-                for o in &outcomes {
-                    acc.push(o);
-                }
-                acc.finish()
-            })
-            .collect()
-    });
-    progress.finish();
-    for w in warnings.into_inner().unwrap_or_default() {
-        eprintln!("warning: {w}");
-    }
-
+    let units = shard::units(plan);
+    let all: Vec<usize> = (0..units.len()).collect();
+    let (results, stats) = run_units(plan, &units, &all, opts, Sink::Analyse)?;
     let mut grouped = Vec::with_capacity(plan.experiments.len());
     let mut it = results.into_iter();
     for e in &plan.experiments {
         grouped.push(it.by_ref().take(e.configs.len()).collect());
     }
-    let results = analysis::assemble(plan, grouped);
+    Ok((analysis::assemble(plan, grouped), stats))
+}
+
+/// Compute shard `shard` of the plan into the cache (`opts.cache` must name one); no
+/// analysis. Repetitions already in the cache are skipped.
+pub fn compute_shard(plan: &Plan, opts: &RunOptions, shard: Shard) -> Result<RunStats> {
+    if opts.cache.is_none() {
+        return Err(Error::Usage(
+            "a shard needs a cache to write into (--cache DIR)".into(),
+        ));
+    }
+    let units = shard::units(plan);
+    let of = shard::assign(&units, shard.count);
+    let mut seen = std::collections::HashSet::new();
+    let mine: Vec<usize> = (0..units.len())
+        .filter(|&i| of[i] == shard.index && seen.insert(units[i].key.as_str()))
+        .collect();
+    run_units(plan, &units, &mine, opts, Sink::CacheOnly).map(|(_, s)| s)
+}
+
+/// Where computed outcomes go.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Sink {
+    /// To each configuration's accumulator, in repetition order.
+    Analyse,
+    /// Only into the cache.
+    CacheOnly,
+}
+
+fn thread_count(opts: &RunOptions) -> usize {
+    opts.threads
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1)
+}
+
+/// Run the units `todo` (indices into `units`, in plan order) on worker threads.
+///
+/// Workers claim units in order; a unit is claimed only while fewer than `window` claimed
+/// units are waiting to be consumed, so memory holds at most `window` outcomes besides
+/// the accumulators of the configurations in progress, whatever the repetition count.
+/// The lowest unconsumed unit is always being computed or can be consumed at once, so the
+/// window never deadlocks.
+fn run_units(
+    plan: &Plan,
+    units: &[Unit],
+    todo: &[usize],
+    opts: &RunOptions,
+    sink: Sink,
+) -> Result<(Vec<ConfigResult>, RunStats)> {
+    let threads = thread_count(opts).min(todo.len().max(1));
+    let start = Instant::now();
+    let n_jobs = plan
+        .experiments
+        .iter()
+        .map(|e| e.configs.len())
+        .sum::<usize>();
+    let mut limits: Vec<Option<Limits>> = vec![None; n_jobs];
+    for &i in todo {
+        let u = &units[i];
+        if limits[u.job].is_none() {
+            limits[u.job] = Some(Limits::for_config(u.config));
+        }
+    }
+    let p = Pipeline {
+        plan,
+        units,
+        todo,
+        cache: opts.cache.as_ref().map(Cache::new),
+        fresh: opts.fresh,
+        sink,
+        limits,
+        window: 2 * threads + 2,
+        claim: Mutex::new(Claim::default()),
+        wake: Condvar::new(),
+        jobs: (0..n_jobs)
+            .map(|_| Mutex::new(JobState::default()))
+            .collect(),
+        counters: Counters::default(),
+        progress: Reporter::new(opts.progress, todo.len() as u64),
+        warnings: Mutex::new(Vec::new()),
+    };
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| p.worker());
+        }
+    });
+    p.progress.finish();
+    let Pipeline {
+        jobs,
+        claim,
+        counters,
+        warnings,
+        ..
+    } = p;
+    for w in lock(&warnings).iter() {
+        eprintln!("warning: {w}");
+    }
+    if let Some(why) = lock(&claim).failed.take() {
+        return Err(Error::Internal(why));
+    }
+    let mut results = Vec::new();
+    if sink == Sink::Analyse {
+        let mut job = 0;
+        for e in &plan.experiments {
+            for c in &e.configs {
+                let st = jobs[job]
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .result
+                    .take();
+                results.push(match st {
+                    Some(r) => r,
+                    // A configuration without repetitions.
+                    None if c.repetitions == 0 => ConfigAccumulator::new(plan, e, c).finish(),
+                    None => {
+                        return Err(Error::Internal(format!(
+                            "configuration {} of {} was not completed",
+                            c.id, e.id
+                        )));
+                    }
+                });
+                job += 1;
+            }
+        }
+    }
     let stats = RunStats {
-        runs,
+        runs: todo.len() as u64,
         computed: counters.computed.load(Ordering::Relaxed),
         invalid_cache: counters.invalid.load(Ordering::Relaxed),
         steps: counters.steps.load(Ordering::Relaxed),
@@ -171,6 +246,171 @@ pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
     Ok((results, stats))
 }
 
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+#[derive(Default)]
+struct Claim {
+    /// Next position in `todo` to hand out.
+    next: usize,
+    /// Claimed units not yet consumed.
+    outstanding: usize,
+    /// Set when a worker failed: everyone stops.
+    failed: Option<String>,
+}
+
+#[derive(Default)]
+struct JobState {
+    next_rep: u32,
+    pending: BTreeMap<u32, Outcome>,
+    acc: Option<ConfigAccumulator>,
+    draining: bool,
+    result: Option<ConfigResult>,
+}
+
+struct Pipeline<'a> {
+    plan: &'a Plan,
+    units: &'a [Unit<'a>],
+    todo: &'a [usize],
+    cache: Option<Cache>,
+    fresh: bool,
+    sink: Sink,
+    limits: Vec<Option<Limits>>,
+    window: usize,
+    claim: Mutex<Claim>,
+    wake: Condvar,
+    jobs: Vec<Mutex<JobState>>,
+    counters: Counters,
+    progress: Reporter,
+    warnings: Mutex<Vec<String>>,
+}
+
+impl Pipeline<'_> {
+    fn worker(&self) {
+        while let Some(i) = self.claim_next() {
+            let u = &self.units[i];
+            let got = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let o = self.obtain(u);
+                if self.sink == Sink::Analyse {
+                    self.deliver(u, o);
+                } else {
+                    self.consumed(1);
+                }
+            }));
+            if let Err(panic) = got {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "a panic".into());
+                let mut c = lock(&self.claim);
+                c.failed.get_or_insert(format!(
+                    "repetition {} of {} ({}) failed: {what}",
+                    u.rep, u.config.label, u.experiment.id
+                ));
+                drop(c);
+                self.wake.notify_all();
+                return;
+            }
+        }
+    }
+
+    /// The next unit to work on, waiting while the window is full; `None` when done.
+    fn claim_next(&self) -> Option<usize> {
+        let mut c = lock(&self.claim);
+        loop {
+            if c.failed.is_some() || c.next >= self.todo.len() {
+                return None;
+            }
+            if c.outstanding < self.window {
+                let i = self.todo[c.next];
+                c.next += 1;
+                c.outstanding += 1;
+                return Some(i);
+            }
+            c = self.wake.wait(c).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    fn consumed(&self, n: usize) {
+        lock(&self.claim).outstanding -= n;
+        self.wake.notify_all();
+    }
+
+    /// The unit's outcome: from the cache, or computed (and then cached).
+    fn obtain(&self, u: &Unit) -> Outcome {
+        let limits = self.limits[u.job].as_ref();
+        if let (Some(cache), Some(limits), false) = (&self.cache, limits, self.fresh) {
+            match cache.get(&u.key, limits) {
+                Lookup::Hit(o) => {
+                    self.progress.inc(1, 0);
+                    return *o;
+                }
+                Lookup::Miss => {}
+                Lookup::Invalid(_) => {
+                    self.counters.invalid.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
+        let outcome = run_repetition(self.plan.suite.seed, &u.experiment.id, u.config, u.rep);
+        let steps = match &outcome {
+            Outcome::Learning(l) => l.rewards.len(),
+            Outcome::Dp(_) => 0,
+        };
+        self.counters.computed.fetch_add(1, Ordering::Relaxed);
+        self.counters.steps.fetch_add(steps, Ordering::Relaxed);
+        self.progress.inc(1, steps);
+        if let Some(cache) = &self.cache
+            && let Err(err) = cache.put(&u.key, &outcome)
+        {
+            let mut w = lock(&self.warnings);
+            if w.is_empty() {
+                w.push(format!(
+                    "cannot write the cache entry {}: {err}",
+                    cache.path_of(&u.key).display()
+                ));
+            }
+        }
+        outcome
+    }
+
+    /// Hand an outcome to its configuration: it waits until the repetitions before it
+    /// have been consumed, and whoever finds the next repetition present consumes it (the
+    /// accumulation runs outside the lock, so other workers keep delivering).
+    fn deliver(&self, u: &Unit, o: Outcome) {
+        let job = &self.jobs[u.job];
+        let mut st = lock(job);
+        st.pending.insert(u.rep, o);
+        if st.draining {
+            return;
+        }
+        st.draining = true;
+        loop {
+            let rep = st.next_rep;
+            let Some(o) = st.pending.remove(&rep) else {
+                st.draining = false;
+                return;
+            };
+            st.next_rep += 1;
+            let mut acc = st
+                .acc
+                .take()
+                .unwrap_or_else(|| ConfigAccumulator::new(self.plan, u.experiment, u.config));
+            drop(st);
+            acc.push(&o);
+            drop(o);
+            self.consumed(1);
+            st = lock(job);
+            if st.next_rep == u.config.repetitions {
+                st.result = Some(acc.finish());
+            } else {
+                st.acc = Some(acc);
+            }
+        }
+    }
+}
+
 #[derive(Default)]
 struct Counters {
     computed: AtomicU64,
@@ -178,48 +418,8 @@ struct Counters {
     steps: AtomicU64,
 }
 
-#[allow(clippy::too_many_arguments)]
-fn repetition(
-    plan: &Plan,
-    e: &PlannedExperiment,
-    c: &RunConfig,
-    rep: u32,
-    cache: Option<&Cache>,
-    fresh: bool,
-    counters: &Counters,
-    warnings: &Mutex<Vec<String>>,
-) -> Outcome {
-    let key = cache::key(plan.suite.seed, &e.id, &c.canonical, rep);
-    if let Some(cache) = cache
-        && !fresh
-    {
-        match cache.get(&key) {
-            Lookup::Hit(o) => return *o,
-            Lookup::Miss => {}
-            Lookup::Invalid(_) => {
-                counters.invalid.fetch_add(1, Ordering::Relaxed);
-            }
-        }
-    }
-    let outcome = run_repetition(plan.suite.seed, &e.id, c, rep);
-    counters.computed.fetch_add(1, Ordering::Relaxed);
-    if let Outcome::Learning(l) = &outcome {
-        counters.steps.fetch_add(l.rewards.len(), Ordering::Relaxed);
-    }
-    if let Some(cache) = cache
-        && let Err(err) = cache.put(&key, &outcome)
-        && let Ok(mut w) = warnings.lock()
-        && w.is_empty()
-    {
-        w.push(format!(
-            "cannot write the cache entry {}: {err}",
-            cache.path_of(&key).display()
-        ));
-    }
-    outcome
-}
-
-/// Compute one repetition from its seed (no cache).
+/// Compute one repetition from its seed (no cache): the single point where the executor
+/// asks for a repetition's numbers.
 pub fn run_repetition(suite_seed: u64, experiment_id: &str, c: &RunConfig, rep: u32) -> Outcome {
     let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
     c.algorithm

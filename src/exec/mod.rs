@@ -4,10 +4,19 @@
 //! algorithms, the generator, outcomes) and hands outcomes to [`crate::analysis`] in a
 //! fixed order. It owns everything about *how* repetitions get computed:
 //!
-//! * [`executor`] — runs a plan on rayon, deterministically, with progress on stderr.
-//! * [`cache`] — the per-repetition, content-addressed cache.
+//! * [`executor`] — runs a plan on worker threads, deterministically, in bounded memory,
+//!   with progress on stderr; or one shard of it into the cache.
+//! * [`shard`] — the plan as work units and their balanced division into shards.
+//! * [`cache`] — the per-repetition, content-addressed cache; [`codec`] its compact
+//!   encoding.
+//! * [`status`] — what a cache holds of a plan (done, missing shards) and pruning.
+//! * [`emit`] — Slurm job-array scripts and GNU parallel command lines.
 //!
 //! Imports run one way: `exec` uses `suite`, `run` and `analysis`; `run` uses none of them.
 
 pub mod cache;
+pub mod codec;
+pub mod emit;
 pub mod executor;
+pub mod shard;
+pub mod status;

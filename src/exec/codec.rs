@@ -1,0 +1,573 @@
+//! The compact binary encoding of a repetition's outcome, as the cache stores it.
+//!
+//! A learning repetition is stored by what determines its results, packed:
+//!
+//! * `E` (episode-shaped, what every built-in learner yields): the distinct reward values
+//!   (first-appearance order, 8 bytes each); the episode lengths as varints, a length
+//!   repeated in consecutive episodes stored once with its repeat count; and each
+//!   episode's *shape* — its terminated flag and its reward runs, as indices into the
+//!   values with every run's length but the first (implied by the episode length) —
+//!   from a dictionary of shapes, consecutive repeats again stored once. A gridworld
+//!   episode is "`-1` until the last step, then the goal reward": one shape for all, so
+//!   the rewards cost almost nothing beyond the episode lengths. Episode ends are the
+//!   running sum of lengths and returns are recomputed by adding the episode's rewards
+//!   in step order from `0.0`, exactly as the [`crate::run::outcome::Recorder`] did, so
+//!   they are bit-identical; the encoder checks both before choosing this form.
+//! * `G` (generic): any other learning outcome: reward runs as (value index, count),
+//!   episodes as (end delta, length, return bits, terminated).
+//! * `J`: anything else (Q-value iteration), as JSON.
+//!
+//! Both learning forms end with the final Q-table: a dictionary of the values' top 16
+//! bits (sign, exponent, 4 mantissa bits; at most 127 entries), then per value one
+//! control byte (dictionary index, bit 7 set when the low 48 bits are zero) and the low 6
+//! bytes, or `0xFF` and the 8 raw bytes.
+//!
+//! Decoding never trusts the bytes: every count is checked against the bytes left and
+//! against the step limit the caller derives from the configuration's budget, so a
+//! forged entry can neither allocate nor loop beyond what an honest one would.
+
+use crate::run::outcome::{EpisodeRecord, LearningOutcome, Outcome, RewardRuns};
+use std::collections::HashMap;
+
+/// Encode an outcome.
+pub fn encode(outcome: &Outcome) -> Vec<u8> {
+    match outcome {
+        Outcome::Learning(l) => {
+            let mut out = Vec::with_capacity(64 + l.q.len() * 7 + l.episodes.len() * 2);
+            if episode_shaped(l) {
+                out.push(b'E');
+                encode_shaped(l, &mut out);
+            } else {
+                out.push(b'G');
+                encode_generic(l, &mut out);
+            }
+            encode_q(&l.q, &mut out);
+            out
+        }
+        other => {
+            let mut out = vec![b'J'];
+            // Serialising plain data to memory cannot fail.
+            out.extend(serde_json::to_vec(other).unwrap_or_default());
+            out
+        }
+    }
+}
+
+/// Decode a payload; `max_steps` bounds the timesteps (and so episodes and runs) it may
+/// hold, `max_q` the Q-table's length.
+pub fn decode(payload: &[u8], max_steps: u64, max_q: usize) -> Option<Outcome> {
+    let (&tag, rest) = payload.split_first()?;
+    let mut r = Reader(rest);
+    let l = match tag {
+        b'J' => return serde_json::from_slice(rest).ok(),
+        b'E' => decode_shaped(&mut r, max_steps)?,
+        b'G' => decode_generic(&mut r, max_steps)?,
+        _ => return None,
+    };
+    let q = decode_q(&mut r, max_q)?;
+    r.0.is_empty()
+        .then_some(Outcome::Learning(LearningOutcome { q, ..l }))
+}
+
+/// Whether the episodes tile the timesteps exactly and their returns are the in-order
+/// sums of their rewards (what a `Recorder` produces).
+fn episode_shaped(l: &LearningOutcome) -> bool {
+    // Maximal runs (what the decoder rebuilds): no empty run, no two equal neighbours.
+    if l.rewards.0.iter().any(|r| r.1 == 0)
+        || l.rewards
+            .0
+            .windows(2)
+            .any(|w| w[0].0.to_bits() == w[1].0.to_bits())
+    {
+        return false;
+    }
+    let mut rewards = l.rewards.0.iter().copied().filter(|r| r.1 > 0);
+    let mut cur: Option<(f64, u64)> = rewards.next();
+    let mut end = 0u64;
+    for e in &l.episodes {
+        if e.length == 0 || end.checked_add(e.length) != Some(e.end) {
+            return false;
+        }
+        end = e.end;
+        let mut ret = 0.0f64;
+        let mut left = e.length;
+        while left > 0 {
+            let Some((r, n)) = cur.as_mut() else {
+                return false;
+            };
+            let take = (*n).min(left);
+            for _ in 0..take {
+                ret += *r;
+            }
+            *n -= take;
+            left -= take;
+            if *n == 0 {
+                cur = rewards.next();
+            }
+        }
+        if ret.to_bits() != e.ret.to_bits() {
+            return false;
+        }
+    }
+    cur.is_none()
+}
+
+/// Distinct values (by bits) in first-appearance order, and a lookup from bits to index.
+fn dictionary(values: impl Iterator<Item = f64>) -> (Vec<u64>, HashMap<u64, u64>) {
+    let mut list = Vec::new();
+    let mut index = HashMap::new();
+    for v in values {
+        index.entry(v.to_bits()).or_insert_with(|| {
+            list.push(v.to_bits());
+            list.len() as u64 - 1
+        });
+    }
+    (list, index)
+}
+
+fn put_values(out: &mut Vec<u8>, list: &[u64]) {
+    varint(out, list.len() as u64);
+    for b in list {
+        out.extend(b.to_le_bytes());
+    }
+}
+
+/// A sequence with consecutive repeats stored once: `(x << 1 | repeated)`, then the
+/// repeat count minus 2 when repeated.
+fn put_repeats(out: &mut Vec<u8>, items: impl Iterator<Item = u64>) {
+    let mut items = items.peekable();
+    while let Some(x) = items.next() {
+        let mut n = 1u64;
+        while items.peek() == Some(&x) {
+            items.next();
+            n += 1;
+        }
+        if n == 1 {
+            varint(out, x << 1);
+        } else {
+            varint(out, (x << 1) | 1);
+            varint(out, n - 2);
+        }
+    }
+}
+
+/// Read `count` items written by [`put_repeats`], each below `bound`.
+fn get_repeats(r: &mut Reader, count: u64, bound: u64) -> Option<Vec<u64>> {
+    let mut v = Vec::with_capacity(count.min(r.0.len() as u64) as usize);
+    while (v.len() as u64) < count {
+        let h = r.varint()?;
+        let x = h >> 1;
+        if x >= bound {
+            return None;
+        }
+        let n = if h & 1 == 1 {
+            r.varint()?.checked_add(2)?
+        } else {
+            1
+        };
+        if n > count - v.len() as u64 {
+            return None;
+        }
+        v.extend(std::iter::repeat_n(x, n as usize));
+    }
+    Some(v)
+}
+
+fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) {
+    let (values, index) = dictionary(l.rewards.0.iter().map(|r| r.0));
+    put_values(out, &values);
+    varint(out, l.episodes.len() as u64);
+    put_repeats(out, l.episodes.iter().map(|e| e.length));
+    // Shapes: (terminated, [(value index, count)]) per episode, split at episode ends.
+    let mut shapes: Vec<Vec<u64>> = Vec::new();
+    let mut shape_index: HashMap<Vec<u64>, u64> = HashMap::new();
+    let mut ids = Vec::with_capacity(l.episodes.len());
+    let mut runs = l.rewards.0.iter().copied().filter(|r| r.1 > 0);
+    let mut cur = runs.next();
+    let mut shape = Vec::new();
+    for e in &l.episodes {
+        shape.clear();
+        shape.push(u64::from(e.terminated));
+        let mut left = e.length;
+        while left > 0 {
+            // `episode_shaped` checked that the runs cover every episode.
+            let Some((r, n)) = cur.as_mut() else { break };
+            let take = (*n).min(left);
+            shape.push(index[&r.to_bits()]);
+            shape.push(take);
+            *n -= take;
+            left -= take;
+            if *n == 0 {
+                cur = runs.next();
+            }
+        }
+        // The first run's count is implied by the episode length.
+        if shape.len() >= 3 {
+            shape.remove(2);
+        }
+        let id = *shape_index.entry(shape.clone()).or_insert_with(|| {
+            shapes.push(shape.clone());
+            shapes.len() as u64 - 1
+        });
+        ids.push(id);
+    }
+    varint(out, shapes.len() as u64);
+    for s in &shapes {
+        // s = [terminated, v0, v1, c1, v2, c2, ...]
+        let k = (s.len() as u64) / 2;
+        varint(out, (k << 1) | s[0]);
+        for x in &s[1..] {
+            varint(out, *x);
+        }
+    }
+    put_repeats(out, ids.into_iter());
+}
+
+fn decode_shaped(r: &mut Reader, max_steps: u64) -> Option<LearningOutcome> {
+    let values = r.values()?;
+    let n_episodes = r.varint()?;
+    if n_episodes > max_steps {
+        return None;
+    }
+    let lengths = get_repeats(r, n_episodes, max_steps.saturating_add(1))?;
+    let n_shapes = r.count(1)?;
+    let mut shapes: Vec<(bool, Vec<(usize, u64)>)> = Vec::with_capacity(n_shapes);
+    for _ in 0..n_shapes {
+        let h = r.varint()?;
+        let k = usize::try_from(h >> 1).ok()?;
+        if k == 0 || k > r.0.len() + 1 {
+            return None;
+        }
+        let mut runs = Vec::with_capacity(k);
+        for i in 0..k {
+            let v = usize::try_from(r.varint()?).ok()?;
+            if v >= values.len() {
+                return None;
+            }
+            let c = if i == 0 { 0 } else { r.varint()? };
+            runs.push((v, c));
+        }
+        shapes.push((h & 1 == 1, runs));
+    }
+    let ids = get_repeats(r, n_episodes, n_shapes as u64)?;
+    let mut out_runs: Vec<(f64, u64)> = Vec::new();
+    let mut episodes = Vec::with_capacity(lengths.len());
+    let mut end = 0u64;
+    for (&length, &id) in lengths.iter().zip(&ids) {
+        let (terminated, runs) = &shapes[id as usize];
+        let rest: u64 = runs[1..]
+            .iter()
+            .try_fold(0u64, |a, &(_, c)| (c > 0).then(|| a.checked_add(c))?)?;
+        let first = length.checked_sub(rest).filter(|&f| f > 0)?;
+        end = end.checked_add(length).filter(|&e| e <= max_steps)?;
+        let mut ret = 0.0f64;
+        for (i, &(v, c)) in runs.iter().enumerate() {
+            let c = if i == 0 { first } else { c };
+            let x = f64::from_bits(values[v]);
+            for _ in 0..c {
+                ret += x;
+            }
+            match out_runs.last_mut() {
+                Some((y, n)) if y.to_bits() == x.to_bits() => *n += c,
+                _ => out_runs.push((x, c)),
+            }
+        }
+        episodes.push(EpisodeRecord {
+            end,
+            ret,
+            length,
+            terminated: *terminated,
+        });
+    }
+    Some(LearningOutcome {
+        rewards: RewardRuns(out_runs),
+        episodes,
+        q: Vec::new(),
+    })
+}
+
+fn encode_generic(l: &LearningOutcome, out: &mut Vec<u8>) {
+    let (values, index) = dictionary(l.rewards.0.iter().map(|r| r.0));
+    put_values(out, &values);
+    varint(out, l.rewards.0.len() as u64);
+    for &(r, n) in &l.rewards.0 {
+        varint(out, index[&r.to_bits()]);
+        varint(out, n);
+    }
+    varint(out, l.episodes.len() as u64);
+    let mut prev = 0u64;
+    for e in &l.episodes {
+        // Ends are non-decreasing for a Recorder; anything else wraps and round-trips.
+        varint(out, e.end.wrapping_sub(prev));
+        prev = e.end;
+        varint(out, e.length);
+        out.extend(e.ret.to_bits().to_le_bytes());
+        out.push(u8::from(e.terminated));
+    }
+}
+
+fn decode_generic(r: &mut Reader, max_steps: u64) -> Option<LearningOutcome> {
+    let values = r.values()?;
+    let n = r.count(2)?;
+    let mut runs = Vec::with_capacity(n);
+    let mut steps = 0u64;
+    for _ in 0..n {
+        let v = usize::try_from(r.varint()?).ok()?;
+        let c = r.varint()?;
+        steps = steps.checked_add(c).filter(|&s| s <= max_steps)?;
+        runs.push((f64::from_bits(*values.get(v)?), c));
+    }
+    let n = r.count(11)?;
+    let mut episodes = Vec::with_capacity(n);
+    let mut end = 0u64;
+    for _ in 0..n {
+        end = end.wrapping_add(r.varint()?);
+        let length = r.varint()?;
+        let ret = f64::from_bits(r.u64()?);
+        let terminated = match r.u8()? {
+            0 => false,
+            1 => true,
+            _ => return None,
+        };
+        episodes.push(EpisodeRecord {
+            end,
+            ret,
+            length,
+            terminated,
+        });
+    }
+    Some(LearningOutcome {
+        rewards: RewardRuns(runs),
+        episodes,
+        q: Vec::new(),
+    })
+}
+
+const Q_ESCAPE: u8 = 0xFF;
+const Q_DICT_MAX: usize = 127;
+
+fn encode_q(q: &[f64], out: &mut Vec<u8>) {
+    varint(out, q.len() as u64);
+    let mut tops: Vec<u16> = Vec::new();
+    let mut index: HashMap<u16, u8> = HashMap::new();
+    for v in q {
+        let top = (v.to_bits() >> 48) as u16;
+        if tops.len() < Q_DICT_MAX && !index.contains_key(&top) {
+            index.insert(top, tops.len() as u8);
+            tops.push(top);
+        }
+    }
+    varint(out, tops.len() as u64);
+    for t in &tops {
+        out.extend(t.to_le_bytes());
+    }
+    for v in q {
+        let bits = v.to_bits();
+        match index.get(&((bits >> 48) as u16)) {
+            Some(&i) if bits & 0xFFFF_FFFF_FFFF == 0 => out.push(i | 0x80),
+            Some(&i) => {
+                out.push(i);
+                out.extend(&bits.to_le_bytes()[..6]);
+            }
+            None => {
+                out.push(Q_ESCAPE);
+                out.extend(bits.to_le_bytes());
+            }
+        }
+    }
+}
+
+fn decode_q(r: &mut Reader, max_q: usize) -> Option<Vec<f64>> {
+    let n = r.count(1)?;
+    if n > max_q {
+        return None;
+    }
+    let n_tops = r.count(2)?;
+    if n_tops > Q_DICT_MAX {
+        return None;
+    }
+    let mut tops = Vec::with_capacity(n_tops);
+    for _ in 0..n_tops {
+        let (b, rest) = r.0.split_first_chunk::<2>()?;
+        r.0 = rest;
+        tops.push(u64::from(u16::from_le_bytes(*b)));
+    }
+    let mut q = Vec::with_capacity(n);
+    for _ in 0..n {
+        let c = r.u8()?;
+        let bits = if c == Q_ESCAPE {
+            r.u64()?
+        } else {
+            let top = *tops.get(usize::from(c & 0x7F))? << 48;
+            if c & 0x80 != 0 {
+                top
+            } else {
+                let (b, rest) = r.0.split_first_chunk::<6>()?;
+                r.0 = rest;
+                let mut low = [0u8; 8];
+                low[..6].copy_from_slice(b);
+                top | u64::from_le_bytes(low)
+            }
+        };
+        q.push(f64::from_bits(bits));
+    }
+    Some(q)
+}
+
+/// LEB128 unsigned varint.
+fn varint(out: &mut Vec<u8>, mut x: u64) {
+    while x >= 0x80 {
+        out.push((x as u8) | 0x80);
+        x >>= 7;
+    }
+    out.push(x as u8);
+}
+
+/// A cursor over a payload; every read checks the length.
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn u64(&mut self) -> Option<u64> {
+        let (head, rest) = self.0.split_first_chunk::<8>()?;
+        self.0 = rest;
+        Some(u64::from_le_bytes(*head))
+    }
+    fn u8(&mut self) -> Option<u8> {
+        let (&b, rest) = self.0.split_first()?;
+        self.0 = rest;
+        Some(b)
+    }
+    fn varint(&mut self) -> Option<u64> {
+        let mut x = 0u64;
+        for shift in (0..64).step_by(7) {
+            let b = self.u8()?;
+            let part = u64::from(b & 0x7F);
+            if shift == 63 && part > 1 {
+                return None;
+            }
+            x |= part << shift;
+            if b & 0x80 == 0 {
+                return Some(x);
+            }
+        }
+        None
+    }
+    /// A count of items of at least `size` bytes each that must fit in what is left.
+    fn count(&mut self, size: usize) -> Option<usize> {
+        let n = usize::try_from(self.varint()?).ok()?;
+        (n.checked_mul(size)? <= self.0.len()).then_some(n)
+    }
+    fn values(&mut self) -> Option<Vec<u64>> {
+        let n = self.count(8)?;
+        (0..n).map(|_| self.u64()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::outcome::Recorder;
+    use proptest::prelude::*;
+
+    fn recorded(steps: &[(f64, bool)], q: Vec<f64>) -> LearningOutcome {
+        let mut rec = Recorder::new();
+        for &(r, end) in steps {
+            rec.step(r);
+            if end {
+                rec.end_episode(r > 0.0);
+            }
+        }
+        rec.finish(q)
+    }
+
+    fn round_trip(o: &Outcome) -> Outcome {
+        decode(&encode(o), u64::MAX, usize::MAX).expect("decodes")
+    }
+
+    #[test]
+    fn gridworld_episodes_use_the_shaped_form_and_round_trip() {
+        let mut steps = Vec::new();
+        for len in [17usize, 3, 3, 3, 40, 1, 1] {
+            for i in 0..len {
+                steps.push(if i + 1 == len {
+                    (35.0, true)
+                } else {
+                    (-1.0, false)
+                });
+            }
+        }
+        steps.extend([(-1.0, false); 5]); // a trailing truncated episode
+        let q = vec![0.0, -1.5, 12.25, -0.0, f64::MIN_POSITIVE, 1e300, -7.1];
+        let o = Outcome::Learning(recorded(&steps, q));
+        let bytes = encode(&o);
+        assert_eq!(bytes[0], b'E');
+        assert_eq!(round_trip(&o), o);
+    }
+
+    #[test]
+    fn other_outcomes_use_the_generic_form_and_round_trip() {
+        let o = Outcome::Learning(LearningOutcome {
+            rewards: RewardRuns(vec![(1.0, 3), (2.0, 0), (f64::NAN, 2)]),
+            episodes: vec![EpisodeRecord {
+                end: 2,
+                ret: 9.0,
+                length: 7,
+                terminated: true,
+            }],
+            q: (0..300).map(|i| (i as f64).sqrt() * 1e-3 - 0.1).collect(),
+        });
+        let bytes = encode(&o);
+        assert_eq!(bytes[0], b'G');
+        let back = round_trip(&o);
+        // NaN != NaN: compare the encodings.
+        assert_eq!(encode(&back), bytes);
+    }
+
+    #[test]
+    fn decoding_respects_the_limits_and_rejects_garbage() {
+        let steps: Vec<(f64, bool)> = (0..1000).map(|i| (-1.0, i % 10 == 9)).collect();
+        let o = Outcome::Learning(recorded(&steps, vec![1.0; 8]));
+        let bytes = encode(&o);
+        assert!(decode(&bytes, 1000, 8).is_some());
+        assert!(decode(&bytes, 999, 8).is_none(), "too many steps");
+        assert!(decode(&bytes, 1000, 7).is_none(), "Q-table too long");
+        for cut in 0..bytes.len() {
+            assert!(
+                decode(&bytes[..cut], 1000, 8).is_none(),
+                "truncated at {cut}"
+            );
+        }
+        assert!(decode(b"Zxyz", 10, 10).is_none());
+    }
+
+    #[test]
+    fn a_one_step_episode_map_costs_a_few_bytes() {
+        let steps: Vec<(f64, bool)> = (0..250_000).map(|_| (1.0, true)).collect();
+        let o = Outcome::Learning(recorded(&steps, vec![0.5; 8]));
+        let bytes = encode(&o);
+        assert!(bytes.len() < 100, "{} bytes", bytes.len());
+        assert_eq!(round_trip(&o), o);
+    }
+
+    proptest! {
+        #[test]
+        fn any_recorded_outcome_round_trips(
+            steps in proptest::collection::vec((prop_oneof![Just(-1.0), Just(35.0), -5.0..5.0f64], any::<bool>()), 0..400),
+            q in proptest::collection::vec(prop_oneof![Just(0.0), -100.0..100.0f64, any::<f64>()], 0..200),
+        ) {
+            let o = Outcome::Learning(recorded(&steps, q));
+            let bytes = encode(&o);
+            let back = decode(&bytes, u64::MAX, usize::MAX).expect("decodes");
+            prop_assert_eq!(encode(&back), bytes);
+            if let (Outcome::Learning(a), Outcome::Learning(b)) = (&o, &back) {
+                prop_assert_eq!(&a.rewards.0.iter().map(|r| (r.0.to_bits(), r.1)).collect::<Vec<_>>(),
+                    &b.rewards.0.iter().map(|r| (r.0.to_bits(), r.1)).collect::<Vec<_>>());
+                prop_assert_eq!(a.episodes.len(), b.episodes.len());
+                for (x, y) in a.episodes.iter().zip(&b.episodes) {
+                    prop_assert_eq!((x.end, x.length, x.terminated, x.ret.to_bits()), (y.end, y.length, y.terminated, y.ret.to_bits()));
+                }
+                prop_assert_eq!(a.q.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), b.q.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+            }
+        }
+    }
+}

@@ -151,6 +151,9 @@ pub struct Smoother {
     points: Vec<(usize, usize)>,
 }
 
+/// Points evaluated together by [`Smoother::apply_with`].
+const LANES: usize = 4;
+
 impl Smoother {
     /// The smoother `applied` for curves of length `len`, evaluated at `indices`.
     pub fn new(applied: &AppliedSmoothing, len: usize, indices: &[usize]) -> Self {
@@ -228,9 +231,36 @@ impl Smoother {
     }
 
     /// Call `f(k, value)` for the k-th chosen index, in order.
+    ///
+    /// Each value is the dot product of its row with its window, summed strictly from the
+    /// first term to the last (the order that fixes its bits). Runs of points sharing a
+    /// row (every interior point) are evaluated [`LANES`] at a time with interleaved but
+    /// separate accumulators: the same additions in the same order per point, without
+    /// one long chain of dependent additions.
     pub fn apply_with(&self, x: &[f64], mut f: impl FnMut(usize, f64)) {
         debug_assert_eq!(x.len(), self.len);
-        for (k, &(start, r)) in self.points.iter().enumerate() {
+        let mut k = 0;
+        while k < self.points.len() {
+            let (start, r) = self.points[k];
+            if r != usize::MAX
+                && let Some(group) = self.points.get(k..k + LANES)
+                && group.iter().all(|p| p.1 == r)
+            {
+                let row = &self.rows[r];
+                let mut acc = [-0.0f64; LANES];
+                let w: [&[f64]; LANES] =
+                    std::array::from_fn(|l| &x[group[l].0..group[l].0 + row.len()]);
+                for (j, c) in row.iter().enumerate() {
+                    for l in 0..LANES {
+                        acc[l] += c * w[l][j];
+                    }
+                }
+                for (l, v) in acc.into_iter().enumerate() {
+                    f(k + l, v);
+                }
+                k += LANES;
+                continue;
+            }
             let v = if r == usize::MAX {
                 x[start]
             } else {
@@ -241,6 +271,7 @@ impl Smoother {
                     .sum()
             };
             f(k, v);
+            k += 1;
         }
     }
 }
@@ -431,6 +462,49 @@ mod tests {
         assert_eq!(got.len(), want.len());
         for (i, (g, w)) in got.iter().zip(want).enumerate() {
             assert!((g - w).abs() < 1e-9, "point {i}: {g} vs {w}");
+        }
+    }
+
+    #[test]
+    fn grouped_evaluation_matches_the_plain_dot_product_bit_for_bit() {
+        let len = 3000;
+        let x: Vec<f64> = (0..len)
+            .map(|i| match i % 7 {
+                0 => -0.0,
+                1 => 35.0,
+                _ => ((i * 7919) % 1000) as f64 / 997.0 - 0.5,
+            })
+            .collect();
+        let indices = crate::analysis::plot_indices(len, 400);
+        for (method, window, order) in [
+            (SmoothingMethod::SavitzkyGolay, 101, 1),
+            (SmoothingMethod::SavitzkyGolay, 31, 3),
+            (SmoothingMethod::MovingAverage, 51, 0),
+        ] {
+            let s = Smoother::new(
+                &AppliedSmoothing {
+                    method,
+                    window,
+                    order,
+                },
+                len,
+                &indices,
+            );
+            let plain: Vec<u64> = s
+                .points
+                .iter()
+                .map(|&(start, r)| {
+                    let row = &s.rows[r];
+                    let v: f64 = row
+                        .iter()
+                        .zip(&x[start..start + row.len()])
+                        .map(|(c, v)| c * v)
+                        .sum();
+                    v.to_bits()
+                })
+                .collect();
+            let grouped: Vec<u64> = s.apply(&x).iter().map(|v| v.to_bits()).collect();
+            assert_eq!(grouped, plain);
         }
     }
 

@@ -34,6 +34,8 @@ use sha2::{Digest, Sha256};
 use std::io::{Read, Write};
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The first bytes of every entry of this format.
 pub const MAGIC: &[u8; 8] = b"rlsc-v2\n";
@@ -161,11 +163,29 @@ pub enum Lookup {
 #[derive(Clone, Debug)]
 pub struct Cache {
     dir: PathBuf,
+    /// Folders already checked to be real folders: the 256 subfolders, then the root.
+    checked: Arc<[AtomicBool; 257]>,
 }
 
 impl Cache {
     pub fn new(dir: impl Into<PathBuf>) -> Self {
-        Cache { dir: dir.into() }
+        Cache {
+            dir: dir.into(),
+            checked: Arc::new(std::array::from_fn(|_| AtomicBool::new(false))),
+        }
+    }
+
+    /// Make sure `dir` (slot `i` of `checked`) is a real folder, once per process.
+    fn ensure(&self, i: usize, dir: &Path) -> std::io::Result<()> {
+        if self.checked[i].load(Ordering::Relaxed) {
+            return Ok(());
+        }
+        real_dir(dir)?;
+        if i == 256 {
+            tag(dir);
+        }
+        self.checked[i].store(true, Ordering::Relaxed);
+        Ok(())
     }
 
     pub fn dir(&self) -> &Path {
@@ -205,9 +225,8 @@ impl Cache {
         bytes.extend_from_slice(payload);
         let path = self.path_of(key);
         let sub = self.dir.join(&key[..2]);
-        real_dir(&self.dir)?;
-        tag(&self.dir);
-        real_dir(&sub)?;
+        self.ensure(256, &self.dir)?;
+        self.ensure(usize::from(raw[0]), &sub)?;
         write_exclusive(&sub, &path, &bytes)
     }
 }

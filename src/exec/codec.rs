@@ -96,9 +96,7 @@ fn episode_shaped(l: &LearningOutcome) -> bool {
                 return false;
             };
             let take = (*n).min(left);
-            for _ in 0..take {
-                ret += *r;
-            }
+            ret = add_repeated(ret, *r, take);
             *n -= take;
             left -= take;
             if *n == 0 {
@@ -112,18 +110,66 @@ fn episode_shaped(l: &LearningOutcome) -> bool {
     cur.is_none()
 }
 
-/// Distinct values (by bits) in first-appearance order, and a lookup from bits to index.
-fn dictionary(values: impl Iterator<Item = f64>) -> (Vec<u64>, HashMap<u64, u64>) {
-    let mut list = Vec::new();
-    let mut index = HashMap::new();
-    for v in values {
-        index.entry(v.to_bits()).or_insert_with(|| {
-            list.push(v.to_bits());
-            list.len() as u64 - 1
-        });
+/// `acc + r + r + ... + r` (`n` additions, in order), in one step when every partial sum
+/// is an integer of at most 52 bits, where each addition is exact (gridworld rewards).
+fn add_repeated(mut acc: f64, r: f64, n: u64) -> f64 {
+    const EXACT: f64 = 4_503_599_627_370_496.0; // 2^52
+    let nf = n as f64;
+    if n == 0 {
+        return acc;
     }
-    (list, index)
+    if r.fract() == 0.0 && acc.fract() == 0.0 && nf < EXACT && acc.abs() + nf * r.abs() < EXACT {
+        return acc + nf * r;
+    }
+    for _ in 0..n {
+        acc += r;
+    }
+    acc
 }
+
+/// Distinct values (by bits) in first-appearance order, with a lookup from bits to index
+/// (a linear scan while small: rewards take a handful of values).
+struct Dict {
+    list: Vec<u64>,
+    index: HashMap<u64, u64>,
+}
+
+impl Dict {
+    fn new(values: impl Iterator<Item = f64>) -> Self {
+        let mut d = Dict {
+            list: Vec::new(),
+            index: HashMap::new(),
+        };
+        for v in values {
+            let b = v.to_bits();
+            if d.find(b).is_none() {
+                if d.list.len() >= SMALL {
+                    d.index.insert(b, d.list.len() as u64);
+                }
+                d.list.push(b);
+            }
+        }
+        d
+    }
+
+    fn find(&self, bits: u64) -> Option<u64> {
+        match self.list[..self.list.len().min(SMALL)]
+            .iter()
+            .position(|&b| b == bits)
+        {
+            Some(i) => Some(i as u64),
+            None => self.index.get(&bits).copied(),
+        }
+    }
+
+    fn of(&self, v: f64) -> u64 {
+        // Every value was entered by `new`.
+        self.find(v.to_bits()).unwrap_or(0)
+    }
+}
+
+/// Dictionary entries searched linearly.
+const SMALL: usize = 16;
 
 fn put_values(out: &mut Vec<u8>, list: &[u64]) {
     varint(out, list.len() as u64);
@@ -174,8 +220,8 @@ fn get_repeats(r: &mut Reader, count: u64, bound: u64) -> Option<Vec<u64>> {
 }
 
 fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) {
-    let (values, index) = dictionary(l.rewards.0.iter().map(|r| r.0));
-    put_values(out, &values);
+    let values = Dict::new(l.rewards.0.iter().map(|r| r.0));
+    put_values(out, &values.list);
     varint(out, l.episodes.len() as u64);
     put_repeats(out, l.episodes.iter().map(|e| e.length));
     // Shapes: (terminated, [(value index, count)]) per episode, split at episode ends.
@@ -193,7 +239,7 @@ fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) {
             // `episode_shaped` checked that the runs cover every episode.
             let Some((r, n)) = cur.as_mut() else { break };
             let take = (*n).min(left);
-            shape.push(index[&r.to_bits()]);
+            shape.push(values.of(*r));
             shape.push(take);
             *n -= take;
             left -= take;
@@ -205,10 +251,14 @@ fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) {
         if shape.len() >= 3 {
             shape.remove(2);
         }
-        let id = *shape_index.entry(shape.clone()).or_insert_with(|| {
-            shapes.push(shape.clone());
-            shapes.len() as u64 - 1
-        });
+        // Consecutive episodes mostly share a shape: try the last one before hashing.
+        let id = match ids.last() {
+            Some(&last) if shapes[last as usize] == shape => last,
+            _ => *shape_index.entry(shape.clone()).or_insert_with(|| {
+                shapes.push(shape.clone());
+                shapes.len() as u64 - 1
+            }),
+        };
         ids.push(id);
     }
     varint(out, shapes.len() as u64);
@@ -264,9 +314,7 @@ fn decode_shaped(r: &mut Reader, max_steps: u64) -> Option<LearningOutcome> {
         for (i, &(v, c)) in runs.iter().enumerate() {
             let c = if i == 0 { first } else { c };
             let x = f64::from_bits(values[v]);
-            for _ in 0..c {
-                ret += x;
-            }
+            ret = add_repeated(ret, x, c);
             match out_runs.last_mut() {
                 Some((y, n)) if y.to_bits() == x.to_bits() => *n += c,
                 _ => out_runs.push((x, c)),
@@ -287,11 +335,11 @@ fn decode_shaped(r: &mut Reader, max_steps: u64) -> Option<LearningOutcome> {
 }
 
 fn encode_generic(l: &LearningOutcome, out: &mut Vec<u8>) {
-    let (values, index) = dictionary(l.rewards.0.iter().map(|r| r.0));
-    put_values(out, &values);
+    let values = Dict::new(l.rewards.0.iter().map(|r| r.0));
+    put_values(out, &values.list);
     varint(out, l.rewards.0.len() as u64);
     for &(r, n) in &l.rewards.0 {
-        varint(out, index[&r.to_bits()]);
+        varint(out, values.of(r));
         varint(out, n);
     }
     varint(out, l.episodes.len() as u64);
@@ -547,6 +595,30 @@ mod tests {
         let bytes = encode(&o);
         assert!(bytes.len() < 100, "{} bytes", bytes.len());
         assert_eq!(round_trip(&o), o);
+    }
+
+    #[test]
+    fn repeated_addition_shortcut_is_exact() {
+        for &(acc, r, n) in &[
+            (0.0, -1.0, 1000u64),
+            (35.0, -1.0, 7),
+            (0.0, -0.0, 3),
+            (0.0, 0.1, 10),
+            (-5.0, 2.5, 9),
+            (1e15, 1.0, 100),
+            (4e15, 1.0, 1_000_000),
+            (0.0, f64::INFINITY, 2),
+        ] {
+            let mut slow = acc;
+            for _ in 0..n {
+                slow += r;
+            }
+            assert_eq!(
+                add_repeated(acc, r, n).to_bits(),
+                slow.to_bits(),
+                "{acc} {r} {n}"
+            );
+        }
     }
 
     proptest! {

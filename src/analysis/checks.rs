@@ -11,27 +11,8 @@ use crate::suite::model::CheckSpec;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The metrics a check can read.
-pub const METRICS: [&str; 8] = [
-    "final_mean",
-    "auc_mean",
-    "episodes_mean",
-    "gap_to_optimum",
-    "sweeps",
-    "v_start",
-    "avg_reward_per_step",
-    "avg_reward_per_step_rollouts",
-];
-/// The metrics of learning configurations.
-pub const LEARNING_METRICS: [&str; 4] =
-    ["final_mean", "auc_mean", "episodes_mean", "gap_to_optimum"];
-/// The metrics of Q-value iteration.
-pub const DP_METRICS: [&str; 4] = [
-    "sweeps",
-    "v_start",
-    "avg_reward_per_step",
-    "avg_reward_per_step_rollouts",
-];
+// The form of a check (metric names, selectors) belongs to the suite, which validates it.
+pub use crate::suite::check_form::{DP_METRICS, LEARNING_METRICS, METRICS, form_problems, select};
 
 /// The outcome of one check.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -45,63 +26,6 @@ pub struct CheckResult {
     pub skipped: bool,
     /// What was compared, with the numbers: `sweeps = 18, expected below 100`.
     pub detail: String,
-}
-
-/// Problems with a check's form that do not need results: `(field, message)`.
-pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let kinds = [
-        c.below.is_some(),
-        c.above.is_some(),
-        c.beats.is_some(),
-        c.rollouts_agree.is_some(),
-    ];
-    if !kinds.iter().any(|k| *k) {
-        out.push((
-            String::new(),
-            "a check needs `below`, `above`, `beats` or `rollouts_agree`".to_string(),
-        ));
-    }
-    let needs_metric = c.below.is_some() || c.above.is_some() || c.beats.is_some();
-    match &c.metric {
-        Some(m) if !METRICS.contains(&m.as_str()) => {
-            let mut msg = format!("unknown metric `{m}`");
-            if let Some(s) = crate::suite::schema::did_you_mean(m, METRICS.iter().copied()) {
-                msg.push_str(&format!(" (did you mean `{s}`?)"));
-            }
-            msg.push_str(&format!("; expected one of {}", METRICS.join(", ")));
-            out.push(("metric".into(), msg));
-        }
-        None if needs_metric => out.push((
-            "metric".into(),
-            format!("missing `metric`; expected one of {}", METRICS.join(", ")),
-        )),
-        _ => {}
-    }
-    out
-}
-
-/// The configurations of `configs` whose parameters match `selector`.
-pub fn select<'a, T>(
-    configs: &'a [T],
-    params: impl Fn(&T) -> &BTreeMap<String, serde_json::Value>,
-    selector: &BTreeMap<String, serde_json::Value>,
-) -> Vec<&'a T> {
-    configs
-        .iter()
-        .filter(|c| {
-            selector
-                .iter()
-                .all(|(k, v)| params(c).get(k).is_some_and(|p| same(p, v)))
-        })
-        .collect()
-}
-
-fn same(a: &serde_json::Value, b: &serde_json::Value) -> bool {
-    match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => x == y,
-        _ => a == b,
-    }
 }
 
 fn metric(c: &ConfigResult, name: &str) -> Option<f64> {

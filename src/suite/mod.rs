@@ -7,6 +7,7 @@
 //! file, the line and column where it has one ([`path::locate`]) and the path inside the
 //! suite.
 
+pub mod check_form;
 pub mod expand;
 pub mod model;
 pub mod path;
@@ -396,7 +397,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                         path: fpath.key("filter").key(k),
                         message,
                     });
-                } else if crate::analysis::checks::select(
+                } else if crate::suite::check_form::select(
                     &configs,
                     |c| &c.params,
                     &std::collections::BTreeMap::from([(k.clone(), v.clone())]),
@@ -452,7 +453,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     // Checks: their form, and selectors that pick exactly one configuration.
     for (i, c) in suite.checks.iter().enumerate() {
         let cp = at("checks").index(i);
-        for (field, message) in crate::analysis::checks::form_problems(c) {
+        for (field, message) in crate::suite::check_form::form_problems(c) {
             let p = if field.is_empty() {
                 cp.clone()
             } else {
@@ -474,17 +475,17 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             selectors.push(("beats", b));
         }
         for (field, sel) in selectors {
-            let picked = crate::analysis::checks::select(&e.configs, |c| &c.params, sel);
+            let picked = crate::suite::check_form::select(&e.configs, |c| &c.params, sel);
             if let ([one], Some(m)) = (&picked[..], &c.metric) {
                 let dp = !one.algorithm.needs_policy();
-                let dp_metric = crate::analysis::checks::DP_METRICS.contains(&m.as_str());
-                if dp != dp_metric && crate::analysis::checks::METRICS.contains(&m.as_str()) {
+                let dp_metric = crate::suite::check_form::DP_METRICS.contains(&m.as_str());
+                if dp != dp_metric && crate::suite::check_form::METRICS.contains(&m.as_str()) {
                     problems.push(Problem {
                         path: cp.key("metric"),
                         message: if dp {
-                            format!("`{m}` is a learning metric, but `{}` is a Q-value iteration; expected one of {}", one.label, crate::analysis::checks::DP_METRICS.join(", "))
+                            format!("`{m}` is a learning metric, but `{}` is a Q-value iteration; expected one of {}", one.label, crate::suite::check_form::DP_METRICS.join(", "))
                         } else {
-                            format!("`{m}` is a Q-value iteration metric, but `{}` learns; expected one of {}", one.label, crate::analysis::checks::LEARNING_METRICS.join(", "))
+                            format!("`{m}` is a Q-value iteration metric, but `{}` learns; expected one of {}", one.label, crate::suite::check_form::LEARNING_METRICS.join(", "))
                         },
                     });
                 }

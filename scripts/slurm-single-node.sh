@@ -7,7 +7,11 @@
 #
 # Run as root on a Debian machine (a throwaway one: it installs slurm-wlm and munge and
 # writes /etc/slurm/slurm.conf). Leaves slurmctld, slurmd and munged running; stop them
-# with `pkill -F` on the pid files in /run/slurm-single-node/.
+# with `kill "$(cat FILE)"` for the pid files /run/slurm-single-node/slurmctld.pid,
+# /run/slurm-single-node/slurmd.pid and /run/munge/munged.pid.
+# Tried on this project's Debian 12 container (slurm-wlm 22.05, munge 0.5.15): the 4
+# shards of suites/quick.yaml ran as a job array, the dependent merge job wrote the
+# report, and it matched a single-machine run byte for byte.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SUITE=${1:-suites/quick.yaml}
@@ -75,6 +79,8 @@ sinfo
 cargo build --quiet
 export RLSUITE="$PWD/target/debug/rlsuite"
 WORK=$(mktemp -d /tmp/rlsuite-slurm.XXXXXX)
+SUITE=$(realpath "$SUITE")
+cd "$WORK"   # the jobs' logs/ go here
 "$RLSUITE" plan "$SUITE" --emit slurm --shards "$SHARDS" --cache "$WORK/cache" --out "$WORK/merged" > "$WORK/submit.sh"
 bash "$WORK/submit.sh"
 for _ in $(seq 600); do

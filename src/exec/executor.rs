@@ -17,14 +17,13 @@
 use crate::analysis::{self, ConfigAccumulator, ConfigResult, Results};
 use crate::error::{Error, Result};
 use crate::exec::cache::{Cache, Limits, Lookup};
+use crate::exec::progress::Reporter;
 use crate::exec::shard::{self, Shard, Unit};
 use crate::run::outcome::Outcome;
 use crate::run::rng::RunRng;
 use crate::suite::plan::{Plan, RunConfig};
 use crate::suite::seed;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::BTreeMap;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Condvar, Mutex};
@@ -424,69 +423,4 @@ pub fn run_repetition(suite_seed: u64, experiment_id: &str, c: &RunConfig, rep: 
     let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
     c.algorithm
         .run(&c.environment, c.policy.as_ref(), &c.budget, &mut rng)
-}
-
-/// Progress on stderr.
-struct Reporter {
-    bar: Option<ProgressBar>,
-    plain: Option<Mutex<(Instant, u64)>>,
-    total: u64,
-    done: AtomicU64,
-    steps: AtomicU64,
-    start: Instant,
-}
-
-impl Reporter {
-    fn new(mode: Progress, total: u64) -> Self {
-        let tty = std::io::stderr().is_terminal();
-        let bar = (mode == Progress::Auto && tty).then(|| {
-            let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-            b.set_style(
-                ProgressStyle::with_template(
-                    "{bar:40.cyan/blue} {pos}/{len} runs  {msg}  eta {eta}",
-                )
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            b
-        });
-        let plain = (mode == Progress::Auto && !tty).then(|| Mutex::new((Instant::now(), 0)));
-        Reporter {
-            bar,
-            plain,
-            total,
-            done: AtomicU64::new(0),
-            steps: AtomicU64::new(0),
-            start: Instant::now(),
-        }
-    }
-
-    fn inc(&self, n: u64, steps: u64) {
-        let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
-        let steps = self.steps.fetch_add(steps, Ordering::Relaxed) + steps;
-        if let Some(b) = &self.bar {
-            b.inc(n);
-            let secs = self.start.elapsed().as_secs_f64();
-            if secs > 0.0 {
-                b.set_message(format!("{:.1} M steps/s", steps as f64 / secs / 1e6));
-            }
-        }
-        if let Some(p) = &self.plain
-            && let Ok(mut last) = p.lock()
-            && last.0.elapsed() >= Duration::from_secs(10)
-            && done > last.1
-        {
-            eprintln!(
-                "progress: {done}/{} runs, {} environment steps",
-                self.total,
-                crate::cli::group(steps)
-            );
-            *last = (Instant::now(), done);
-        }
-    }
-
-    fn finish(&self) {
-        if let Some(b) = &self.bar {
-            b.finish_and_clear();
-        }
-    }
 }

@@ -5,7 +5,7 @@
 //! fixed order. It owns everything about *how* repetitions get computed:
 //!
 //! * [`executor`] — runs a plan on worker threads, deterministically, in bounded memory,
-//!   with progress on stderr; or one shard of it into the cache.
+//!   with progress on stderr (`progress.rs`); or one shard of it into the cache.
 //! * [`shard`] — the plan as work units and their balanced division into shards.
 //! * [`cache`] — the per-repetition, content-addressed cache; [`codec`] its compact
 //!   encoding.
@@ -18,5 +18,6 @@ pub mod cache;
 pub mod codec;
 pub mod emit;
 pub mod executor;
+mod progress;
 pub mod shard;
 pub mod status;

@@ -14,7 +14,8 @@ use std::process::ExitCode;
 const EXIT_CODES: &str = "\
 Exit codes:
   0  success
-  1  a grading check or a verification failed
+  1  a grading check or a verification failed, or repetitions are missing
+     from the cache (run --merge, status)
   2  invalid input or usage (the errors name the file, line and path)
   3  an internal or I/O failure";
 
@@ -307,6 +308,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let plan = suite::load_plan(&s, &args.load())?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let cache = Cache::new(cache.unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out)));
+            check_cache_dir(cache.dir())?;
             let mut counts = status::marked_counts(&cache, &plan);
             counts.extend(shards);
             counts.sort_unstable();
@@ -340,6 +342,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let dir = cache.unwrap_or_else(|| {
                 rlsuite::exec::cache::dir_for(&PathBuf::from("reports").join(&plans[0].suite.name))
             });
+            check_cache_dir(&dir)?;
             let refs: Vec<_> = plans.iter().collect();
             let p = status::prune(&dir, &refs, dry_run).map_err(|e| Error::io(&dir, e))?;
             println!(
@@ -370,6 +373,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 .cache
                 .clone()
                 .unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out));
+            check_cache_dir(&cache_dir)?;
             let opts = RunOptions {
                 threads: threads.map(|t| t as usize),
                 cache: Some(cache_dir.clone()),
@@ -524,6 +528,22 @@ fn lock_output(out: &std::path::Path) -> Result<std::fs::File, Error> {
             "cannot lock the output folder {}: {e}",
             out.display()
         ))),
+    }
+}
+
+/// A cache folder must be a folder (or not exist yet), not a file or a symlink.
+fn check_cache_dir(dir: &std::path::Path) -> Result<(), Error> {
+    match std::fs::symlink_metadata(dir) {
+        Ok(m) if !m.is_dir() => Err(Error::Usage(format!(
+            "cannot use {} as the cache folder: it exists and is not a folder{}",
+            dir.display(),
+            if m.file_type().is_symlink() {
+                " (a symlink)"
+            } else {
+                ""
+            }
+        ))),
+        _ => Ok(()),
     }
 }
 

@@ -484,4 +484,15 @@ fn shard_parse_rejects_nonsense_with_exit_2() {
         assert!(stderr(&o).contains("--shard"), "{}", stderr(&o));
     }
     assert!(Shard::parse("0/1").is_ok());
+    // A cache "folder" that is a file.
+    std::fs::write(d.path().join("file"), "x").unwrap();
+    for args in [
+        &["run", "s.yaml", "--cache", "file", "--shard", "0/2"][..],
+        &["status", "s.yaml", "--cache", "file"][..],
+        &["cache", "prune", "s.yaml", "--cache", "file"][..],
+    ] {
+        let o = rlsuite(d.path(), args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains("not a folder"), "{}", stderr(&o));
+    }
 }

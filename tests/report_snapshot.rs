@@ -54,6 +54,8 @@ fn learner(alpha: f64, reps: u32) -> RunConfig {
         },
         repetitions: reps,
         canonical: format!("ql-a{alpha}"),
+        agent: None,
+        notes: vec![],
     }
 }
 
@@ -73,6 +75,8 @@ fn dp_config() -> RunConfig {
         },
         repetitions: 1,
         canonical: "qvi".into(),
+        agent: None,
+        notes: vec![],
     }
 }
 

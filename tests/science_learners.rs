@@ -478,7 +478,7 @@ fn run(algo: &AlgorithmSpec, policy: &PolicySpec, budget: Budget, seed: u64) -> 
         &mut RunRng::seed_from_u64(seed),
     ) {
         Outcome::Learning(o) => o,
-        Outcome::Dp(_) => panic!("a learner returned a DP outcome"),
+        other => panic!("a learner returned {other:?}"),
     }
 }
 

@@ -45,6 +45,113 @@ pub struct CheckResult {
     pub skipped: bool,
     /// What was compared, with the numbers: `sweeps = 18, expected below 100`.
     pub detail: String,
+    /// The agent this result is about, for a check evaluated once per agent (its selector
+    /// names no `algorithm.command` in an experiment that sweeps it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent: Option<String>,
+}
+
+/// The agent x check table of a suite that grades several agents.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Grading {
+    /// The agents, in the order they first appear.
+    pub agents: Vec<String>,
+    /// The per-agent checks' names, in suite order.
+    pub checks: Vec<String>,
+    /// `cells[agent][check]`: passed, or `None` when that check is not about that agent.
+    pub cells: Vec<Vec<Option<bool>>>,
+    /// How many per-agent checks each agent passed.
+    pub passed: Vec<usize>,
+}
+
+/// The grading table of per-agent check results (`None` without any).
+pub fn grading(results: &[CheckResult]) -> Option<Grading> {
+    let mut agents: Vec<String> = Vec::new();
+    let mut checks: Vec<String> = Vec::new();
+    for r in results {
+        if let Some(a) = &r.agent {
+            if !agents.contains(a) {
+                agents.push(a.clone());
+            }
+            if !checks.contains(&r.name) {
+                checks.push(r.name.clone());
+            }
+        }
+    }
+    if agents.is_empty() {
+        return None;
+    }
+    let mut cells = vec![vec![None; checks.len()]; agents.len()];
+    for r in results {
+        if let Some(a) = &r.agent {
+            let i = agents.iter().position(|x| x == a).unwrap_or(0);
+            let j = checks.iter().position(|x| *x == r.name).unwrap_or(0);
+            let cell: &mut Option<bool> = &mut cells[i][j];
+            *cell = Some(cell.unwrap_or(true) && r.passed);
+        }
+    }
+    let passed = cells
+        .iter()
+        .map(|row| row.iter().filter(|c| **c == Some(true)).count())
+        .collect();
+    Some(Grading {
+        agents,
+        checks,
+        cells,
+        passed,
+    })
+}
+
+/// For a selector that names no agent in an experiment sweeping `algorithm.command`
+/// (and that matches several agents): one selector per agent, each with the agent's
+/// name, in configuration order. Empty otherwise.
+pub fn per_agent<T>(
+    configs: &[T],
+    params: impl Fn(&T) -> &BTreeMap<String, serde_json::Value>,
+    selector: &BTreeMap<String, serde_json::Value>,
+) -> Vec<(String, BTreeMap<String, serde_json::Value>)> {
+    if selector.contains_key("algorithm.command") {
+        return vec![];
+    }
+    let mut agents: Vec<serde_json::Value> = Vec::new();
+    for c in select(configs, &params, selector) {
+        if let Some(v) = params(c).get("algorithm.command")
+            && !agents.contains(v)
+        {
+            agents.push(v.clone());
+        }
+    }
+    if agents.len() < 2 {
+        return vec![];
+    }
+    let words = |v: &serde_json::Value| -> Vec<String> {
+        v.as_array()
+            .map(|a| {
+                a.iter()
+                    .map(|x| x.as_str().unwrap_or_default().to_string())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let names: Vec<String> = agents
+        .iter()
+        .map(|v| crate::run::algo::external::agent_name(&words(v)))
+        .collect();
+    agents
+        .iter()
+        .zip(&names)
+        .map(|(v, name)| {
+            // Two agents of the same file name (one folder per student): the whole command.
+            let name = if names.iter().filter(|n| *n == name).count() > 1 {
+                words(v).join(" ")
+            } else {
+                name.clone()
+            };
+            let mut sel = selector.clone();
+            sel.insert("algorithm.command".into(), v.clone());
+            (name, sel)
+        })
+        .collect()
 }
 
 /// Problems with a check's form that do not need results: `(field, message)`.
@@ -137,10 +244,37 @@ pub fn evaluate(
     experiments: &[ExperimentResult],
     overridden: bool,
 ) -> Vec<CheckResult> {
-    checks
-        .iter()
-        .map(|c| evaluate_one(c, experiments, overridden))
-        .collect()
+    let mut out = Vec::new();
+    for c in checks {
+        let agents = experiments
+            .iter()
+            .find(|e| e.id == c.experiment)
+            .map(|e| per_agent(&e.configs, |c| &c.params, &c.config))
+            .unwrap_or_default();
+        if agents.is_empty() {
+            out.push(evaluate_one(c, experiments, overridden));
+            continue;
+        }
+        for (name, sel) in agents {
+            let mut one = c.clone();
+            // `beats` compares with the same agent's configuration unless it names one.
+            if let Some(b) = &mut one.beats
+                && !b.contains_key("algorithm.command")
+                && let Some(cmd) = sel.get("algorithm.command")
+            {
+                let e = experiments.iter().find(|e| e.id == c.experiment);
+                let n = e.map_or(0, |e| select(&e.configs, |c| &c.params, b).len());
+                if n != 1 {
+                    b.insert("algorithm.command".into(), cmd.clone());
+                }
+            }
+            one.config = sel;
+            let mut r = evaluate_one(&one, experiments, overridden);
+            r.agent = Some(name);
+            out.push(r);
+        }
+    }
+    out
 }
 
 fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: bool) -> CheckResult {
@@ -150,6 +284,7 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
         passed,
         skipped: false,
         detail,
+        agent: None,
     };
     let Some(e) = experiments.iter().find(|e| e.id == c.experiment) else {
         return result(false, format!("no experiment `{}`", c.experiment));
@@ -173,6 +308,18 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
         }
         Err(why) => return result(false, why),
     };
+    let other = c.beats.as_ref().and_then(|b| pick(b).ok());
+    for x in std::iter::once(cfg).chain(other) {
+        if let Some(f) = &x.failure {
+            return result(
+                false,
+                format!(
+                    "`{}` failed: {} (repetition {}, step {}, {})",
+                    x.label, f.message, f.repetition, f.step, f.phase
+                ),
+            );
+        }
+    }
     let mut parts = Vec::new();
     let mut passed = true;
     if let Some(name) = &c.metric {

@@ -254,6 +254,8 @@ pub struct ConfigAccumulator {
     pushed: u32,
     learning: LearningAcc,
     dp: Option<DpSummary>,
+    failure: Option<crate::run::agent::AgentFailure>,
+    notes: Vec<String>,
 }
 
 impl ConfigAccumulator {
@@ -296,6 +298,8 @@ impl ConfigAccumulator {
                 final_timesteps: 0,
             },
             dp: None,
+            failure: None,
+            notes: config.notes.clone(),
         }
     }
 
@@ -305,6 +309,14 @@ impl ConfigAccumulator {
         match outcome {
             Outcome::Learning(o) => self.push_learning(o),
             Outcome::Dp(d) => self.dp = Some(dp_summary(d, self.layout.clone())),
+            Outcome::Failed(f) => {
+                // The first real failure in repetition order (not a skipped repetition).
+                if self.failure.as_ref().is_none_or(|g| {
+                    g.phase == crate::run::agent::SKIPPED && f.phase != crate::run::agent::SKIPPED
+                }) {
+                    self.failure = Some(f.clone());
+                }
+            }
         }
     }
 
@@ -365,7 +377,12 @@ impl ConfigAccumulator {
 
     /// The configuration's result.
     pub fn finish(self) -> ConfigResult {
-        let l = self.learning;
+        let mut l = self.learning;
+        if self.failure.is_some() {
+            // No metrics or curves from a configuration that did not run to the end.
+            l.finals.clear();
+            (l.reward, l.episodes_curve, l.returns) = (None, None, None);
+        }
         let metrics = (!l.finals.is_empty()).then(|| {
             let f = stats::summarize(&l.finals);
             let a = stats::summarize(&l.aucs);
@@ -420,6 +437,8 @@ impl ConfigAccumulator {
             curves,
             dp_reference: None,
             gap_to_optimum: None,
+            failure: self.failure,
+            notes: self.notes,
         }
     }
 }
@@ -543,6 +562,8 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
             ranking,
         });
     }
+    let check_results =
+        checks::evaluate(&plan.checks, &experiments, !plan.suite.overrides.is_empty());
     Results {
         suite: plan.suite.name.clone(),
         seed: plan.suite.seed,
@@ -555,7 +576,8 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
         command: command_line(&plan.suite.file, &plan.suite.overrides),
         final_fraction: plan.report.final_fraction,
         points: plan.report.points,
-        checks: checks::evaluate(&plan.checks, &experiments, !plan.suite.overrides.is_empty()),
+        grading: checks::grading(&check_results),
+        checks: check_results,
         experiments,
     }
 }

@@ -37,6 +37,9 @@ pub struct Results {
     /// The suite's grading checks, evaluated.
     #[serde(default)]
     pub checks: Vec<crate::analysis::checks::CheckResult>,
+    /// The agent x check table, when checks are evaluated per agent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grading: Option<crate::analysis::checks::Grading>,
 }
 
 /// One experiment's results.
@@ -84,6 +87,14 @@ pub struct ConfigResult {
     pub dp_reference: Option<DpReference>,
     /// `dp_reference.avg_reward_per_step - metrics.final_mean` (positive: below optimum).
     pub gap_to_optimum: Option<f64>,
+    /// An external agent failed: the first failing repetition (in repetition order), where
+    /// and why. A failed configuration has no metrics or curves, and checks on it fail.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<crate::run::agent::AgentFailure>,
+    /// Notes about how the configuration ran (e.g. an inherited `policy` an external
+    /// agent ignores).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// Summary metrics of a learning configuration across repetitions.

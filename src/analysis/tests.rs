@@ -26,6 +26,8 @@ fn config(id: &str, alg: serde_json::Value, timesteps: u64, reps: u32) -> RunCon
         },
         repetitions: reps,
         canonical: id.to_string(),
+        agent: None,
+        notes: vec![],
     }
 }
 

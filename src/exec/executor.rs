@@ -135,7 +135,7 @@ pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
                         );
                         let steps = match &o {
                             Outcome::Learning(l) => l.rewards.len(),
-                            Outcome::Dp(_) => 0,
+                            Outcome::Dp(_) | Outcome::Failed(_) => 0,
                         };
                         progress.inc(1, steps);
                         o
@@ -189,7 +189,7 @@ fn repetition(
     counters: &Counters,
     warnings: &Mutex<Vec<String>>,
 ) -> Outcome {
-    let key = cache::key(plan.suite.seed, &e.id, &c.canonical, rep);
+    let key = cache::key(plan.suite.seed, &e.id, &c.cache_identity(), rep);
     if let Some(cache) = cache
         && !fresh
     {
@@ -207,6 +207,7 @@ fn repetition(
         counters.steps.fetch_add(l.rewards.len(), Ordering::Relaxed);
     }
     if let Some(cache) = cache
+        && !matches!(outcome, Outcome::Failed(_))
         && let Err(err) = cache.put(&key, &outcome)
         && let Ok(mut w) = warnings.lock()
         && w.is_empty()
@@ -221,6 +222,9 @@ fn repetition(
 
 /// Compute one repetition from its seed (no cache).
 pub fn run_repetition(suite_seed: u64, experiment_id: &str, c: &RunConfig, rep: u32) -> Outcome {
+    if let Some(agent) = &c.agent {
+        return crate::exec::agent::run_repetition(suite_seed, experiment_id, c, agent, rep);
+    }
     let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
     c.algorithm
         .run(&c.environment, c.policy.as_ref(), &c.budget, &mut rng)

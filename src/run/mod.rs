@@ -4,10 +4,12 @@
 //!
 //! * [`env`] — the environment interface ([`env::Environment`]) and its exact model.
 //! * [`policy`] — behaviour policies (epsilon-greedy, softmax, greedy, UCB).
+//! * [`agent`] — the episode loop for agents that choose their own actions (external programs).
 //! * [`algo`] — the algorithms; one file each, registered in [`algo::AlgorithmSpec`].
 //! * [`outcome`] — what one repetition yields, in a compact, cacheable form.
 //! * [`rng`] — the seeded PCG generator and its sampling methods.
 
+pub mod agent;
 pub mod algo;
 pub mod env;
 pub mod outcome;

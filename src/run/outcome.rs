@@ -199,4 +199,6 @@ pub struct DpOutcome {
 pub enum Outcome {
     Learning(LearningOutcome),
     Dp(DpOutcome),
+    /// An external agent failed; the configuration is reported as failed.
+    Failed(crate::run::agent::AgentFailure),
 }

@@ -86,6 +86,8 @@ pub struct Context<'a> {
     /// `--set` overrides of experiment settings: (the experiment they are limited to, the
     /// setting's path, the value, the override's text).
     pub forced: &'a [(Option<usize>, Path, Value, String)],
+    /// The suite file's folder: external agents' paths are relative to it.
+    pub base_dir: &'a std::path::Path,
 }
 
 /// Expand experiment `index` (its JSON object) into configurations.
@@ -602,11 +604,34 @@ fn build_config(
     let env: EnvSpec = typed(env_v?, "environment", prov, exp_path, problems)?;
     let algorithm: AlgorithmSpec = typed(alg_v, "algorithm", prov, exp_path, problems)?;
     let mut policy: Option<PolicySpec> = None;
+    let mut notes = Vec::new();
+    let policy_src = prov
+        .get(&[Seg::Key("policy".into())])
+        .filter(|_| pol_v.is_some());
+    let inherited = |src: &Path| src.starts_with(&Path::root().key("defaults"));
     if algorithm.needs_policy() {
         match pol_v {
             Some(v) => policy = Some(typed(v, "policy", prov, exp_path, problems)?),
             None => problems.push(Problem { path: prov.map(&[Seg::Key("algorithm".into())], exp_path), message: "this algorithm learns from a behaviour policy: set `policy` (e.g. `{kind: epsilon_greedy, epsilon: 0.1}`)".into() }),
         }
+    } else if let Some(src) = policy_src {
+        match (&algorithm, inherited(&src)) {
+            // A policy inherited from `defaults` is simply not used by Q-value iteration.
+            (AlgorithmSpec::QValueIteration(_), true) => {}
+            (AlgorithmSpec::QValueIteration(_), false) => problems.push(Problem {
+                path: src,
+                message: "Q-value iteration takes no policy; remove it".into(),
+            }),
+            (_, true) => notes.push(
+                "the `policy` inherited from `defaults` is ignored: an external agent uses its own behaviour policy".to_string(),
+            ),
+            (_, false) => problems.push(Problem {
+                path: src,
+                message: "an external agent chooses its own actions and takes no `policy`; remove it (its behaviour policy is the agent's own)".into(),
+            }),
+        }
+    }
+    if algorithm.learns() {
         match (ints.get("timesteps"), ints.get("episodes")) {
             (None, None) => problems.push(Problem {
                 path: exp_path.clone(),
@@ -624,15 +649,17 @@ fn build_config(
             }),
             _ => {}
         }
-    } else if let Some(src) = prov.get(&[Seg::Key("policy".into())]) {
-        // A policy inherited from `defaults` is simply not used by Q-value iteration.
-        if !src.starts_with(&Path::root().key("defaults")) {
-            problems.push(Problem {
-                path: src,
-                message: "Q-value iteration takes no policy; remove it".into(),
-            });
-        }
     }
+    let agent = match algorithm.external() {
+        Some(x) => crate::suite::agent::resolve(x, ctx.base_dir, &|at: &[Seg]| {
+            let mut full = vec![Seg::Key("algorithm".into())];
+            full.extend_from_slice(at);
+            prov.map(&full, exp_path)
+        })
+        .map_err(|ps| problems.extend(ps))
+        .ok(),
+        None => None,
+    };
     relative_problems(env.problems(), "environment", prov, exp_path, problems);
     relative_problems(algorithm.problems(), "algorithm", prov, exp_path, problems);
     if let Some(p) = &policy {
@@ -641,7 +668,7 @@ fn build_config(
     if problems.len() > before {
         return None;
     }
-    let needs_budget = algorithm.needs_policy();
+    let needs_budget = algorithm.learns();
     let budget = Budget {
         timesteps: if needs_budget {
             ints.get("timesteps").copied()
@@ -692,7 +719,13 @@ fn build_config(
             params.insert(k.to_string(), Value::from(v));
         }
     }
-    let canonical = serde_json::to_string(&params).expect("serialise");
+    // Operational settings of an external agent (timeout, limits, extra files) do not
+    // change its numbers: they stay out of the seed and the configuration's id.
+    let numeric: BTreeMap<&String, &Value> = params
+        .iter()
+        .filter(|(k, _)| !crate::run::algo::external::OPERATIONAL.contains(&k.as_str()))
+        .collect();
+    let canonical = serde_json::to_string(&numeric).expect("serialise");
     params.insert("repetitions".into(), Value::from(repetitions));
     let environment_name = cfg
         .get("environment_name")
@@ -714,6 +747,8 @@ fn build_config(
         budget,
         repetitions,
         canonical,
+        agent,
+        notes,
     })
 }
 
@@ -774,11 +809,14 @@ pub fn label(config: &RunConfig, swept: &[String], grid_keys: &[String]) -> Stri
     let p = &config.params;
     // Sweeping the environment by name labels it by name, not by the parameters that differ.
     let by_name = grid_keys.iter().any(|k| k == "environment");
-    let mut alg = show(p.get("algorithm.kind").unwrap_or(&Value::Null));
+    let mut alg = match config.algorithm.external() {
+        Some(x) => x.agent_name(),
+        None => show(p.get("algorithm.kind").unwrap_or(&Value::Null)),
+    };
     let mut pol = p.get("policy.kind").map(show);
     let mut rest = Vec::new();
     for key in swept {
-        if key.ends_with(".kind") {
+        if key.ends_with(".kind") || key == "algorithm.command" {
             continue;
         }
         let Some(v) = p.get(key) else { continue };

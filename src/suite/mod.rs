@@ -7,6 +7,7 @@
 //! file, the line and column where it has one ([`path::locate`]) and the path inside the
 //! suite.
 
+pub mod agent;
 pub mod expand;
 pub mod model;
 pub mod path;
@@ -49,7 +50,10 @@ pub fn load_plan(file: &str, opts: &LoadOptions) -> Result<Plan> {
             message: "the file is not valid UTF-8 text".into(),
         }])
     })?;
-    load_plan_from_str(&display_path(file), &text, opts)
+    let base = std::path::Path::new(file)
+        .parent()
+        .unwrap_or(std::path::Path::new(""));
+    load_plan_in(&display_path(file), &text, opts, base)
 }
 
 /// How a suite file is named in diagnostics and outputs: relative to the current folder
@@ -78,6 +82,19 @@ pub fn display_path(file: &str) -> String {
 
 /// Validate and expand suite `text`; `file` names it in diagnostics.
 pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<Plan> {
+    let base = std::path::Path::new(file)
+        .parent()
+        .unwrap_or(std::path::Path::new(""));
+    load_plan_in(file, text, opts, base)
+}
+
+/// As [`load_plan_from_str`], with external agents' paths relative to `base_dir`.
+pub fn load_plan_in(
+    file: &str,
+    text: &str,
+    opts: &LoadOptions,
+    base_dir: &std::path::Path,
+) -> Result<Plan> {
     let diag_in_file = |path: &Path, message: String| Diagnostic {
         file: file.into(),
         line: path::locate(text, path),
@@ -313,6 +330,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         environments: envs,
         defaults,
         forced: &forced,
+        base_dir,
     };
     let exps_json = doc_obj
         .get("experiments")
@@ -476,7 +494,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         for (field, sel) in selectors {
             let picked = crate::analysis::checks::select(&e.configs, |c| &c.params, sel);
             if let ([one], Some(m)) = (&picked[..], &c.metric) {
-                let dp = !one.algorithm.needs_policy();
+                let dp = !one.algorithm.learns();
                 let dp_metric = crate::analysis::checks::DP_METRICS.contains(&m.as_str());
                 if dp != dp_metric && crate::analysis::checks::METRICS.contains(&m.as_str()) {
                     problems.push(Problem {
@@ -490,7 +508,12 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                 }
             }
             let n = picked.len();
-            if n != 1 {
+            let per_agent = crate::analysis::checks::per_agent(&e.configs, |c| &c.params, sel);
+            let graded = !per_agent.is_empty()
+                && per_agent.iter().all(|(_, s)| {
+                    crate::analysis::checks::select(&e.configs, |c| &c.params, s).len() == 1
+                });
+            if n != 1 && !(graded || (field == "beats" && n > 1)) {
                 problems.push(Problem {
                     path: cp.key(field),
                     message: format!("selects {n} configurations of experiment `{}`, expected exactly one (add parameters such as {})", e.id, e.swept.join(", ")),

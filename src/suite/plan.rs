@@ -68,4 +68,39 @@ pub struct RunConfig {
     /// The canonical string the run seeds and cache keys are derived from (excludes the
     /// repetition count, so 2 repetitions are the first 2 of 50).
     pub canonical: String,
+    /// An external agent's process, resolved (absent for built-in algorithms).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent: Option<AgentPlan>,
+    /// Notes about the configuration shown in the report (e.g. an ignored inherited policy).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+impl RunConfig {
+    /// What identifies the configuration's numbers for the cache: the canonical
+    /// parameters, plus the digest of an external agent's files.
+    pub fn cache_identity(&self) -> std::borrow::Cow<'_, str> {
+        match &self.agent {
+            Some(a) => format!("{}\nagent={}", self.canonical, a.digest).into(),
+            None => self.canonical.as_str().into(),
+        }
+    }
+}
+
+/// How to start an external agent: the command with its file arguments resolved
+/// against the suite's folder. Never written to results (it holds absolute paths).
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct AgentPlan {
+    /// The program (resolved when it names a file, else looked up on `PATH`).
+    pub program: std::path::PathBuf,
+    /// The arguments, file arguments resolved.
+    pub args: Vec<String>,
+    /// The working directory: the suite file's folder.
+    pub cwd: std::path::PathBuf,
+    /// SHA-256 of the agent's files (command files and `files`), hex; part of the cache key.
+    pub digest: String,
+    /// Per-answer timeout in milliseconds.
+    pub timeout_ms: u64,
+    pub cpu_seconds: Option<u64>,
+    pub memory_mb: Option<u64>,
 }

@@ -15,6 +15,7 @@
 
 pub mod double_q;
 pub mod expected_sarsa;
+pub mod external;
 pub mod greedy_eval;
 pub mod monte_carlo;
 pub mod n_step;
@@ -22,6 +23,7 @@ pub mod q_learning;
 pub mod sarsa;
 pub mod value_iteration;
 
+use crate::run::agent::{self, Agent, AgentFailure};
 use crate::run::env::{EnvSpec, EnvVisitor, Environment};
 use crate::run::outcome::{LearningOutcome, Outcome, Recorder};
 use crate::run::policy::{Policy, PolicySpec, PolicyVisitor};
@@ -91,6 +93,9 @@ pub enum AlgorithmSpec {
     NStepQLearning(n_step::NStepParams),
     /// Monte Carlo control (n-step with the bootstrap removed).
     MonteCarlo(monte_carlo::MonteCarloParams),
+    /// A program of yours speaking the agent protocol (docs/agent-protocol.md); it chooses
+    /// its own actions, so it takes no `policy`.
+    External(external::ExternalParams),
 }
 
 /// Problems of a learner's step size and discount.
@@ -113,7 +118,23 @@ fn discount(gamma: f64, out: &mut Vec<(String, String)>) {
 impl AlgorithmSpec {
     /// Whether this algorithm learns from interaction with a behaviour policy (all but DP).
     pub fn needs_policy(&self) -> bool {
+        !matches!(
+            self,
+            AlgorithmSpec::QValueIteration(_) | AlgorithmSpec::External(_)
+        )
+    }
+
+    /// Whether this algorithm learns from interaction under a budget (all but DP).
+    pub fn learns(&self) -> bool {
         !matches!(self, AlgorithmSpec::QValueIteration(_))
+    }
+
+    /// The parameters of an external agent, if this is one.
+    pub fn external(&self) -> Option<&external::ExternalParams> {
+        match self {
+            AlgorithmSpec::External(p) => Some(p),
+            _ => None,
+        }
     }
 
     /// Semantic problems of the parameters: `(path relative to the spec, message)`.
@@ -136,12 +157,15 @@ impl AlgorithmSpec {
                 }
             }
             AlgorithmSpec::MonteCarlo(p) => rate_and_discount(p.learning_rate, p.gamma, &mut out),
+            AlgorithmSpec::External(p) => p.problems(&mut out),
         }
         out
     }
 
     /// Run one repetition. `policy` is `Some` exactly when [`Self::needs_policy`].
-    /// All specs must be free of problems.
+    /// All specs must be free of problems. An external agent runs through
+    /// [`crate::run::agent::run`] instead (its process lives in `exec::agent`); here it
+    /// yields a failed outcome saying so.
     pub fn run(
         &self,
         env: &EnvSpec,
@@ -160,6 +184,14 @@ impl AlgorithmSpec {
                 }
                 env.visit(Dp(p, rng))
             }
+            AlgorithmSpec::External(_) => Outcome::Failed(AgentFailure {
+                repetition: 0,
+                step: 0,
+                phase: "init".into(),
+                message: "an external agent needs an agent process (internal error)".into(),
+                line: None,
+                stderr: String::new(),
+            }),
             _ => {
                 let policy = policy.expect("a learning algorithm needs a behaviour policy");
                 env.visit(LearnEnv {
@@ -190,6 +222,7 @@ impl AlgorithmSpec {
             AlgorithmSpec::QValueIteration(_) => {
                 panic!("Q-value iteration does not learn from a policy")
             }
+            AlgorithmSpec::External(_) => panic!("an external agent has its own policy"),
             AlgorithmSpec::QLearning(p) => q_learning::run(p, env, policy, budget, rng),
             AlgorithmSpec::Sarsa(p) => sarsa::run(p, env, policy, budget, rng),
             AlgorithmSpec::ExpectedSarsa(p) => expected_sarsa::run(p, env, policy, budget, rng),
@@ -198,6 +231,48 @@ impl AlgorithmSpec {
             AlgorithmSpec::MonteCarlo(p) => monte_carlo::run(p, env, policy, budget, rng),
         }
     }
+}
+
+/// Run one repetition of an agent that chooses its own actions on `env` (dispatching
+/// to the concrete environment type).
+pub fn run_agent<A: Agent>(
+    env: &EnvSpec,
+    agent: &mut A,
+    budget: &Budget,
+    gamma: Option<f64>,
+    repetition: u32,
+    rng: &mut RunRng,
+) -> Outcome {
+    struct V<'a, A> {
+        agent: &'a mut A,
+        budget: &'a Budget,
+        gamma: Option<f64>,
+        repetition: u32,
+        rng: &'a mut RunRng,
+    }
+    impl<A: Agent> EnvVisitor for V<'_, A> {
+        type Output = Outcome;
+        fn visit<E: Environment>(self, env: &E) -> Outcome {
+            match agent::run(
+                env,
+                self.agent,
+                self.budget,
+                self.gamma,
+                self.repetition,
+                self.rng,
+            ) {
+                Ok(l) => Outcome::Learning(l),
+                Err(f) => Outcome::Failed(f),
+            }
+        }
+    }
+    env.visit(V {
+        agent,
+        budget,
+        gamma,
+        repetition,
+        rng,
+    })
 }
 
 struct LearnEnv<'a> {

@@ -1,0 +1,32 @@
+"""Tabular SARSA with epsilon-greedy exploration, as a student writes it."""
+
+import os
+import random
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+from rlsuite_agent import Agent, argmax, run  # noqa: E402
+
+
+class SarsaAgent(Agent):
+    on_policy = True  # the update needs the next action
+
+    def __init__(self, n_states, n_actions, epsilon=0.1, learning_rate=0.1, gamma=1.0):
+        super().__init__(n_states, n_actions)
+        self.epsilon = epsilon
+        self.learning_rate = learning_rate
+        self.gamma = gamma
+        self.Q = [[0.0] * n_actions for _ in range(n_states)]
+
+    def select_action(self, state):
+        if random.random() < self.epsilon:
+            return random.randrange(self.n_actions)
+        return argmax(self.Q[state])
+
+    def update(self, state, action, reward, next_state, next_action, done):
+        target = reward if done else reward + self.gamma * self.Q[next_state][next_action]
+        self.Q[state][action] += self.learning_rate * (target - self.Q[state][action])
+
+
+if __name__ == "__main__":
+    run(SarsaAgent)

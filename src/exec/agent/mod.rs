@@ -1,0 +1,106 @@
+//! External agents: computing a repetition of an `external` algorithm through an agent
+//! process (the protocol: `docs/agent-protocol.md`).
+//!
+//! * [`protocol`] — the messages and the strict parsing of answers.
+//! * [`process`] — one agent process: spawn, line I/O with a per-answer timeout,
+//!   stderr tail, resource limits, kill on drop.
+//!
+//! Process reuse: each worker thread keeps at most one agent process, and reuses it for
+//! the next repetition of the same agent (the `init` message resets it), so there are
+//! never more agent processes than `--threads` and an interpreter's start-up is paid
+//! once per worker, not once per repetition. A process that failed is discarded; the
+//! processes end with their worker threads (and are killed by the kernel if rlsuite
+//! dies). After a configuration failed on a worker, that worker skips its remaining
+//! repetitions (a hanging agent costs one timeout per worker, not one per repetition).
+
+pub mod process;
+pub mod protocol;
+
+use crate::run::agent::AgentFailure;
+use crate::run::outcome::Outcome;
+use crate::run::rng::RunRng;
+use crate::suite::plan::{AgentPlan, RunConfig};
+use crate::suite::seed;
+use process::Process;
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+
+pub use crate::run::agent::SKIPPED;
+
+thread_local! {
+    static WORKER: RefCell<Worker> = RefCell::new(Worker::default());
+}
+
+#[derive(Default)]
+struct Worker {
+    process: Option<Process>,
+    /// `(suite seed, experiment id, configuration id)` that failed on this worker.
+    failed: BTreeSet<(u64, String, String)>,
+}
+
+/// Compute repetition `rep` of configuration `c` (an external agent, `agent` its
+/// resolved plan) through this worker's agent process.
+pub fn run_repetition(
+    suite_seed: u64,
+    experiment_id: &str,
+    c: &RunConfig,
+    agent: &AgentPlan,
+    rep: u32,
+) -> Outcome {
+    let fail = |message: String| AgentFailure {
+        repetition: rep,
+        step: 0,
+        phase: "init".into(),
+        message,
+        line: None,
+        stderr: String::new(),
+    };
+    let Some(x) = c.algorithm.external() else {
+        return Outcome::Failed(fail("not an external agent (internal error)".into()));
+    };
+    let id = (suite_seed, experiment_id.to_string(), c.id.clone());
+    WORKER.with(|w| {
+        let Ok(mut w) = w.try_borrow_mut() else {
+            return Outcome::Failed(fail("re-entrant agent call (internal error)".into()));
+        };
+        if w.failed.contains(&id) {
+            let mut f =
+                fail("skipped after an earlier repetition of this configuration failed".into());
+            f.phase = SKIPPED.into();
+            return Outcome::Failed(f);
+        }
+        // Reuse the worker's process for the same agent; otherwise start a new one.
+        if w.process
+            .as_ref()
+            .is_some_and(|p| p.plan != *agent || !p.healthy)
+        {
+            w.process = None;
+        }
+        if w.process.is_none() {
+            match Process::spawn(agent) {
+                Ok(p) => w.process = Some(p),
+                Err(e) => {
+                    w.failed.insert(id);
+                    return Outcome::Failed(fail(e.message));
+                }
+            }
+        }
+        let Some(p) = w.process.as_mut() else {
+            return Outcome::Failed(fail("no agent process (internal error)".into()));
+        };
+        p.set_params(serde_json::to_string(&x.params).unwrap_or_else(|_| "{}".into()));
+        let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
+        let outcome =
+            crate::run::algo::run_agent(&c.environment, p, &c.budget, x.gamma, rep, &mut rng);
+        match outcome {
+            Outcome::Failed(mut f) => {
+                p.healthy = false;
+                f.stderr = p.stderr_tail();
+                w.process = None;
+                w.failed.insert(id);
+                Outcome::Failed(f)
+            }
+            ok => ok,
+        }
+    })
+}

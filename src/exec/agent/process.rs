@@ -1,0 +1,358 @@
+//! One agent process: spawning it, the line protocol over its stdin/stdout with a
+//! per-answer timeout, its stderr captured into a bounded tail, resource limits, and
+//! killing it (on drop, and by the kernel if rlsuite dies first).
+//!
+//! Reading waits with `poll(2)` on the agent's stdout, so a hung agent costs one timeout
+//! and the step loop has no extra thread hop. Stderr is drained by a small thread into a
+//! ring of the last [`STDERR_TAIL`] bytes, so an agent printing much to stderr neither
+//! blocks nor grows memory, and nothing reaches rlsuite's own stderr or progress bar.
+
+use crate::exec::agent::protocol;
+use crate::run::agent::{Agent, AgentError, AgentInit};
+use crate::suite::plan::AgentPlan;
+use std::io::{Read, Write};
+use std::os::fd::AsRawFd;
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Bytes of an agent's stderr kept per repetition (the tail).
+pub const STDERR_TAIL: usize = 4096;
+
+/// The last bytes an agent wrote to stderr.
+#[derive(Default)]
+struct Tail {
+    buf: Vec<u8>,
+}
+
+impl Tail {
+    fn push(&mut self, bytes: &[u8]) {
+        self.buf.extend_from_slice(bytes);
+        if self.buf.len() > STDERR_TAIL {
+            let cut = self.buf.len() - STDERR_TAIL;
+            self.buf.drain(..cut);
+        }
+    }
+}
+
+/// A running agent speaking the protocol.
+pub struct Process {
+    pub plan: AgentPlan,
+    child: Child,
+    stdin: ChildStdin,
+    stdout: ChildStdout,
+    /// Bytes read from stdout, `buf[start..end]` not yet consumed.
+    buf: Vec<u8>,
+    start: usize,
+    end: usize,
+    out: Vec<u8>,
+    stderr: Arc<Mutex<Tail>>,
+    stderr_done: Arc<AtomicBool>,
+    timeout: Duration,
+    params_json: String,
+    /// `n_states * n_actions` of the current repetition (bounds the close line).
+    entries: usize,
+    /// Whether the process may serve another repetition.
+    pub healthy: bool,
+}
+
+impl Process {
+    /// Start the agent of `plan`.
+    pub fn spawn(plan: &AgentPlan) -> Result<Process, AgentError> {
+        let mut cmd = Command::new(&plan.program);
+        cmd.args(&plan.args)
+            .current_dir(&plan.cwd)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        limits(&mut cmd, plan);
+        let mut child = cmd.spawn().map_err(|e| {
+            AgentError::new(format!(
+                "cannot start the agent `{}`: {e}",
+                plan.program.display()
+            ))
+        })?;
+        let (Some(stdin), Some(stdout), Some(mut err)) =
+            (child.stdin.take(), child.stdout.take(), child.stderr.take())
+        else {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(AgentError::new("cannot open the agent's pipes"));
+        };
+        let stderr = Arc::new(Mutex::new(Tail::default()));
+        let stderr_done = Arc::new(AtomicBool::new(false));
+        let (tail, done) = (stderr.clone(), stderr_done.clone());
+        let spawned = std::thread::Builder::new()
+            .name("agent-stderr".into())
+            .spawn(move || {
+                let mut chunk = [0u8; 4096];
+                while let Ok(n) = err.read(&mut chunk) {
+                    if n == 0 {
+                        break;
+                    }
+                    if let Ok(mut t) = tail.lock() {
+                        t.push(&chunk[..n]);
+                    }
+                }
+                done.store(true, Ordering::Release);
+            });
+        if spawned.is_err() {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(AgentError::new(
+                "cannot start a thread for the agent's stderr",
+            ));
+        }
+        Ok(Process {
+            plan: plan.clone(),
+            child,
+            stdin,
+            stdout,
+            buf: vec![0; 1 << 16],
+            start: 0,
+            end: 0,
+            out: Vec::with_capacity(256),
+            stderr,
+            stderr_done,
+            timeout: Duration::from_millis(plan.timeout_ms),
+            params_json: String::new(),
+            entries: 0,
+            healthy: true,
+        })
+    }
+
+    /// Set the params sent with the next `init` (compact JSON).
+    pub fn set_params(&mut self, json: String) {
+        self.params_json = json;
+    }
+
+    /// The agent's stderr since the last `init` (its last [`STDERR_TAIL`] bytes). After
+    /// a failure, waits briefly for the agent's last words to arrive.
+    pub fn stderr_tail(&mut self) -> String {
+        if !self.healthy {
+            let _ = self.child.kill();
+            for _ in 0..50 {
+                if self.stderr_done.load(Ordering::Acquire) {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+        self.stderr
+            .lock()
+            .map(|t| String::from_utf8_lossy(&t.buf).into_owned())
+            .unwrap_or_default()
+    }
+
+    /// Write the pending message.
+    fn send(&mut self) -> Result<(), AgentError> {
+        let r = self
+            .stdin
+            .write_all(&self.out)
+            .and_then(|_| self.stdin.flush());
+        self.out.clear();
+        r.map_err(|e| self.died(format!("cannot write to the agent: {e}")))
+    }
+
+    /// The agent is gone or broken: mark it and describe how it ended.
+    fn died(&mut self, what: String) -> AgentError {
+        self.healthy = false;
+        // Give an exiting agent a moment so its exit status is known.
+        let mut status = None;
+        for _ in 0..20 {
+            if let Ok(Some(s)) = self.child.try_wait() {
+                status = Some(s);
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        AgentError::new(match status {
+            Some(s) => format!("{what}; the agent exited ({s})"),
+            None => what,
+        })
+    }
+
+    /// Read one line of the agent's output, waiting at most the timeout.
+    fn line(&mut self) -> Result<&[u8], AgentError> {
+        let deadline = Instant::now() + self.timeout;
+        let max = (self.entries * 32).max(1 << 16);
+        loop {
+            if let Some(pos) = self.buf[self.start..self.end]
+                .iter()
+                .position(|&b| b == b'\n')
+            {
+                let line = self.start..self.start + pos;
+                self.start += pos + 1;
+                return Ok(&self.buf[line]);
+            }
+            if self.end - self.start > max {
+                self.healthy = false;
+                return Err(AgentError {
+                    message: format!("the agent wrote a line longer than {max} bytes"),
+                    line: Some(protocol::excerpt(&self.buf[self.start..self.start + 200])),
+                });
+            }
+            if self.start > 0 {
+                self.buf.copy_within(self.start..self.end, 0);
+                self.end -= self.start;
+                self.start = 0;
+            }
+            if self.end == self.buf.len() {
+                let n = self.buf.len() * 2;
+                self.buf.resize(n, 0);
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if !wait_readable(self.stdout.as_raw_fd(), left) {
+                self.healthy = false;
+                let partial = (self.end > 0).then(|| protocol::excerpt(&self.buf[..self.end]));
+                return Err(AgentError {
+                    message: format!(
+                        "no answer within the timeout of {} s",
+                        self.timeout.as_secs_f64()
+                    ),
+                    line: partial,
+                });
+            }
+            match self.stdout.read(&mut self.buf[self.end..]) {
+                Ok(0) => {
+                    let partial = (self.end > 0).then(|| protocol::excerpt(&self.buf[..self.end]));
+                    let mut e = self.died("the agent closed its output before answering".into());
+                    e.line = partial;
+                    return Err(e);
+                }
+                Ok(n) => self.end += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.died(format!("cannot read from the agent: {e}"))),
+            }
+        }
+    }
+
+    fn action(&mut self) -> Result<usize, AgentError> {
+        let r = protocol::parse_action(self.line()?);
+        if r.is_err() {
+            self.healthy = false;
+        }
+        r
+    }
+
+    fn checked<T>(&mut self, r: Result<T, AgentError>) -> Result<T, AgentError> {
+        if r.is_err() {
+            self.healthy = false;
+        }
+        r
+    }
+}
+
+impl Agent for Process {
+    fn init(&mut self, i: &AgentInit) -> Result<(), AgentError> {
+        if let Ok(mut t) = self.stderr.lock() {
+            t.buf.clear();
+        }
+        self.entries = i.n_states * i.n_actions;
+        protocol::init(&mut self.out, i, &self.params_json);
+        self.send()?;
+        let r = protocol::parse_ready(self.line()?);
+        self.checked(r)
+    }
+
+    #[inline]
+    fn start(&mut self, s: usize) -> Result<usize, AgentError> {
+        protocol::start(&mut self.out, s);
+        self.send()?;
+        self.action()
+    }
+
+    #[inline]
+    fn step(&mut self, r: f64, s: usize) -> Result<usize, AgentError> {
+        protocol::step(&mut self.out, r, s);
+        self.send()?;
+        self.action()
+    }
+
+    #[inline]
+    fn end(&mut self, r: f64, s: usize, terminal: bool) -> Result<(), AgentError> {
+        // No answer: the message goes out with the next one.
+        protocol::end(&mut self.out, r, s, terminal);
+        Ok(())
+    }
+
+    fn close(&mut self) -> Result<Option<Vec<f64>>, AgentError> {
+        protocol::close(&mut self.out);
+        self.send()?;
+        let n = self.entries;
+        let r = protocol::parse_close(self.line()?, n);
+        self.checked(r)
+    }
+}
+
+impl Drop for Process {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Wait until `fd` is readable (or closed) for at most `left`.
+fn wait_readable(fd: i32, left: Duration) -> bool {
+    let deadline = Instant::now() + left;
+    loop {
+        let ms = deadline
+            .saturating_duration_since(Instant::now())
+            .as_millis()
+            .min(i32::MAX as u128) as i32;
+        let mut p = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd for the duration of the call.
+        let n = unsafe { libc::poll(&mut p, 1, ms) };
+        if n > 0 {
+            return true;
+        }
+        if n == 0 {
+            return false;
+        }
+        if std::io::Error::last_os_error().kind() != std::io::ErrorKind::Interrupted {
+            return true; // let read() report the error
+        }
+    }
+}
+
+/// Resource limits and the parent-death signal, applied in the child before `exec`.
+fn limits(cmd: &mut Command, plan: &AgentPlan) {
+    use std::os::unix::process::CommandExt;
+    let cpu = plan.cpu_seconds;
+    let mem = plan.memory_mb.map(|m| m.saturating_mul(1 << 20));
+    // SAFETY: the closure only calls async-signal-safe functions (prctl, setrlimit).
+    unsafe {
+        cmd.pre_exec(move || {
+            #[cfg(target_os = "linux")]
+            {
+                // Killed when the thread that started it (an rlsuite worker) ends, so
+                // no agent outlives rlsuite even if rlsuite is killed.
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+            }
+            if let Some(c) = cpu {
+                let l = libc::rlimit {
+                    rlim_cur: c as libc::rlim_t,
+                    rlim_max: c as libc::rlim_t,
+                };
+                if libc::setrlimit(libc::RLIMIT_CPU, &l) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+            }
+            if let Some(m) = mem {
+                let l = libc::rlimit {
+                    rlim_cur: m as libc::rlim_t,
+                    rlim_max: m as libc::rlim_t,
+                };
+                if libc::setrlimit(libc::RLIMIT_AS, &l) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+            }
+            Ok(())
+        });
+    }
+}

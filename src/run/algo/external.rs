@@ -1,0 +1,116 @@
+//! An external agent: a program of the user's that speaks the agent protocol
+//! (`docs/agent-protocol.md`) and chooses its own actions. rlsuite owns the environment,
+//! the episode loop, the budget, truncation and the recording ([`crate::run::agent`]);
+//! the process side (spawning, the line protocol, timeouts) lives in
+//! `crate::exec::agent`.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Parameters of an external agent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalParams {
+    /// The program and its arguments, e.g. `[python3, agents/q_learning.py]`. Paths are
+    /// relative to the suite file; every argument naming a file is hashed into the cache
+    /// key, so editing the agent recomputes.
+    pub command: Vec<String>,
+    /// Free-form parameters (numbers, strings, booleans) passed to the agent verbatim.
+    #[serde(default)]
+    pub params: BTreeMap<String, serde_json::Value>,
+    /// Extra files the agent depends on (relative to the suite file), hashed into the
+    /// cache key with the files of `command`.
+    #[serde(default)]
+    pub files: Vec<String>,
+    /// Seconds the agent may take to answer one message (default 10).
+    #[serde(default = "default_timeout")]
+    pub timeout: f64,
+    /// Discount passed to the agent (it may ignore it).
+    #[serde(default)]
+    pub gamma: Option<f64>,
+    /// CPU-time limit of the agent process in seconds (setrlimit RLIMIT_CPU).
+    #[serde(default)]
+    pub cpu_seconds: Option<u64>,
+    /// Address-space limit of the agent process in MiB (setrlimit RLIMIT_AS).
+    #[serde(default)]
+    pub memory_mb: Option<u64>,
+}
+
+fn default_timeout() -> f64 {
+    10.0
+}
+
+/// Settings of an external agent that do not change its numbers; they are kept out of
+/// the configuration's canonical parameters (and so out of its seed and cache key).
+pub const OPERATIONAL: [&str; 4] = [
+    "algorithm.timeout",
+    "algorithm.files",
+    "algorithm.cpu_seconds",
+    "algorithm.memory_mb",
+];
+
+impl ExternalParams {
+    /// Semantic problems: `(path relative to the spec, message)`.
+    pub fn problems(&self, out: &mut Vec<(String, String)>) {
+        if self.command.is_empty() || self.command[0].is_empty() {
+            out.push((
+                "command".into(),
+                "expected a program and its arguments, e.g. [python3, agents/my_agent.py]; found an empty command".into(),
+            ));
+        }
+        if !(self.timeout > 0.0 && self.timeout <= 86_400.0) {
+            out.push((
+                "timeout".into(),
+                format!("must be in (0, 86400] seconds, found {}", self.timeout),
+            ));
+        }
+        if let Some(g) = self.gamma
+            && !(0.0..=1.0).contains(&g)
+        {
+            out.push(("gamma".into(), format!("must be in [0, 1], found {g}")));
+        }
+        for (k, v) in &self.params {
+            if v.is_object() || v.is_array() || v.is_null() {
+                out.push((
+                    format!("params.{k}"),
+                    format!("expected a number, a string or a boolean, found {v}"),
+                ));
+            } else if k.is_empty() || k.chars().any(char::is_whitespace) {
+                out.push((
+                    format!("params.{k}"),
+                    "parameter names may not be empty or contain spaces".into(),
+                ));
+            }
+        }
+        if self.memory_mb == Some(0) || self.cpu_seconds == Some(0) {
+            out.push((
+                if self.memory_mb == Some(0) {
+                    "memory_mb"
+                } else {
+                    "cpu_seconds"
+                }
+                .into(),
+                "a resource limit must be at least 1".into(),
+            ));
+        }
+    }
+
+    /// The agent's name (see [`agent_name`]).
+    pub fn agent_name(&self) -> String {
+        agent_name(&self.command)
+    }
+}
+
+/// An agent's name from its command: the file name of the first argument that names a
+/// script (has an extension), else of the program.
+pub fn agent_name(command: &[String]) -> String {
+    let base = |s: &str| s.rsplit('/').next().unwrap_or(s).to_string();
+    command
+        .iter()
+        .skip(1)
+        .find(|a| !a.starts_with('-') && a.contains('.'))
+        .or(command.first())
+        .map(|s| base(s))
+        .unwrap_or_default()
+}

@@ -778,7 +778,34 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         } else {
             e.title.clone()
         };
+        let failures: Vec<Value> = e
+            .configs
+            .iter()
+            .filter_map(|c| c.failure.as_ref().map(|f| (c, f)))
+            .map(|(c, f)| {
+                json!({
+                    "label": c.label,
+                    "label_md": md_cell(&c.label),
+                    "repetition": f.repetition,
+                    "step": f.step,
+                    "phase": f.phase,
+                    "message": f.message,
+                    "message_md": md_cell(&f.message),
+                    "line": f.line,
+                    "line_md": f.line.as_deref().map(md_cell),
+                    "stderr": f.stderr.trim_end(),
+                })
+            })
+            .collect();
+        let mut notes: Vec<&String> = Vec::new();
+        for n in e.configs.iter().flat_map(|c| &c.notes) {
+            if !notes.contains(&n) {
+                notes.push(n);
+            }
+        }
         experiments.push(json!({
+            "failures": failures,
+            "notes": notes,
             "id": e.id,
             "title": title,
             "anchor": github_anchor(&title),
@@ -807,9 +834,29 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "command": results.command,
         "final_percent": format!("{}", (results.final_fraction * 1000.0).round() / 10.0),
         "ranking_test": crate::analysis::RANKING_TEST,
+        "grading": results.grading.as_ref().map(|g| json!({
+            "checks": g.checks.iter().map(|c| md_cell(c)).collect::<Vec<_>>(),
+            "checks_html": g.checks.clone(),
+            "rows": g.agents.iter().zip(&g.cells).zip(&g.passed).map(|((a, cells), n)| json!({
+                "agent": a,
+                "agent_md": md_cell(a),
+                "cells": cells.iter().map(|c| match c {
+                    Some(true) => "pass",
+                    Some(false) => "FAIL",
+                    None => "—",
+                }).collect::<Vec<_>>(),
+                "passed": n,
+            })).collect::<Vec<_>>(),
+        })),
         "checks": results.checks.iter().map(|c| json!({
-            "name": c.name,
-            "name_md": md_cell(&c.name),
+            "name": match &c.agent {
+                Some(a) => format!("{} [agent {a}]", c.name),
+                None => c.name.clone(),
+            },
+            "name_md": md_cell(&match &c.agent {
+                Some(a) => format!("{} [agent `{a}`]", c.name),
+                None => c.name.clone(),
+            }),
             "experiment": c.experiment,
             "passed": c.passed,
             "skipped": c.skipped,

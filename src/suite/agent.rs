@@ -23,6 +23,11 @@ pub fn resolve(
     base: &FsPath,
     at: &dyn Fn(&[Seg]) -> Path,
 ) -> Result<AgentPlan, Vec<Problem>> {
+    let base = if base.as_os_str().is_empty() {
+        FsPath::new(".")
+    } else {
+        base
+    };
     let base = std::path::absolute(base).unwrap_or_else(|_| base.to_path_buf());
     let mut problems = Vec::new();
     let mut h = Sha256::new();

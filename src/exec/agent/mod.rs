@@ -10,8 +10,10 @@
 //! never more agent processes than `--threads` and an interpreter's start-up is paid
 //! once per worker, not once per repetition. A process that failed is discarded; the
 //! processes end with their worker threads (and are killed by the kernel if rlsuite
-//! dies). After a configuration failed on a worker, that worker skips its remaining
-//! repetitions (a hanging agent costs one timeout per worker, not one per repetition).
+//! dies). After a configuration failed on a worker, that worker skips its later
+//! repetitions (a hanging agent costs about one timeout per worker, not one per
+//! repetition); earlier ones still run, so the first failing repetition reported is
+//! the same on any number of threads.
 
 pub mod process;
 pub mod protocol;
@@ -23,7 +25,7 @@ use crate::suite::plan::{AgentPlan, RunConfig};
 use crate::suite::seed;
 use process::Process;
 use std::cell::RefCell;
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
 
 pub use crate::run::agent::SKIPPED;
 
@@ -34,8 +36,9 @@ thread_local! {
 #[derive(Default)]
 struct Worker {
     process: Option<Process>,
-    /// `(suite seed, experiment id, configuration id)` that failed on this worker.
-    failed: BTreeSet<(u64, String, String)>,
+    /// `(suite seed, experiment id, configuration id)` that failed on this worker, with
+    /// the repetition that failed first here.
+    failed: BTreeMap<(u64, String, String), u32>,
 }
 
 /// Compute repetition `rep` of configuration `c` (an external agent, `agent` its
@@ -63,7 +66,9 @@ pub fn run_repetition(
         let Ok(mut w) = w.try_borrow_mut() else {
             return Outcome::Failed(fail("re-entrant agent call (internal error)".into()));
         };
-        if w.failed.contains(&id) {
+        // Only later repetitions are skipped, so the first failing repetition in
+        // repetition order is always computed, whatever the thread count.
+        if w.failed.get(&id).is_some_and(|&first| rep > first) {
             let mut f =
                 fail("skipped after an earlier repetition of this configuration failed".into());
             f.phase = SKIPPED.into();
@@ -80,7 +85,7 @@ pub fn run_repetition(
             match Process::spawn(agent) {
                 Ok(p) => w.process = Some(p),
                 Err(e) => {
-                    w.failed.insert(id);
+                    note_failure(&mut w.failed, id, rep);
                     return Outcome::Failed(fail(e.message));
                 }
             }
@@ -97,10 +102,19 @@ pub fn run_repetition(
                 p.healthy = false;
                 f.stderr = p.stderr_tail();
                 w.process = None;
-                w.failed.insert(id);
+                note_failure(&mut w.failed, id, rep);
                 Outcome::Failed(f)
             }
             ok => ok,
         }
     })
+}
+
+fn note_failure(
+    failed: &mut BTreeMap<(u64, String, String), u32>,
+    id: (u64, String, String),
+    rep: u32,
+) {
+    let first = failed.entry(id).or_insert(rep);
+    *first = (*first).min(rep);
 }

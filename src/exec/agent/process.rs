@@ -69,7 +69,7 @@ impl Process {
         limits(&mut cmd, plan);
         let mut child = cmd.spawn().map_err(|e| {
             AgentError::new(format!(
-                "cannot start the agent `{}`: {e}",
+                "cannot start the agent `{}` (in the suite's folder): {e}",
                 plan.program.display()
             ))
         })?;

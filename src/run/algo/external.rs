@@ -103,14 +103,20 @@ impl ExternalParams {
 }
 
 /// An agent's name from its command: the file name of the first argument that names a
-/// script (has an extension), else of the program.
+/// script (has an extension) followed by the arguments after it, else the file name of
+/// the program: `[python3, agents/q_learning.py]` is `q_learning.py`.
 pub fn agent_name(command: &[String]) -> String {
     let base = |s: &str| s.rsplit('/').next().unwrap_or(s).to_string();
-    command
+    let script = command
         .iter()
+        .enumerate()
         .skip(1)
-        .find(|a| !a.starts_with('-') && a.contains('.'))
-        .or(command.first())
-        .map(|s| base(s))
-        .unwrap_or_default()
+        .find(|(_, a)| !a.starts_with('-') && a.contains('.'))
+        .map_or(0, |(i, _)| i);
+    let mut name = command.get(script).map(|s| base(s)).unwrap_or_default();
+    for a in command.iter().skip(script + 1) {
+        name.push(' ');
+        name.push_str(a);
+    }
+    name
 }

@@ -1,0 +1,331 @@
+//! External agents end to end: failures of every kind are reported, never hang or
+//! panic, and leave the other configurations intact; policies, paths and the cache key;
+//! determinism and agreement of the example Python agents with the built-in learners.
+
+use rlsuite::exec::executor::{self, Progress, RunOptions, RunStats};
+use rlsuite::suite::{self, LoadOptions};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A protocol-speaking agent misbehaving as `argv[1]` says (no helper, so every byte is
+/// under the test's control).
+const FAULTY: &str = r#"
+import sys, time, os
+mode = sys.argv[1]
+n = 0
+def say(x):
+    sys.stdout.write(str(x) + "\n"); sys.stdout.flush()
+for line in sys.stdin:
+    tag = line.split()[0]
+    if tag == "init":
+        if mode == "pidfile":
+            open(sys.argv[2], "w").write(str(os.getpid()))
+        say("ready")
+    elif tag in ("start", "step"):
+        n += 1
+        if mode == "crash" and n == 5:
+            print("Traceback: something broke at step five", file=sys.stderr); sys.stderr.flush()
+            sys.exit(3)
+        if mode == "exit" and n == 1:
+            sys.exit(0)
+        if mode in ("hang", "pidfile") and n == 5:
+            time.sleep(3600)
+        if mode == "garbage" and n == 5:
+            say("hello world"); continue
+        if mode == "range" and n == 5:
+            say(7); continue
+        say(n % 4)
+    elif tag == "close":
+        if mode == "noclose":
+            time.sleep(3600)
+        say("none")
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    if let Some(d) = p.parent() {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn load(file: &Path, overrides: &[&str]) -> rlsuite::error::Result<rlsuite::suite::plan::Plan> {
+    let opts = LoadOptions {
+        overrides: overrides.iter().map(|s| s.to_string()).collect(),
+        allow_large: false,
+    };
+    suite::load_plan(file.to_str().unwrap(), &opts)
+}
+
+fn run(
+    plan: &rlsuite::suite::plan::Plan,
+    threads: usize,
+    cache: Option<&Path>,
+) -> (rlsuite::analysis::Results, RunStats) {
+    let opts = RunOptions {
+        threads: Some(threads),
+        cache: cache.map(Path::to_path_buf),
+        fresh: false,
+        progress: Progress::Quiet,
+    };
+    executor::execute(plan, &opts).unwrap()
+}
+
+fn faulty_suite(dir: &Path, modes: &[&str]) -> PathBuf {
+    write(dir, "agents/faulty.py", FAULTY);
+    let commands: Vec<String> = modes
+        .iter()
+        .map(|m| format!("        - [python3, agents/faulty.py, {m}]"))
+        .collect();
+    write(
+        dir,
+        "suite.yaml",
+        &format!(
+            "\
+name: faulty
+seed: 3
+environments:
+  windy: {{kind: windy_gridworld}}
+defaults:
+  environment: windy
+  timesteps: 300
+  repetitions: 3
+experiments:
+  - id: agents
+    algorithm: {{kind: external, command: [python3, agents/faulty.py, good], timeout: 1.0}}
+    grid:
+      algorithm.command:
+{}
+checks:
+  - name: reaches some reward
+    experiment: agents
+    metric: final_mean
+    above: -1000
+",
+            commands.join("\n")
+        ),
+    )
+}
+
+#[test]
+fn every_failure_is_located_and_the_others_complete() {
+    let dir = tempfile::tempdir().unwrap();
+    let modes = [
+        "good", "crash", "exit", "hang", "garbage", "range", "noclose",
+    ];
+    let file = faulty_suite(dir.path(), &modes);
+    let plan = load(&file, &[]).unwrap();
+    let start = std::time::Instant::now();
+    let (results, _) = run(&plan, 2, None);
+    // The hanging agents cost one timeout per worker, not one per repetition.
+    assert!(start.elapsed().as_secs() < 20, "{:?}", start.elapsed());
+    let configs = &results.experiments[0].configs;
+    assert_eq!(configs.len(), modes.len());
+    for (c, mode) in configs.iter().zip(modes) {
+        let cmd = c.params["algorithm.command"].to_string();
+        assert!(cmd.contains(mode), "{cmd}");
+        if mode == "good" {
+            assert!(c.failure.is_none(), "{:?}", c.failure);
+            assert_eq!(
+                c.metrics.as_ref().unwrap().per_repetition.timesteps,
+                vec![300; 3]
+            );
+            continue;
+        }
+        let f = c
+            .failure
+            .as_ref()
+            .unwrap_or_else(|| panic!("{mode} did not fail"));
+        assert!(c.metrics.is_none() && c.curves.is_empty(), "{mode}");
+        assert_eq!(f.repetition, 0, "{mode}: {f:?}");
+        let (phase, step, message, line) = match mode {
+            "crash" => ("step", 4, "closed its output", None),
+            "exit" => ("start", 0, "closed its output", None),
+            "hang" => ("step", 4, "timeout of 1 s", None),
+            "garbage" => ("step", 4, "expected an action", Some("hello world")),
+            "range" => ("step", 4, "out of range", Some("7")),
+            "noclose" => ("close", 300, "timeout of 1 s", None),
+            _ => unreachable!(),
+        };
+        assert_eq!((f.phase.as_str(), f.step), (phase, step), "{mode}: {f:?}");
+        assert!(f.message.contains(message), "{mode}: {f:?}");
+        assert_eq!(f.line.as_deref(), line, "{mode}: {f:?}");
+        if mode == "crash" {
+            assert!(f.message.contains("exit status: 3"), "{f:?}");
+            assert!(f.stderr.contains("something broke at step five"), "{f:?}");
+        }
+    }
+    // The check is evaluated per agent: the good one passes, every failed one fails.
+    let checks = &results.checks;
+    assert_eq!(checks.len(), modes.len());
+    for r in checks {
+        let good = r.agent.as_deref().unwrap().ends_with("good");
+        assert_eq!(r.passed, good, "{r:?}");
+        if !good {
+            assert!(r.detail.contains("failed"), "{r:?}");
+        }
+    }
+    let g = results.grading.as_ref().unwrap();
+    assert_eq!(g.agents.len(), modes.len());
+    assert_eq!(g.passed.iter().sum::<usize>(), 1);
+}
+
+#[test]
+fn the_cli_exits_1_and_the_report_shows_the_failure() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = faulty_suite(dir.path(), &["good", "crash"]);
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("failed"), "{md}");
+    assert!(md.contains("something broke at step five"), "{md}");
+    let json = std::fs::read_to_string(out.join("results.json")).unwrap();
+    assert!(json.contains("\"failure\""));
+    assert!(
+        !json.contains(dir.path().to_str().unwrap()),
+        "absolute path in results"
+    );
+}
+
+#[test]
+fn killing_rlsuite_leaves_no_agent_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "agents/faulty.py", FAULTY);
+    let pidfile = dir.path().join("agent.pid");
+    let file = write(
+        dir.path(),
+        "suite.yaml",
+        &format!(
+            "name: k\nseed: 1\nenvironments: {{windy: {{kind: windy_gridworld}}}}\n\
+             experiments:\n  - id: a\n    environment: windy\n    timesteps: 100\n    \
+             algorithm: {{kind: external, command: [python3, agents/faulty.py, pidfile, '{}'], timeout: 600}}\n",
+            pidfile.display()
+        ),
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .args(["run", "--quiet", "--out"])
+        .arg(dir.path().join("out"))
+        .arg(&file)
+        .spawn()
+        .unwrap();
+    let mut pid = None;
+    for _ in 0..200 {
+        if let Ok(s) = std::fs::read_to_string(&pidfile)
+            && let Ok(p) = s.trim().parse::<u32>()
+        {
+            pid = Some(p);
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let pid = pid.expect("the agent started");
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap(); // SIGKILL: no destructor runs in rlsuite
+    child.wait().unwrap();
+    let alive = |p: u32| {
+        std::fs::read_to_string(format!("/proc/{p}/stat"))
+            .map(|s| !s.contains(") Z "))
+            .unwrap_or(false)
+    };
+    for _ in 0..100 {
+        if !alive(pid) {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    panic!("agent {pid} outlived rlsuite");
+}
+
+#[test]
+fn policies_paths_and_files_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "agents/faulty.py", FAULTY);
+    let base = "name: p\nseed: 1\nenvironments: {windy: {kind: windy_gridworld}}\n";
+    // An explicit policy on an external agent is an error at its place.
+    let f = write(
+        dir.path(),
+        "a.yaml",
+        &format!(
+            "{base}experiments:\n  - id: a\n    environment: windy\n    timesteps: 10\n    algorithm: {{kind: external, command: [python3, agents/faulty.py, good]}}\n    policy: {{kind: epsilon_greedy}}\n"
+        ),
+    );
+    let e = load(&f, &[]).unwrap_err().to_string();
+    assert!(
+        e.contains("experiments[0].policy") && e.contains("takes no `policy`"),
+        "{e}"
+    );
+    // An inherited one is ignored, and the configuration says so.
+    let f = write(
+        dir.path(),
+        "b.yaml",
+        &format!(
+            "{base}defaults: {{policy: {{kind: epsilon_greedy}}}}\nexperiments:\n  - id: a\n    environment: windy\n    timesteps: 10\n    algorithm: {{kind: external, command: [python3, agents/faulty.py, good]}}\n"
+        ),
+    );
+    let plan = load(&f, &[]).unwrap();
+    let c = &plan.experiments[0].configs[0];
+    assert!(c.policy.is_none());
+    assert!(c.notes[0].contains("own behaviour policy"), "{:?}", c.notes);
+    let (results, _) = run(&plan, 1, None);
+    assert!(results.experiments[0].configs[0].notes[0].contains("ignored"));
+    // Missing agent files are located.
+    let f = write(
+        dir.path(),
+        "c.yaml",
+        &format!(
+            "{base}experiments:\n  - id: a\n    environment: windy\n    timesteps: 10\n    algorithm: {{kind: external, command: [python3, agents/missing.py], files: [lib/nope.py]}}\n"
+        ),
+    );
+    let e = load(&f, &[]).unwrap_err().to_string();
+    assert!(
+        e.contains("experiments[0].algorithm.command[1]") && e.contains("missing.py"),
+        "{e}"
+    );
+    assert!(
+        e.contains("experiments[0].algorithm.files[0]") && e.contains("nope.py"),
+        "{e}"
+    );
+    // Paths are relative to the suite's folder, not the working directory.
+    let plan = load(&dir.path().join("b.yaml"), &[]).unwrap();
+    let agent = plan.experiments[0].configs[0].agent.as_ref().unwrap();
+    assert_eq!(
+        PathBuf::from(&agent.args[0]),
+        std::path::absolute(dir.path().join("agents/faulty.py")).unwrap()
+    );
+}
+
+#[test]
+fn editing_the_agent_recomputes_and_an_unchanged_agent_is_cached() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = faulty_suite(dir.path(), &["good"]);
+    let cache = dir.path().join("cache");
+    let plan = load(&file, &[]).unwrap();
+    let (first, s1) = run(&plan, 1, Some(&cache));
+    assert_eq!(s1.computed, 3);
+    let (again, s2) = run(&load(&file, &[]).unwrap(), 1, Some(&cache));
+    assert_eq!(s2.computed, 0);
+    assert_eq!(
+        serde_json::to_string(&first).unwrap(),
+        serde_json::to_string(&again).unwrap()
+    );
+    // Same behaviour, new bytes: recomputed (the digest covers the file's content).
+    write(
+        dir.path(),
+        "agents/faulty.py",
+        &format!("{FAULTY}\n# edited\n"),
+    );
+    let (_, s3) = run(&load(&file, &[]).unwrap(), 1, Some(&cache));
+    assert_eq!(s3.computed, 3);
+}

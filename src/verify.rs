@@ -25,12 +25,28 @@ pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
     }
     let mut out = Vec::new();
     diff(&expected, &found, String::new(), &mut out);
+    // Name the configuration (for a class of agents: the agent) each difference is in.
+    for line in &mut out {
+        if let Some(label) = config_label(results, line) {
+            line.push_str(&format!(" ({label})"));
+        }
+    }
     if out.len() > MAX_LISTED {
         let more = out.len() - MAX_LISTED;
         out.truncate(MAX_LISTED);
         out.push(format!("... and {more} more differences"));
     }
     Ok(out)
+}
+
+/// The label of the configuration a difference's path `experiments[i].configs[j]...` is in.
+fn config_label<'a>(results: &'a Results, line: &str) -> Option<&'a str> {
+    let rest = line.strip_prefix("experiments[")?;
+    let (i, rest) = rest.split_once(']')?;
+    let rest = rest.strip_prefix(".configs[")?;
+    let (j, _) = rest.split_once(']')?;
+    let e = results.experiments.get(i.parse::<usize>().ok()?)?;
+    Some(e.configs.get(j.parse::<usize>().ok()?)?.label.as_str())
 }
 
 /// Read `dir/results.json` as JSON (a usage error when missing or unreadable).

@@ -329,3 +329,149 @@ fn editing_the_agent_recomputes_and_an_unchanged_agent_is_cached() {
     let (_, s3) = run(&load(&file, &[]).unwrap(), 1, Some(&cache));
     assert_eq!(s3.computed, 3);
 }
+
+/// The repository's folder (suites/, agents/, python/).
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn example_agents_give_the_same_bytes_on_any_thread_count() {
+    let file = repo().join("suites/assignment1_external.yaml");
+    let sets = ["repetitions=3", "defaults.timesteps=2000"];
+    let plan = load(&file, &sets).unwrap();
+    let (one, _) = run(&plan, 1, None);
+    let (two, _) = run(&plan, 2, None);
+    let (one, two) = (
+        serde_json::to_string(&one).unwrap(),
+        serde_json::to_string(&two).unwrap(),
+    );
+    assert_eq!(one, two);
+    assert!(!one.contains("\"failure\""), "{one}");
+}
+
+#[test]
+fn verify_passes_and_fails_when_the_agent_changes_behaviour() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in [
+        "suites/assignment1_external.yaml",
+        "agents/q_learning.py",
+        "agents/sarsa.py",
+        "python/rlsuite_agent.py",
+    ] {
+        let text = std::fs::read_to_string(repo().join(f)).unwrap();
+        write(dir.path(), f, &text);
+    }
+    let suite = dir.path().join("suites/assignment1_external.yaml");
+    let out = dir.path().join("out");
+    let cli = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+            .args(args)
+            .args([
+                "--quiet",
+                "--set",
+                "repetitions=2",
+                "--set",
+                "defaults.timesteps=1500",
+            ])
+            .arg(&suite)
+            .current_dir(dir.path().join("suites"))
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr),
+        )
+    };
+    let out_s = out.to_str().unwrap();
+    // Exit 1 is the suite's own check (the agents barely learn in 1 500 steps).
+    let (code, text) = cli(&["run", "--out", out_s]);
+    assert!(matches!(code, Some(0 | 1)), "{text}");
+    assert!(out.join("results.json").is_file());
+    let (code, text) = cli(&["verify", "--against", out_s]);
+    assert_eq!(code, Some(0), "{text}");
+    // The student "fixes" their agent: greedy ties now go to the first action.
+    let q = dir.path().join("agents/q_learning.py");
+    let text = std::fs::read_to_string(&q).unwrap();
+    let changed = text.replace(
+        "return argmax(self.Q[state])",
+        "return self.Q[state].index(max(self.Q[state]))",
+    );
+    assert_ne!(text, changed);
+    std::fs::write(&q, changed).unwrap();
+    let (code, text) = cli(&["verify", "--against", out_s]);
+    assert_eq!(code, Some(1), "{text}");
+    // The differences name the agent's configurations, not the other agent's.
+    assert!(text.contains("(q_learning.py"), "{text}");
+    assert!(!text.contains("(sarsa.py"), "{text}");
+}
+
+/// 95% CI of a metric of a configuration.
+fn ci(c: &rlsuite::analysis::ConfigResult, metric: &str) -> [f64; 2] {
+    let m = c.metrics.as_ref().unwrap();
+    match metric {
+        "auc" => m.auc_ci95.unwrap(),
+        _ => m.final_ci95.unwrap(),
+    }
+}
+
+/// Science: the example Python agents and the built-in learners are the same
+/// algorithms. 50 repetitions of the on/off-policy configurations (epsilon 0.05,
+/// learning rates 0.05, 0.2, 0.4) on the course's environment, with a budget of 10 000
+/// steps to keep the test short: the 95% CIs of `auc_mean` and `final_mean` overlap.
+#[test]
+fn python_agents_agree_with_the_built_in_learners() {
+    let dir = tempfile::tempdir().unwrap();
+    let q = repo().join("agents/q_learning.py");
+    let s = repo().join("agents/sarsa.py");
+    let file = write(
+        dir.path(),
+        "agree.yaml",
+        &format!(
+            "\
+name: agree
+seed: 11
+environments:
+  windy: {{kind: windy_gridworld}}
+defaults:
+  environment: windy
+  timesteps: 10000
+  repetitions: 50
+experiments:
+  - id: builtin
+    policy: {{kind: epsilon_greedy, epsilon: 0.05}}
+    algorithm: {{kind: q_learning, gamma: 1.0}}
+    grid:
+      algorithm.kind: [q_learning, sarsa]
+      algorithm.learning_rate: [0.05, 0.2, 0.4]
+  - id: python
+    algorithm: {{kind: external, command: [python3, '{}'], params: {{epsilon: 0.05, gamma: 1.0}}}}
+    grid:
+      algorithm.command: [[python3, '{}'], [python3, '{}']]
+      algorithm.params.learning_rate: [0.05, 0.2, 0.4]
+",
+            q.display(),
+            q.display(),
+            s.display()
+        ),
+    );
+    let plan = load(&file, &[]).unwrap();
+    let (results, _) = run(&plan, 2, None);
+    let (b, p) = (
+        &results.experiments[0].configs,
+        &results.experiments[1].configs,
+    );
+    assert_eq!((b.len(), p.len()), (6, 6));
+    for (cb, cp) in b.iter().zip(p) {
+        assert!(cp.failure.is_none(), "{:?}", cp.failure);
+        for metric in ["auc", "final"] {
+            let ([lo1, hi1], [lo2, hi2]) = (ci(cb, metric), ci(cp, metric));
+            assert!(
+                lo1 <= hi2 && lo2 <= hi1,
+                "{metric}: {} [{lo1}, {hi1}] vs {} [{lo2}, {hi2}]",
+                cb.label,
+                cp.label
+            );
+        }
+    }
+}

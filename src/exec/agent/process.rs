@@ -145,6 +145,15 @@ impl Process {
             .unwrap_or_default()
     }
 
+    /// Send `line` as it is and read one answer expecting `ready` (conformance tests of
+    /// an agent's handling of malformed or future messages).
+    pub fn raw_exchange(&mut self, line: &str) -> Result<(), AgentError> {
+        self.out.extend_from_slice(line.as_bytes());
+        self.send()?;
+        let r = protocol::parse_ready(self.line()?);
+        self.checked(r)
+    }
+
     /// Write the pending message.
     fn send(&mut self) -> Result<(), AgentError> {
         let r = self

@@ -1,0 +1,159 @@
+//! A native agent speaking rlsuite's agent protocol (docs/agent-protocol.md): tabular
+//! Q-learning with epsilon-greedy exploration, seeded from `init`. It measures the
+//! protocol's own cost (a Python agent adds its interpreter's) and is a reference for
+//! agents written in compiled languages.
+//!
+//! Parameters (`algorithm.params`): `epsilon` (0.1), `learning_rate` (0.1), `gamma`
+//! (1.0). Usage in a suite:
+//! `algorithm: {kind: external, command: [../target/release/native_agent]}`.
+
+use rlsuite::run::rng::RunRng;
+use std::io::{BufRead, Write};
+
+struct QLearning {
+    q: Vec<f64>,
+    na: usize,
+    epsilon: f64,
+    alpha: f64,
+    gamma: f64,
+    rng: RunRng,
+    s: usize,
+    a: usize,
+}
+
+impl QLearning {
+    fn select(&mut self, s: usize) -> usize {
+        if self.rng.uniform() < self.epsilon {
+            return self.rng.below(self.na);
+        }
+        let row = &self.q[s * self.na..(s + 1) * self.na];
+        let m = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let ties = row.iter().filter(|&&v| v == m).count();
+        let mut k = if ties > 1 { self.rng.below(ties) } else { 0 };
+        for (a, &v) in row.iter().enumerate() {
+            if v == m {
+                if k == 0 {
+                    return a;
+                }
+                k -= 1;
+            }
+        }
+        0
+    }
+
+    fn update(&mut self, r: f64, s2: usize, terminal: bool) {
+        let na = self.na;
+        let target = if terminal {
+            r
+        } else {
+            let row = &self.q[s2 * na..(s2 + 1) * na];
+            r + self.gamma * row.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        };
+        let i = self.s * na + self.a;
+        self.q[i] += self.alpha * (target - self.q[i]);
+    }
+}
+
+/// A number of the params' flat JSON object (a tiny scan keeps this std-only).
+fn param(params: &str, key: &str, default: f64) -> f64 {
+    let pat = format!("\"{key}\":");
+    params
+        .find(&pat)
+        .and_then(|i| {
+            let rest = &params[i + pat.len()..];
+            let end = rest.find([',', '}']).unwrap_or(rest.len());
+            rest[..end].trim().parse().ok()
+        })
+        .unwrap_or(default)
+}
+
+/// Answer one message: `Ok(Some(line))`, `Ok(None)` for `end`, or an error.
+fn answer(line: &str, agent: &mut Option<QLearning>) -> Result<Option<String>, String> {
+    let words: Vec<&str> = line.split_ascii_whitespace().collect();
+    let num = |i: usize, what: &str| -> Result<f64, String> {
+        words
+            .get(i)
+            .and_then(|x| x.parse::<f64>().ok())
+            .ok_or_else(|| format!("expected {what}"))
+    };
+    let int = |i: usize, what: &str| -> Result<u64, String> {
+        words
+            .get(i)
+            .and_then(|x| x.parse::<u64>().ok())
+            .ok_or_else(|| format!("expected {what}"))
+    };
+    match (words.first().copied().unwrap_or(""), agent.as_mut()) {
+        ("init", _) => {
+            let v = int(1, "a version")?;
+            if v != 1 {
+                return Err(format!("protocol version {v}, expected 1"));
+            }
+            let (ns, na) = (int(2, "n_states")? as usize, int(3, "n_actions")? as usize);
+            let seed = int(4, "a seed")?;
+            let params = line.splitn(8, ' ').nth(7).unwrap_or("{}");
+            let gamma = param(params, "gamma", num(6, "gamma").unwrap_or(1.0));
+            *agent = Some(QLearning {
+                q: vec![0.0; ns * na],
+                na,
+                epsilon: param(params, "epsilon", 0.1),
+                alpha: param(params, "learning_rate", 0.1),
+                gamma,
+                rng: RunRng::seed_from_u64(seed),
+                s: 0,
+                a: 0,
+            });
+            Ok(Some("ready".into()))
+        }
+        ("start", Some(a)) => {
+            a.s = int(1, "a state")? as usize;
+            a.a = a.select(a.s);
+            Ok(Some(a.a.to_string()))
+        }
+        ("step", Some(a)) => {
+            let (r, s2) = (num(1, "a reward")?, int(2, "a state")? as usize);
+            a.update(r, s2, false);
+            a.s = s2;
+            a.a = a.select(s2);
+            Ok(Some(a.a.to_string()))
+        }
+        ("end", Some(a)) => {
+            let (r, s2) = (num(1, "a reward")?, int(2, "a state")? as usize);
+            a.update(r, s2, words.get(3) == Some(&"terminal"));
+            Ok(None)
+        }
+        ("close", Some(a)) => {
+            let mut s = String::from("q");
+            for v in &a.q {
+                s.push_str(&format!(" {v:e}"));
+            }
+            Ok(Some(s))
+        }
+        (other, _) => Err(format!("unexpected message `{other}`")),
+    }
+}
+
+fn main() {
+    let mut input = std::io::stdin().lock();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    let mut agent = None;
+    let mut line = String::new();
+    loop {
+        line.clear();
+        match input.read_line(&mut line) {
+            Ok(0) | Err(_) => return,
+            Ok(_) => {}
+        }
+        match answer(line.trim_end(), &mut agent) {
+            Ok(None) => {}
+            Ok(Some(r)) => {
+                if writeln!(out, "{r}").and_then(|_| out.flush()).is_err() {
+                    return;
+                }
+            }
+            Err(e) => {
+                let _ = writeln!(out, "error {e}").and_then(|_| out.flush());
+                std::process::exit(1);
+            }
+        }
+    }
+}

@@ -18,6 +18,8 @@ def say(x):
 for line in sys.stdin:
     tag = line.split()[0]
     if tag == "init":
+        if mode == "hog":
+            hoard = bytearray(1024 * 1024 * 1024)
         if mode == "pidfile":
             open(sys.argv[2], "w").write(str(os.getpid()))
         say("ready")
@@ -30,6 +32,9 @@ for line in sys.stdin:
             sys.exit(0)
         if mode in ("hang", "pidfile") and n == 5:
             time.sleep(3600)
+        if mode == "spin" and n == 5:
+            while True:
+                pass
         if mode == "garbage" and n == 5:
             say("hello world"); continue
         if mode == "range" and n == 5:
@@ -474,4 +479,26 @@ experiments:
             );
         }
     }
+}
+
+#[test]
+fn resource_limits_stop_a_runaway_agent() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "agents/faulty.py", FAULTY);
+    let file = write(
+        dir.path(),
+        "suite.yaml",
+        "name: r\nseed: 1\nenvironments: {windy: {kind: windy_gridworld}}\n\
+         defaults: {environment: windy, timesteps: 100}\nexperiments:\n  \
+         - id: mem\n    algorithm: {kind: external, command: [python3, agents/faulty.py, hog], memory_mb: 256}\n  \
+         - id: cpu\n    algorithm: {kind: external, command: [python3, agents/faulty.py, spin], cpu_seconds: 1, timeout: 60}\n",
+    );
+    let plan = load(&file, &[]).unwrap();
+    let (results, _) = run(&plan, 2, None);
+    let mem = results.experiments[0].configs[0].failure.as_ref().unwrap();
+    assert_eq!(mem.phase, "init", "{mem:?}");
+    assert!(mem.stderr.contains("MemoryError"), "{mem:?}");
+    let cpu = results.experiments[1].configs[0].failure.as_ref().unwrap();
+    assert_eq!((cpu.phase.as_str(), cpu.step), ("step", 4), "{cpu:?}");
+    assert!(cpu.message.contains("signal"), "{cpu:?}");
 }

@@ -1,3 +1,5 @@
+# yaml-language-server: $schema=schema.json
+#
 # The agent protocol's cost: the native agent (src/bin/native_agent.rs, built by
 # `cargo build`) and the example Python Q-learning agent on the course's environment.
 # Measure with one thread and one agent process each:

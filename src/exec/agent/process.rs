@@ -2,8 +2,10 @@
 //! per-answer timeout, its stderr captured into a bounded tail, resource limits, and
 //! killing it (on drop, and by the kernel if rlsuite dies first).
 //!
-//! Reading waits with `poll(2)` on the agent's stdout, so a hung agent costs one timeout
-//! and the step loop has no extra thread hop. Stderr is drained by a small thread into a
+//! Reads block on the agent's stdout (two system calls per step: a write and a read);
+//! a watchdog thread per process kills the agent's process group when an answer is
+//! overdue, which ends the read, so a hung agent costs one timeout and the step loop
+//! has no extra thread hop. Stderr is drained by a small thread into a
 //! ring of the last [`STDERR_TAIL`] bytes, so an agent printing much to stderr neither
 //! blocks nor grows memory, and nothing reaches rlsuite's own stderr or progress bar.
 
@@ -11,11 +13,13 @@ use crate::exec::agent::protocol;
 use crate::run::agent::{Agent, AgentError, AgentInit};
 use crate::suite::plan::AgentPlan;
 use std::io::{Read, Write};
-use std::os::fd::AsRawFd;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+
+/// Extra time a new process has for its first answer (an interpreter's start-up, imports).
+pub const STARTUP_GRACE: Duration = Duration::from_secs(10);
 
 /// Bytes of an agent's stderr kept per repetition (the tail).
 pub const STDERR_TAIL: usize = 4096;
@@ -36,6 +40,41 @@ impl Tail {
     }
 }
 
+/// The per-answer deadline shared with the watchdog thread.
+struct Watch {
+    base: Instant,
+    /// Nanoseconds since `base` after which the pending answer is overdue; 0: none pending.
+    deadline: AtomicU64,
+    /// The watchdog killed the agent for an overdue answer.
+    fired: AtomicBool,
+    stop: AtomicBool,
+}
+
+impl Watch {
+    fn now(&self) -> u64 {
+        self.base.elapsed().as_nanos() as u64
+    }
+}
+
+/// Watch `pid`'s process group until told to stop; kill it when an answer is overdue.
+fn watchdog(watch: Arc<Watch>, pid: i32) {
+    const TICK: u64 = 50_000_000;
+    while !watch.stop.load(Ordering::Acquire) {
+        let (d, now) = (watch.deadline.load(Ordering::Acquire), watch.now());
+        if d != 0 && now >= d {
+            watch.fired.store(true, Ordering::Release);
+            // SAFETY: plain system call; the group's leader is not reaped before this
+            // thread is joined (Process::drop), so the id cannot have been reused.
+            unsafe {
+                libc::kill(-pid, libc::SIGKILL);
+            }
+            return;
+        }
+        let wait = if d == 0 { TICK } else { (d - now).min(TICK) };
+        std::thread::park_timeout(Duration::from_nanos(wait.max(1_000_000)));
+    }
+}
+
 /// A running agent speaking the protocol.
 pub struct Process {
     pub plan: AgentPlan,
@@ -49,12 +88,16 @@ pub struct Process {
     out: Vec<u8>,
     stderr: Arc<Mutex<Tail>>,
     stderr_done: Arc<AtomicBool>,
+    watch: Arc<Watch>,
+    watchdog: Option<std::thread::JoinHandle<()>>,
     timeout: Duration,
     params_json: String,
     /// `n_states * n_actions` of the current repetition (bounds the close line).
     entries: usize,
     /// Whether the process may serve another repetition.
     pub healthy: bool,
+    /// No answer read yet (the first gets [`STARTUP_GRACE`] more).
+    fresh: bool,
 }
 
 impl Process {
@@ -67,6 +110,11 @@ impl Process {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
         limits(&mut cmd, plan);
+        {
+            use std::os::unix::process::CommandExt;
+            // Its own process group, so a timeout or the end kills what it started too.
+            cmd.process_group(0);
+        }
         let mut child = cmd.spawn().map_err(|e| {
             AgentError::new(format!(
                 "cannot start the agent `{}` (in the suite's folder): {e}",
@@ -104,6 +152,24 @@ impl Process {
                 "cannot start a thread for the agent's stderr",
             ));
         }
+        let watch = Arc::new(Watch {
+            base: Instant::now(),
+            deadline: AtomicU64::new(0),
+            fired: AtomicBool::new(false),
+            stop: AtomicBool::new(false),
+        });
+        let (w, pid) = (watch.clone(), child.id() as i32);
+        let watchdog = match std::thread::Builder::new()
+            .name("agent-watchdog".into())
+            .spawn(move || watchdog(w, pid))
+        {
+            Ok(h) => h,
+            Err(_) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(AgentError::new("cannot start a thread watching the agent"));
+            }
+        };
         Ok(Process {
             plan: plan.clone(),
             child,
@@ -115,10 +181,13 @@ impl Process {
             out: Vec::with_capacity(256),
             stderr,
             stderr_done,
+            watch,
+            watchdog: Some(watchdog),
             timeout: Duration::from_millis(plan.timeout_ms),
             params_json: String::new(),
             entries: 0,
             healthy: true,
+            fresh: true,
         })
     }
 
@@ -184,13 +253,22 @@ impl Process {
 
     /// Read one line of the agent's output, waiting at most the timeout.
     fn line(&mut self) -> Result<&[u8], AgentError> {
-        let deadline = Instant::now() + self.timeout;
         let max = (self.entries * 32).max(1 << 16);
+        let mut timeout = self.timeout;
+        if self.fresh {
+            timeout += STARTUP_GRACE;
+        }
+        let timeout_ns = timeout.as_nanos().min(u64::MAX as u128 / 2) as u64;
+        let mut armed = false;
         loop {
             if let Some(pos) = self.buf[self.start..self.end]
                 .iter()
                 .position(|&b| b == b'\n')
             {
+                if armed {
+                    self.watch.deadline.store(0, Ordering::Release);
+                }
+                self.fresh = false;
                 let line = self.start..self.start + pos;
                 self.start += pos + 1;
                 return Ok(&self.buf[line]);
@@ -211,28 +289,33 @@ impl Process {
                 let n = self.buf.len() * 2;
                 self.buf.resize(n, 0);
             }
-            let left = deadline.saturating_duration_since(Instant::now());
-            if !wait_readable(self.stdout.as_raw_fd(), left) {
-                self.healthy = false;
-                let partial = (self.end > 0).then(|| protocol::excerpt(&self.buf[..self.end]));
-                return Err(AgentError {
-                    message: format!(
-                        "no answer within the timeout of {} s",
-                        self.timeout.as_secs_f64()
-                    ),
-                    line: partial,
-                });
+            if !armed {
+                let d = self.watch.now().saturating_add(timeout_ns).max(1);
+                self.watch.deadline.store(d, Ordering::Release);
+                armed = true;
             }
             match self.stdout.read(&mut self.buf[self.end..]) {
                 Ok(0) => {
+                    self.watch.deadline.store(0, Ordering::Release);
                     let partial = (self.end > 0).then(|| protocol::excerpt(&self.buf[..self.end]));
-                    let mut e = self.died("the agent closed its output before answering".into());
+                    let mut e = if self.watch.fired.load(Ordering::Acquire) {
+                        self.healthy = false;
+                        AgentError::new(format!(
+                            "no answer within the timeout of {} s",
+                            self.timeout.as_secs_f64()
+                        ))
+                    } else {
+                        self.died("the agent closed its output before answering".into())
+                    };
                     e.line = partial;
                     return Err(e);
                 }
                 Ok(n) => self.end += n,
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(self.died(format!("cannot read from the agent: {e}"))),
+                Err(e) => {
+                    self.watch.deadline.store(0, Ordering::Release);
+                    return Err(self.died(format!("cannot read from the agent: {e}")));
+                }
             }
         }
     }
@@ -297,35 +380,18 @@ impl Agent for Process {
 
 impl Drop for Process {
     fn drop(&mut self) {
+        // Stop the watchdog before reaping, so it can never signal a reused process id.
+        self.watch.stop.store(true, Ordering::Release);
+        if let Some(h) = self.watchdog.take() {
+            h.thread().unpark();
+            let _ = h.join();
+        }
+        // SAFETY: plain system call on the agent's own process group (not yet reaped).
+        unsafe {
+            libc::kill(-(self.child.id() as i32), libc::SIGKILL);
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
-    }
-}
-
-/// Wait until `fd` is readable (or closed) for at most `left`.
-fn wait_readable(fd: i32, left: Duration) -> bool {
-    let deadline = Instant::now() + left;
-    loop {
-        let ms = deadline
-            .saturating_duration_since(Instant::now())
-            .as_millis()
-            .min(i32::MAX as u128) as i32;
-        let mut p = libc::pollfd {
-            fd,
-            events: libc::POLLIN,
-            revents: 0,
-        };
-        // SAFETY: one valid pollfd for the duration of the call.
-        let n = unsafe { libc::poll(&mut p, 1, ms) };
-        if n > 0 {
-            return true;
-        }
-        if n == 0 {
-            return false;
-        }
-        if std::io::Error::last_os_error().kind() != std::io::ErrorKind::Interrupted {
-            return true; // let read() report the error
-        }
     }
 }
 

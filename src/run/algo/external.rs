@@ -120,3 +120,55 @@ pub fn agent_name(command: &[String]) -> String {
     }
     name
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cmd(words: &[&str]) -> Vec<String> {
+        words.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn agents_are_named_by_their_script_and_its_arguments() {
+        assert_eq!(
+            agent_name(&cmd(&["python3", "../agents/q_learning.py"])),
+            "q_learning.py"
+        );
+        assert_eq!(
+            agent_name(&cmd(&["python3", "-u", "alice/agent.py", "fast"])),
+            "agent.py fast"
+        );
+        assert_eq!(
+            agent_name(&cmd(&["../target/release/native_agent"])),
+            "native_agent"
+        );
+    }
+
+    #[test]
+    fn problems_are_found() {
+        let mut p: ExternalParams = serde_json::from_value(serde_json::json!({
+            "command": [],
+            "timeout": 0.0,
+            "gamma": 2.0,
+            "params": {"nested": {"a": 1}, "ok": 0.1},
+            "memory_mb": 0
+        }))
+        .unwrap();
+        let mut out = Vec::new();
+        p.problems(&mut out);
+        let fields: Vec<&str> = out.iter().map(|(f, _)| f.as_str()).collect();
+        assert_eq!(
+            fields,
+            ["command", "timeout", "gamma", "params.nested", "memory_mb"]
+        );
+        p.command = vec!["python3".into()];
+        p.timeout = 10.0;
+        p.gamma = None;
+        p.params.remove("nested");
+        p.memory_mb = None;
+        out.clear();
+        p.problems(&mut out);
+        assert!(out.is_empty(), "{out:?}");
+    }
+}

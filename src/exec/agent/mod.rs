@@ -3,7 +3,9 @@
 //!
 //! * [`protocol`] — the messages and the strict parsing of answers.
 //! * [`process`] — one agent process: spawn, line I/O with a per-answer timeout,
-//!   stderr tail, resource limits, kill on drop.
+//!   stderr tail, kill on drop.
+//! * [`watch`] — the per-answer timeout (a watchdog thread per process).
+//! * [`limits`] — CPU and memory limits, and the parent-death signal.
 //!
 //! Process reuse: each worker thread keeps at most one agent process, and reuses it for
 //! the next repetition of the same agent (the `init` message resets it), so there are
@@ -15,8 +17,10 @@
 //! repetition); earlier ones still run, so the first failing repetition reported is
 //! the same on any number of threads.
 
+pub mod limits;
 pub mod process;
 pub mod protocol;
+pub mod watch;
 
 use crate::run::agent::AgentFailure;
 use crate::run::outcome::Outcome;

@@ -9,7 +9,9 @@
 //! ring of the last [`STDERR_TAIL`] bytes, so an agent printing much to stderr neither
 //! blocks nor grows memory, and nothing reaches rlsuite's own stderr or progress bar.
 
+use crate::exec::agent::limits::limits;
 use crate::exec::agent::protocol;
+use crate::exec::agent::watch::{Watch, watchdog};
 use crate::run::agent::{Agent, AgentError, AgentInit};
 use crate::suite::plan::AgentPlan;
 use std::io::{Read, Write};
@@ -37,41 +39,6 @@ impl Tail {
             let cut = self.buf.len() - STDERR_TAIL;
             self.buf.drain(..cut);
         }
-    }
-}
-
-/// The per-answer deadline shared with the watchdog thread.
-struct Watch {
-    base: Instant,
-    /// Nanoseconds since `base` after which the pending answer is overdue; 0: none pending.
-    deadline: AtomicU64,
-    /// The watchdog killed the agent for an overdue answer.
-    fired: AtomicBool,
-    stop: AtomicBool,
-}
-
-impl Watch {
-    fn now(&self) -> u64 {
-        self.base.elapsed().as_nanos() as u64
-    }
-}
-
-/// Watch `pid`'s process group until told to stop; kill it when an answer is overdue.
-fn watchdog(watch: Arc<Watch>, pid: i32) {
-    const TICK: u64 = 50_000_000;
-    while !watch.stop.load(Ordering::Acquire) {
-        let (d, now) = (watch.deadline.load(Ordering::Acquire), watch.now());
-        if d != 0 && now >= d {
-            watch.fired.store(true, Ordering::Release);
-            // SAFETY: plain system call; the group's leader is not reaped before this
-            // thread is joined (Process::drop), so the id cannot have been reused.
-            unsafe {
-                libc::kill(-pid, libc::SIGKILL);
-            }
-            return;
-        }
-        let wait = if d == 0 { TICK } else { (d - now).min(TICK) };
-        std::thread::park_timeout(Duration::from_nanos(wait.max(1_000_000)));
     }
 }
 
@@ -392,42 +359,5 @@ impl Drop for Process {
         }
         let _ = self.child.kill();
         let _ = self.child.wait();
-    }
-}
-
-/// Resource limits and the parent-death signal, applied in the child before `exec`.
-fn limits(cmd: &mut Command, plan: &AgentPlan) {
-    use std::os::unix::process::CommandExt;
-    let cpu = plan.cpu_seconds;
-    let mem = plan.memory_mb.map(|m| m.saturating_mul(1 << 20));
-    // SAFETY: the closure only calls async-signal-safe functions (prctl, setrlimit).
-    unsafe {
-        cmd.pre_exec(move || {
-            #[cfg(target_os = "linux")]
-            {
-                // Killed when the thread that started it (an rlsuite worker) ends, so
-                // no agent outlives rlsuite even if rlsuite is killed.
-                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-            }
-            if let Some(c) = cpu {
-                let l = libc::rlimit {
-                    rlim_cur: c as libc::rlim_t,
-                    rlim_max: c as libc::rlim_t,
-                };
-                if libc::setrlimit(libc::RLIMIT_CPU, &l) != 0 {
-                    return Err(std::io::Error::last_os_error());
-                }
-            }
-            if let Some(m) = mem {
-                let l = libc::rlimit {
-                    rlim_cur: m as libc::rlim_t,
-                    rlim_max: m as libc::rlim_t,
-                };
-                if libc::setrlimit(libc::RLIMIT_AS, &l) != 0 {
-                    return Err(std::io::Error::last_os_error());
-                }
-            }
-            Ok(())
-        });
     }
 }

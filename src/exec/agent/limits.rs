@@ -1,0 +1,42 @@
+//! Resource limits (`setrlimit`) and the parent-death signal of an agent process,
+//! applied in the child between `fork` and `exec`.
+
+use crate::suite::plan::AgentPlan;
+use std::process::Command;
+
+/// Resource limits and the parent-death signal, applied in the child before `exec`.
+pub fn limits(cmd: &mut Command, plan: &AgentPlan) {
+    use std::os::unix::process::CommandExt;
+    let cpu = plan.cpu_seconds;
+    let mem = plan.memory_mb.map(|m| m.saturating_mul(1 << 20));
+    // SAFETY: the closure only calls async-signal-safe functions (prctl, setrlimit).
+    unsafe {
+        cmd.pre_exec(move || {
+            #[cfg(target_os = "linux")]
+            {
+                // Killed when the thread that started it (an rlsuite worker) ends, so
+                // no agent outlives rlsuite even if rlsuite is killed.
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+            }
+            if let Some(c) = cpu {
+                let l = libc::rlimit {
+                    rlim_cur: c as libc::rlim_t,
+                    rlim_max: c as libc::rlim_t,
+                };
+                if libc::setrlimit(libc::RLIMIT_CPU, &l) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+            }
+            if let Some(m) = mem {
+                let l = libc::rlimit {
+                    rlim_cur: m as libc::rlim_t,
+                    rlim_max: m as libc::rlim_t,
+                };
+                if libc::setrlimit(libc::RLIMIT_AS, &l) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+            }
+            Ok(())
+        });
+    }
+}

@@ -355,12 +355,14 @@ impl Pipeline<'_> {
         let outcome = run_repetition(self.plan.suite.seed, &u.experiment.id, u.config, u.rep);
         let steps = match &outcome {
             Outcome::Learning(l) => l.rewards.len(),
-            Outcome::Dp(_) => 0,
+            Outcome::Dp(_) | Outcome::Failed(_) => 0,
         };
         self.counters.computed.fetch_add(1, Ordering::Relaxed);
         self.counters.steps.fetch_add(steps, Ordering::Relaxed);
         self.progress.inc(1, steps);
+        // A failed repetition (an external agent that crashed, hung, ...) is never cached.
         if let Some(cache) = &self.cache
+            && !matches!(outcome, Outcome::Failed(_))
             && let Err(err) = cache.put(&u.key, &outcome)
         {
             let mut w = lock(&self.warnings);
@@ -420,6 +422,12 @@ struct Counters {
 /// Compute one repetition from its seed (no cache): the single point where the executor
 /// asks for a repetition's numbers.
 pub fn run_repetition(suite_seed: u64, experiment_id: &str, c: &RunConfig, rep: u32) -> Outcome {
+    if let Some(agent) = &c.agent {
+        return crate::exec::agent::run_repetition(suite_seed, experiment_id, c, agent, rep);
+    }
+    if let Some(agent) = &c.agent {
+        return crate::exec::agent::run_repetition(suite_seed, experiment_id, c, agent, rep);
+    }
     let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
     c.algorithm
         .run(&c.environment, c.policy.as_ref(), &c.budget, &mut rng)

@@ -9,11 +9,13 @@
 //! * [`shard`] — the plan as work units and their balanced division into shards.
 //! * [`cache`] — the per-repetition, content-addressed cache; [`codec`] its compact
 //!   encoding.
+//! * [`agent`] — external agents: their processes and the line protocol.
 //! * [`status`] — what a cache holds of a plan (done, missing shards) and pruning.
 //! * [`emit`] — Slurm job-array scripts and GNU parallel command lines.
 //!
 //! Imports run one way: `exec` uses `suite`, `run` and `analysis`; `run` uses none of them.
 
+pub mod agent;
 pub mod cache;
 pub mod codec;
 pub mod emit;

@@ -40,7 +40,7 @@ pub fn units(plan: &Plan) -> Vec<Unit<'_>> {
                     experiment: e,
                     config: c,
                     rep,
-                    key: cache::key(plan.suite.seed, &e.id, &c.canonical, rep),
+                    key: cache::key(plan.suite.seed, &e.id, &c.cache_identity(), rep),
                 });
             }
             job += 1;

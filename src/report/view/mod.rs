@@ -164,7 +164,38 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             e.title.clone()
         };
         let note = figures_note.join(" ");
+        let failures: Vec<Value> = e
+            .configs
+            .iter()
+            .filter_map(|c| c.failure.as_ref().map(|f| (c, f)))
+            .map(|(c, f)| {
+                let stderr = f.stderr.trim_end();
+                json!({
+                    "label": c.label,
+                    "label_md": md_text(&c.label),
+                    "repetition": f.repetition,
+                    "step": f.step,
+                    "phase": f.phase,
+                    "message": f.message,
+                    "message_md": md_text(&f.message),
+                    "line": f.line,
+                    "line_md": f.line.as_deref().map(md_code),
+                    "stderr": stderr,
+                    "stderr_fence": md_fence(stderr),
+                })
+            })
+            .collect();
+        let mut notes: Vec<&String> = Vec::new();
+        for n in e.configs.iter().flat_map(|c| &c.notes) {
+            if !notes.contains(&n) {
+                notes.push(n);
+            }
+        }
+        let notes_md: Vec<String> = notes.iter().map(|n| md_text(n)).collect();
         experiments.push(json!({
+            "failures": failures,
+            "notes": notes,
+            "notes_md": notes_md,
             "id": e.id,
             "id_md": md_code(&e.id),
             "title": title,
@@ -220,9 +251,29 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "command_fence": md_fence(&results.command),
         "final_percent": format!("{}", (results.final_fraction * 1000.0).round() / 10.0),
         "ranking_test": crate::analysis::RANKING_TEST,
+        "grading": results.grading.as_ref().map(|g| json!({
+            "checks": g.checks.iter().map(|c| md_text(c)).collect::<Vec<_>>(),
+            "checks_html": g.checks.clone(),
+            "rows": g.agents.iter().zip(&g.cells).zip(&g.passed).map(|((a, cells), n)| json!({
+                "agent": a,
+                "agent_md": md_code(a),
+                "cells": cells.iter().map(|c| match c {
+                    Some(true) => "pass",
+                    Some(false) => "FAIL",
+                    None => "—",
+                }).collect::<Vec<_>>(),
+                "passed": n,
+            })).collect::<Vec<_>>(),
+        })),
         "checks": results.checks.iter().map(|c| json!({
-            "name": c.name,
-            "name_md": md_text(&c.name),
+            "name": match &c.agent {
+                Some(a) => format!("{} [agent {a}]", c.name),
+                None => c.name.clone(),
+            },
+            "name_md": match &c.agent {
+                Some(a) => format!("{} \\[agent {}\\]", md_text(&c.name), md_code(a)),
+                None => md_text(&c.name),
+            },
             "experiment": c.experiment,
             "experiment_md": md_code(&c.experiment),
             "passed": c.passed,

@@ -247,6 +247,6 @@ fn set_overrides_reach_one_experiment_grid_entries_and_environment_names() {
     let err = load(&["seed=abc"]).unwrap_err().to_string();
     assert_eq!(
         err,
-        "error: --set: seed=abc: seed: expected an integer, found the string `abc`"
+        "error: --set: seed=abc: expected an integer, found the string `abc`"
     );
 }

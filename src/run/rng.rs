@@ -9,8 +9,8 @@
 //! * [`RunRng::uniform`] is `(next_u64 >> 11) * 2^-53`, a double in `[0, 1)`;
 //! * [`RunRng::below`] is Lemire's nearly-divisionless method, unbiased, in `[0, n)`.
 
-use rand_pcg::rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
+use rand_pcg::rand_core::{Rng, SeedableRng};
 
 /// The generator of one repetition (PCG, 128-bit MCG state, XSL-RR 64-bit output).
 #[derive(Clone, Debug)]

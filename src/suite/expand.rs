@@ -82,10 +82,14 @@ pub struct Context<'a> {
     pub root_schema: &'a Value,
     pub environments: &'a Map<String, Value>,
     pub defaults: &'a Map<String, Value>,
-    /// `--set` overrides of experiment settings: (config-relative path, value, its text).
     /// `--set` overrides of experiment settings: (the experiment they are limited to, the
     /// setting's path, the value, the override's text).
     pub forced: &'a [(Option<usize>, Path, Value, String)],
+    /// `defaults` lost keys to schema errors: a missing setting is then not reported
+    /// (`defaults` may have been meant to supply it; its error is reported already).
+    pub defaults_broken: bool,
+    /// Environments taken out for schema errors: using one is not a second error.
+    pub broken_environments: &'a std::collections::BTreeSet<String>,
 }
 
 /// Expand experiment `index` (its JSON object) into configurations.
@@ -257,13 +261,18 @@ pub fn expand_experiment(
                 }
                 resolved = true;
                 if !ok || !resolve_environment(ctx, &mut cfg, &mut cprov, &exp_path, problems) {
+                    // Without an environment the rest of the configuration is still
+                    // checked (its problems are independent), but it is not built.
                     ok = false;
-                    break;
+                    cfg.remove("environment");
                 }
             }
             let Some((key, value, source)) = pending.next() else {
                 break;
             };
+            if !ok && (key == "environment" || key.starts_with("environment.")) {
+                continue;
+            }
             let at = Path::parse(key).map(|p| p.0).unwrap_or_default();
             assign(
                 ctx,
@@ -274,10 +283,11 @@ pub fn expand_experiment(
                 source.clone(),
             );
         }
-        if !ok {
-            continue;
-        }
-        for (_, at, value, text) in forced.iter().filter(|f| !is_env_name(&f.1)) {
+        for (_, at, value, text) in forced
+            .iter()
+            .filter(|f| !is_env_name(&f.1))
+            .filter(|f| ok || !matches!(f.1.0.first(), Some(Seg::Key(k)) if k == "environment"))
+        {
             assign(
                 ctx,
                 &mut cfg,
@@ -287,7 +297,9 @@ pub fn expand_experiment(
                 set_source(text),
             );
         }
-        if let Some(c) = build_config(ctx, &cfg, &cprov, &exp_path, problems) {
+        if let Some(c) = build_config(ctx, &cfg, &cprov, &exp_path, problems)
+            && ok
+        {
             configs.push(c);
         }
     }
@@ -307,6 +319,7 @@ fn resolve_environment(
     let name = match cfg.get("environment") {
         Some(Value::String(s)) => s.clone(),
         Some(Value::Object(_)) => return true,
+        None if ctx.defaults_broken => return false,
         None => {
             problems.push(Problem {
                 path: exp_path.clone(),
@@ -326,6 +339,9 @@ fn resolve_environment(
             return false;
         }
     };
+    if ctx.broken_environments.contains(&name) {
+        return false;
+    }
     match ctx.environments.get(&name) {
         Some(spec) => {
             cfg.insert("environment_name".into(), Value::String(name.clone()));
@@ -558,16 +574,45 @@ fn build_config(
         Some(v.clone())
     };
     let env_v = check("environment", "EnvSpec", problems);
+    // A missing setting is reported unless broken `defaults` may have been meant to
+    // supply it (their error is reported already).
+    let missing = |problems: &mut Vec<Problem>, p: Problem| {
+        if !ctx.defaults_broken {
+            problems.push(p);
+        }
+    };
     let Some(alg_v) = check("algorithm", "AlgorithmSpec", problems) else {
-        problems.push(Problem {
-            path: exp_path.clone(),
-            message: "no algorithm: set `algorithm` in the experiment or in `defaults`".into(),
-        });
+        missing(
+            problems,
+            Problem {
+                path: exp_path.clone(),
+                message: "no algorithm: set `algorithm` in the experiment or in `defaults`".into(),
+            },
+        );
         return None;
     };
-    let pol_v = check("policy", "PolicySpec", problems);
+    // Q-value iteration uses no policy: one inherited from `defaults` or set for every
+    // experiment by `--set policy.*` is ignored, not checked.
+    let plans =
+        serde_json::from_value::<AlgorithmSpec>(alg_v.clone()).is_ok_and(|a| !a.needs_policy());
+    let shared = |key: &str| {
+        prov.get(&[Seg::Key(key.into())]).is_some_and(|src| {
+            src.starts_with(&Path::root().key("defaults"))
+                || matches!(src.0.first(), Some(Seg::Key(k)) if k.starts_with("--set "))
+        })
+    };
+    let unused_policy = plans && shared("policy");
+    let pol_v = if unused_policy {
+        None
+    } else {
+        check("policy", "PolicySpec", problems)
+    };
     let mut ints: BTreeMap<&str, u64> = BTreeMap::new();
     for key in ["timesteps", "episodes", "max_episode_length", "repetitions"] {
+        // Nor does it use a budget or repetitions given to every experiment.
+        if plans && shared(key) {
+            continue;
+        }
         if let Some(v) = cfg.get(key).filter(|v| !v.is_null()) {
             let at = [Seg::Key(key.into())];
             match v.as_u64() {
@@ -599,41 +644,46 @@ fn build_config(
     if problems.len() > before {
         return None;
     }
-    let env: EnvSpec = typed(env_v?, "environment", prov, exp_path, problems)?;
+    // Without an environment (an unknown one, reported already) the other parts are
+    // still checked.
+    let env: Option<EnvSpec> = match env_v {
+        Some(v) => Some(typed(v, "environment", prov, exp_path, problems)?),
+        None => None,
+    };
     let algorithm: AlgorithmSpec = typed(alg_v, "algorithm", prov, exp_path, problems)?;
     let mut policy: Option<PolicySpec> = None;
     if algorithm.needs_policy() {
         match pol_v {
             Some(v) => policy = Some(typed(v, "policy", prov, exp_path, problems)?),
-            None => problems.push(Problem { path: prov.map(&[Seg::Key("algorithm".into())], exp_path), message: "this algorithm learns from a behaviour policy: set `policy` (e.g. `{kind: epsilon_greedy, epsilon: 0.1}`)".into() }),
+            None => missing(problems, Problem { path: prov.map(&[Seg::Key("algorithm".into())], exp_path), message: "this algorithm learns from a behaviour policy: set `policy` (e.g. `{kind: epsilon_greedy, epsilon: 0.1}`)".into() }),
         }
         match (ints.get("timesteps"), ints.get("episodes")) {
-            (None, None) => problems.push(Problem {
+            (None, None) => missing(problems, Problem {
                 path: exp_path.clone(),
                 message:
                     "no budget: set `timesteps` or `episodes` (in the experiment or in `defaults`)"
                         .into(),
             }),
-            (None, Some(_)) if !ints.contains_key("max_episode_length") => problems.push(Problem {
+            (None, Some(_)) if !ints.contains_key("max_episode_length") => missing(problems, Problem {
                 path: prov.map(&[Seg::Key("episodes".into())], exp_path),
                 message: "an episode budget needs `max_episode_length` too: an episode that never reaches a terminal state would otherwise run forever".into(),
             }),
-            (Some(_), Some(_)) => problems.push(Problem {
-                path: prov.map(&[Seg::Key("episodes".into())], exp_path),
-                message: "set either `timesteps` or `episodes`, not both".into(),
-            }),
+            (Some(_), Some(_)) => problems.push(both_budgets(prov, exp_path)),
             _ => {}
         }
     } else if let Some(src) = prov.get(&[Seg::Key("policy".into())]) {
-        // A policy inherited from `defaults` is simply not used by Q-value iteration.
-        if !src.starts_with(&Path::root().key("defaults")) {
+        // A policy inherited from `defaults` (or `--set`) is simply not used by Q-value
+        // iteration.
+        if !unused_policy {
             problems.push(Problem {
                 path: src,
                 message: "Q-value iteration takes no policy; remove it".into(),
             });
         }
     }
-    relative_problems(env.problems(), "environment", prov, exp_path, problems);
+    if let Some(env) = &env {
+        relative_problems(env.problems(), "environment", prov, exp_path, problems);
+    }
     relative_problems(algorithm.problems(), "algorithm", prov, exp_path, problems);
     if let Some(p) = &policy {
         relative_problems(p.problems(), "policy", prov, exp_path, problems);
@@ -641,6 +691,7 @@ fn build_config(
     if problems.len() > before {
         return None;
     }
+    let env = env?;
     let needs_budget = algorithm.needs_policy();
     let budget = Budget {
         timesteps: if needs_budget {
@@ -715,6 +766,30 @@ fn build_config(
         repetitions,
         canonical,
     })
+}
+
+/// Both budgets set: when one of them is inherited, say where from and how to unset it.
+fn both_budgets(prov: &Provenance, exp_path: &Path) -> Problem {
+    let from = |k: &str| prov.map(&[Seg::Key(k.into())], exp_path);
+    let (t, e) = (from("timesteps"), from("episodes"));
+    let defaults = Path::root().key("defaults");
+    let inherited = |p: &Path| p.starts_with(&defaults);
+    let (path, message) = match (inherited(&t), inherited(&e)) {
+        (true, false) => (
+            e,
+            format!(
+                "set either `timesteps` or `episodes`, not both: this sets `episodes`, and `timesteps` comes from `{t}`; unset the inherited one here with `timesteps: null`"
+            ),
+        ),
+        (false, true) => (
+            t,
+            format!(
+                "set either `timesteps` or `episodes`, not both: this sets `timesteps`, and `episodes` comes from `{e}`; unset the inherited one here with `episodes: null`"
+            ),
+        ),
+        _ => (e, "set either `timesteps` or `episodes`, not both".into()),
+    };
+    Problem { path, message }
 }
 
 fn typed<T: serde::de::DeserializeOwned>(

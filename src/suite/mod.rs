@@ -11,8 +11,10 @@ pub mod expand;
 pub mod model;
 pub mod path;
 pub mod plan;
+pub mod recover;
 pub mod schema;
 pub mod seed;
+pub mod selector;
 pub mod yaml;
 
 use crate::error::{Diagnostic, Error, Result};
@@ -196,11 +198,15 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     }
     let diag =
         |path: &Path, message: String| match overridden.iter().find(|(p, _)| path.starts_with(p)) {
-            Some((_, o)) => Diagnostic {
+            Some((p, o)) => Diagnostic {
                 file: "--set".into(),
                 line: None,
                 path: o.clone(),
-                message: format!("{path}: {message}"),
+                message: if path == p {
+                    message
+                } else {
+                    format!("{path}: {message}")
+                },
             },
             None => diag_in_file(path, message),
         };
@@ -214,17 +220,30 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         &Path::root(),
         &mut violations,
     );
-    if !violations.is_empty() {
-        let mut ds: Vec<Diagnostic> = violations
-            .into_iter()
-            .map(|v| diag(&v.path, v.message))
-            .collect();
+    // A schema error takes its part of the suite out (`recover`); the rest is checked on,
+    // so one pass reports every independent problem.
+    let mut broken = recover::Broken::default();
+    let mut early: Vec<Diagnostic> = Vec::new();
+    for v in violations {
+        broken.classify(&v.path, &top_keys);
+        early.push(diag(&v.path, v.message));
+    }
+    let fatal = |mut ds: Vec<Diagnostic>| {
         ds.sort_by_key(|d| (d.line.map_or((usize::MAX, 0), |l| l), d.path.clone()));
         ds.dedup();
-        return Err(Error::Invalid(ds));
+        Error::Invalid(ds)
+    };
+    if broken.fatal {
+        return Err(fatal(early));
     }
-    let suite: SuiteFile = serde_json::from_value(doc.clone())
-        .map_err(|e| Error::Invalid(vec![diag(&Path::root(), e.to_string())]))?;
+    broken.sanitize(&mut doc, &top_keys);
+    let suite: SuiteFile = match serde_json::from_value(doc.clone()) {
+        Ok(s) => s,
+        Err(e) if early.is_empty() => {
+            return Err(Error::Invalid(vec![diag(&Path::root(), e.to_string())]));
+        }
+        Err(_) => return Err(fatal(early)),
+    };
 
     // 2. Suite-level semantics.
     let mut problems: Vec<Problem> = Vec::new();
@@ -247,6 +266,10 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     let mut ids = BTreeSet::new();
     for (i, e) in suite.experiments.iter().enumerate() {
         let p = at("experiments").index(i).key("id");
+        if broken.experiments.contains(&i) {
+            ids.insert(e.id.clone());
+            continue;
+        }
         if !is_slug(&e.id) {
             problems.push(Problem {
                 path: p.clone(),
@@ -284,7 +307,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     }
     check_smoothing(&r.smoothing, &at("report").key("smoothing"), &mut problems);
     for (i, c) in suite.checks.iter().enumerate() {
-        if !ids.contains(&c.experiment) {
+        if !broken.checks.contains(&i) && !ids.contains(&c.experiment) {
             let mut message = format!("unknown experiment `{}`", c.experiment);
             if let Some(m) = schema::did_you_mean(&c.experiment, ids.iter().map(String::as_str)) {
                 message.push_str(&format!(" (did you mean `{m}`?)"));
@@ -313,6 +336,8 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         environments: envs,
         defaults,
         forced: &forced,
+        defaults_broken: broken.defaults_broken(),
+        broken_environments: &broken.environments,
     };
     let exps_json = doc_obj
         .get("experiments")
@@ -320,9 +345,33 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         .cloned()
         .unwrap_or_default();
     let mut experiments = Vec::new();
+    // Experiments with a problem: their checks are not evaluated (no follow-on errors).
+    let mut failed: BTreeSet<String> = BTreeSet::new();
+    let mut set_problems: std::collections::BTreeMap<Problem, Vec<String>> = Default::default();
+    let mut too_long: Vec<(String, u64, &str, u64, usize)> = Vec::new();
     for (i, (def, ej)) in suite.experiments.iter().zip(&exps_json).enumerate() {
         let Some(ej) = ej.as_object() else { continue };
+        if broken.experiments.contains(&i) {
+            failed.insert(def.id.clone());
+            continue;
+        }
+        let before = problems.len();
         let (mut configs, grid_keys) = expand::expand_experiment(&ctx, i, ej, &mut problems);
+        if problems.len() > before || configs.is_empty() {
+            failed.insert(def.id.clone());
+        }
+        // A `--set` override applies to every experiment: say which ones it trips on, in
+        // one error per mistake.
+        for p in problems.split_off(before) {
+            if matches!(p.path.0.first(), Some(Seg::Key(k)) if k.starts_with("--set ")) {
+                let ids = set_problems.entry(p).or_insert_with(Vec::new);
+                if !ids.contains(&def.id) {
+                    ids.push(def.id.clone());
+                }
+            } else {
+                problems.push(p);
+            }
+        }
         // Identical configurations (e.g. after `--set repetitions=2`) run once.
         let mut seen = BTreeSet::new();
         configs.retain(|c| seen.insert(c.id.clone()));
@@ -363,7 +412,12 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                 smoothing.window = odd as usize;
                 smoothing.order = smoothing.order.min(smoothing.window.saturating_sub(1));
             } else if smoothing.window as u64 > min {
-                problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} {unit}; expected an odd window of at most {odd}", smoothing.window) });
+                if def.smoothing.is_some() {
+                    problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} {unit}; expected an odd window of at most {odd}", smoothing.window) });
+                } else {
+                    // Reported once for every experiment the suite's window is too long for.
+                    too_long.push((def.id.clone(), min, unit, odd, smoothing.window));
+                }
             }
         }
         let mut fixed = std::collections::BTreeMap::new();
@@ -449,8 +503,28 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         });
     }
 
+    if let Some(window) = too_long.first().map(|t| t.4) {
+        let which: Vec<String> = too_long
+            .iter()
+            .map(|(id, min, unit, _, _)| format!("`{id}` ({min} {unit})"))
+            .collect();
+        let odd = too_long.iter().map(|t| t.3).min().unwrap_or(1);
+        let (one, these) = if too_long.len() == 1 {
+            ("experiment", format!("`{}`", too_long[0].0))
+        } else {
+            ("experiments", "each of them".to_string())
+        };
+        problems.push(Problem {
+            path: at("report").key("smoothing").key("window"),
+            message: format!("the smoothing window ({window}) is longer than the budget of {one} {}; expected an odd window of at most {odd}, or give {these} its own `smoothing`", which.join(", ")),
+        });
+    }
+
     // Checks: their form, and selectors that pick exactly one configuration.
     for (i, c) in suite.checks.iter().enumerate() {
+        if broken.checks.contains(&i) {
+            continue;
+        }
         let cp = at("checks").index(i);
         for (field, message) in crate::analysis::checks::form_problems(c) {
             let p = if field.is_empty() {
@@ -462,10 +536,12 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         }
         // Under `--set` overrides a selector may legitimately match nothing (say after
         // `repetitions=2`); such a check then fails at evaluation, saying why.
+        // A check of an experiment that failed to expand is not evaluated: its problem is
+        // the experiment's.
         let Some(e) = experiments
             .iter()
             .find(|e| e.id == c.experiment)
-            .filter(|_| opts.overrides.is_empty())
+            .filter(|_| opts.overrides.is_empty() && !failed.contains(&c.experiment))
         else {
             continue;
         };
@@ -489,44 +565,64 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                     });
                 }
             }
-            let n = picked.len();
-            if n != 1 {
+            for (key, message) in selector::diagnose(&e.configs, &e.swept, &e.id, sel) {
+                // A check without `config` is located at the check itself.
+                let base = if sel.is_empty() && field == "config" {
+                    cp.clone()
+                } else {
+                    cp.key(field)
+                };
                 problems.push(Problem {
-                    path: cp.key(field),
-                    message: format!("selects {n} configurations of experiment `{}`, expected exactly one (add parameters such as {})", e.id, e.swept.join(", ")),
+                    path: key.map_or(base.clone(), |k| base.key(&k)),
+                    message: if sel.is_empty() {
+                        format!("no `{field}` given: {message}")
+                    } else {
+                        message
+                    },
                 });
             }
         }
     }
 
-    if !problems.is_empty() {
-        // In file order; problems without a line (a missing key, say) last.
-        problems.sort_by_key(|p| {
-            (
-                path::locate(text, &p.path).map_or((usize::MAX, 0), |l| l),
-                p.path.to_string(),
+    for (p, ids) in set_problems {
+        let names: Vec<String> = ids.iter().map(|i| format!("`{i}`")).collect();
+        let message = if ids.len() == suite.experiments.len() && ids.len() > 1 {
+            p.message
+        } else {
+            format!(
+                "in experiment{} {}: {}",
+                if ids.len() == 1 { "" } else { "s" },
+                names.join(", "),
+                p.message
             )
+        };
+        problems.push(Problem {
+            message,
+            path: p.path,
         });
-        let mut ds: Vec<Diagnostic> = Vec::new();
+    }
+    if !problems.is_empty() || !early.is_empty() {
+        let mut ds: Vec<Diagnostic> = early;
         for p in problems {
-            let d = if let Some(Seg::Key(k)) = p.path.0.first().filter(|_| p.path.0.len() == 1) {
-                if let Some(o) = k.strip_prefix("--set ") {
-                    Diagnostic {
-                        file: "--set".into(),
-                        line: None,
-                        path: o.to_string(),
-                        message: p.message.clone(),
-                    }
-                } else {
-                    diag(&p.path, p.message.clone())
-                }
-            } else {
-                diag(&p.path, p.message.clone())
+            let d = match p.path.0.split_first() {
+                Some((Seg::Key(k), rest)) if k.starts_with("--set ") => Diagnostic {
+                    file: "--set".into(),
+                    line: None,
+                    path: k["--set ".len()..].to_string(),
+                    message: if rest.is_empty() {
+                        p.message.clone()
+                    } else {
+                        format!("{}: {}", Path(rest.to_vec()), p.message)
+                    },
+                },
+                _ => diag(&p.path, p.message.clone()),
             };
             if !ds.contains(&d) {
                 ds.push(d);
             }
         }
+        // In file order; problems without a line (a missing key, `--set`) last.
+        ds.sort_by_key(|d| (d.line.map_or((usize::MAX, 0), |l| l), d.path.clone()));
         return Err(Error::Invalid(ds));
     }
 

@@ -1,0 +1,192 @@
+//! Going on after schema errors, so that one pass reports every independent problem.
+//!
+//! A schema violation makes a part of the suite unusable: one key of `defaults`, one
+//! environment, one experiment, one check, or `report`. [`Broken::classify`] names the
+//! part, [`Broken::sanitize`] takes it out of the document (an experiment or check is
+//! replaced by a stub that keeps its id and place), and the rest of the suite is checked
+//! and expanded as usual. What depends on a broken part is not checked further, so that
+//! one mistake gives one error: an experiment that inherits from broken `defaults` is
+//! not told it lacks a budget, a check of a broken experiment is not evaluated, an
+//! experiment using a broken environment is not told that environment is unknown.
+
+use crate::suite::path::{Path, Seg};
+use serde_json::{Map, Value};
+use std::collections::BTreeSet;
+
+/// The parts of a suite that failed the schema.
+#[derive(Debug, Default)]
+pub struct Broken {
+    /// Keys of `defaults` with a problem.
+    pub defaults: BTreeSet<String>,
+    /// `defaults` itself is not a mapping.
+    defaults_whole: bool,
+    /// Environments with a problem, by name.
+    pub environments: BTreeSet<String>,
+    /// Experiments with a problem, by index.
+    pub experiments: BTreeSet<usize>,
+    /// Checks with a problem, by index.
+    pub checks: BTreeSet<usize>,
+    /// `report` has a problem (its defaults are used for the rest of the checking).
+    pub report: bool,
+    /// Top-level keys replaced by a placeholder (`seed`, `name`, ...) or removed (unknown).
+    top: BTreeSet<String>,
+    /// A problem that leaves nothing to check further (a missing required key, say).
+    pub fatal: bool,
+}
+
+/// Top-level scalar keys that can be replaced by a placeholder after a schema error.
+const SCALARS: [&str; 4] = ["name", "title", "description", "seed"];
+
+impl Broken {
+    /// Record the part of the suite a violation at `path` makes unusable.
+    pub fn classify(&mut self, path: &Path, known_top: &[String]) {
+        match &path.0[..] {
+            [Seg::Key(d)] if d == "defaults" => self.defaults_whole = true,
+            [Seg::Key(d), Seg::Key(k), ..] if d == "defaults" => {
+                self.defaults.insert(k.clone());
+            }
+            [Seg::Key(e), Seg::Key(n), ..] if e == "environments" => {
+                self.environments.insert(n.clone());
+            }
+            [Seg::Key(e), Seg::Index(i), ..] if e == "experiments" => {
+                self.experiments.insert(*i);
+            }
+            [Seg::Key(c), Seg::Index(i), ..] if c == "checks" => {
+                self.checks.insert(*i);
+            }
+            [Seg::Key(r), ..] if r == "report" => self.report = true,
+            [Seg::Key(k)] if SCALARS.contains(&k.as_str()) || !known_top.contains(k) => {
+                self.top.insert(k.clone());
+            }
+            _ => self.fatal = true,
+        }
+    }
+
+    /// Whether `defaults` lost any key: experiments may then miss what it would supply.
+    pub fn defaults_broken(&self) -> bool {
+        self.defaults_whole || !self.defaults.is_empty()
+    }
+
+    /// Take the broken parts out of `doc` so that the rest deserialises and can be checked.
+    pub fn sanitize(&self, doc: &mut Value, known_top: &[String]) {
+        let Some(root) = doc.as_object_mut() else {
+            return;
+        };
+        for k in &self.top {
+            if !known_top.contains(k) {
+                root.remove(k);
+                continue;
+            }
+            let placeholder = match k.as_str() {
+                "seed" => Value::from(0),
+                "name" => Value::from("suite"),
+                _ => Value::Null,
+            };
+            if placeholder.is_null() {
+                root.remove(k);
+            } else {
+                root.insert(k.clone(), placeholder);
+            }
+        }
+        if self.defaults_whole {
+            root.remove("defaults");
+        } else if let Some(d) = root.get_mut("defaults").and_then(Value::as_object_mut) {
+            d.retain(|k, _| !self.defaults.contains(k));
+        }
+        if let Some(envs) = root.get_mut("environments").and_then(Value::as_object_mut) {
+            envs.retain(|k, _| !self.environments.contains(k));
+        }
+        if self.report {
+            root.remove("report");
+        }
+        if let Some(list) = root.get_mut("experiments").and_then(Value::as_array_mut) {
+            for (i, e) in list.iter_mut().enumerate() {
+                if self.experiments.contains(&i) {
+                    *e = stub(e, "id", &format!("experiment-{i}"), &[]);
+                }
+            }
+        }
+        if let Some(list) = root.get_mut("checks").and_then(Value::as_array_mut) {
+            for (i, c) in list.iter_mut().enumerate() {
+                if self.checks.contains(&i) {
+                    *c = stub(c, "experiment", "", &[("name", "")]);
+                }
+            }
+        }
+    }
+}
+
+/// A minimal valid stand-in for a broken entry: its `key` if that is a string (else
+/// `fallback`), plus `extra` fixed keys.
+fn stub(v: &Value, key: &str, fallback: &str, extra: &[(&str, &str)]) -> Value {
+    let mut m = Map::new();
+    let kept = v
+        .get(key)
+        .and_then(Value::as_str)
+        .unwrap_or(fallback)
+        .to_string();
+    m.insert(key.into(), Value::String(kept));
+    for (k, x) in extra {
+        m.insert((*k).into(), Value::String((*x).into()));
+    }
+    Value::Object(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn top() -> Vec<String> {
+        [
+            "name",
+            "seed",
+            "defaults",
+            "environments",
+            "experiments",
+            "checks",
+            "report",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    }
+
+    #[test]
+    fn broken_parts_are_taken_out_and_the_rest_kept() {
+        let mut b = Broken::default();
+        let p = |s: &str| Path::parse(s).unwrap();
+        b.classify(&p("defaults.timestep"), &top());
+        b.classify(&p("environments.w.wind[2]"), &top());
+        b.classify(&p("experiments[1].algorithm.lerning_rate"), &top());
+        b.classify(&p("checks[0].metrik"), &top());
+        b.classify(&p("sed"), &top());
+        assert!(!b.fatal);
+        let mut doc = json!({
+            "name": "n", "sed": 1, "seed": 2,
+            "defaults": {"timestep": 5, "repetitions": 2},
+            "environments": {"w": {"kind": "x"}, "v": {"kind": "y"}},
+            "experiments": [{"id": "a"}, {"id": "b", "algorithm": {}}],
+            "checks": [{"name": "c", "experiment": "b", "metrik": 1}]
+        });
+        b.sanitize(&mut doc, &top());
+        assert_eq!(
+            doc,
+            json!({
+                "name": "n", "seed": 2,
+                "defaults": {"repetitions": 2},
+                "environments": {"v": {"kind": "y"}},
+                "experiments": [{"id": "a"}, {"id": "b"}],
+                "checks": [{"name": "", "experiment": "b"}]
+            })
+        );
+        assert!(b.defaults_broken());
+    }
+
+    #[test]
+    fn a_missing_required_key_is_fatal() {
+        let mut b = Broken::default();
+        b.classify(&Path::root(), &top());
+        assert!(b.fatal);
+    }
+}

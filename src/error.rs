@@ -71,6 +71,59 @@ impl Error {
     }
 }
 
+impl Diagnostic {
+    /// The line this diagnostic points at, from `source` (the text of its file), with a
+    /// caret under the column, rustc style:
+    ///
+    /// ```text
+    ///    |
+    /// 16 |         policy.epsilon: [0.01, 1.5]
+    ///    |                                ^
+    /// ```
+    pub fn snippet(&self, source: &str) -> Option<String> {
+        let (l, c) = self.line?;
+        let text = source.lines().nth(l.checked_sub(1)?)?;
+        // Tabs are shown as one space so that the caret lines up.
+        let shown: String = text
+            .chars()
+            .map(|ch| if ch == '\t' { ' ' } else { ch })
+            .collect();
+        let gutter = " ".repeat(l.to_string().len());
+        let caret_at = c.saturating_sub(1).min(shown.chars().count());
+        Some(format!(
+            "{gutter} |\n{l} | {shown}\n{gutter} | {}^",
+            " ".repeat(caret_at)
+        ))
+    }
+}
+
+impl Error {
+    /// The error as printed for a person: like `Display`, with the offending line and a
+    /// caret under every located diagnostic whose file is one of `sources` (file as named
+    /// in diagnostics, its text).
+    pub fn render(&self, sources: &[(String, String)]) -> String {
+        let Error::Invalid(ds) = self else {
+            return self.to_string();
+        };
+        let mut out = String::new();
+        for (i, d) in ds.iter().enumerate() {
+            if i > 0 {
+                out.push('\n');
+            }
+            out.push_str(&format!("error: {d}"));
+            if let Some(snippet) = sources
+                .iter()
+                .find(|(f, _)| *f == d.file)
+                .and_then(|(_, text)| d.snippet(text))
+            {
+                out.push('\n');
+                out.push_str(&snippet);
+            }
+        }
+        out
+    }
+}
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -93,3 +146,26 @@ impl std::error::Error for Error {}
 
 /// Result alias of the library.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn located_errors_show_their_line_with_a_caret() {
+        let d = Diagnostic {
+            file: "s.yaml".into(),
+            line: Some((2, 7)),
+            path: "b".into(),
+            message: "expected a number".into(),
+        };
+        let e = Error::Invalid(vec![d]);
+        let sources = [("s.yaml".to_string(), "a: 1\nb:    x\n".to_string())];
+        assert_eq!(
+            e.render(&sources),
+            "error: s.yaml:2:7: b: expected a number\n  |\n2 | b:    x\n  |       ^"
+        );
+        // Without the source (or a line), the plain form.
+        assert_eq!(e.render(&[]), e.to_string());
+    }
+}

@@ -137,13 +137,30 @@ fn main() -> ExitCode {
             return ExitCode::from(code as u8);
         }
     };
+    let suite_file = match &cli.command {
+        Command::Run { suite, .. }
+        | Command::Plan { suite, .. }
+        | Command::Verify { suite, .. } => Some(suite.clone()),
+        _ => None,
+    };
     match dispatch(cli.command) {
         Ok(code) => ExitCode::from(code as u8),
         Err(e) => {
-            eprintln!("{e}");
+            eprintln!("{}", render(&e, suite_file.as_deref()));
             ExitCode::from(e.exit_code() as u8)
         }
     }
+}
+
+/// An error as printed: located problems of the suite file show its line with a caret.
+fn render(e: &Error, suite_file: Option<&str>) -> String {
+    // Only a located error needs the text, and only a file of reasonable size is read again.
+    let located = matches!(e, Error::Invalid(ds) if ds.iter().any(|d| d.line.is_some()));
+    let source = suite_file
+        .filter(|_| located)
+        .filter(|f| std::fs::metadata(f).is_ok_and(|m| m.len() <= 4 << 20))
+        .and_then(|f| Some((suite::display_path(f), std::fs::read_to_string(f).ok()?)));
+    e.render(source.as_slice())
 }
 
 fn dispatch(command: Command) -> Result<i32, Error> {
@@ -169,7 +186,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                         );
                     }
                     Err(e @ (Error::Invalid(_) | Error::Usage(_))) => {
-                        eprintln!("{e}");
+                        eprintln!("{}", render(&e, Some(s)));
                         failed = true;
                     }
                     Err(e) => return Err(e),

@@ -32,6 +32,7 @@ pub fn parse(text: &str) -> Result<Value, YamlError> {
         if let Some(i) = message.find(" at line ") {
             message.truncate(i);
         }
+        let (message, line) = explain(text, message, line);
         YamlError {
             message: format!("YAML syntax error: {message}"),
             line,
@@ -39,6 +40,62 @@ pub fn parse(text: &str) -> Result<Value, YamlError> {
         }
     })?;
     to_json(v, "")
+}
+
+/// The parser's message made actionable for the usual causes (tabs, mis-indented keys, a
+/// key without `:`), with the location moved to the line at fault.
+fn explain(
+    text: &str,
+    message: String,
+    line: Option<(usize, usize)>,
+) -> (String, Option<(usize, usize)>) {
+    let lines: Vec<&str> = text.lines().collect();
+    let upto = line.map_or(lines.len(), |(l, _)| l.min(lines.len()));
+    // A tab in the indentation of any line up to the error is the cause.
+    if let Some((i, col)) = lines[..upto].iter().enumerate().find_map(|(i, l)| {
+        let lead = l.len() - l.trim_start_matches([' ', '\t']).len();
+        l[..lead].find('\t').map(|c| (i, c))
+    }) {
+        return (
+            "tabs are not allowed for indentation in YAML; use spaces".to_string(),
+            Some((i + 1, col + 1)),
+        );
+    }
+    let Some((l, c)) = line else {
+        return (message, line);
+    };
+    let indent = |s: &str| s.len() - s.trim_start().len();
+    let blank = |s: &str| s.trim().is_empty() || s.trim_start().starts_with('#');
+    if message.starts_with("mapping values are not allowed") {
+        if let Some(t) = lines.get(l - 1) {
+            return (
+                format!(
+                    "{message}: the key on this line is likely indented wrongly; the keys of one mapping line up in one column, and a line indented deeper than the key above it continues that key's value"
+                ),
+                Some((l, indent(t) + 1)),
+            );
+        }
+    } else if message.starts_with("could not find expected ':'") {
+        // The parser notices on the next line; the key without `:` is the line before.
+        if let Some(i) = (0..l.saturating_sub(1)).rev().find(|&i| !blank(lines[i])) {
+            return (
+                format!(
+                    "{message}: this line is neither `key: value` nor a list item `- ...`; a key needs a `:` after it"
+                ),
+                Some((i + 1, indent(lines[i]) + 1)),
+            );
+        }
+    } else if message.starts_with("did not find expected key")
+        || message.starts_with("did not find expected '-' indicator")
+    {
+        return (
+            format!(
+                "{message}: the indentation is likely wrong here; the keys of one mapping (and the `- ` items of one list) line up in one column"
+            ),
+            Some((l, c)),
+        );
+    }
+    (message, line)
 }
 
 /// Parse a single value given on the command line (`--set path=VALUE`): YAML scalar or
@@ -135,6 +192,19 @@ mod tests {
         let e = parse("a: 1\nb: [1, 2\nc: 3\n").unwrap_err();
         assert!(e.line.is_some(), "{e:?}");
         assert!(e.message.starts_with("YAML syntax error"), "{e:?}");
+    }
+
+    #[test]
+    fn syntax_errors_are_explained_at_the_line_at_fault() {
+        let e = parse("a: 1\nb:\n\tc: 2\n").unwrap_err();
+        assert!(e.message.contains("tabs are not allowed"), "{e:?}");
+        assert_eq!(e.line, Some((3, 1)));
+        let e = parse("a: 1\nb: 2\n  c: 3\n").unwrap_err();
+        assert!(e.message.contains("likely indented wrongly"), "{e:?}");
+        assert_eq!(e.line, Some((3, 3)));
+        let e = parse("a: 1\nfoo\n\nb: 2\n").unwrap_err();
+        assert!(e.message.contains("a key needs a `:`"), "{e:?}");
+        assert_eq!(e.line.map(|l| l.0), Some(2));
     }
 
     #[test]

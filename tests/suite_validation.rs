@@ -4,7 +4,9 @@
 //!
 //! A broken suite states what it expects in its header: one `# expect: TEXT` line per
 //! message fragment the errors must contain, and a `#!` comment at the end of the line
-//! the first error must point at (as `FILE:LINE:`).
+//! the first error must point at (as `FILE:LINE:`, and shown under it with a caret);
+//! `# absent: TEXT` lines no error may contain (no follow-on errors) and `# errors: N`
+//! the exact number of errors.
 
 use proptest::prelude::*;
 use rlsuite::suite::{self, LoadOptions};
@@ -76,6 +78,16 @@ fn broken_suites_are_rejected_with_the_expected_messages() {
             .lines()
             .filter_map(|l| l.strip_prefix("# expect: "))
             .collect();
+        // `# absent: TEXT`: no error may contain it (no follow-on errors); `# errors: N`:
+        // exactly N errors (one mistake, one error).
+        let absents: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("# absent: "))
+            .collect();
+        let count: Option<usize> = text
+            .lines()
+            .find_map(|l| l.strip_prefix("# errors: "))
+            .and_then(|n| n.trim().parse().ok());
         assert!(!expects.is_empty(), "{rel} states no expectation");
         let line = text
             .lines()
@@ -91,6 +103,25 @@ fn broken_suites_are_rejected_with_the_expected_messages() {
                 failures.push(format!(
                     "{rel}: expected the message to contain `{e}`, got:\n{stderr}"
                 ));
+            }
+        }
+        for a in &absents {
+            if stderr.contains(a) {
+                failures.push(format!("{rel}: no error may contain `{a}`, got:\n{stderr}"));
+            }
+        }
+        let errors = stderr.lines().filter(|l| l.starts_with("error: ")).count();
+        if count.is_some_and(|n| n != errors) {
+            failures.push(format!(
+                "{rel}: expected {} errors, found {errors}:\n{stderr}",
+                count.unwrap_or_default()
+            ));
+        }
+        // Every located error shows its line under it, with a caret.
+        if let Some(l) = line {
+            let shown = format!("{l} | ");
+            if !stderr.lines().any(|x| x.starts_with(&shown)) {
+                failures.push(format!("{rel}: line {l} is not shown:\n{stderr}"));
             }
         }
         if let Some(l) = line {

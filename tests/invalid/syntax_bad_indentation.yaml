@@ -1,4 +1,5 @@
 # expect: YAML syntax error
+# expect: the key on this line is likely indented wrongly
 name: broken
 seed: 1
 environments:
@@ -9,5 +10,5 @@ defaults:
   repetitions: 2
 experiments:
   - id: a
-     algorithm: {kind: q_learning}
+     algorithm: {kind: q_learning} #!
     policy: {kind: greedy}

@@ -69,6 +69,10 @@ enum Command {
         /// Folder of Tera templates overriding the built-in (and the suite's) templates.
         #[arg(long)]
         templates: Option<PathBuf>,
+        /// Replace results in the output folder that came from another suite file or other
+        /// `--set` overrides (refused without it).
+        #[arg(long)]
+        force: bool,
         #[command(flatten)]
         args: SuiteArgs,
     },
@@ -206,6 +210,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             quiet,
             fresh,
             templates,
+            force,
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load())?;
@@ -214,6 +219,9 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             // Everything that can fail without computing is checked before computing.
             rlsuite::report::check_templates(templates.as_deref())?;
             let _lock = lock_output(&out)?;
+            if !force {
+                check_same_origin(&plan, &out)?;
+            }
             let opts = RunOptions {
                 threads: threads.map(|t| t as usize),
                 cache: Some(rlsuite::exec::cache::dir_for(&out)),
@@ -250,6 +258,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             })
         }
         Command::Report { dir, templates } => {
+            let dir = results_folder(dir)?;
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;
             eprintln!("report: {}", dir.join("report.html").display());
             Ok(EXIT_OK)
@@ -338,6 +347,90 @@ fn lock_output(out: &std::path::Path) -> Result<std::fs::File, Error> {
             out.display()
         ))),
     }
+}
+
+/// `rlsuite report` takes an output folder; its `results.json` named instead is accepted.
+fn results_folder(dir: PathBuf) -> Result<PathBuf, Error> {
+    if !dir.is_file() {
+        return Ok(dir);
+    }
+    if dir.file_name().is_some_and(|n| n == "results.json") {
+        let parent = dir.parent().unwrap_or(std::path::Path::new(""));
+        return Ok(if parent.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            parent.to_path_buf()
+        });
+    }
+    Err(Error::Usage(format!(
+        "{} is a file; `rlsuite report` takes the output folder of a run, the one holding results.json (e.g. `cargo run -- report reports/assignment1`)",
+        dir.display()
+    )))
+}
+
+/// Refuse to replace results that came from another suite file or other `--set`
+/// overrides (a copy of a suite that kept its `name`, or `--set repetitions=2` without
+/// `--out`, would otherwise overwrite a committed report); `--force` skips this.
+fn check_same_origin(
+    plan: &rlsuite::suite::plan::Plan,
+    out: &std::path::Path,
+) -> Result<(), Error> {
+    let path = out.join("results.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let theirs: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    let file = theirs.get("file").and_then(|v| v.as_str());
+    let overrides: Option<Vec<String>> = theirs
+        .get("overrides")
+        .and_then(|v| serde_json::from_value(v.clone()).ok());
+    let ours = &plan.suite;
+    if file == Some(ours.file.as_str()) && overrides.as_ref() == Some(&ours.overrides) {
+        return Ok(());
+    }
+    let describe = |file: Option<&str>, overrides: Option<&Vec<String>>| {
+        let sets = match overrides {
+            Some(o) if !o.is_empty() => o
+                .iter()
+                .map(|x| format!("--set {x}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+            Some(_) => "no overrides".to_string(),
+            None => "unknown overrides".to_string(),
+        };
+        format!("{} ({sets})", file.unwrap_or("an unknown suite file"))
+    };
+    // Where to write instead: a folder named after the suite file, or after the overrides.
+    let slug = |s: &str| {
+        let mut x: String = s
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+            .collect();
+        while x.contains("--") {
+            x = x.replace("--", "-");
+        }
+        x.trim_matches('-').chars().take(40).collect::<String>()
+    };
+    let stem = std::path::Path::new(&ours.file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| ours.name.clone());
+    let mut name = if file != Some(ours.file.as_str()) {
+        slug(&stem)
+    } else {
+        format!("{}-{}", ours.name, slug(&ours.overrides.join("-")))
+    };
+    let parent = out.parent().unwrap_or(std::path::Path::new("reports"));
+    if parent.join(&name) == out {
+        name.push_str("-2");
+    }
+    Err(Error::Usage(format!(
+        "{} holds the results of {}; this run is of {} and would replace them. Write elsewhere with `--out {}`, or pass `--force` to replace them",
+        out.display(),
+        describe(file, overrides.as_ref()),
+        describe(Some(&ours.file), Some(&ours.overrides)),
+        parent.join(name).display()
+    )))
 }
 
 /// The suite's own template folder (`report.templates`), relative to the suite file.

@@ -5,8 +5,8 @@ use crate::error::{Error, Result};
 use serde_json::Value;
 use std::path::Path;
 
-/// At most this many differences are listed.
-const MAX_LISTED: usize = 50;
+/// At most this many number differences are listed (a screenful), then a count.
+const MAX_LISTED: usize = 20;
 
 /// The differences between `results` and `dir/results.json`, as readable lines
 /// (`experiments[1].configs[0].metrics.final_mean: expected 0.52, found 0.61`).
@@ -23,14 +23,78 @@ pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
             m.remove("command");
         }
     }
-    let mut out = Vec::new();
-    diff(&expected, &found, String::new(), &mut out);
-    if out.len() > MAX_LISTED {
-        let more = out.len() - MAX_LISTED;
-        out.truncate(MAX_LISTED);
-        out.push(format!("... and {more} more differences"));
+    // What matters first: the results may come from another suite or other overrides, and
+    // then every number differing is a consequence, not a reproducibility failure.
+    let mut out = suite_differences(&expected, &found);
+    for v in [&mut found, &mut expected] {
+        if let Some(m) = v.as_object_mut() {
+            for k in ["digest", "overrides"] {
+                if !out.is_empty() {
+                    m.remove(k);
+                }
+            }
+        }
     }
+    let mut numbers = Vec::new();
+    diff(&expected, &found, String::new(), &mut numbers);
+    let total = numbers.len();
+    if total > MAX_LISTED {
+        numbers.truncate(MAX_LISTED);
+        numbers.push(format!(
+            "... and {} more ({total} differences in all)",
+            total - MAX_LISTED
+        ));
+    } else if total > 1 {
+        numbers.push(format!("({total} differences in all)"));
+    }
+    out.extend(numbers);
     Ok(out)
+}
+
+/// Sentences for differences of the suite itself (file digest, `--set` overrides, name,
+/// seed, crate version): expected is the fresh run, found the results on disk.
+fn suite_differences(expected: &Value, found: &Value) -> Vec<String> {
+    let get = |v: &Value, k: &str| v.get(k).cloned().unwrap_or(Value::Null);
+    let mut out = Vec::new();
+    let list = |v: &Value| match v.as_array() {
+        Some(a) if !a.is_empty() => a
+            .iter()
+            .map(|x| format!("--set {}", x.as_str().unwrap_or_default()))
+            .collect::<Vec<_>>()
+            .join(" "),
+        _ => "no overrides".to_string(),
+    };
+    let (eo, fo) = (get(expected, "overrides"), get(found, "overrides"));
+    if eo != fo {
+        out.push(format!(
+            "the results on disk were computed with {}, this verification with {}: pass the same --set options to compare like with like",
+            list(&fo),
+            list(&eo)
+        ));
+    }
+    let (ed, fd) = (get(expected, "digest"), get(found, "digest"));
+    if ed != fd {
+        out.push(format!(
+            "the suite file is not the one the results on disk were computed from (its SHA-256 is {}, theirs {}): verify with that suite file, or rerun `rlsuite run` to refresh the results; the number differences below follow from this",
+            short(&ed),
+            short(&fd)
+        ));
+    }
+    for (k, what) in [
+        ("suite", "suite name"),
+        ("seed", "seed"),
+        ("rlsuite_version", "rlsuite version"),
+    ] {
+        let (e, f) = (get(expected, k), get(found, k));
+        if e != f {
+            out.push(format!(
+                "the {what} differs: expected {}, found {}",
+                short(&e),
+                short(&f)
+            ));
+        }
+    }
+    out
 }
 
 /// Read `dir/results.json` as JSON (a usage error when missing or unreadable).
@@ -108,6 +172,19 @@ fn short(v: &Value) -> String {
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn suite_differences_come_first_in_sentences() {
+        let e = json!({"digest": "aa", "overrides": ["repetitions=2"], "seed": 1});
+        let f = json!({"digest": "bb", "overrides": [], "seed": 1});
+        let out = suite_differences(&e, &f);
+        assert_eq!(out.len(), 2, "{out:?}");
+        assert!(
+            out[0]
+                .contains("computed with no overrides, this verification with --set repetitions=2")
+        );
+        assert!(out[1].contains("not the one the results on disk were computed from"));
+    }
 
     #[test]
     fn lists_changed_missing_and_extra_values() {

@@ -71,7 +71,7 @@ impl RunStats {
             0.0
         };
         let mut s = format!(
-            "{} runs ({} computed, {} from cache), {} environment steps in {:.2} s on {} thread{}: {:.1} M steps/s",
+            "{} runs ({} computed, {} reused from the cache or shared with other configurations), {} environment steps in {:.2} s on {} thread{}: {:.1} M steps/s",
             self.runs,
             self.computed,
             self.runs - self.computed,

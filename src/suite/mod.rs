@@ -364,7 +364,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         // one error per mistake.
         for p in problems.split_off(before) {
             if matches!(p.path.0.first(), Some(Seg::Key(k)) if k.starts_with("--set ")) {
-                let ids = set_problems.entry(p).or_insert_with(Vec::new);
+                let ids = set_problems.entry(p).or_default();
                 if !ids.contains(&def.id) {
                     ids.push(def.id.clone());
                 }

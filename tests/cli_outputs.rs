@@ -53,6 +53,8 @@ fn spawn_long_run(out: &str) -> std::process::Child {
             "--fresh",
             "--threads",
             "1",
+            // It replaces the results of another suite on purpose.
+            "--force",
         ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stderr(std::process::Stdio::null())

@@ -242,8 +242,10 @@ pub struct CheckSpec {
     /// Selects the configuration: parameter path -> value (all must match exactly one).
     #[serde(default)]
     pub config: BTreeMap<String, serde_json::Value>,
-    /// The metric: `final_mean`, `auc_mean`, `episodes_mean`, or for Q-value iteration
-    /// `sweeps`, `v_start`, `avg_reward_per_step`.
+    /// The metric: `final_mean`, `auc_mean`, `episodes_mean`, `gap_to_optimum` (the
+    /// optimal average reward per step minus `final_mean`, when the suite has a Q-value
+    /// iteration of the same environment), or for Q-value iteration `sweeps`, `v_start`,
+    /// `avg_reward_per_step`, `avg_reward_per_step_rollouts` (the greedy rollouts' mean).
     #[serde(default)]
     pub metric: Option<String>,
     /// Passes when the metric is strictly below this.

@@ -225,7 +225,7 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
     let mut broken = recover::Broken::default();
     let mut early: Vec<Diagnostic> = Vec::new();
     for v in violations {
-        broken.classify(&v.path, &top_keys);
+        broken.classify(&v.path, &v.message, &top_keys);
         early.push(diag(&v.path, v.message));
     }
     let fatal = |mut ds: Vec<Diagnostic>| {
@@ -356,6 +356,10 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
             continue;
         }
         let before = problems.len();
+        let ctx = Context {
+            defaults_broken: ctx.defaults_broken || broken.incomplete.contains(&i),
+            ..ctx
+        };
         let (mut configs, grid_keys) = expand::expand_experiment(&ctx, i, ej, &mut problems);
         if problems.len() > before || configs.is_empty() {
             failed.insert(def.id.clone());

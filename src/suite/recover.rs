@@ -26,6 +26,12 @@ pub struct Broken {
     pub experiments: BTreeSet<usize>,
     /// Checks with a problem, by index.
     pub checks: BTreeSet<usize>,
+    /// Unknown (misspelt) keys inside an experiment or an environment: only the key is
+    /// taken out, and the rest of its part is checked.
+    unknown: Vec<Path>,
+    /// Experiments that lost a key that way: a setting they miss may be the misspelt one,
+    /// so a missing setting is not reported for them.
+    pub incomplete: BTreeSet<usize>,
     /// `report` has a problem (its defaults are used for the rest of the checking).
     pub report: bool,
     /// Top-level keys replaced by a placeholder (`seed`, `name`, ...) or removed (unknown).
@@ -38,8 +44,22 @@ pub struct Broken {
 const SCALARS: [&str; 4] = ["name", "title", "description", "seed"];
 
 impl Broken {
-    /// Record the part of the suite a violation at `path` makes unusable.
-    pub fn classify(&mut self, path: &Path, known_top: &[String]) {
+    /// Record the part of the suite a violation at `path` (with `message`) makes unusable.
+    pub fn classify(&mut self, path: &Path, message: &str, known_top: &[String]) {
+        if message.starts_with("unknown key") {
+            match &path.0[..] {
+                [Seg::Key(e), Seg::Index(i), _, ..] if e == "experiments" => {
+                    self.unknown.push(path.clone());
+                    self.incomplete.insert(*i);
+                    return;
+                }
+                [Seg::Key(e), Seg::Key(_), _, ..] if e == "environments" => {
+                    self.unknown.push(path.clone());
+                    return;
+                }
+                _ => {}
+            }
+        }
         match &path.0[..] {
             [Seg::Key(d)] if d == "defaults" => self.defaults_whole = true,
             [Seg::Key(d), Seg::Key(k), ..] if d == "defaults" => {
@@ -69,6 +89,9 @@ impl Broken {
 
     /// Take the broken parts out of `doc` so that the rest deserialises and can be checked.
     pub fn sanitize(&self, doc: &mut Value, known_top: &[String]) {
+        for p in &self.unknown {
+            remove(doc, &p.0);
+        }
         let Some(root) = doc.as_object_mut() else {
             return;
         };
@@ -116,6 +139,28 @@ impl Broken {
     }
 }
 
+/// Remove the entry at `at` (a key of a mapping) from `node`, if it is there.
+fn remove(node: &mut Value, at: &[Seg]) {
+    match at {
+        [Seg::Key(k)] => {
+            if let Some(m) = node.as_object_mut() {
+                m.remove(k);
+            }
+        }
+        [Seg::Key(k), rest @ ..] => {
+            if let Some(child) = node.get_mut(k.as_str()) {
+                remove(child, rest);
+            }
+        }
+        [Seg::Index(i), rest @ ..] => {
+            if let Some(child) = node.get_mut(*i) {
+                remove(child, rest);
+            }
+        }
+        [] => {}
+    }
+}
+
 /// A minimal valid stand-in for a broken entry: its `key` if that is a string (else
 /// `fallback`), plus `extra` fixed keys.
 fn stub(v: &Value, key: &str, fallback: &str, extra: &[(&str, &str)]) -> Value {
@@ -156,17 +201,19 @@ mod tests {
     fn broken_parts_are_taken_out_and_the_rest_kept() {
         let mut b = Broken::default();
         let p = |s: &str| Path::parse(s).unwrap();
-        b.classify(&p("defaults.timestep"), &top());
-        b.classify(&p("environments.w.wind[2]"), &top());
-        b.classify(&p("experiments[1].algorithm.lerning_rate"), &top());
-        b.classify(&p("checks[0].metrik"), &top());
-        b.classify(&p("sed"), &top());
+        let unknown = "unknown key";
+        b.classify(&p("defaults.timestep"), unknown, &top());
+        b.classify(&p("environments.w.wind[2]"), "too short", &top());
+        b.classify(&p("experiments[1].algorithm"), "expected a mapping", &top());
+        b.classify(&p("experiments[0].algorithm.lerning_rate"), unknown, &top());
+        b.classify(&p("checks[0].metrik"), unknown, &top());
+        b.classify(&p("sed"), unknown, &top());
         assert!(!b.fatal);
         let mut doc = json!({
             "name": "n", "sed": 1, "seed": 2,
             "defaults": {"timestep": 5, "repetitions": 2},
             "environments": {"w": {"kind": "x"}, "v": {"kind": "y"}},
-            "experiments": [{"id": "a"}, {"id": "b", "algorithm": {}}],
+            "experiments": [{"id": "a", "algorithm": {"lerning_rate": 1}}, {"id": "b", "algorithm": 3}],
             "checks": [{"name": "c", "experiment": "b", "metrik": 1}]
         });
         b.sanitize(&mut doc, &top());
@@ -176,17 +223,18 @@ mod tests {
                 "name": "n", "seed": 2,
                 "defaults": {"repetitions": 2},
                 "environments": {"v": {"kind": "y"}},
-                "experiments": [{"id": "a"}, {"id": "b"}],
+                "experiments": [{"id": "a", "algorithm": {}}, {"id": "b"}],
                 "checks": [{"name": "", "experiment": "b"}]
             })
         );
         assert!(b.defaults_broken());
+        assert_eq!(b.incomplete, BTreeSet::from([0]));
     }
 
     #[test]
     fn a_missing_required_key_is_fatal() {
         let mut b = Broken::default();
-        b.classify(&Path::root(), &top());
+        b.classify(&Path::root(), "missing required key `seed`", &top());
         assert!(b.fatal);
     }
 }

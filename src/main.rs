@@ -78,6 +78,10 @@ enum Command {
         /// Folder of Tera templates overriding the built-in (and the suite's) templates.
         #[arg(long)]
         templates: Option<PathBuf>,
+        /// Replace results in the output folder that came from another suite file or other
+        /// `--set` overrides (refused without it).
+        #[arg(long)]
+        force: bool,
         #[command(flatten)]
         scale: ScaleArgs,
         #[command(flatten)]
@@ -229,13 +233,30 @@ fn main() -> ExitCode {
             return ExitCode::from(code as u8);
         }
     };
+    let suite_file = match &cli.command {
+        Command::Run { suite, .. }
+        | Command::Plan { suite, .. }
+        | Command::Verify { suite, .. } => Some(suite.clone()),
+        _ => None,
+    };
     match dispatch(cli.command) {
         Ok(code) => ExitCode::from(code as u8),
         Err(e) => {
-            eprintln!("{e}");
+            eprintln!("{}", render(&e, suite_file.as_deref()));
             ExitCode::from(e.exit_code() as u8)
         }
     }
+}
+
+/// An error as printed: located problems of the suite file show its line with a caret.
+fn render(e: &Error, suite_file: Option<&str>) -> String {
+    // Only a located error needs the text, and only a file of reasonable size is read again.
+    let located = matches!(e, Error::Invalid(ds) if ds.iter().any(|d| d.line.is_some()));
+    let source = suite_file
+        .filter(|_| located)
+        .filter(|f| std::fs::metadata(f).is_ok_and(|m| m.len() <= 4 << 20))
+        .and_then(|f| Some((suite::display_path(f), std::fs::read_to_string(f).ok()?)));
+    e.render(source.as_slice())
 }
 
 fn dispatch(command: Command) -> Result<i32, Error> {
@@ -261,7 +282,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                         );
                     }
                     Err(e @ (Error::Invalid(_) | Error::Usage(_))) => {
-                        eprintln!("{e}");
+                        eprintln!("{}", render(&e, Some(s)));
                         failed = true;
                     }
                     Err(e) => return Err(e),
@@ -369,6 +390,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             fresh,
             templates,
             scale,
+            force,
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load())?;
@@ -407,6 +429,9 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             rlsuite::report::check_templates(templates.as_deref())?;
             let _lock = rlsuite::outdir::lock(&out)?;
             rlsuite::signals::install(Some(out.clone()));
+            if !force {
+                check_same_origin(&plan, &out)?;
+            }
             if let Some(n) = scale.merge {
                 let cache = Cache::new(&cache_dir);
                 let st = status::scan(&plan, &cache, &[n]);
@@ -450,6 +475,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             })
         }
         Command::Report { dir, templates } => {
+            let dir = results_folder(dir)?;
             rlsuite::signals::install(Some(dir.clone()));
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;
             eprintln!("report: {}", dir.join("report.html").display());
@@ -544,4 +570,88 @@ fn suite_templates(
     rlsuite::report::sandbox::suite_templates_dir(std::path::Path::new(suite_file), t)
         .map(Some)
         .map_err(|m| Error::Usage(format!("{}: {m}", plan.suite.file)))
+}
+
+/// `rlsuite report` takes an output folder; its `results.json` named instead is accepted.
+fn results_folder(dir: PathBuf) -> Result<PathBuf, Error> {
+    if !dir.is_file() {
+        return Ok(dir);
+    }
+    if dir.file_name().is_some_and(|n| n == "results.json") {
+        let parent = dir.parent().unwrap_or(std::path::Path::new(""));
+        return Ok(if parent.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            parent.to_path_buf()
+        });
+    }
+    Err(Error::Usage(format!(
+        "{} is a file; `rlsuite report` takes the output folder of a run, the one holding results.json (e.g. `cargo run -- report reports/assignment1`)",
+        dir.display()
+    )))
+}
+
+/// Refuse to replace results that came from another suite file or other `--set`
+/// overrides (a copy of a suite that kept its `name`, or `--set repetitions=2` without
+/// `--out`, would otherwise overwrite a committed report); `--force` skips this.
+fn check_same_origin(
+    plan: &rlsuite::suite::plan::Plan,
+    out: &std::path::Path,
+) -> Result<(), Error> {
+    let path = out.join("results.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let theirs: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    let file = theirs.get("file").and_then(|v| v.as_str());
+    let overrides: Option<Vec<String>> = theirs
+        .get("overrides")
+        .and_then(|v| serde_json::from_value(v.clone()).ok());
+    let ours = &plan.suite;
+    if file == Some(ours.file.as_str()) && overrides.as_ref() == Some(&ours.overrides) {
+        return Ok(());
+    }
+    let describe = |file: Option<&str>, overrides: Option<&Vec<String>>| {
+        let sets = match overrides {
+            Some(o) if !o.is_empty() => o
+                .iter()
+                .map(|x| format!("--set {x}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+            Some(_) => "no overrides".to_string(),
+            None => "unknown overrides".to_string(),
+        };
+        format!("{} ({sets})", file.unwrap_or("an unknown suite file"))
+    };
+    // Where to write instead: a folder named after the suite file, or after the overrides.
+    let slug = |s: &str| {
+        let mut x: String = s
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+            .collect();
+        while x.contains("--") {
+            x = x.replace("--", "-");
+        }
+        x.trim_matches('-').chars().take(40).collect::<String>()
+    };
+    let stem = std::path::Path::new(&ours.file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| ours.name.clone());
+    let mut name = if file != Some(ours.file.as_str()) {
+        slug(&stem)
+    } else {
+        format!("{}-{}", ours.name, slug(&ours.overrides.join("-")))
+    };
+    let parent = out.parent().unwrap_or(std::path::Path::new("reports"));
+    if parent.join(&name) == out {
+        name.push_str("-2");
+    }
+    Err(Error::Usage(format!(
+        "{} holds the results of {}; this run is of {} and would replace them. Write elsewhere with `--out {}`, or pass `--force` to replace them",
+        out.display(),
+        describe(file, overrides.as_ref()),
+        describe(Some(&ours.file), Some(&ours.overrides)),
+        parent.join(name).display()
+    )))
 }

@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 // The form of a check (metric names, selectors) belongs to the suite, which validates it.
-pub use crate::suite::check_form::{DP_METRICS, LEARNING_METRICS, METRICS, form_problems, select};
+pub use crate::suite::check_form::{
+    DP_METRICS, LEARNING_METRICS, METRICS, form_problems, per_agent, select,
+};
 
 /// The outcome of one check.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -81,58 +83,6 @@ pub fn grading(results: &[CheckResult]) -> Option<Grading> {
         cells,
         passed,
     })
-}
-
-/// For a selector that names no agent in an experiment sweeping `algorithm.command`
-/// (and that matches several agents): one selector per agent, each with the agent's
-/// name, in configuration order. Empty otherwise.
-pub fn per_agent<T>(
-    configs: &[T],
-    params: impl Fn(&T) -> &BTreeMap<String, serde_json::Value>,
-    selector: &BTreeMap<String, serde_json::Value>,
-) -> Vec<(String, BTreeMap<String, serde_json::Value>)> {
-    if selector.contains_key("algorithm.command") {
-        return vec![];
-    }
-    let mut agents: Vec<serde_json::Value> = Vec::new();
-    for c in select(configs, &params, selector) {
-        if let Some(v) = params(c).get("algorithm.command")
-            && !agents.contains(v)
-        {
-            agents.push(v.clone());
-        }
-    }
-    if agents.len() < 2 {
-        return vec![];
-    }
-    let words = |v: &serde_json::Value| -> Vec<String> {
-        v.as_array()
-            .map(|a| {
-                a.iter()
-                    .map(|x| x.as_str().unwrap_or_default().to_string())
-                    .collect()
-            })
-            .unwrap_or_default()
-    };
-    let names: Vec<String> = agents
-        .iter()
-        .map(|v| crate::run::algo::external::agent_name(&words(v)))
-        .collect();
-    agents
-        .iter()
-        .zip(&names)
-        .map(|(v, name)| {
-            // Two agents of the same file name (one folder per student): the whole command.
-            let name = if names.iter().filter(|n| *n == name).count() > 1 {
-                words(v).join(" ")
-            } else {
-                name.clone()
-            };
-            let mut sel = selector.clone();
-            sel.insert("algorithm.command".into(), v.clone());
-            (name, sel)
-        })
-        .collect()
 }
 
 fn metric(c: &ConfigResult, name: &str) -> Option<f64> {

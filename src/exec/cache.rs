@@ -269,7 +269,7 @@ fn tag(dir: &Path) {
 /// unpredictable name, then rename it to `path`.
 pub(crate) fn write_exclusive(dir: &Path, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let name = path.file_name().unwrap_or_default().to_string_lossy();
-    let tmp = dir.join(format!(".{name}.tmp-{:016x}", rand::random::<u64>()));
+    let tmp = dir.join(format!(".{name}.tmp-{}", crate::atomic::random_hex()));
     let result = (|| {
         let mut f = std::fs::OpenOptions::new()
             .write(true)

@@ -103,6 +103,7 @@ fn plan() -> Plan {
             final_fraction: 0.1,
             points: 12,
             templates: None,
+            statistics: Default::default(),
         },
         experiments: vec![
             PlannedExperiment {
@@ -136,12 +137,14 @@ fn plan() -> Plan {
                         facet: Some("repetitions".into()),
                         filter: BTreeMap::new(),
                         metric: CurveMetric::Reward,
+                        sensitivity: None,
                     },
                     FigureSpec {
                         title: None,
                         facet: None,
                         filter: BTreeMap::from([("repetitions".to_string(), json!(3))]),
                         metric: CurveMetric::Episodes,
+                        sensitivity: None,
                     },
                 ],
                 smoothing,
@@ -164,6 +167,7 @@ fn plan() -> Plan {
                     ("repetitions".to_string(), json!(3)),
                 ])),
                 rollouts_agree: None,
+                significance: None,
             },
             CheckSpec {
                 name: "DP optimum agrees with the rollouts".into(),
@@ -174,6 +178,7 @@ fn plan() -> Plan {
                 above: None,
                 beats: None,
                 rollouts_agree: Some(true),
+                significance: None,
             },
         ],
     }

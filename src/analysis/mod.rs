@@ -29,7 +29,9 @@
 //! repetition, `episodes` the terminated episodes per repetition; each with the mean and
 //! a 95% Student-t CI across repetitions (none with one repetition).
 
+pub mod bootstrap;
 pub mod checks;
+pub mod compare;
 pub mod results;
 pub mod smoothing;
 pub mod stats;

@@ -235,6 +235,20 @@ pub fn normal_quantile(p: f64) -> f64 {
     x - u / (1.0 + x * u / 2.0)
 }
 
+/// The standard normal CDF, `0.5 erfc(-x / sqrt 2)` (scipy's `ndtr`).
+pub fn normal_cdf(x: f64) -> f64 {
+    if x.is_nan() {
+        return f64::NAN;
+    }
+    if x == f64::INFINITY {
+        return 1.0;
+    }
+    if x == f64::NEG_INFINITY {
+        return 0.0;
+    }
+    0.5 * erfc(-x / std::f64::consts::SQRT_2)
+}
+
 /// Complementary error function: Maclaurin series of `erf` for `|x| < 3`, Lentz's
 /// continued fraction beyond (relative error ~1e-13).
 fn erfc(x: f64) -> f64 {

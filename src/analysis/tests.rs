@@ -45,6 +45,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             final_fraction: 0.1,
             points,
             templates: None,
+            statistics: Default::default(),
         },
         experiments: vec![PlannedExperiment {
             id: "e".into(),

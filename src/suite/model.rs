@@ -146,6 +146,11 @@ pub struct FigureSpec {
     /// timesteps, or `return` per episode (episode-indexed).
     #[serde(default)]
     pub metric: CurveMetric,
+    /// A sensitivity figure instead of curves: the experiment's summary metric (with its
+    /// interval) against this swept numeric parameter (e.g. `policy.epsilon`), one line per
+    /// combination of the other swept parameters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity: Option<String>,
 }
 
 /// The curve a figure plots.
@@ -218,6 +223,56 @@ pub struct ReportOptions {
     pub points: usize,
     /// Folder of Tera templates replacing the built-in ones (relative to the suite file).
     pub templates: Option<String>,
+    /// How intervals of summary metrics are computed (Student-t by default, or a seeded
+    /// bootstrap).
+    pub statistics: StatisticsOptions,
+}
+
+/// How the intervals of summary metrics (final, AUC, returns, episode lengths) are
+/// computed. Every interval is a 95% two-sided interval of the mean across repetitions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct StatisticsOptions {
+    /// `student_t` (default) or `bootstrap`.
+    pub interval: IntervalMethod,
+    /// The bootstrap interval: `bca` (bias-corrected and accelerated, default) or
+    /// `percentile`.
+    pub bootstrap: BootstrapMethod,
+    /// Bootstrap resamples (the generator is derived from the suite seed, so intervals are
+    /// byte-stable).
+    pub resamples: u32,
+}
+
+impl Default for StatisticsOptions {
+    fn default() -> Self {
+        StatisticsOptions {
+            interval: IntervalMethod::StudentT,
+            bootstrap: BootstrapMethod::Bca,
+            resamples: 10000,
+        }
+    }
+}
+
+/// The interval of a mean across repetitions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum IntervalMethod {
+    /// Student-t interval (mean +- t_{0.975, n-1} s / sqrt(n)).
+    #[default]
+    StudentT,
+    /// Seeded bootstrap over repetitions (see `bootstrap`).
+    Bootstrap,
+}
+
+/// The kind of bootstrap interval.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BootstrapMethod {
+    /// Bias-corrected and accelerated (Efron & Tibshirani 1993, 14.3), as scipy.stats.bootstrap.
+    #[default]
+    Bca,
+    /// Percentile interval.
+    Percentile,
 }
 
 impl Default for ReportOptions {
@@ -227,6 +282,7 @@ impl Default for ReportOptions {
             final_fraction: 0.1,
             points: 400,
             templates: None,
+            statistics: StatisticsOptions::default(),
         }
     }
 }
@@ -242,8 +298,11 @@ pub struct CheckSpec {
     /// Selects the configuration: parameter path -> value (all must match exactly one).
     #[serde(default)]
     pub config: BTreeMap<String, serde_json::Value>,
-    /// The metric: `final_mean`, `auc_mean`, `episodes_mean`, or for Q-value iteration
-    /// `sweeps`, `v_start`, `avg_reward_per_step`.
+    /// The metric: `final_mean`, `auc_mean`, `episodes_mean`, for episode budgets
+    /// `return_final_mean` (mean return per episode over the final episodes) and
+    /// `return_mean` (over all episodes), an interval bound such as `final_ci95_low`,
+    /// or for Q-value iteration `sweeps`, `v_start`, `avg_reward_per_step`
+    /// (`rlsuite` lists them all in the error of an unknown metric).
     #[serde(default)]
     pub metric: Option<String>,
     /// Passes when the metric is strictly below this.
@@ -260,4 +319,12 @@ pub struct CheckSpec {
     /// greedy rollouts' 95% confidence interval.
     #[serde(default)]
     pub rollouts_agree: Option<bool>,
+    /// Also require statistical significance at this level (in (0, 0.5]): for `beats`,
+    /// Welch's two-sided t-test on the per-repetition values must give `p <` this (and
+    /// the difference must point the right way); for `above`/`below`, the one-sided
+    /// one-sample t-test of the mean against the bound. Needs a metric with
+    /// per-repetition values (`final_mean`, `auc_mean`, `episodes_mean`,
+    /// `return_final_mean`, `return_mean`, `episode_length_mean`).
+    #[serde(default)]
+    pub significance: Option<f64>,
 }

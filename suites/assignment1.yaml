@@ -57,6 +57,10 @@ experiments:
     figures:
       - title: "Exploration: Q-learning with epsilon-greedy and softmax"
         facet: repetitions
+      - title: "Sensitivity to epsilon (epsilon-greedy)"
+        sensitivity: policy.epsilon
+      - title: "Sensitivity to tau (softmax)"
+        sensitivity: policy.tau
 
   - id: on_off_policy
     title: "3. On-policy versus off-policy: SARSA and Q-learning"
@@ -69,6 +73,8 @@ experiments:
     figures:
       - title: "Q-learning versus SARSA"
         facet: algorithm.learning_rate
+      - title: "Sensitivity to the learning rate"
+        sensitivity: algorithm.learning_rate
 
   - id: depth
     title: "4. Depth of the target: n-step Q-learning and Monte Carlo"
@@ -87,6 +93,10 @@ experiments:
         facet: max_episode_length
       - title: "n-step Q-learning versus Monte Carlo at T = 1000"
         filter: { max_episode_length: 1000 }
+      - title: "Sensitivity to the depth n, one line per maximum episode length T"
+        sensitivity: algorithm.n
+      - title: "Sensitivity to the maximum episode length T"
+        sensitivity: max_episode_length
 
 # Grading checks: evaluated after the run, shown in the report; a failing one makes
 # `rlsuite run` exit 1.
@@ -98,23 +108,25 @@ checks:
   - name: "The greedy rollouts' average reward per step agrees with the exact optimum"
     experiment: dynamic_programming
     rollouts_agree: true
-  - name: "Q-learning with epsilon 0.05 ends above 0.3 reward per step (50 repetitions)"
+  - name: "Q-learning with epsilon 0.05 ends above 0.3 reward per step (95% CI's lower end, 50 repetitions)"
     experiment: exploration
     config: { policy.kind: epsilon_greedy, policy.epsilon: 0.05, repetitions: 50 }
-    metric: final_mean
+    metric: final_ci95_low
     above: 0.3
   - name: "Q-learning with softmax tau 1.0 stays below the DP optimum"
     experiment: exploration
     config: { policy.kind: softmax, policy.tau: 1.0, repetitions: 50 }
     metric: gap_to_optimum
     above: 0
-  - name: "SARSA with alpha 0.4 beats alpha 0.05 over the whole budget"
+  - name: "SARSA with alpha 0.4 beats alpha 0.05 over the whole budget (p < 0.05)"
     experiment: on_off_policy
     config: { algorithm.kind: sarsa, algorithm.learning_rate: 0.4 }
     metric: auc_mean
     beats: { algorithm.kind: sarsa, algorithm.learning_rate: 0.05 }
-  - name: "1-step targets beat Monte Carlo at T = 1000"
+    significance: 0.05
+  - name: "1-step targets beat Monte Carlo at T = 1000 (p < 0.05)"
     experiment: depth
     config: { algorithm.kind: n_step_q_learning, algorithm.n: 1, max_episode_length: 1000 }
     metric: auc_mean
     beats: { algorithm.kind: monte_carlo, max_episode_length: 1000 }
+    significance: 0.05

@@ -41,6 +41,7 @@ defaults:
 report:
   smoothing: { method: none }
   points: 200
+  statistics: { interval: bootstrap, bootstrap: bca, resamples: 10000 }
 
 experiments:
   - id: windy_optimum
@@ -95,8 +96,14 @@ checks:
     config: { environment.moves: king }
     metric: v_start
     above: -7.5
-  - name: "Cliff Walking: SARSA collects more reward per episode than Q-learning"
+  - name: "Cliff Walking: SARSA collects more reward per episode than Q-learning (p < 0.01)"
     experiment: cliff_walking
     config: { algorithm.kind: sarsa }
-    metric: auc_mean
+    metric: return_mean
     beats: { algorithm.kind: q_learning }
+    significance: 0.01
+  - name: "Cliff Walking: SARSA's final episodes are worth more than -50 (95% CI's lower end)"
+    experiment: cliff_walking
+    config: { algorithm.kind: sarsa }
+    metric: return_final_ci95_low
+    above: -50

@@ -381,7 +381,9 @@ fn report_snapshot() {
     // Markdown facts.
     assert!(md.contains("rlsuite run suites/mini.yaml --set report.points=12"));
     assert!(md.contains("![Learning curves by repetitions](figures/explore-1.svg)"));
-    assert!(md.contains("(best)"));
+    // The lead of the highest is not significant: no "(best)", but tied for best.
+    assert!(!md.contains("(best)"));
+    assert!(md.contains("are **tied for best**"));
     assert!(md.contains("Welch's two-sample t-test"));
     assert!(md.contains("| V*(start) | 8.000 |"));
     assert!(md.contains("2 of 2 checks passed."));
@@ -397,7 +399,8 @@ fn report_snapshot() {
     assert_eq!(html.matches("<svg").count(), 5);
     assert!(!html.contains("src=") && !html.contains("href=\"http") && !html.contains("@import"));
     assert!(html.contains("<a href=\"#exp-explore\">Learning rates</a>"));
-    assert!(html.contains("<tr class=\"best\">"));
+    assert!(!html.contains("<tr class=\"best\">"));
+    assert!(html.contains("<strong>tied for best</strong>"));
 
     // CSV: tidy, union of swept parameters.
     let csv = read(d.path(), "curves.csv");

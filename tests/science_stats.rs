@@ -106,7 +106,11 @@ fn aggregates_match_scipy() {
             case["median"].as_f64().unwrap(),
             "median",
         );
-        close(compare::iqm(&x).unwrap(), case["iqm"].as_f64().unwrap(), "iqm");
+        close(
+            compare::iqm(&x).unwrap(),
+            case["iqm"].as_f64().unwrap(),
+            "iqm",
+        );
         close(
             compare::probability_of_improvement(&x, &y).unwrap(),
             case["probability_of_improvement"].as_f64().unwrap(),

@@ -199,6 +199,9 @@ mod tests {
         for m in [BootstrapMethod::Bca, BootstrapMethod::Percentile] {
             assert_eq!(mean_interval(&data, 1, "d", 100, m), Some([-1.0, -1.0]));
         }
-        assert_eq!(mean_interval(&[1.0], 1, "d", 100, BootstrapMethod::Bca), None);
+        assert_eq!(
+            mean_interval(&[1.0], 1, "d", 100, BootstrapMethod::Bca),
+            None
+        );
     }
 }

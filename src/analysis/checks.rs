@@ -5,6 +5,12 @@
 //! (`beats`), or, for Q-value iteration, tests that the exact optimal average reward per
 //! step lies inside the greedy rollouts' confidence interval (`rollouts_agree`).
 //! Failing checks make `rlsuite run` exit 1.
+//!
+//! So that a grading decision need not hinge on a point estimate, a check can read an
+//! interval bound (`final_ci95_low`, `return_ci95_high`, ...) or ask for `significance`:
+//! `beats` then also needs Welch's two-sided test on the per-repetition values to give
+//! `p <` the level, and `above`/`below` the one-sided one-sample t-test against the bound.
+//! Every check's detail states its evidence: the values, their intervals and p-values.
 
 use crate::analysis::results::{ConfigResult, ExperimentResult};
 use crate::suite::model::CheckSpec;
@@ -12,10 +18,28 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The metrics a check can read.
-pub const METRICS: [&str; 8] = [
+pub const METRICS: [&str; 26] = [
     "final_mean",
+    "final_ci95_low",
+    "final_ci95_high",
+    "final_median",
+    "final_iqm",
     "auc_mean",
+    "auc_ci95_low",
+    "auc_ci95_high",
     "episodes_mean",
+    "truncated_mean",
+    "episode_length_mean",
+    "episode_length_ci95_low",
+    "episode_length_ci95_high",
+    "return_final_mean",
+    "return_final_ci95_low",
+    "return_final_ci95_high",
+    "return_final_median",
+    "return_final_iqm",
+    "return_mean",
+    "return_ci95_low",
+    "return_ci95_high",
     "gap_to_optimum",
     "sweeps",
     "v_start",
@@ -23,14 +47,45 @@ pub const METRICS: [&str; 8] = [
     "avg_reward_per_step_rollouts",
 ];
 /// The metrics of learning configurations.
-pub const LEARNING_METRICS: [&str; 4] =
-    ["final_mean", "auc_mean", "episodes_mean", "gap_to_optimum"];
+pub const LEARNING_METRICS: [&str; 22] = [
+    "final_mean",
+    "final_ci95_low",
+    "final_ci95_high",
+    "final_median",
+    "final_iqm",
+    "auc_mean",
+    "auc_ci95_low",
+    "auc_ci95_high",
+    "episodes_mean",
+    "truncated_mean",
+    "episode_length_mean",
+    "episode_length_ci95_low",
+    "episode_length_ci95_high",
+    "return_final_mean",
+    "return_final_ci95_low",
+    "return_final_ci95_high",
+    "return_final_median",
+    "return_final_iqm",
+    "return_mean",
+    "return_ci95_low",
+    "return_ci95_high",
+    "gap_to_optimum",
+];
 /// The metrics of Q-value iteration.
 pub const DP_METRICS: [&str; 4] = [
     "sweeps",
     "v_start",
     "avg_reward_per_step",
     "avg_reward_per_step_rollouts",
+];
+/// The metrics with per-repetition values (so `significance` can test them).
+pub const TESTABLE_METRICS: [&str; 6] = [
+    "final_mean",
+    "auc_mean",
+    "episodes_mean",
+    "episode_length_mean",
+    "return_final_mean",
+    "return_mean",
 ];
 
 /// The outcome of one check.
@@ -78,6 +133,32 @@ pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {
         )),
         _ => {}
     }
+    if let Some(level) = c.significance {
+        if !(level > 0.0 && level <= 0.5) {
+            out.push((
+                "significance".into(),
+                format!("expected a level in (0, 0.5], found {level}"),
+            ));
+        }
+        if c.below.is_none() && c.above.is_none() && c.beats.is_none() {
+            out.push((
+                "significance".into(),
+                "`significance` needs `below`, `above` or `beats`".into(),
+            ));
+        }
+        if let Some(m) = &c.metric
+            && METRICS.contains(&m.as_str())
+            && !TESTABLE_METRICS.contains(&m.as_str())
+        {
+            out.push((
+                "significance".into(),
+                format!(
+                    "`{m}` has no per-repetition values to test; expected one of {}",
+                    TESTABLE_METRICS.join(", ")
+                ),
+            ));
+        }
+    }
     out
 }
 
@@ -106,11 +187,32 @@ fn same(a: &serde_json::Value, b: &serde_json::Value) -> bool {
 
 fn metric(c: &ConfigResult, name: &str) -> Option<f64> {
     let m = c.metrics.as_ref();
+    let r = m.and_then(|m| m.returns.as_ref());
     let dp = c.dp.as_ref();
+    let lo = |ci: Option<[f64; 2]>| ci.map(|c| c[0]);
+    let hi = |ci: Option<[f64; 2]>| ci.map(|c| c[1]);
     match name {
         "final_mean" => m.map(|m| m.final_mean),
+        "final_ci95_low" => lo(m?.final_ci95),
+        "final_ci95_high" => hi(m?.final_ci95),
+        "final_median" => m?.final_median,
+        "final_iqm" => m?.final_iqm,
         "auc_mean" => m.map(|m| m.auc_mean),
+        "auc_ci95_low" => lo(m?.auc_ci95),
+        "auc_ci95_high" => hi(m?.auc_ci95),
         "episodes_mean" => m.map(|m| m.episodes_mean),
+        "truncated_mean" => m.map(|m| m.truncated_mean),
+        "episode_length_mean" => m?.episode_length_mean,
+        "episode_length_ci95_low" => lo(m?.episode_length_ci95),
+        "episode_length_ci95_high" => hi(m?.episode_length_ci95),
+        "return_final_mean" => r.map(|r| r.final_mean),
+        "return_final_ci95_low" => lo(r?.final_ci95),
+        "return_final_ci95_high" => hi(r?.final_ci95),
+        "return_final_median" => r?.final_median,
+        "return_final_iqm" => r?.final_iqm,
+        "return_mean" => r.map(|r| r.mean),
+        "return_ci95_low" => lo(r?.ci95),
+        "return_ci95_high" => hi(r?.ci95),
         "gap_to_optimum" => c.gap_to_optimum,
         "sweeps" => dp.map(|d| d.sweeps as f64),
         "v_start" => dp.map(|d| d.v_start),
@@ -118,6 +220,51 @@ fn metric(c: &ConfigResult, name: &str) -> Option<f64> {
         "avg_reward_per_step_rollouts" => dp.map(|d| d.avg_reward_per_step_rollouts[0]),
         _ => None,
     }
+}
+
+/// The per-repetition values of a testable metric, and its interval.
+fn samples(c: &ConfigResult, name: &str) -> Option<(Vec<f64>, Option<[f64; 2]>)> {
+    let m = c.metrics.as_ref()?;
+    let p = &m.per_repetition;
+    let r = m.returns.as_ref();
+    let as_f = |v: &[u64]| v.iter().map(|&x| x as f64).collect::<Vec<f64>>();
+    Some(match name {
+        "final_mean" => (p.final_.clone(), m.final_ci95),
+        "auc_mean" => (p.auc.clone(), m.auc_ci95),
+        "episodes_mean" => (as_f(&p.episodes), m.episodes_ci95),
+        "episode_length_mean" => (p.episode_length.clone(), m.episode_length_ci95),
+        "return_final_mean" => (p.return_final.clone(), r?.final_ci95),
+        "return_mean" => (p.return_all.clone(), r?.ci95),
+        _ => return None,
+    })
+}
+
+/// `value [lo, hi]`, or the value alone without an interval.
+fn with_ci(v: f64, ci: Option<[f64; 2]>) -> String {
+    match ci {
+        Some([lo, hi]) => format!("{} (95% CI [{}, {}])", fmt(v), fmt(lo), fmt(hi)),
+        None => fmt(v),
+    }
+}
+
+fn fmt_p(p: f64) -> String {
+    if p < 1e-4 {
+        "p < 0.0001".into()
+    } else {
+        format!("p = {p:.4}")
+    }
+}
+
+/// Whether two configurations differ only in their repetition count: their runs share
+/// seeds (the first repetitions of one are those of the other), so they are not
+/// independent samples.
+fn share_seeds(a: &ConfigResult, b: &ConfigResult) -> bool {
+    let strip = |c: &ConfigResult| {
+        let mut p = c.params.clone();
+        p.remove("repetitions");
+        p
+    };
+    a.id != b.id && a.environment == b.environment && strip(a) == strip(b)
 }
 
 fn fmt(x: f64) -> String {
@@ -179,33 +326,82 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
         let Some(v) = metric(cfg, name) else {
             return result(false, format!("`{}` has no metric `{name}`", cfg.label));
         };
-        if let Some(b) = c.below {
-            passed &= v < b;
-            parts.push(format!("{name} = {}, expected below {}", fmt(v), fmt(b)));
+        let level = c.significance;
+        let mine = samples(cfg, name);
+        if level.is_some() && mine.is_none() {
+            return result(
+                false,
+                format!("`{name}` has no per-repetition values to test for significance"),
+            );
         }
-        if let Some(a) = c.above {
-            passed &= v > a;
-            parts.push(format!("{name} = {}, expected above {}", fmt(v), fmt(a)));
-        }
-        if let Some(sel) = &c.beats {
-            match pick(sel) {
-                Ok(other) => match metric(other, name) {
-                    Some(w) => {
-                        passed &= v > w;
-                        parts.push(format!(
-                            "{name}: {} = {} against {} = {}",
-                            cfg.label,
-                            fmt(v),
-                            other.label,
-                            fmt(w)
+        let shown = with_ci(v, mine.as_ref().and_then(|s| s.1));
+        for (bound, greater) in [(c.below, false), (c.above, true)] {
+            let Some(b) = bound else { continue };
+            let ok = if greater { v > b } else { v < b };
+            passed &= ok;
+            let side = if greater { "above" } else { "below" };
+            let mut part = format!("{name} = {shown}, expected {side} {}", fmt(b));
+            if let (Some(level), Some((xs, _))) = (level, &mine) {
+                match crate::analysis::compare::one_sample_p(xs, b, greater) {
+                    Some(p) => {
+                        passed &= p < level;
+                        part.push_str(&format!(
+                            "; one-sided one-sample t-test of the mean {side} {}: {} (required < {level})",
+                            fmt(b),
+                            fmt_p(p)
                         ));
                     }
                     None => {
-                        return result(false, format!("`{}` has no metric `{name}`", other.label));
+                        passed = false;
+                        part.push_str("; significance untestable: fewer than two repetitions");
                     }
-                },
-                Err(why) => return result(false, why),
+                }
             }
+            parts.push(part);
+        }
+        if let Some(sel) = &c.beats {
+            let other = match pick(sel) {
+                Ok(o) => o,
+                Err(why) => return result(false, why),
+            };
+            let Some(w) = metric(other, name) else {
+                return result(false, format!("`{}` has no metric `{name}`", other.label));
+            };
+            let theirs = samples(other, name);
+            passed &= v > w;
+            let mut part = format!(
+                "{name}: {} = {shown} against {} = {}",
+                cfg.label,
+                other.label,
+                with_ci(w, theirs.as_ref().and_then(|s| s.1))
+            );
+            if let (Some(level), Some((xs, _)), Some((ys, _))) = (level, &mine, &theirs) {
+                let test = crate::analysis::stats::welch_test(
+                    &crate::analysis::stats::summarize(xs),
+                    &crate::analysis::stats::summarize(ys),
+                );
+                match test {
+                    Some(t) => {
+                        passed &= t.p_value < level;
+                        part.push_str(&format!(
+                            "; Welch's two-sided t-test on {} and {} repetitions: {} (required < {level})",
+                            xs.len(),
+                            ys.len(),
+                            fmt_p(t.p_value)
+                        ));
+                    }
+                    None => {
+                        passed = false;
+                        part.push_str("; significance untestable: fewer than two repetitions");
+                    }
+                }
+            }
+            if share_seeds(cfg, other) {
+                part.push_str(
+                    "; note: the two configurations differ only in their repetition count, so they share seeds and are not independent samples",
+                );
+            }
+            parts.push(part);
         }
     }
     if let Some(want) = c.rollouts_agree {

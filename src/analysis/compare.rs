@@ -130,7 +130,11 @@ pub fn one_sample_p(xs: &[f64], bound: f64, greater: bool) -> Option<f64> {
     let w = crate::analysis::stats::summarize(xs);
     let v = w.variance()?;
     let n = w.count() as f64;
-    let d = if greater { w.mean() - bound } else { bound - w.mean() };
+    let d = if greater {
+        w.mean() - bound
+    } else {
+        bound - w.mean()
+    };
     if v <= 0.0 {
         return Some(if d > 0.0 { 0.0 } else { 1.0 });
     }

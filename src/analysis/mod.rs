@@ -32,23 +32,22 @@
 pub mod bootstrap;
 pub mod checks;
 pub mod compare;
+pub mod ranking;
 pub mod results;
 pub mod smoothing;
 pub mod stats;
 
+pub use ranking::{RANKING_TEST, rank};
 pub use results::*;
 
 use crate::run::algo::AlgorithmSpec;
 use crate::run::env::Layout;
 use crate::run::outcome::{DpOutcome, LearningOutcome, Outcome, QSnapshot};
-use crate::suite::model::{CurveMetric, FigureSpec, Smoothing};
+use crate::suite::model::{CurveMetric, FigureSpec, IntervalMethod, Smoothing, StatisticsOptions};
 use crate::suite::plan::{Plan, PlannedExperiment, RunConfig};
 use smoothing::{AppliedSmoothing, Smoother};
 use stats::Welford;
 use std::collections::BTreeMap;
-
-/// The test the rankings use, in words (also shown in the report).
-pub const RANKING_TEST: &str = "Welch's two-sample t-test (unequal variances, two-sided) on the per-repetition final means; distinguishable when p < 0.05";
 
 /// Evenly spaced indices `0 ..= len-1`, at most `points` of them (all when `len <= points`).
 pub fn plot_indices(len: usize, points: usize) -> Vec<usize> {
@@ -77,6 +76,9 @@ struct CurveAcc {
     sum: Vec<f64>,
     count: Vec<u32>,
     smoothed: Vec<Welford>,
+    /// The range of every value pushed: smoothed values and bands are clamped to it.
+    lo: f64,
+    hi: f64,
 }
 
 impl CurveAcc {
@@ -90,6 +92,8 @@ impl CurveAcc {
             sum: vec![0.0; len],
             count: vec![0; len],
             smoothed: vec![Welford::new(); indices.len()],
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
             indices,
             applied,
             smoother,
@@ -105,9 +109,21 @@ impl CurveAcc {
         for c in &mut self.count[..n] {
             *c += 1;
         }
+        // A filter with negative weights (Savitzky-Golay at the edges) can leave the range
+        // of the values it averages; the metric cannot, so each smoothed value is clamped
+        // to the repetition's own range.
+        let (lo, hi) = x[..n]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        self.lo = self.lo.min(lo);
+        self.hi = self.hi.max(hi);
+        let clamp = |v: f64| v.clamp(lo, hi);
         if n == self.len {
             let sm = &mut self.smoothed;
-            self.smoother.apply_with(&x[..n], |k, v| sm[k].push(v));
+            self.smoother
+                .apply_with(&x[..n], |k, v| sm[k].push(clamp(v)));
         } else if n > 0 {
             // A shorter repetition: smooth its own curve, points it reaches only.
             let reach: Vec<usize> = self.indices.iter().copied().filter(|&i| i < n).collect();
@@ -121,7 +137,7 @@ impl CurveAcc {
             );
             let s = Smoother::new(&applied, n, &reach);
             let sm = &mut self.smoothed;
-            s.apply_with(&x[..n], |k, v| sm[k].push(v));
+            s.apply_with(&x[..n], |k, v| sm[k].push(clamp(v)));
         }
     }
 
@@ -140,18 +156,24 @@ impl CurveAcc {
             .count
             .first()
             .is_some_and(|&c0| self.count.iter().all(|&c| c == c0));
-        let mean = if full && self.smoother.len() == means.len() && !means.is_empty() {
+        let (lo, hi) = if self.lo <= self.hi {
+            (self.lo, self.hi)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        };
+        let mean: Vec<f64> = if full && self.smoother.len() == means.len() && !means.is_empty() {
             self.smoother.apply(&means)
         } else {
             self.smoothed.iter().map(|w| w.mean()).collect()
         };
+        let mean: Vec<f64> = mean.into_iter().map(|v| v.clamp(lo, hi)).collect();
         let mut ci_low = Vec::with_capacity(mean.len());
         let mut ci_high = Vec::with_capacity(mean.len());
         for (w, &m) in self.smoothed.iter().zip(&mean) {
             match w.ci95_half_width() {
                 Some(h) => {
-                    ci_low.push(Some(m - h));
-                    ci_high.push(Some(m + h));
+                    ci_low.push(Some((m - h).clamp(lo, hi)));
+                    ci_high.push(Some((m + h).clamp(lo, hi)));
                 }
                 None => {
                     ci_low.push(None);
@@ -239,11 +261,19 @@ struct LearningAcc {
     episodes: Vec<u64>,
     timesteps: Vec<u64>,
     final_timesteps: u64,
+    truncated: Vec<u64>,
+    lengths: Vec<f64>,
+    return_final: Vec<f64>,
+    return_all: Vec<f64>,
+    final_episodes: u64,
 }
 
 /// Aggregates one configuration's repetitions online, in repetition order.
 pub struct ConfigAccumulator {
     id: String,
+    experiment: String,
+    seed: u64,
+    statistics: StatisticsOptions,
     label: String,
     params: BTreeMap<String, serde_json::Value>,
     environment: String,
@@ -276,6 +306,9 @@ impl ConfigAccumulator {
     ) -> Self {
         ConfigAccumulator {
             id: config.id.clone(),
+            experiment: experiment.id.clone(),
+            seed: plan.suite.seed,
+            statistics: plan.report.statistics.clone(),
             label: config.label.clone(),
             params: config.params.clone(),
             environment: config.environment_name.clone(),
@@ -296,6 +329,11 @@ impl ConfigAccumulator {
                 episodes: Vec::new(),
                 timesteps: Vec::new(),
                 final_timesteps: 0,
+                truncated: Vec::new(),
+                lengths: Vec::new(),
+                return_final: Vec::new(),
+                return_all: Vec::new(),
+                final_episodes: 0,
             },
             dp: None,
         }
@@ -331,9 +369,33 @@ impl ConfigAccumulator {
         }
         l.finals.push(if k > 0 { tail / k as f64 } else { 0.0 });
         l.aucs.push(if len > 0 { total / len as f64 } else { 0.0 });
-        l.episodes
-            .push(o.episodes.iter().filter(|e| e.terminated).count() as u64);
+        let terminated = o.episodes.iter().filter(|e| e.terminated).count() as u64;
+        l.episodes.push(terminated);
+        l.truncated.push(o.episodes.len() as u64 - terminated);
+        l.lengths.push(if o.episodes.is_empty() {
+            0.0
+        } else {
+            o.episodes.iter().map(|e| e.length as f64).sum::<f64>() / o.episodes.len() as f64
+        });
         l.timesteps.push(len);
+        if self.budget_episodes.is_some() {
+            // Return per episode: over the last `final_fraction` of this repetition's
+            // episodes (at least one), and over all of them.
+            let n = o.episodes.len();
+            let k = ((self.final_fraction * n as f64).round() as usize).clamp(1.min(n), n);
+            let mean_ret = |eps: &[crate::run::outcome::EpisodeRecord]| {
+                if eps.is_empty() {
+                    0.0
+                } else {
+                    eps.iter().map(|e| e.ret).sum::<f64>() / eps.len() as f64
+                }
+            };
+            if l.return_final.is_empty() {
+                l.final_episodes = k as u64;
+            }
+            l.return_final.push(mean_ret(&o.episodes[n - k..]));
+            l.return_all.push(mean_ret(&o.episodes));
+        }
 
         // Reward curve.
         let axis = self.budget_timesteps.unwrap_or(len) as usize;
@@ -365,32 +427,74 @@ impl ConfigAccumulator {
         }
     }
 
+    /// The 95% interval of the mean of `xs` by the suite's method; `what` names the
+    /// metric in the bootstrap's seed (`experiment/config/what`).
+    fn interval(&self, xs: &[f64], what: &str) -> Option<[f64; 2]> {
+        match self.statistics.interval {
+            IntervalMethod::StudentT => stats::summarize(xs).ci95(),
+            IntervalMethod::Bootstrap => bootstrap::mean_interval(
+                xs,
+                self.seed,
+                &format!("{}/{}/{what}", self.experiment, self.id),
+                self.statistics.resamples,
+                self.statistics.bootstrap,
+            ),
+        }
+    }
+
     /// The configuration's result.
     pub fn finish(self) -> ConfigResult {
-        let l = self.learning;
+        let l = &self.learning;
         let metrics = (!l.finals.is_empty()).then(|| {
             let f = stats::summarize(&l.finals);
             let a = stats::summarize(&l.aucs);
             let e_f: Vec<f64> = l.episodes.iter().map(|&e| e as f64).collect();
             let e = stats::summarize(&e_f);
+            let tr: Vec<f64> = l.truncated.iter().map(|&e| e as f64).collect();
+            let returns = (!l.return_final.is_empty()).then(|| {
+                let rf = stats::summarize(&l.return_final);
+                let ra = stats::summarize(&l.return_all);
+                ReturnMetrics {
+                    final_episodes: l.final_episodes,
+                    final_mean: rf.mean(),
+                    final_ci95: self.interval(&l.return_final, "return_final"),
+                    final_sd: rf.variance().map(f64::sqrt),
+                    final_median: compare::median(&l.return_final),
+                    final_iqm: compare::iqm(&l.return_final),
+                    mean: ra.mean(),
+                    ci95: self.interval(&l.return_all, "return_all"),
+                    sd: ra.variance().map(f64::sqrt),
+                }
+            });
             Metrics {
                 final_mean: f.mean(),
-                final_ci95: f.ci95(),
+                final_ci95: self.interval(&l.finals, "final"),
                 final_sd: f.variance().map(f64::sqrt),
                 auc_mean: a.mean(),
-                auc_ci95: a.ci95(),
+                auc_ci95: self.interval(&l.aucs, "auc"),
                 auc_sd: a.variance().map(f64::sqrt),
                 episodes_mean: e.mean(),
-                episodes_ci95: e.ci95(),
+                episodes_ci95: self.interval(&e_f, "episodes"),
                 final_timesteps: l.final_timesteps,
+                final_median: compare::median(&l.finals),
+                final_iqm: compare::iqm(&l.finals),
+                truncated_mean: stats::mean(&tr),
+                episode_length_mean: Some(stats::mean(&l.lengths)),
+                episode_length_ci95: self.interval(&l.lengths, "episode_length"),
+                returns,
                 per_repetition: PerRepetition {
                     final_: l.finals.clone(),
                     auc: l.aucs.clone(),
                     episodes: l.episodes.clone(),
                     timesteps: l.timesteps.clone(),
+                    truncated: l.truncated.clone(),
+                    episode_length: l.lengths.clone(),
+                    return_final: l.return_final.clone(),
+                    return_all: l.return_all.clone(),
                 },
             }
         });
+        let l = self.learning;
         let mut curves = Vec::new();
         if let Some(c) = l.reward {
             curves.push(c.finish());
@@ -532,7 +636,12 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
         } else {
             pe.figures.clone()
         };
-        let ranking = rank(&results);
+        let ranking = ranking::rank(
+            &results,
+            plan.suite.seed,
+            &pe.id,
+            plan.report.statistics.resamples,
+        );
         experiments.push(ExperimentResult {
             id: pe.id.clone(),
             title: pe.title.clone(),
@@ -557,6 +666,7 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
         command: command_line(&plan.suite.file, &plan.suite.overrides),
         final_fraction: plan.report.final_fraction,
         points: plan.report.points,
+        statistics: plan.report.statistics.clone(),
         checks: checks::evaluate(&plan.checks, &experiments, !plan.suite.overrides.is_empty()),
         experiments,
     }
@@ -565,59 +675,6 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
 /// The planned configuration a result belongs to (by id).
 fn find_config<'a>(pe: &'a PlannedExperiment, r: &ConfigResult) -> Option<&'a RunConfig> {
     pe.configs.iter().find(|c| c.id == r.id)
-}
-
-/// Rank the learning configurations by `final_mean` (descending; ties keep plan order)
-/// and compare the best with the runner-up by Welch's test.
-///
-/// Configurations with fewer repetitions than the most in the experiment (the course's
-/// 2-repetition panel beside 50) rank after those with the most: a 2-repetition mean is
-/// too uncertain to be called best.
-pub fn rank(results: &[ConfigResult]) -> Option<Ranking> {
-    let mut learners: Vec<(&ConfigResult, &Metrics)> = results
-        .iter()
-        .filter_map(|r| r.metrics.as_ref().map(|m| (r, m)))
-        .collect();
-    if learners.is_empty() {
-        return None;
-    }
-    let most = learners
-        .iter()
-        .map(|(r, _)| r.repetitions)
-        .max()
-        .unwrap_or(0);
-    learners.sort_by(|a, b| {
-        (b.0.repetitions == most)
-            .cmp(&(a.0.repetitions == most))
-            .then(b.1.final_mean.total_cmp(&a.1.final_mean))
-    });
-    let fewer = learners.iter().any(|(r, _)| r.repetitions < most);
-    let runner = learners.get(1).filter(|r| r.0.repetitions == most);
-    let best = learners[0];
-    let test = runner.and_then(|r| {
-        stats::welch_test(
-            &stats::summarize(&best.1.per_repetition.final_),
-            &stats::summarize(&r.1.per_repetition.final_),
-        )
-    });
-    Some(Ranking {
-        criterion: if fewer {
-            format!(
-                "final_mean (mean reward per timestep over the final segment), highest first, among the configurations with {most} repetitions; those with fewer follow"
-            )
-        } else {
-            "final_mean (mean reward per timestep over the final segment), highest first"
-                .to_string()
-        },
-        order: learners.iter().map(|(r, _)| r.id.clone()).collect(),
-        best: best.0.id.clone(),
-        runner_up: runner.map(|r| r.0.id.clone()),
-        test: RANKING_TEST.to_string(),
-        t: test.map(|t| t.t).filter(|t| t.is_finite()),
-        df: test.map(|t| t.df).filter(|d| d.is_finite()),
-        p_value: test.map(|t| t.p_value),
-        distinguishable: test.map(|t| t.p_value < 0.05),
-    })
 }
 
 #[cfg(test)]

@@ -33,6 +33,9 @@ pub struct Results {
     pub final_fraction: f64,
     /// Points per curve.
     pub points: usize,
+    /// How the intervals of summary metrics were computed.
+    #[serde(default)]
+    pub statistics: crate::suite::model::StatisticsOptions,
     pub experiments: Vec<ExperimentResult>,
     /// The suite's grading checks, evaluated.
     #[serde(default)]
@@ -103,8 +106,45 @@ pub struct Metrics {
     pub episodes_ci95: Option<[f64; 2]>,
     /// Timesteps of the final segment (per repetition of the budget's length).
     pub final_timesteps: u64,
+    /// Median and interquartile mean (25% trimmed) of the per-repetition final values.
+    #[serde(default)]
+    pub final_median: Option<f64>,
+    #[serde(default)]
+    pub final_iqm: Option<f64>,
+    /// Episodes cut short per repetition (by `max_episode_length` or the end of the
+    /// budget), beside `episodes_mean`, which counts terminated episodes only.
+    #[serde(default)]
+    pub truncated_mean: f64,
+    /// Mean episode length (steps per episode, terminated or truncated) per repetition,
+    /// averaged over repetitions, with its interval.
+    #[serde(default)]
+    pub episode_length_mean: Option<f64>,
+    #[serde(default)]
+    pub episode_length_ci95: Option<[f64; 2]>,
+    /// Return per episode (episode budgets only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub returns: Option<ReturnMetrics>,
     /// Per-repetition values, in repetition order.
     pub per_repetition: PerRepetition,
+}
+
+/// Return (sum of rewards) per episode, for episode budgets: each repetition's mean
+/// return over its last `final_fraction` of episodes (`final`) and over all its
+/// episodes (`all`), then the mean across repetitions with an interval.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReturnMetrics {
+    /// Episodes in the final segment of repetition 0 (`round(final_fraction * episodes)`,
+    /// at least one).
+    pub final_episodes: u64,
+    pub final_mean: f64,
+    pub final_ci95: Option<[f64; 2]>,
+    pub final_sd: Option<f64>,
+    pub final_median: Option<f64>,
+    pub final_iqm: Option<f64>,
+    /// Mean return per episode over every episode.
+    pub mean: f64,
+    pub ci95: Option<[f64; 2]>,
+    pub sd: Option<f64>,
 }
 
 /// Per-repetition scalar summaries, in repetition order.
@@ -113,8 +153,21 @@ pub struct PerRepetition {
     #[serde(rename = "final")]
     pub final_: Vec<f64>,
     pub auc: Vec<f64>,
+    /// Terminated episodes.
     pub episodes: Vec<u64>,
     pub timesteps: Vec<u64>,
+    /// Truncated episodes.
+    #[serde(default)]
+    pub truncated: Vec<u64>,
+    /// Mean episode length.
+    #[serde(default)]
+    pub episode_length: Vec<f64>,
+    /// Mean return per episode over the final episodes (episode budgets).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub return_final: Vec<f64>,
+    /// Mean return per episode over all episodes (episode budgets).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub return_all: Vec<f64>,
 }
 
 /// A curve at its plotted points.
@@ -193,9 +246,42 @@ pub struct Ranking {
     pub t: Option<f64>,
     pub df: Option<f64>,
     pub p_value: Option<f64>,
-    /// `p < 0.05`; `null` when the test is not possible (fewer than two repetitions or
-    /// configurations).
+    /// The runner-up's Holm-corrected `p < 0.05`; `null` when the test is not possible
+    /// (fewer than two repetitions or configurations).
     pub distinguishable: Option<bool>,
+    /// The metric ranked: `final_mean`, or `return_final_mean` for episode budgets.
+    #[serde(default)]
+    pub metric: String,
+    /// The best against every other configuration with as many repetitions, in rank order.
+    #[serde(default)]
+    pub comparisons: Vec<Comparison>,
+    /// The best and every configuration it cannot be told apart from (Holm-corrected
+    /// `p >= 0.05`, or untestable), in rank order. One id: the best is significantly best.
+    #[serde(default)]
+    pub tied_for_best: Vec<String>,
+}
+
+/// The best configuration against one other: Welch's test on the per-repetition values of
+/// the ranked metric, Holm-corrected over all the ranking's comparisons, and the
+/// probability that a repetition of the best beats one of the other.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// The other configuration's id.
+    pub config: String,
+    /// Best's mean minus the other's.
+    pub difference: f64,
+    pub t: Option<f64>,
+    pub df: Option<f64>,
+    /// Welch's two-sided p-value, uncorrected.
+    pub p_value: Option<f64>,
+    /// Holm's step-down adjustment over the ranking's comparisons.
+    pub p_holm: Option<f64>,
+    /// `p_holm < 0.05`.
+    pub significant: Option<bool>,
+    /// `P(best > other) + P(best = other) / 2` over pairs of repetitions.
+    pub probability_of_improvement: Option<f64>,
+    /// Its 95% percentile bootstrap interval (both samples resampled independently).
+    pub probability_of_improvement_ci95: Option<[f64; 2]>,
 }
 
 impl Results {

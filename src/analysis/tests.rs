@@ -133,7 +133,9 @@ fn metrics_and_curves_by_hand() {
     assert_eq!(reward.mean[2], 17.0);
     assert_eq!(reward.mean[0], -1.0);
     assert_eq!(reward.ci_low[0], Some(-1.0));
-    assert!((reward.ci_high[2].unwrap() - (17.0 + h)).abs() < 1e-9);
+    // The band 17 +- 228.7 is clamped to the possible range of the rewards, [-1, 35].
+    assert_eq!(reward.ci_high[2], Some(35.0));
+    assert_eq!(reward.ci_low[2], Some(-1.0));
     assert_eq!(reward.raw_mean, reward.mean);
     assert_eq!(reward.n, vec![2; 10]);
 
@@ -190,21 +192,68 @@ fn smoothed_curve_band_is_ci_of_smoothed_repetitions() {
         curve.x,
         idx.iter().map(|&i| i as u64 + 1).collect::<Vec<_>>()
     );
+    // Each repetition's smoothed curve clamped to the range of its rewards, [-1, 35].
     let smoothed: Vec<Vec<f64>> = reps
         .iter()
-        .map(|r| smoothing::savgol_filter(r, 5, 1).unwrap())
+        .map(|r| {
+            let s = smoothing::savgol_filter(r, 5, 1).unwrap();
+            s.into_iter().map(|v| v.clamp(-1.0, 35.0)).collect()
+        })
         .collect();
+    let means: Vec<f64> = (0..40)
+        .map(|t| (reps[0][t] + reps[1][t] + reps[2][t]) / 3.0)
+        .collect();
+    let smoothed_mean = smoothing::savgol_filter(&means, 5, 1).unwrap();
     for (k, &i) in idx.iter().enumerate() {
         let vals: Vec<f64> = smoothed.iter().map(|s| s[i]).collect();
         let w = stats::summarize(&vals);
-        let [lo, hi] = w.ci95().unwrap();
-        assert!((curve.mean[k] - w.mean()).abs() < 1e-9, "point {k}");
-        assert!((curve.ci_low[k].unwrap() - lo).abs() < 1e-9);
-        assert!((curve.ci_high[k].unwrap() - hi).abs() < 1e-9);
+        let m = smoothed_mean[i].clamp(-1.0, 35.0);
+        let h = w.ci95_half_width().unwrap();
+        assert!((curve.mean[k] - m).abs() < 1e-9, "point {k}");
+        assert!((curve.ci_low[k].unwrap() - (m - h).clamp(-1.0, 35.0)).abs() < 1e-9);
+        assert!((curve.ci_high[k].unwrap() - (m + h).clamp(-1.0, 35.0)).abs() < 1e-9);
+        assert!(curve.ci_low[k].unwrap() >= -1.0 && curve.ci_high[k].unwrap() <= 35.0);
         let raw = (reps[0][i] + reps[1][i] + reps[2][i]) / 3.0;
         assert!((curve.raw_mean[k] - raw).abs() < 1e-12);
     }
     assert_eq!(curve.smoothing.window, 5);
+}
+
+#[test]
+fn savitzky_golay_edges_stay_in_the_range_of_the_rewards() {
+    // Every reward -1 but for a spike at the start: the order-1 fit at the left edge
+    // extrapolates a slope; the band must not leave [-1, 35] (the old band started at
+    // -1.0117 where every reward was -1).
+    let sg = Smoothing {
+        method: SmoothingMethod::SavitzkyGolay,
+        window: 11,
+        order: 1,
+    };
+    let c = config("a", ql(), 60, 3);
+    let p = plan(vec![c.clone()], sg, 60);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    for k in 0..3 {
+        let r: Vec<f64> = (0..60)
+            .map(|t| if t == 8 + k { 35.0 } else { -1.0 })
+            .collect();
+        acc.push(&learning(&r, &[]));
+    }
+    let res = acc.finish();
+    let curve = &res.curves[0];
+    let raw = smoothing::savgol_filter(&curve.raw_mean, 11, 1).unwrap();
+    assert!(
+        raw.iter().any(|&v| v < -1.0),
+        "the unclamped filter leaves the range"
+    );
+    for k in 0..curve.x.len() {
+        assert!((-1.0..=35.0).contains(&curve.mean[k]));
+        assert!(
+            curve.ci_low[k].unwrap() >= -1.0,
+            "{k}: {:?}",
+            curve.ci_low[k]
+        );
+        assert!(curve.ci_high[k].unwrap() <= 35.0);
+    }
 }
 
 #[test]

@@ -14,6 +14,7 @@
 //! custom templates stay simple. Nothing in the outputs depends on the clock, the
 //! machine or absolute paths.
 
+mod stats_view;
 pub mod svg;
 mod view;
 
@@ -38,6 +39,14 @@ pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
         include_str!("../../templates/_summary_table.md.tera"),
     ),
     ("_dp.md.tera", include_str!("../../templates/_dp.md.tera")),
+    (
+        "_rankings.md.tera",
+        include_str!("../../templates/_rankings.md.tera"),
+    ),
+    (
+        "_rankings.html.tera",
+        include_str!("../../templates/_rankings.html.tera"),
+    ),
     (
         "report.html.tera",
         include_str!("../../templates/report.html.tera"),

@@ -230,6 +230,10 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
         .map(|e| {
             let mut figs = Vec::new();
             for (k, f) in e.figures.iter().enumerate() {
+                if f.sensitivity.is_some() {
+                    figs.extend(super::stats_view::sensitivity_figure(e, f, k));
+                    continue;
+                }
                 if let Some(chart) = curve_chart(e, f) {
                     figs.push(Figure {
                         path: format!("figures/{}-{}.svg", e.id, k + 1),
@@ -649,7 +653,8 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
                     "id": c.id,
                     "label": c.label,
                     "label_md": md_cell(&c.label),
-                    "best": *id == r.best,
+                    // "best" only when its lead over every other is significant.
+                    "best": *id == r.best && (r.tied_for_best.len() <= 1),
                     "repetitions": c.repetitions,
                     "timesteps": c.timesteps,
                     "final_mean": f3(m.final_mean),
@@ -758,7 +763,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         let mut figures_note = Vec::new();
         if metrics.iter().any(|m| *m != CurveMetric::Episodes) {
             figures_note.push(format!(
-                "Curves: mean over repetitions, smoothed ({}); shaded band: 95% CI across repetitions of each repetition's smoothed curve.",
+                "Curves: mean over repetitions, smoothed ({}); shaded band: pointwise 95% CI across repetitions of each repetition's smoothed curve (an interval at each point, not a simultaneous band), clamped to the range of the values smoothed.",
                 smoothing_words(&e.smoothing)
             ));
         }
@@ -792,6 +797,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "dp": dps,
             "smoothing": smoothing,
             "figures_note": figures_note.join(" "),
+            "stats": super::stats_view::experiment(results, e),
         }));
     }
     json!({
@@ -807,6 +813,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "command": results.command,
         "final_percent": format!("{}", (results.final_fraction * 1000.0).round() / 10.0),
         "ranking_test": crate::analysis::RANKING_TEST,
+        "intervals": super::stats_view::intervals_words(&results.statistics),
         "checks": results.checks.iter().map(|c| json!({
             "name": c.name,
             "name_md": md_cell(&c.name),

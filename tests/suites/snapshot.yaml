@@ -22,12 +22,12 @@ environments:
 defaults:
   environment: corridor
   policy: { kind: epsilon_greedy, epsilon: 0.1 }
-  timesteps: 2000
   repetitions: 4
 
 report:
   smoothing: { method: savitzky_golay, window: 101, order: 1 }
   points: 20
+  statistics: { interval: bootstrap, bootstrap: bca, resamples: 1000 }
 
 experiments:
   - id: dp
@@ -38,11 +38,24 @@ experiments:
     title: "Q-learning and SARSA"
     description: "Two learners, two learning rates."
     algorithm: { kind: q_learning, gamma: 0.95 }
+    timesteps: 2000
     grid:
       algorithm.kind: [q_learning, sarsa]
       algorithm.learning_rate: [0.1, 0.5]
     figures:
       - facet: algorithm.learning_rate
+      - sensitivity: algorithm.learning_rate
+
+  - id: episodic
+    title: "Episode budget: return per episode"
+    algorithm: { kind: q_learning, gamma: 0.95, learning_rate: 0.5 }
+    episodes: 30
+    max_episode_length: 50
+    grid:
+      algorithm.kind: [q_learning, sarsa]
+    smoothing: { method: moving_average, window: 5 }
+    figures:
+      - metric: return
 
 checks:
   - name: "Q-value iteration converges"
@@ -54,3 +67,15 @@ checks:
     config: { algorithm.kind: sarsa, algorithm.learning_rate: 0.5 }
     metric: auc_mean
     beats: { algorithm.kind: sarsa, algorithm.learning_rate: 0.1 }
+  - name: "SARSA collects more reward per episode than Q-learning (fails: Q-learning is ahead here)"
+    experiment: episodic
+    config: { algorithm.kind: sarsa }
+    metric: return_mean
+    beats: { algorithm.kind: q_learning }
+    significance: 0.05
+  - name: "SARSA's mean episode length is below 50 steps"
+    experiment: episodic
+    config: { algorithm.kind: sarsa }
+    metric: episode_length_mean
+    below: 50
+    significance: 0.05

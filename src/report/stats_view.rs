@@ -1,0 +1,350 @@
+//! The report's statistics: the honest ranking (the best against every other, Holm-corrected,
+//! tied for best, probability of improvement), returns per episode for episode budgets,
+//! the interval method in words, and sensitivity figures (the summary metric with its
+//! interval against a swept numeric parameter).
+//!
+//! [`experiment`] gives the `e.stats` object of the template context (rendered by
+//! `_rankings.md.tera` and `_rankings.html.tera`); [`sensitivity_figure`] draws one figure.
+
+use crate::analysis::ranking::ranked_metric;
+use crate::analysis::{ConfigResult, ExperimentResult, Metrics, Results};
+use crate::report::svg::{self, Chart, Panel, Series};
+use crate::report::view::{Figure, f3, fmt_value, short_param};
+use crate::suite::model::{BootstrapMethod, FigureSpec, IntervalMethod, StatisticsOptions};
+use serde_json::{Value, json};
+
+/// The interval method in words.
+pub fn intervals_words(s: &StatisticsOptions) -> String {
+    match s.interval {
+        IntervalMethod::StudentT => {
+            "95% Student-t confidence intervals across repetitions".to_string()
+        }
+        IntervalMethod::Bootstrap => format!(
+            "95% {} bootstrap confidence intervals across repetitions ({} resamples; the generator is derived from the suite seed, so the intervals are reproducible)",
+            match s.bootstrap {
+                BootstrapMethod::Bca => "bias-corrected and accelerated (BCa)",
+                BootstrapMethod::Percentile => "percentile",
+            },
+            s.resamples
+        ),
+    }
+}
+
+fn ci(c: Option<[f64; 2]>) -> String {
+    match c {
+        Some([lo, hi]) => format!("[{}, {}]", f3(lo), f3(hi)),
+        None => "n/a".to_string(),
+    }
+}
+
+fn p_text(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p < 0.0001 => "< 0.0001".into(),
+        Some(p) => format!("{p:.4}"),
+        None => "—".into(),
+    }
+}
+
+fn opt3(v: Option<f64>) -> String {
+    v.map(f3).unwrap_or_else(|| "—".into())
+}
+
+/// The ranked metric's value and interval of a configuration.
+fn ranked(m: &Metrics, metric: &str) -> (f64, Option<[f64; 2]>) {
+    match (metric, &m.returns) {
+        ("return_final_mean", Some(r)) => (r.final_mean, r.final_ci95),
+        _ => (m.final_mean, m.final_ci95),
+    }
+}
+
+fn metric_words(metric: &str) -> &'static str {
+    if metric == "return_final_mean" {
+        "return per episode over the final episodes"
+    } else {
+        "final mean reward per timestep"
+    }
+}
+
+/// The `e.stats` context of one experiment.
+pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
+    let by_id = |id: &str| e.configs.iter().find(|c| c.id == id);
+    let label = |id: &str| by_id(id).map(|c| c.label.clone()).unwrap_or_default();
+    let mut ranking = Value::Null;
+    if let Some(r) = &e.ranking {
+        let metric = if r.metric.is_empty() {
+            "final_mean"
+        } else {
+            r.metric.as_str()
+        };
+        let best = by_id(&r.best).and_then(|c| c.metrics.as_ref());
+        let (bv, bci) = best.map(|m| ranked(m, metric)).unwrap_or((0.0, None));
+        let mut text = format!(
+            "Ranked by {} ({}). Highest: **{}**, {} {}.",
+            metric_words(metric),
+            ranking_criterion_note(e),
+            label(&r.best),
+            f3(bv),
+            ci(bci)
+        );
+        let testable = r.comparisons.iter().filter(|c| c.p_holm.is_some()).count();
+        if r.comparisons.is_empty() {
+            text.push_str(
+                " There is no other configuration with as many repetitions to compare it with.",
+            );
+        } else if r.tied_for_best.len() == 1 {
+            text.push_str(&format!(
+                " It is significantly better than each of the other {} configurations with as many repetitions (Welch's t-test, Holm-corrected p < 0.05 for all {} comparisons), so it is the best.",
+                r.comparisons.len(),
+                testable
+            ));
+        } else {
+            let others: Vec<String> = r.tied_for_best[1..]
+                .iter()
+                .map(|id| format!("**{}**", label(id)))
+                .collect();
+            text.push_str(&format!(
+                " Its lead is not significant over {} (Welch's t-test, Holm-corrected over {} comparisons, p >= 0.05 or untestable): these {} configurations are **tied for best**.",
+                others.join(", "),
+                testable,
+                r.tied_for_best.len()
+            ));
+        }
+        let rows: Vec<Value> = r
+            .comparisons
+            .iter()
+            .map(|c| {
+                let other = by_id(&c.config).and_then(|x| x.metrics.as_ref());
+                let (v, vci) = other.map(|m| ranked(m, metric)).unwrap_or((0.0, None));
+                let poi = match (
+                    c.probability_of_improvement,
+                    c.probability_of_improvement_ci95,
+                ) {
+                    (Some(p), Some(i)) => format!("{} {}", f3(p), ci(Some(i))),
+                    (Some(p), None) => f3(p),
+                    _ => "—".into(),
+                };
+                json!({
+                    "label": label(&c.config),
+                    "label_md": label(&c.config).replace('|', "\\|"),
+                    "value": f3(v),
+                    "ci": ci(vci),
+                    "difference": f3(c.difference),
+                    "p": p_text(c.p_value),
+                    "p_holm": p_text(c.p_holm),
+                    "significant": match c.significant {
+                        Some(true) => "yes",
+                        Some(false) => "no (tied)",
+                        None => "untestable (tied)",
+                    },
+                    "poi": poi,
+                })
+            })
+            .collect();
+        ranking = json!({
+            "text": text,
+            "text_html": crate::report::view::inline_md_html(&text),
+            "best": label(&r.best),
+            "metric": metric_words(metric),
+            "comparisons": rows,
+        });
+    }
+    let returns: Vec<Value> = ordered(e)
+        .into_iter()
+        .filter_map(|c| {
+            let m = c.metrics.as_ref()?;
+            let r = m.returns.as_ref()?;
+            Some(json!({
+                "label": c.label,
+                "label_md": c.label.replace('|', "\\|"),
+                "repetitions": c.repetitions,
+                "final_episodes": r.final_episodes,
+                "final": f3(r.final_mean),
+                "final_ci": ci(r.final_ci95),
+                "final_median": opt3(r.final_median),
+                "final_iqm": opt3(r.final_iqm),
+                "all": f3(r.mean),
+                "all_ci": ci(r.ci95),
+                "length": opt3(m.episode_length_mean),
+                "length_ci": ci(m.episode_length_ci95),
+                "terminated": format!("{:.1}", m.episodes_mean),
+                "truncated": format!("{:.1}", m.truncated_mean),
+            }))
+        })
+        .collect();
+    let robust: Vec<Value> = ordered(e)
+        .into_iter()
+        .filter_map(|c| {
+            let m = c.metrics.as_ref()?;
+            Some(json!({
+                "label": c.label,
+                "label_md": c.label.replace('|', "\\|"),
+                "median": opt3(m.final_median),
+                "iqm": opt3(m.final_iqm),
+                "terminated": format!("{:.1}", m.episodes_mean),
+                "truncated": format!("{:.1}", m.truncated_mean),
+                "length": opt3(m.episode_length_mean),
+            }))
+        })
+        .collect();
+    let sensitivity = e.figures.iter().any(|f| f.sensitivity.is_some());
+    json!({
+        "intervals": intervals_words(&results.statistics),
+        "ranking": ranking,
+        "returns": returns,
+        "robust": if returns.is_empty() { robust } else { Vec::new() },
+        "sensitivity_note": if sensitivity {
+            format!("Sensitivity figures: the {} of each configuration (points, with its interval as a band) against one swept parameter; one line per combination of the other swept parameters.", metric_words(&experiment_metric(e)))
+        } else { String::new() },
+    })
+}
+
+fn ranking_criterion_note(e: &ExperimentResult) -> String {
+    let reps = e
+        .configs
+        .iter()
+        .filter(|c| c.metrics.is_some())
+        .map(|c| c.repetitions);
+    let most = reps.clone().max().unwrap_or(0);
+    if reps.clone().any(|n| n < most) {
+        format!(
+            "among the configurations with {most} repetitions; those with fewer are ranked after them and not compared, their means being too uncertain"
+        )
+    } else {
+        "highest first".into()
+    }
+}
+
+/// The learning configurations in ranking order (plan order without a ranking).
+fn ordered(e: &ExperimentResult) -> Vec<&ConfigResult> {
+    match &e.ranking {
+        Some(r) => r
+            .order
+            .iter()
+            .filter_map(|id| e.configs.iter().find(|c| c.id == *id))
+            .collect(),
+        None => e.configs.iter().filter(|c| c.metrics.is_some()).collect(),
+    }
+}
+
+fn experiment_metric(e: &ExperimentResult) -> String {
+    let ms: Vec<&Metrics> = e
+        .configs
+        .iter()
+        .filter_map(|c| c.metrics.as_ref())
+        .collect();
+    ranked_metric(&ms).to_string()
+}
+
+fn same(a: &Value, b: &Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// The sensitivity figure of spec `f` (number `k` in the experiment), or `None` when no
+/// configuration has a numeric value of the parameter.
+pub fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figure> {
+    let param = f.sensitivity.as_ref()?;
+    let metric = experiment_metric(e);
+    let selected: Vec<(&ConfigResult, f64, f64, Option<[f64; 2]>)> = e
+        .configs
+        .iter()
+        .filter(|c| {
+            f.filter
+                .iter()
+                .all(|(k, v)| c.params.get(k).is_some_and(|x| same(x, v)))
+        })
+        .filter_map(|c| {
+            let x = c.params.get(param)?.as_f64()?;
+            let (y, yci) = ranked(c.metrics.as_ref()?, &metric);
+            Some((c, x, y, yci))
+        })
+        .collect();
+    if selected.is_empty() {
+        return None;
+    }
+    // A log axis when the values are positive and span a factor of 20 or more.
+    let (lo, hi) = selected
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+            (a.min(s.1), b.max(s.1))
+        });
+    let log = lo > 0.0 && hi / lo >= 20.0;
+    let tx = |x: f64| if log { x.log10() } else { x };
+    // Lines: one per combination of the other swept parameters (and filter-free keys).
+    let others: Vec<&String> = e
+        .swept
+        .iter()
+        .filter(|p| *p != param && !f.filter.contains_key(*p))
+        .collect();
+    let mut legend: Vec<String> = Vec::new();
+    let mut series: Vec<Series> = Vec::new();
+    for (c, x, y, yci) in &selected {
+        let key: Vec<String> = others
+            .iter()
+            .filter_map(|p| {
+                let v = c.params.get(*p)?;
+                Some(if p.ends_with(".kind") {
+                    fmt_value(v)
+                } else {
+                    format!("{}={}", short_param(p), fmt_value(v))
+                })
+            })
+            .collect();
+        let name = if key.is_empty() {
+            "all".to_string()
+        } else {
+            key.join(", ")
+        };
+        let idx = match legend.iter().position(|l| *l == name) {
+            Some(i) => i,
+            None => {
+                legend.push(name);
+                series.push(Series {
+                    key: legend.len() - 1,
+                    points: Vec::new(),
+                    band: Vec::new(),
+                });
+                legend.len() - 1
+            }
+        };
+        let s = &mut series[idx];
+        s.points.push((tx(*x), *y));
+        if let Some([l, h]) = yci {
+            s.band.push((tx(*x), *l, *h));
+        }
+    }
+    for s in &mut series {
+        s.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        s.band.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    let title = f
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{}: sensitivity to {}", e.title, short_param(param)));
+    let chart = Chart {
+        title: title.clone(),
+        x_label: if log {
+            format!("log10({param})")
+        } else {
+            param.clone()
+        },
+        y_label: metric_words(&metric).to_string(),
+        legend,
+        panels: vec![Panel {
+            title: String::new(),
+            series,
+            hlines: Vec::new(),
+        }],
+        note: "points: mean over repetitions; band: 95% CI of the mean".to_string(),
+    };
+    Some(Figure {
+        path: format!("figures/{}-{}.svg", e.id, k + 1),
+        title,
+        svg: svg::line_chart(&chart),
+        dp_config: None,
+        metric: None,
+        dp_line: false,
+    })
+}

@@ -136,7 +136,7 @@ fn results_json_has_the_contract_shape() {
     assert_eq!(r["seed"], 11);
     assert_eq!(r["rlsuite_version"], env!("CARGO_PKG_VERSION"));
     let exps = r["experiments"].as_array().unwrap();
-    assert_eq!(exps.len(), 2);
+    assert_eq!(exps.len(), 3);
     let dp = &exps[0]["configs"][0];
     assert_eq!(dp["params"]["algorithm.kind"], "q_value_iteration");
     for k in ["v_start", "sweeps", "avg_reward_per_step"] {
@@ -168,11 +168,43 @@ fn results_json_has_the_contract_shape() {
             assert!(ci[0].as_f64().unwrap() <= m[&k.replace("ci95", "mean")].as_f64().unwrap());
         }
         assert!(c.get("dp").is_none_or(|d| d.is_null()));
+        // Per-repetition scalars, one per repetition, and no returns for a timestep budget.
+        let p = &m["per_repetition"];
+        for k in [
+            "final",
+            "auc",
+            "episodes",
+            "timesteps",
+            "truncated",
+            "episode_length",
+        ] {
+            assert_eq!(p[k].as_array().unwrap().len(), 4, "per_repetition.{k}");
+        }
+        assert!(m.get("returns").is_none());
     }
+    // The ranking compares the best with every other configuration.
+    let ranking = &exps[1]["ranking"];
+    assert_eq!(ranking["comparisons"].as_array().unwrap().len(), 3);
+    assert!(!ranking["tied_for_best"].as_array().unwrap().is_empty());
+    // The episode budget: returns, ranked on them.
+    let ep = &exps[2];
+    assert_eq!(ep["ranking"]["metric"], "return_final_mean");
+    for c in ep["configs"].as_array().unwrap() {
+        let m = &c["metrics"];
+        for k in ["final_mean", "mean"] {
+            assert!(m["returns"][k].is_number(), "returns.{k}");
+        }
+        for k in ["return_final", "return_all"] {
+            assert_eq!(m["per_repetition"][k].as_array().unwrap().len(), 4);
+        }
+    }
+    assert_eq!(r["statistics"]["interval"], "bootstrap");
     let checks = r["checks"].as_array().unwrap();
-    assert_eq!(checks.len(), 2);
+    assert_eq!(checks.len(), 4);
     assert_eq!(checks[0]["passed"], true);
     assert_eq!(checks[1]["passed"], false);
+    assert_eq!(checks[2]["passed"], false);
+    assert_eq!(checks[3]["passed"], true);
 }
 
 #[test]

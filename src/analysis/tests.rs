@@ -3,7 +3,7 @@
 use super::*;
 use crate::run::algo::Budget;
 use crate::run::outcome::{EpisodeRecord, Recorder, RewardRuns, RolloutEstimate};
-use crate::suite::model::{ReportOptions, SmoothingMethod};
+use crate::suite::model::{CheckSpec, ReportOptions, SmoothingMethod};
 use crate::suite::plan::SuiteMeta;
 use serde_json::json;
 
@@ -487,4 +487,213 @@ fn fewer_repetitions_rank_after_the_most() {
         "{}",
         rank.criterion
     );
+}
+
+/// An episode-budget configuration whose repetitions are given as episodes
+/// `(return, length, terminated)`.
+fn episodic(id: &str, n_eps: u64, reps: &[Vec<(f64, u64, bool)>], p: &Plan) -> ConfigResult {
+    let mut c = config(id, ql(), 0, reps.len() as u32);
+    c.budget = Budget {
+        timesteps: None,
+        episodes: Some(n_eps),
+        max_episode_length: Some(10),
+    };
+    let mut acc = ConfigAccumulator::new(p, &p.experiments[0], &c);
+    for eps in reps {
+        let mut rec = Recorder::new();
+        for &(ret, len, term) in eps {
+            // The whole return on the last step of the episode.
+            for t in 0..len {
+                rec.step(if t + 1 == len { ret } else { 0.0 });
+            }
+            rec.end_episode(term);
+        }
+        acc.push(&Outcome::Learning(rec.finish(vec![0.0; 4])));
+    }
+    acc.finish()
+}
+
+#[test]
+fn episode_budgets_get_returns_lengths_and_truncations() {
+    let p = plan(vec![], none(), 400);
+    // 10 episodes, final fraction 0.1: the final segment is the last episode.
+    let rep = |last: f64, trunc: usize| -> Vec<(f64, u64, bool)> {
+        (0..10)
+            .map(|i| {
+                let ret = if i == 9 { last } else { -(i as f64) };
+                (ret, 2 + (i % 2) as u64, i >= trunc)
+            })
+            .collect()
+    };
+    let r = episodic("a", 10, &[rep(5.0, 0), rep(7.0, 3)], &p);
+    let m = r.metrics.as_ref().unwrap();
+    let ret = m.returns.as_ref().unwrap();
+    assert_eq!(ret.final_episodes, 1);
+    assert_eq!(m.per_repetition.return_final, vec![5.0, 7.0]);
+    assert_eq!(ret.final_mean, 6.0);
+    // All episodes: (-(0 + ... + 8) + last) / 10.
+    assert_eq!(m.per_repetition.return_all, vec![-3.1, -2.9]);
+    assert!((ret.mean - -3.0).abs() < 1e-12);
+    // Student-t: sd sqrt(2), t_{0.975,1} sqrt(2) / sqrt(2).
+    let [lo, hi] = ret.final_ci95.unwrap();
+    assert!(
+        (hi - 6.0 - 12.706204736174694).abs() < 1e-9
+            && (6.0 - lo - 12.706204736174694).abs() < 1e-9
+    );
+    // Lengths alternate 2, 3: mean 2.5.
+    assert_eq!(m.per_repetition.episode_length, vec![2.5, 2.5]);
+    assert_eq!(m.episode_length_mean, Some(2.5));
+    // rep0: all 10 terminated; rep1: the first 3 truncated.
+    assert_eq!(m.per_repetition.episodes, vec![10, 7]);
+    assert_eq!(m.per_repetition.truncated, vec![0, 3]);
+    assert_eq!(m.episodes_mean, 8.5);
+    assert_eq!(m.truncated_mean, 1.5);
+    // Timestep budgets have no returns.
+    let c = config("b", ql(), 4, 1);
+    let mut acc = ConfigAccumulator::new(&p, &p.experiments[0], &c);
+    acc.push(&learning(&[-1.0, -1.0, 1.0, 1.0], &[(2, true)]));
+    let b = acc.finish();
+    let bm = b.metrics.unwrap();
+    assert!(bm.returns.is_none() && bm.per_repetition.return_all.is_empty());
+    assert_eq!(bm.per_repetition.truncated, vec![1]);
+}
+
+#[test]
+fn bootstrap_intervals_are_selected_by_the_suite() {
+    let mut p = plan(vec![], none(), 400);
+    p.report.statistics.interval = crate::suite::model::IntervalMethod::Bootstrap;
+    p.report.statistics.resamples = 500;
+    let reps: Vec<Vec<(f64, u64, bool)>> = (0..8)
+        .map(|k| vec![(k as f64, 2, true), ((k * k) as f64, 2, true)])
+        .collect();
+    let a = episodic("a", 2, &reps, &p);
+    let b = episodic("a", 2, &reps, &p);
+    let ra = a.metrics.as_ref().unwrap().returns.as_ref().unwrap();
+    assert_eq!(
+        ra.ci95,
+        b.metrics.as_ref().unwrap().returns.as_ref().unwrap().ci95
+    );
+    let xs = &a.metrics.as_ref().unwrap().per_repetition.return_all;
+    let want = bootstrap::mean_interval(
+        xs,
+        1,
+        "e/a/return_all",
+        500,
+        crate::suite::model::BootstrapMethod::Bca,
+    );
+    assert_eq!(ra.ci95, want);
+    assert_ne!(ra.ci95, stats::summarize(xs).ci95());
+}
+
+#[test]
+fn rankings_of_episode_budgets_use_returns_and_say_tied_for_best() {
+    let p = plan(vec![], none(), 400);
+    let rep = |ret: f64| vec![(ret, 3, true); 4];
+    // `a` and `b` overlap; `c` is far below both. Returns per repetition vary a little.
+    let mk = |id: &str, base: f64| {
+        let reps: Vec<_> = (0..6).map(|k| rep(base + (k % 3) as f64)).collect();
+        episodic(id, 4, &reps, &p)
+    };
+    let results = vec![mk("c", -50.0), mk("a", -10.0), mk("b", -10.5)];
+    let r = rank(&results, 1, "e", 200).unwrap();
+    assert_eq!(r.metric, "return_final_mean");
+    assert_eq!(r.order, vec!["a", "b", "c"]);
+    assert_eq!(r.comparisons.len(), 2);
+    let (b, c) = (&r.comparisons[0], &r.comparisons[1]);
+    assert_eq!((b.config.as_str(), c.config.as_str()), ("b", "c"));
+    assert_eq!(b.significant, Some(false));
+    assert_eq!(c.significant, Some(true));
+    // Holm: the smaller p is doubled, the larger kept (and at least the first).
+    let (pb, pc) = (b.p_value.unwrap(), c.p_value.unwrap());
+    assert!(pc < pb);
+    assert!((c.p_holm.unwrap() - (2.0 * pc).min(1.0)).abs() < 1e-15);
+    assert_eq!(b.p_holm.unwrap(), pb.max((2.0 * pc).min(1.0)));
+    assert_eq!(r.tied_for_best, vec!["a", "b"]);
+    assert_eq!(r.distinguishable, Some(false));
+    assert_eq!(c.probability_of_improvement, Some(1.0));
+    assert!((b.difference - 0.5).abs() < 1e-12);
+}
+
+fn check(metric: &str) -> CheckSpec {
+    CheckSpec {
+        name: "n".into(),
+        experiment: "e".into(),
+        config: BTreeMap::from([("algorithm.kind".to_string(), json!("a"))]),
+        metric: Some(metric.into()),
+        below: None,
+        above: None,
+        beats: None,
+        rollouts_agree: None,
+        significance: None,
+    }
+}
+
+#[test]
+fn checks_require_significance_and_read_interval_bounds() {
+    let p = plan(vec![], none(), 400);
+    let mk = |id: &str, rets: &[f64]| {
+        let reps: Vec<_> = rets.iter().map(|&r| vec![(r, 2, true)]).collect();
+        let mut c = episodic(id, 1, &reps, &p);
+        c.params = BTreeMap::from([("algorithm.kind".to_string(), json!(id))]);
+        c
+    };
+    let ex = ExperimentResult {
+        id: "e".into(),
+        title: String::new(),
+        description: String::new(),
+        swept: vec!["algorithm.kind".into()],
+        fixed: BTreeMap::new(),
+        figures: vec![],
+        smoothing: none(),
+        configs: vec![mk("a", &[1.0, 2.0, 3.0]), mk("b", &[0.0, 1.5, 2.5])],
+        ranking: None,
+    };
+    let exps = [ex];
+    let beats = |level: Option<f64>| {
+        let mut c = check("return_mean");
+        c.beats = Some(BTreeMap::from([("algorithm.kind".to_string(), json!("b"))]));
+        c.significance = level;
+        checks::evaluate(&[c], &exps, false).remove(0)
+    };
+    // Higher mean (2 > 1.33), but far from significant with three repetitions each.
+    let plain = beats(None);
+    assert!(plain.passed, "{}", plain.detail);
+    let sig = beats(Some(0.05));
+    assert!(!sig.passed);
+    assert!(
+        sig.detail
+            .contains("Welch's two-sided t-test on 3 and 3 repetitions"),
+        "{}",
+        sig.detail
+    );
+    assert!(sig.detail.contains("95% CI ["), "{}", sig.detail);
+    // An interval bound: the lower end of a's CI is below 0 (mean 2, t-interval half
+    // width 4.303 * 1 / sqrt 3 = 2.48).
+    let mut low = check("return_ci95_low");
+    low.above = Some(0.0);
+    let r = checks::evaluate(&[low], &exps, false).remove(0);
+    assert!(
+        !r.passed && r.detail.starts_with("return_ci95_low = -0.48"),
+        "{}",
+        r.detail
+    );
+    // One-sample significance against a bound: mean 2, sd 1, n 3 (scipy's
+    // ttest_1samp(alternative="greater"): p = 0.0608 against 0.5, 0.0371 against 0).
+    let above = |bound: f64| {
+        let mut c = check("return_mean");
+        c.above = Some(bound);
+        c.significance = Some(0.05);
+        checks::evaluate(&[c], &exps, false).remove(0)
+    };
+    let r = above(0.5);
+    assert!(!r.passed && r.detail.contains("p = 0.0608"), "{}", r.detail);
+    let r = above(0.0);
+    assert!(r.passed && r.detail.contains("p = 0.0371"), "{}", r.detail);
+    assert!(r.detail.contains("one-sided one-sample t-test"));
+    // Form problems: a metric without per-repetition values, a level out of range.
+    let mut bad = check("final_ci95_low");
+    bad.above = Some(0.0);
+    bad.significance = Some(0.7);
+    let probs = checks::form_problems(&bad);
+    assert_eq!(probs.len(), 2, "{probs:?}");
 }

@@ -264,14 +264,9 @@ pub fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Opt
     if selected.is_empty() {
         return None;
     }
-    // A log axis when the values are positive and span a factor of 20 or more.
-    let (lo, hi) = selected
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
-            (a.min(s.1), b.max(s.1))
-        });
-    let log = lo > 0.0 && hi / lo >= 20.0;
-    let tx = |x: f64| if log { x.log10() } else { x };
+    // A linear axis (the shared line chart starts axes at 0 for values up to 1, so a
+    // log axis of values below 1 would not fit it).
+    let tx = |x: f64| x;
     // Lines: one per combination of the other swept parameters (and filter-free keys).
     let others: Vec<&String> = e
         .swept
@@ -325,11 +320,7 @@ pub fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Opt
         .unwrap_or_else(|| format!("{}: sensitivity to {}", e.title, short_param(param)));
     let chart = Chart {
         title: title.clone(),
-        x_label: if log {
-            format!("log10({param})")
-        } else {
-            param.clone()
-        },
+        x_label: param.clone(),
         y_label: metric_words(&metric).to_string(),
         legend,
         panels: vec![Panel {

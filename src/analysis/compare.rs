@@ -89,17 +89,58 @@ pub fn probability_of_improvement_ci(
         return Some((p, None));
     }
     let mut rng = bootstrap::generator(seed, what);
-    let mut bx = vec![0.0; x.len()];
-    let mut by = vec![0.0; y.len()];
+    // Each resample is a multiset of the data, so it is enough to count how often each
+    // value is drawn: with `x` and `y` sorted once, a resample's wins are
+    // `sum_i cx_i (Y_<(x_i) + Y_=(x_i) / 2)` from prefix sums of the `y` counts, in
+    // O(n + m) without sorting. The sums are of halves of integers, so exact: the value
+    // equals that of sorting and merging each resample.
+    let order = |v: &[f64]| {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+        let mut pos = vec![0usize; v.len()];
+        for (k, &i) in idx.iter().enumerate() {
+            pos[i] = k;
+        }
+        let sorted: Vec<f64> = idx.iter().map(|&i| v[i]).collect();
+        (pos, sorted)
+    };
+    let (px, xs) = order(x);
+    let (py, ys) = order(y);
+    // For each sorted x: how many sorted y lie strictly below it, and at or below it.
+    let below: Vec<(usize, usize)> = xs
+        .iter()
+        .map(|&v| {
+            (
+                ys.partition_point(|&w| w < v),
+                ys.partition_point(|&w| w <= v),
+            )
+        })
+        .collect();
+    let (n, m) = (x.len(), y.len());
+    let mut cx = vec![0u32; n];
+    let mut cy = vec![0u32; m];
+    let mut prefix = vec![0u64; m + 1];
     let mut dist = Vec::with_capacity(resamples as usize);
     for _ in 0..resamples {
-        for b in bx.iter_mut() {
-            *b = x[rng.below(x.len())];
+        cx.fill(0);
+        cy.fill(0);
+        for _ in 0..n {
+            cx[px[rng.below(n)]] += 1;
         }
-        for b in by.iter_mut() {
-            *b = y[rng.below(y.len())];
+        for _ in 0..m {
+            cy[py[rng.below(m)]] += 1;
         }
-        dist.push(poi_sorting(&mut bx, &mut by));
+        for j in 0..m {
+            prefix[j + 1] = prefix[j] + cy[j] as u64;
+        }
+        let mut twice_wins = 0u64;
+        for (i, &(lo, hi)) in below.iter().enumerate() {
+            let c = cx[i] as u64;
+            if c > 0 {
+                twice_wins += c * (2 * prefix[lo] + (prefix[hi] - prefix[lo]));
+            }
+        }
+        dist.push(twice_wins as f64 / (2.0 * n as f64 * m as f64));
     }
     dist.sort_by(f64::total_cmp);
     let lo = bootstrap::quantile_sorted(&dist, 0.025);
@@ -165,6 +206,28 @@ mod tests {
         assert!((p - 3.5 / 6.0).abs() < 1e-15);
         let same = probability_of_improvement(&[1.0, 1.0], &[1.0]).unwrap();
         assert_eq!(same, 0.5);
+    }
+
+    #[test]
+    fn counted_resamples_equal_sorted_resamples() {
+        // The counting bootstrap against a direct one with the same draws.
+        let x = [3.0, 1.0, 2.0, 2.0, 5.0, -1.0];
+        let y = [2.0, 2.0, 0.0, 4.0, 1.0];
+        let (_, ci) = probability_of_improvement_ci(&x, &y, 9, "w", 300).unwrap();
+        let mut rng = bootstrap::generator(9, "w");
+        let mut dist: Vec<f64> = (0..300)
+            .map(|_| {
+                let mut bx: Vec<f64> = (0..x.len()).map(|_| x[rng.below(x.len())]).collect();
+                let mut by: Vec<f64> = (0..y.len()).map(|_| y[rng.below(y.len())]).collect();
+                poi_sorting(&mut bx, &mut by)
+            })
+            .collect();
+        dist.sort_by(f64::total_cmp);
+        let want = [
+            bootstrap::quantile_sorted(&dist, 0.025),
+            bootstrap::quantile_sorted(&dist, 0.975),
+        ];
+        assert_eq!(ci, Some(want));
     }
 
     #[test]

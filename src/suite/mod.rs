@@ -436,6 +436,27 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                     message,
                 });
             }
+            if let Some(param) = &f.sensitivity
+                && !configs
+                    .iter()
+                    .any(|c| c.params.get(param).is_some_and(|v| v.is_number()))
+            {
+                // Existing but fixed is fine (a `--set` may fix a swept parameter).
+                let mut message =
+                    format!("`{param}` is not a numeric parameter of this experiment");
+                if let Some(m) = schema::did_you_mean(param, swept.iter().map(String::as_str)) {
+                    message.push_str(&format!(" (did you mean `{m}`?)"));
+                }
+                message.push_str(&format!("; swept parameters: {}", swept.join(", ")));
+                problems.push(Problem {
+                    path: at("experiments")
+                        .index(i)
+                        .key("figures")
+                        .index(j)
+                        .key("sensitivity"),
+                    message,
+                });
+            }
         }
         experiments.push(PlannedExperiment {
             id: def.id.clone(),

@@ -84,6 +84,8 @@ experiments:
     figures:
       - title: "Sum of rewards per episode (Example 6.6)"
         metric: return
+      - title: "Performance profile: return per episode over the final 50 episodes"
+        performance_profile: true
 
 checks:
   - name: "Book windy gridworld: the optimal episode takes 15 steps"

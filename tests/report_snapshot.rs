@@ -138,6 +138,7 @@ fn plan() -> Plan {
                         filter: BTreeMap::new(),
                         metric: CurveMetric::Reward,
                         sensitivity: None,
+                        performance_profile: false,
                     },
                     FigureSpec {
                         title: None,
@@ -145,6 +146,7 @@ fn plan() -> Plan {
                         filter: BTreeMap::from([("repetitions".to_string(), json!(3))]),
                         metric: CurveMetric::Episodes,
                         sensitivity: None,
+                        performance_profile: false,
                     },
                 ],
                 smoothing,

@@ -454,7 +454,7 @@ pub(crate) mod tests {
         let out = d.path().join("out");
         let mut r = snapshot_results();
         let written = write_outputs(&r, &out, None).unwrap();
-        assert_eq!(written.len(), 8);
+        assert_eq!(written.len(), 9);
         let before = files_of(&out);
 
         // A template that parses but fails to render (an unknown variable).

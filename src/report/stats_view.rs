@@ -190,6 +190,7 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
         })
         .collect();
     let sensitivity = e.figures.iter().any(|f| f.sensitivity.is_some());
+    let profile = e.figures.iter().any(|f| f.performance_profile);
     json!({
         "intervals": intervals_words(&results.statistics),
         "ranking": ranking,
@@ -197,6 +198,9 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
         "robust": if returns.is_empty() { robust } else { Vec::new() },
         "sensitivity_note": if sensitivity {
             format!("Sensitivity figures: the {} of each configuration (points, with its interval as a band) against one swept parameter; one line per combination of the other swept parameters.", metric_words(&experiment_metric(e)))
+        } else { String::new() },
+        "profile_note": if profile {
+            format!("Performance profiles: for each threshold, the fraction of a configuration's repetitions whose {} exceeds it (the configurations with the most repetitions).", metric_words(&experiment_metric(e)))
         } else { String::new() },
     })
 }
@@ -245,9 +249,103 @@ fn same(a: &Value, b: &Value) -> bool {
     }
 }
 
+/// The statistics figure of spec `f` (number `k` in the experiment): a performance
+/// profile or a sensitivity figure.
+pub fn stats_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figure> {
+    if f.performance_profile {
+        profile_figure(e, f, k)
+    } else {
+        sensitivity_figure(e, f, k)
+    }
+}
+
+/// The per-repetition values of the ranked metric.
+fn ranked_samples<'a>(m: &'a Metrics, metric: &str) -> &'a [f64] {
+    if metric == "return_final_mean" && m.returns.is_some() {
+        &m.per_repetition.return_final
+    } else {
+        &m.per_repetition.final_
+    }
+}
+
+/// A performance profile: the fraction of each configuration's repetitions whose ranked
+/// metric exceeds each threshold, at 101 thresholds spanning every value.
+fn profile_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figure> {
+    let metric = experiment_metric(e);
+    let chosen: Vec<&ConfigResult> = e
+        .configs
+        .iter()
+        .filter(|c| c.metrics.is_some())
+        .filter(|c| {
+            f.filter
+                .iter()
+                .all(|(k, v)| c.params.get(k).is_some_and(|x| same(x, v)))
+        })
+        .collect();
+    let most = chosen.iter().map(|c| c.repetitions).max()?;
+    let chosen: Vec<&ConfigResult> = chosen
+        .into_iter()
+        .filter(|c| c.repetitions == most)
+        .collect();
+    let all: Vec<f64> = chosen
+        .iter()
+        .flat_map(|c| {
+            ranked_samples(c.metrics.as_ref().unwrap(), &metric)
+                .iter()
+                .copied()
+        })
+        .collect();
+    let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let taus: Vec<f64> = (0..=100).map(|i| lo + span * i as f64 / 100.0).collect();
+    let mut legend = Vec::new();
+    let mut series = Vec::new();
+    for c in &chosen {
+        let xs = ranked_samples(c.metrics.as_ref().unwrap(), &metric);
+        legend.push(c.label.clone());
+        let n = xs.len().max(1) as f64;
+        series.push(Series {
+            key: legend.len() - 1,
+            points: taus
+                .iter()
+                .map(|&t| (t, xs.iter().filter(|&&v| v > t).count() as f64 / n))
+                .collect(),
+            band: Vec::new(),
+        });
+    }
+    let title = f
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{}: performance profile", e.title));
+    let chart = Chart {
+        title: title.clone(),
+        x_label: format!("threshold on the {}", metric_words(&metric)),
+        y_label: "fraction of repetitions above".to_string(),
+        legend,
+        panels: vec![Panel {
+            title: String::new(),
+            series,
+            hlines: Vec::new(),
+        }],
+        note: format!("{most} repetitions per configuration"),
+    };
+    Some(Figure {
+        path: format!("figures/{}-{}.svg", e.id, k + 1),
+        title,
+        svg: svg::line_chart(&chart),
+        dp_config: None,
+        metric: None,
+        dp_line: false,
+    })
+}
+
 /// The sensitivity figure of spec `f` (number `k` in the experiment), or `None` when no
 /// configuration has a numeric value of the parameter.
-pub fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figure> {
+fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figure> {
     let param = f.sensitivity.as_ref()?;
     let metric = experiment_metric(e);
     let selected: Vec<(&ConfigResult, f64, f64, Option<[f64; 2]>)> = e

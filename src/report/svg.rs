@@ -397,7 +397,12 @@ fn panel(s: &mut Svg, c: &Chart, p: &Panel, ox: f64, oy: f64) {
     }
     let pad = (ymax - ymin) * 0.05;
     let (ymin, ymax) = (ymin - pad, ymax + pad);
-    let xmin = if xmin <= 1.0 { 0.0 } else { xmin };
+    // Axes of counts start at 0; an axis with negative values starts at its minimum.
+    let xmin = if (0.0..=1.0).contains(&xmin) {
+        0.0
+    } else {
+        xmin
+    };
     let sx = |x: f64| ox + (x - xmin) / (xmax - xmin) * PANEL_W;
     let sy = |y: f64| oy + PANEL_H - (y - ymin) / (ymax - ymin) * PANEL_H;
 

@@ -230,8 +230,8 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
         .map(|e| {
             let mut figs = Vec::new();
             for (k, f) in e.figures.iter().enumerate() {
-                if f.sensitivity.is_some() {
-                    figs.extend(super::stats_view::sensitivity_figure(e, f, k));
+                if f.sensitivity.is_some() || f.performance_profile {
+                    figs.extend(super::stats_view::stats_figure(e, f, k));
                     continue;
                 }
                 if let Some(chart) = curve_chart(e, f) {

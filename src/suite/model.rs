@@ -151,6 +151,11 @@ pub struct FigureSpec {
     /// combination of the other swept parameters.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensitivity: Option<String>,
+    /// A performance profile instead of curves (Agarwal et al. 2021): for each threshold,
+    /// the fraction of repetitions whose summary metric exceeds it, one line per
+    /// configuration (those with the most repetitions, after `filter`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub performance_profile: bool,
 }
 
 /// The curve a figure plots.

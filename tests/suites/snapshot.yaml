@@ -56,6 +56,8 @@ experiments:
     smoothing: { method: moving_average, window: 5 }
     figures:
       - metric: return
+      - title: "Performance profile of the return per episode"
+        performance_profile: true
 
 checks:
   - name: "Q-value iteration converges"

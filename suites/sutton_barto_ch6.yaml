@@ -41,6 +41,7 @@ defaults:
 report:
   smoothing: { method: none }
   points: 200
+  statistics: { interval: bootstrap, bootstrap: bca, resamples: 10000 }
 
 experiments:
   - id: windy_optimum
@@ -83,6 +84,8 @@ experiments:
     figures:
       - title: "Sum of rewards per episode (Example 6.6)"
         metric: return
+      - title: "Performance profile: return per episode over the final 50 episodes"
+        performance_profile: true
 
 checks:
   - name: "Book windy gridworld: the optimal episode takes 15 steps"
@@ -95,8 +98,14 @@ checks:
     config: { environment.moves: king }
     metric: v_start
     above: -7.5
-  - name: "Cliff Walking: SARSA collects more reward per episode than Q-learning"
+  - name: "Cliff Walking: SARSA collects more reward per episode than Q-learning (p < 0.01)"
     experiment: cliff_walking
     config: { algorithm.kind: sarsa }
-    metric: auc_mean
+    metric: return_mean
     beats: { algorithm.kind: q_learning }
+    significance: 0.01
+  - name: "Cliff Walking: SARSA's final episodes are worth more than -50 (95% CI's lower end)"
+    experiment: cliff_walking
+    config: { algorithm.kind: sarsa }
+    metric: return_final_ci95_low
+    above: -50

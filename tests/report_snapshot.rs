@@ -107,6 +107,7 @@ fn plan() -> Plan {
             final_fraction: 0.1,
             points: 12,
             templates: None,
+            statistics: Default::default(),
         },
         experiments: vec![
             PlannedExperiment {
@@ -140,12 +141,16 @@ fn plan() -> Plan {
                         facet: Some("repetitions".into()),
                         filter: BTreeMap::new(),
                         metric: CurveMetric::Reward,
+                        sensitivity: None,
+                        performance_profile: false,
                     },
                     FigureSpec {
                         title: None,
                         facet: None,
                         filter: BTreeMap::from([("repetitions".to_string(), json!(3))]),
                         metric: CurveMetric::Episodes,
+                        sensitivity: None,
+                        performance_profile: false,
                     },
                 ],
                 smoothing,
@@ -168,6 +173,7 @@ fn plan() -> Plan {
                     ("repetitions".to_string(), json!(3)),
                 ])),
                 rollouts_agree: None,
+                significance: None,
             },
             CheckSpec {
                 name: "DP optimum agrees with the rollouts".into(),
@@ -178,6 +184,7 @@ fn plan() -> Plan {
                 above: None,
                 beats: None,
                 rollouts_agree: Some(true),
+                significance: None,
             },
         ],
     }
@@ -381,7 +388,9 @@ fn report_snapshot() {
     // Markdown facts.
     assert!(md.contains("rlsuite run suites/mini.yaml --set report.points=12"));
     assert!(md.contains("![Learning curves by repetitions](figures/explore-1.svg)"));
-    assert!(md.contains("(best)"));
+    // The lead of the highest is not significant: no "(best)", but tied for best.
+    assert!(!md.contains("(best)"));
+    assert!(md.contains("are **tied for best**"));
     assert!(md.contains("Welch's two-sample t-test"));
     assert!(md.contains("| V*(start) | 8.000 |"));
     assert!(md.contains("2 of 2 checks passed."));
@@ -405,7 +414,8 @@ fn report_snapshot() {
     assert_eq!(html.matches("<svg").count(), 6);
     assert!(!html.contains("src=") && !html.contains("href=\"http") && !html.contains("@import"));
     assert!(html.contains("<a href=\"#exp-explore\">Learning rates</a>"));
-    assert!(html.contains("<tr class=\"best\">"));
+    assert!(!html.contains("<tr class=\"best\">"));
+    assert!(html.contains("<strong>tied for best</strong>"));
     // Interval cells never wrap; tables scroll in their own box.
     assert!(html.contains("<td class=\"ci\">["));
     assert!(html.contains("<div class=\"scroll\">\n<table class=\"summary\">"));

@@ -15,6 +15,7 @@
 //! machine or absolute paths.
 
 pub mod sandbox;
+mod stats_view;
 pub mod svg;
 mod view;
 
@@ -39,6 +40,14 @@ pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
         include_str!("../../templates/_summary_table.md.tera"),
     ),
     ("_dp.md.tera", include_str!("../../templates/_dp.md.tera")),
+    (
+        "_rankings.md.tera",
+        include_str!("../../templates/_rankings.md.tera"),
+    ),
+    (
+        "_rankings.html.tera",
+        include_str!("../../templates/_rankings.html.tera"),
+    ),
     (
         "report.html.tera",
         include_str!("../../templates/report.html.tera"),
@@ -469,7 +478,7 @@ pub(crate) mod tests {
         let out = d.path().join("out");
         let mut r = snapshot_results();
         let written = write_outputs(&r, &out, None).unwrap();
-        assert_eq!(written.len(), 7);
+        assert_eq!(written.len(), 10);
         let before = files_of(&out);
 
         // A template that parses but fails to render (an unknown variable).

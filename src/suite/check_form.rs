@@ -8,10 +8,28 @@ use crate::suite::model::CheckSpec;
 use std::collections::BTreeMap;
 
 /// The metrics a check can read.
-pub const METRICS: [&str; 8] = [
+pub const METRICS: [&str; 26] = [
     "final_mean",
+    "final_ci95_low",
+    "final_ci95_high",
+    "final_median",
+    "final_iqm",
     "auc_mean",
+    "auc_ci95_low",
+    "auc_ci95_high",
     "episodes_mean",
+    "truncated_mean",
+    "episode_length_mean",
+    "episode_length_ci95_low",
+    "episode_length_ci95_high",
+    "return_final_mean",
+    "return_final_ci95_low",
+    "return_final_ci95_high",
+    "return_final_median",
+    "return_final_iqm",
+    "return_mean",
+    "return_ci95_low",
+    "return_ci95_high",
     "gap_to_optimum",
     "sweeps",
     "v_start",
@@ -19,8 +37,30 @@ pub const METRICS: [&str; 8] = [
     "avg_reward_per_step_rollouts",
 ];
 /// The metrics of learning configurations.
-pub const LEARNING_METRICS: [&str; 4] =
-    ["final_mean", "auc_mean", "episodes_mean", "gap_to_optimum"];
+pub const LEARNING_METRICS: [&str; 22] = [
+    "final_mean",
+    "final_ci95_low",
+    "final_ci95_high",
+    "final_median",
+    "final_iqm",
+    "auc_mean",
+    "auc_ci95_low",
+    "auc_ci95_high",
+    "episodes_mean",
+    "truncated_mean",
+    "episode_length_mean",
+    "episode_length_ci95_low",
+    "episode_length_ci95_high",
+    "return_final_mean",
+    "return_final_ci95_low",
+    "return_final_ci95_high",
+    "return_final_median",
+    "return_final_iqm",
+    "return_mean",
+    "return_ci95_low",
+    "return_ci95_high",
+    "gap_to_optimum",
+];
 /// The metrics of Q-value iteration.
 pub const DP_METRICS: [&str; 4] = [
     "sweeps",
@@ -28,6 +68,17 @@ pub const DP_METRICS: [&str; 4] = [
     "avg_reward_per_step",
     "avg_reward_per_step_rollouts",
 ];
+/// The metrics with per-repetition values (so `significance` can test them).
+pub const TESTABLE_METRICS: [&str; 6] = [
+    "final_mean",
+    "auc_mean",
+    "episodes_mean",
+    "episode_length_mean",
+    "return_final_mean",
+    "return_mean",
+];
+
+/// The outcome of one check.
 
 /// Problems with a check's form that do not need results: `(field, message)`.
 pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {
@@ -59,6 +110,32 @@ pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {
             format!("missing `metric`; expected one of {}", METRICS.join(", ")),
         )),
         _ => {}
+    }
+    if let Some(level) = c.significance {
+        if !(level > 0.0 && level <= 0.5) {
+            out.push((
+                "significance".into(),
+                format!("expected a level in (0, 0.5], found {level}"),
+            ));
+        }
+        if c.below.is_none() && c.above.is_none() && c.beats.is_none() {
+            out.push((
+                "significance".into(),
+                "`significance` needs `below`, `above` or `beats`".into(),
+            ));
+        }
+        if let Some(m) = &c.metric
+            && METRICS.contains(&m.as_str())
+            && !TESTABLE_METRICS.contains(&m.as_str())
+        {
+            out.push((
+                "significance".into(),
+                format!(
+                    "`{m}` has no per-repetition values to test; expected one of {}",
+                    TESTABLE_METRICS.join(", ")
+                ),
+            ));
+        }
     }
     out
 }

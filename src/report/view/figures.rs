@@ -266,6 +266,10 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
         .map(|e| {
             let mut figs = Vec::new();
             for (k, f) in e.figures.iter().enumerate() {
+                if f.sensitivity.is_some() || f.performance_profile {
+                    figs.extend(crate::report::stats_view::stats_figure(e, f, k));
+                    continue;
+                }
                 let id = format!("{}-{}", e.id, k + 1);
                 if let Some(chart) = curve_chart(e, f, &id) {
                     figs.push(Figure {

@@ -139,7 +139,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         let mut figures_note = Vec::new();
         if metrics.iter().any(|m| *m != CurveMetric::Episodes) {
             figures_note.push(format!(
-                "Curves: mean over repetitions, smoothed ({}); shaded band: 95% CI across repetitions of each repetition's smoothed curve.",
+                "Curves: mean over repetitions, smoothed ({}); shaded band: pointwise 95% CI across repetitions of each repetition's smoothed curve (an interval at each point, not a simultaneous band), clamped to the range of the values smoothed.",
                 tables::smoothing_words(&e.smoothing)
             ));
         }
@@ -223,6 +223,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "dp": dps,
             "smoothing": tables::smoothing_words(&e.smoothing),
             "figures_note": note,
+            "stats": crate::report::stats_view::experiment(results, e),
             "figures_note_md": md_text(&note),
         }));
     }
@@ -251,6 +252,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "command_fence": md_fence(&results.command),
         "final_percent": format!("{}", (results.final_fraction * 1000.0).round() / 10.0),
         "ranking_test": crate::analysis::RANKING_TEST,
+        "intervals": crate::report::stats_view::intervals_words(&results.statistics),
         "grading": results.grading.as_ref().map(|g| json!({
             "checks": g.checks.iter().map(|c| md_text(c)).collect::<Vec<_>>(),
             "checks_html": g.checks.clone(),

@@ -137,7 +137,8 @@ pub fn summary_rows(
             "label_md": md_cell(&c.label),
             "display": display,
             "display_md": md_cell(&display),
-            "best": *id == r.best,
+            // "best" only when its lead over every other is significant.
+            "best": *id == r.best && (r.tied_for_best.len() <= 1),
             "repetitions": c.repetitions,
             "timesteps": c.timesteps,
             "final_mean": f3(m.final_mean),

@@ -69,6 +69,8 @@ fn interrupt_a_long_run(sig: i32, code: i32) {
             // Long enough on any machine to be interrupted half-way.
             "--set",
             "repetitions=200",
+            // It writes into a folder holding another suite's results on purpose.
+            "--force",
         ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stderr(std::process::Stdio::piped())
@@ -130,6 +132,8 @@ fn report_takes_the_runs_lock() {
             // Long enough on any machine to be interrupted half-way.
             "--set",
             "repetitions=200",
+            // It writes into a folder holding another suite's results on purpose.
+            "--force",
         ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stderr(std::process::Stdio::null())

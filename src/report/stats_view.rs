@@ -68,9 +68,30 @@ fn metric_words(metric: &str) -> &'static str {
 }
 
 /// The `e.stats` context of one experiment.
+const LABEL_START: char = '\u{1}';
+const LABEL_END: char = '\u{2}';
+
+/// `s` with every marked label replaced by `f(label)`.
+fn unmark(s: &str, f: impl Fn(&str) -> String) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut rest = s;
+    while let Some(i) = rest.find(LABEL_START) {
+        out.push_str(&rest[..i]);
+        let after = &rest[i + LABEL_START.len_utf8()..];
+        let j = after.find(LABEL_END).unwrap_or(after.len());
+        out.push_str(&f(&after[..j]));
+        rest = after.get(j + LABEL_END.len_utf8()..).unwrap_or("");
+    }
+    out.push_str(rest);
+    out
+}
+
 pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
     let by_id = |id: &str| e.configs.iter().find(|c| c.id == id);
     let label = |id: &str| by_id(id).map(|c| c.label.clone()).unwrap_or_default();
+    // Labels in the ranking's sentence are marked, so that the Markdown version can
+    // escape them (they come from the suite) while the sentence's own markup stays.
+    let marked = |id: &str| format!("{LABEL_START}{}{LABEL_END}", label(id));
     let mut ranking = Value::Null;
     if let Some(r) = &e.ranking {
         let metric = if r.metric.is_empty() {
@@ -84,7 +105,7 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
             "Ranked by {} ({}). Highest: **{}**, {} {}.",
             metric_words(metric),
             ranking_criterion_note(e),
-            label(&r.best),
+            marked(&r.best),
             f3(bv),
             ci(bci)
         );
@@ -102,7 +123,7 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
         } else {
             let others: Vec<String> = r.tied_for_best[1..]
                 .iter()
-                .map(|id| format!("**{}**", label(id)))
+                .map(|id| format!("**{}**", marked(id)))
                 .collect();
             text.push_str(&format!(
                 " Its lead is not significant over {} (Welch's t-test, Holm-corrected over {} comparisons, p >= 0.05 or untestable): these {} configurations are **tied for best**.",
@@ -130,7 +151,7 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
                 };
                 json!({
                     "label": label(&c.config),
-                    "label_md": label(&c.config).replace('|', "\\|"),
+                    "label_md": crate::report::view::markdown::md_text(&label(&c.config)),
                     "value": f3(v),
                     "ci": ci(vci),
                     "difference": f3(c.difference),
@@ -145,9 +166,11 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
                 })
             })
             .collect();
+        let plain = unmark(&text, |l| l.to_string());
         ranking = json!({
-            "text": text,
-            "text_html": crate::report::view::inline_md_html(&text),
+            "text": plain,
+            "text_md": unmark(&text, crate::report::view::markdown::md_text),
+            "text_html": crate::report::view::inline_md_html(&plain),
             "best": label(&r.best),
             "metric": metric_words(metric),
             "comparisons": rows,
@@ -160,7 +183,7 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
             let r = m.returns.as_ref()?;
             Some(json!({
                 "label": c.label,
-                "label_md": c.label.replace('|', "\\|"),
+                "label_md": crate::report::view::markdown::md_text(&c.label),
                 "repetitions": c.repetitions,
                 "final_episodes": r.final_episodes,
                 "final": f3(r.final_mean),
@@ -182,7 +205,7 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
             let m = c.metrics.as_ref()?;
             Some(json!({
                 "label": c.label,
-                "label_md": c.label.replace('|', "\\|"),
+                "label_md": crate::report::view::markdown::md_text(&c.label),
                 "median": opt3(m.final_median),
                 "iqm": opt3(m.final_iqm),
                 "terminated": format!("{:.1}", m.episodes_mean),

@@ -595,8 +595,7 @@ fn build_config(
     };
     // Q-value iteration uses no policy: one inherited from `defaults` or set for every
     // experiment by `--set policy.*` is ignored, not checked.
-    let plans =
-        serde_json::from_value::<AlgorithmSpec>(alg_v.clone()).is_ok_and(|a| !a.needs_policy());
+    let plans = serde_json::from_value::<AlgorithmSpec>(alg_v.clone()).is_ok_and(|a| !a.learns());
     let shared = |key: &str| {
         prov.get(&[Seg::Key(key.into())]).is_some_and(|src| {
             src.starts_with(&Path::root().key("defaults"))

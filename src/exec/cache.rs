@@ -69,6 +69,8 @@ pub struct Limits {
     max_steps: u64,
     /// The Q-table's exact length (states x actions).
     q_len: usize,
+    /// An external agent may keep its Q-table to itself (an empty table).
+    q_optional: bool,
 }
 
 /// Entries are never larger than this, whatever the budget says.
@@ -86,6 +88,7 @@ impl Limits {
             dp: matches!(c.algorithm, AlgorithmSpec::QValueIteration(_)),
             max_steps: b.timesteps.unwrap_or(u64::MAX).min(by_episodes),
             q_len: table_len(&c.environment),
+            q_optional: c.agent.is_some(),
         }
     }
 
@@ -123,7 +126,7 @@ impl Limits {
                     Some(format!(
                         "{t} timesteps and {e} episodes do not fit the budget"
                     ))
-                } else if l.q.len() != self.q_len {
+                } else if l.q.len() != self.q_len && !(self.q_optional && l.q.is_empty()) {
                     Some(format!(
                         "a Q-table of {} values, expected {}",
                         l.q.len(),
@@ -373,6 +376,7 @@ mod tests {
             dp: false,
             max_steps: timesteps,
             q_len,
+            q_optional: false,
         }
     }
 

@@ -78,8 +78,6 @@ pub const TESTABLE_METRICS: [&str; 6] = [
     "return_mean",
 ];
 
-/// The outcome of one check.
-
 /// Problems with a check's form that do not need results: `(field, message)`.
 pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {
     let mut out = Vec::new();

@@ -401,11 +401,9 @@ fn report_snapshot() {
     // The contents list names every section, as in the HTML.
     assert!(md.contains("- [Reproducibility](#reproducibility)\n- [Checks](#checks)\n"));
     // Labels for people, fixed parameters left out.
-    assert!(
-        md.contains("| α = 0.5, repetitions = 3** (best)")
-            || md.contains("**α = 0.5, repetitions = 3** (best)"),
-        "{md}"
-    );
+    // (Its lead is not significant with 3 repetitions: no row is called best.)
+    assert!(md.contains("| 1 | α = 0.5, repetitions = 3 | 3 |"), "{md}");
+    assert!(!md.contains("(best)"), "{md}");
 
     // HTML: self-contained, inline figures, table of contents.
     let html = read(d.path(), "report.html");

@@ -33,35 +33,35 @@ fn learners() -> Vec<(&'static str, AlgorithmSpec)> {
         (
             "q_learning",
             AlgorithmSpec::QLearning(QLearningParams {
-                learning_rate: alpha,
+                learning_rate: (alpha).into(),
                 gamma,
             }),
         ),
         (
             "sarsa",
             AlgorithmSpec::Sarsa(SarsaParams {
-                learning_rate: alpha,
+                learning_rate: (alpha).into(),
                 gamma,
             }),
         ),
         (
             "expected_sarsa",
             AlgorithmSpec::ExpectedSarsa(ExpectedSarsaParams {
-                learning_rate: alpha,
+                learning_rate: (alpha).into(),
                 gamma,
             }),
         ),
         (
             "double_q_learning",
             AlgorithmSpec::DoubleQLearning(DoubleQLearningParams {
-                learning_rate: alpha,
+                learning_rate: (alpha).into(),
                 gamma,
             }),
         ),
         (
             "n_step_q_learning_n5",
             AlgorithmSpec::NStepQLearning(NStepParams {
-                learning_rate: alpha,
+                learning_rate: (alpha).into(),
                 gamma,
                 n: 5,
             }),
@@ -69,7 +69,7 @@ fn learners() -> Vec<(&'static str, AlgorithmSpec)> {
         (
             "monte_carlo",
             AlgorithmSpec::MonteCarlo(MonteCarloParams {
-                learning_rate: alpha,
+                learning_rate: (alpha).into(),
                 gamma,
             }),
         ),

@@ -116,6 +116,7 @@ fn plan() -> Plan {
                 ]),
                 figures: vec![],
                 smoothing: smoothing.clone(),
+                indicators: vec![],
                 configs: vec![dp_config()],
             },
             PlannedExperiment {
@@ -136,15 +137,18 @@ fn plan() -> Plan {
                         facet: Some("repetitions".into()),
                         filter: BTreeMap::new(),
                         metric: CurveMetric::Reward,
+                        indicator: None,
                     },
                     FigureSpec {
                         title: None,
                         facet: None,
                         filter: BTreeMap::from([("repetitions".to_string(), json!(3))]),
                         metric: CurveMetric::Episodes,
+                        indicator: None,
                     },
                 ],
                 smoothing,
+                indicators: vec![],
                 configs: learners,
             },
         ],
@@ -255,7 +259,7 @@ fn learning_outcome(alpha: f64, k: u32) -> Outcome {
                 break;
             }
             reached = i + 1 == len;
-            rec.step(if reached { 10.0 } else { -1.0 });
+            rec.step(0, 0, if reached { 10.0 } else { -1.0 });
         }
         rec.end_episode(reached);
         ep += 1;

@@ -68,8 +68,8 @@ impl Environment for TwoState {
             }
         })
     }
-    fn layout(&self) -> Layout {
-        Layout {
+    fn layout(&self) -> Option<Layout> {
+        Some(Layout {
             width: 2,
             height: 1,
             cells: vec![(0, 0), (1, 0)],
@@ -79,7 +79,7 @@ impl Environment for TwoState {
             cliffs: vec![],
             wind: vec![],
             actions: vec![(1, 0), (1, 0)],
-        }
+        })
     }
 }
 

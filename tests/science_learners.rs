@@ -131,15 +131,15 @@ fn off_policy_learners_converge_to_q_star() {
     let qs = q_star(&env);
     let algos = [
         AlgorithmSpec::QLearning(QLearningParams {
-            learning_rate: 0.5,
+            learning_rate: (0.5).into(),
             gamma: GAMMA,
         }),
         AlgorithmSpec::DoubleQLearning(DoubleQLearningParams {
-            learning_rate: 0.5,
+            learning_rate: (0.5).into(),
             gamma: GAMMA,
         }),
         AlgorithmSpec::NStepQLearning(NStepParams {
-            learning_rate: 0.5,
+            learning_rate: (0.5).into(),
             gamma: GAMMA,
             n: 1,
         }),
@@ -174,7 +174,7 @@ fn on_policy_and_multi_step_learners_converge_to_their_fixed_points() {
     let cases = [
         (
             AlgorithmSpec::Sarsa(SarsaParams {
-                learning_rate: a,
+                learning_rate: (a).into(),
                 gamma: GAMMA,
             }),
             &q_unif,
@@ -182,7 +182,7 @@ fn on_policy_and_multi_step_learners_converge_to_their_fixed_points() {
         ),
         (
             AlgorithmSpec::ExpectedSarsa(ExpectedSarsaParams {
-                learning_rate: a,
+                learning_rate: (a).into(),
                 gamma: GAMMA,
             }),
             &q_unif,
@@ -190,7 +190,7 @@ fn on_policy_and_multi_step_learners_converge_to_their_fixed_points() {
         ),
         (
             AlgorithmSpec::MonteCarlo(MonteCarloParams {
-                learning_rate: b,
+                learning_rate: (b).into(),
                 gamma: GAMMA,
             }),
             &q_unif,
@@ -198,7 +198,7 @@ fn on_policy_and_multi_step_learners_converge_to_their_fixed_points() {
         ),
         (
             AlgorithmSpec::NStepQLearning(NStepParams {
-                learning_rate: a,
+                learning_rate: (a).into(),
                 gamma: GAMMA,
                 n: 3,
             }),
@@ -221,28 +221,28 @@ fn greedy_learners_find_the_optimal_chain_policy() {
     let env = chain();
     let algos = [
         AlgorithmSpec::QLearning(QLearningParams {
-            learning_rate: 0.05,
+            learning_rate: (0.05).into(),
             gamma: GAMMA,
         }),
         AlgorithmSpec::Sarsa(SarsaParams {
-            learning_rate: 0.05,
+            learning_rate: (0.05).into(),
             gamma: GAMMA,
         }),
         AlgorithmSpec::ExpectedSarsa(ExpectedSarsaParams {
-            learning_rate: 0.05,
+            learning_rate: (0.05).into(),
             gamma: GAMMA,
         }),
         AlgorithmSpec::DoubleQLearning(DoubleQLearningParams {
-            learning_rate: 0.05,
+            learning_rate: (0.05).into(),
             gamma: GAMMA,
         }),
         AlgorithmSpec::NStepQLearning(NStepParams {
-            learning_rate: 0.05,
+            learning_rate: (0.05).into(),
             gamma: GAMMA,
             n: 3,
         }),
         AlgorithmSpec::MonteCarlo(MonteCarloParams {
-            learning_rate: 0.05,
+            learning_rate: (0.05).into(),
             gamma: GAMMA,
         }),
     ];
@@ -309,7 +309,7 @@ fn cliff_walking_sarsa_is_safe_and_q_learning_runs_along_the_edge() {
         let budget = Budget::episodes(500);
         let ql = learn(
             &AlgorithmSpec::QLearning(QLearningParams {
-                learning_rate: 0.5,
+                learning_rate: (0.5).into(),
                 gamma: 1.0,
             }),
             &env,
@@ -319,7 +319,7 @@ fn cliff_walking_sarsa_is_safe_and_q_learning_runs_along_the_edge() {
         );
         let sa = learn(
             &AlgorithmSpec::Sarsa(SarsaParams {
-                learning_rate: 0.5,
+                learning_rate: (0.5).into(),
                 gamma: 1.0,
             }),
             &env,
@@ -393,7 +393,7 @@ fn softmax_is_stable_at_low_temperature_near_35() {
     let spec = EnvSpec::WindyGridworld(WindyParams::default());
     let policy = PolicySpec::Softmax(SoftmaxParams { tau: 0.01 });
     let algo = AlgorithmSpec::QLearning(QLearningParams {
-        learning_rate: 0.25,
+        learning_rate: (0.25).into(),
         gamma: 1.0,
     });
     let Outcome::Learning(out) = algo.run(
@@ -434,28 +434,28 @@ fn epsilon_greedy_probabilities_and_frequencies() {
 fn all_learners() -> Vec<AlgorithmSpec> {
     vec![
         AlgorithmSpec::QLearning(QLearningParams {
-            learning_rate: 0.25,
+            learning_rate: (0.25).into(),
             gamma: 1.0,
         }),
         AlgorithmSpec::Sarsa(SarsaParams {
-            learning_rate: 0.25,
+            learning_rate: (0.25).into(),
             gamma: 1.0,
         }),
         AlgorithmSpec::ExpectedSarsa(ExpectedSarsaParams {
-            learning_rate: 0.25,
+            learning_rate: (0.25).into(),
             gamma: 1.0,
         }),
         AlgorithmSpec::DoubleQLearning(DoubleQLearningParams {
-            learning_rate: 0.25,
+            learning_rate: (0.25).into(),
             gamma: 1.0,
         }),
         AlgorithmSpec::NStepQLearning(NStepParams {
-            learning_rate: 0.25,
+            learning_rate: (0.25).into(),
             gamma: 1.0,
             n: 5,
         }),
         AlgorithmSpec::MonteCarlo(MonteCarloParams {
-            learning_rate: 0.25,
+            learning_rate: (0.25).into(),
             gamma: 1.0,
         }),
     ]
@@ -559,7 +559,7 @@ fn learners_improve_on_the_course_environment() {
     // after 50 000 steps the last 5 000 rewards average well above the random walk's
     // (-1 per step nearly always); the assignment reports values near 0.5
     let algo = AlgorithmSpec::QLearning(QLearningParams {
-        learning_rate: 0.25,
+        learning_rate: (0.25).into(),
         gamma: 1.0,
     });
     let out = run(&algo, &policies()[0], Budget::timesteps(50_000), 7);
@@ -571,7 +571,7 @@ fn learners_improve_on_the_course_environment() {
 #[test]
 fn learner_problems() {
     let bad = AlgorithmSpec::NStepQLearning(NStepParams {
-        learning_rate: 0.0,
+        learning_rate: (0.0).into(),
         gamma: -0.1,
         n: 0,
     });
@@ -579,7 +579,7 @@ fn learner_problems() {
     assert_eq!(paths, vec!["learning_rate", "gamma", "n"]);
     assert!(
         AlgorithmSpec::Sarsa(SarsaParams {
-            learning_rate: 1.0,
+            learning_rate: (1.0).into(),
             gamma: 1.0
         })
         .problems()
@@ -589,7 +589,7 @@ fn learner_problems() {
     assert_eq!(
         spec,
         AlgorithmSpec::QLearning(QLearningParams {
-            learning_rate: 0.25,
+            learning_rate: (0.25).into(),
             gamma: 1.0
         })
     );

@@ -213,7 +213,7 @@ fn env_specs_parse_with_course_defaults() {
     let spec: EnvSpec = serde_yaml::from_str("kind: windy_gridworld").unwrap();
     assert_eq!(spec, EnvSpec::WindyGridworld(WindyParams::default()));
     assert!(spec.problems().is_empty());
-    let l = spec.layout();
+    let l = spec.layout().unwrap();
     assert_eq!((l.width, l.height, l.start), (10, 7, (0, 3)));
     assert_eq!(l.goals, vec![((7, 3), 35.0)]);
     assert_eq!(l.wind, vec![0, 0, 0, 1, 1, 1, 2, 2, 1, 0]);

@@ -19,7 +19,9 @@
 //!
 //! Curves: `reward` per timestep (smoothed), `episodes` completed (terminated) by each
 //! timestep (not smoothed: it is cumulative), and for episode budgets `return` per
-//! episode against the episode index (smoothed). For an episode budget without a
+//! episode against the episode index (smoothed); one `indicator` curve per indicator of
+//! the experiment: the fraction of repetitions in which it holds at each timestep (or
+//! episode), smoothed like the reward, with the same Student-t band (of 0/1 values). For an episode budget without a
 //! timestep budget the timestep axis is the length of repetition 0: longer repetitions
 //! are cut to it and shorter ones contribute only to the points they reach (`n`).
 //!
@@ -68,6 +70,7 @@ pub fn plot_indices(len: usize, points: usize) -> Vec<usize> {
 /// Welford accumulator of the smoothed values at each plotted point.
 struct CurveAcc {
     metric: CurveMetric,
+    indicator: Option<CurveIndicator>,
     len: usize,
     indices: Vec<usize>,
     applied: AppliedSmoothing,
@@ -84,6 +87,7 @@ impl CurveAcc {
         let smoother = Smoother::new(&applied, len, &indices);
         CurveAcc {
             metric,
+            indicator: None,
             len,
             sum: vec![0.0; len],
             count: vec![0; len],
@@ -159,6 +163,7 @@ impl CurveAcc {
         }
         Curve {
             metric: self.metric,
+            indicator: self.indicator,
             x: self.indices.iter().map(|&i| i as u64 + 1).collect(),
             mean,
             ci_low,
@@ -218,6 +223,7 @@ impl EpisodesAcc {
             mean,
             n: self.points.iter().map(|w| w.count() as u32).collect(),
             x: self.x,
+            indicator: None,
             smoothing: AppliedSmoothing {
                 method: crate::suite::model::SmoothingMethod::None,
                 window: 1,
@@ -231,6 +237,8 @@ struct LearningAcc {
     reward: Option<CurveAcc>,
     episodes_curve: Option<EpisodesAcc>,
     returns: Option<CurveAcc>,
+    /// One per indicator of the experiment, created at the first repetition.
+    indicators: Vec<Option<CurveAcc>>,
     buf: Vec<f64>,
     finals: Vec<f64>,
     aucs: Vec<f64>,
@@ -251,6 +259,7 @@ pub struct ConfigAccumulator {
     points: usize,
     smoothing: Smoothing,
     layout: Option<GridLayout>,
+    indicators: Vec<crate::run::indicator::IndicatorSpec>,
     pushed: u32,
     learning: LearningAcc,
     dp: Option<DpSummary>,
@@ -261,7 +270,8 @@ impl ConfigAccumulator {
     /// environment for its grid layout (for the Q-grid figure).
     pub fn new(plan: &Plan, experiment: &PlannedExperiment, config: &RunConfig) -> Self {
         let layout = matches!(config.algorithm, AlgorithmSpec::QValueIteration(_))
-            .then(|| config.environment.layout());
+            .then(|| config.environment.layout())
+            .flatten();
         Self::with_layout(plan, experiment, config, layout)
     }
 
@@ -283,11 +293,13 @@ impl ConfigAccumulator {
             points: plan.report.points,
             smoothing: experiment.smoothing.clone(),
             layout,
+            indicators: experiment.indicators.clone(),
             pushed: 0,
             learning: LearningAcc {
                 reward: None,
                 episodes_curve: None,
                 returns: None,
+                indicators: Vec::new(),
                 buf: Vec::new(),
                 finals: Vec::new(),
                 aucs: Vec::new(),
@@ -361,6 +373,37 @@ impl ConfigAccumulator {
             let rets: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
             returns.push(&rets);
         }
+
+        // Indicator curves.
+        l.indicators.resize_with(self.indicators.len(), || None);
+        for ((spec, acc), series) in self
+            .indicators
+            .iter()
+            .zip(&mut l.indicators)
+            .zip(&o.indicators)
+        {
+            let n = series.len();
+            let acc = acc.get_or_insert_with(|| {
+                let axis = match spec.per {
+                    crate::run::indicator::Per::Step => self.budget_timesteps.unwrap_or(n),
+                    crate::run::indicator::Per::Episode => self.budget_episodes.unwrap_or(n),
+                };
+                let mut c = CurveAcc::new(
+                    CurveMetric::Indicator,
+                    axis as usize,
+                    self.points,
+                    &self.smoothing,
+                );
+                c.indicator = Some(CurveIndicator {
+                    name: spec.name.clone(),
+                    per: spec.per,
+                });
+                c
+            });
+            l.buf.resize(n as usize, 0.0);
+            series.decode_into(&mut l.buf);
+            acc.push(&l.buf);
+        }
     }
 
     /// The configuration's result.
@@ -399,6 +442,7 @@ impl ConfigAccumulator {
         if let Some(c) = l.returns {
             curves.push(c.finish());
         }
+        curves.extend(l.indicators.into_iter().flatten().map(CurveAcc::finish));
         let timesteps = match self.budget_timesteps {
             Some(t) => t,
             None if !l.timesteps.is_empty() => {

@@ -135,6 +135,17 @@ pub struct Curve {
     pub n: Vec<u32>,
     /// The smoothing applied.
     pub smoothing: AppliedSmoothing,
+    /// For `metric: indicator`: which indicator, and whether `x` counts timesteps or
+    /// episodes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indicator: Option<CurveIndicator>,
+}
+
+/// The indicator a curve plots.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurveIndicator {
+    pub name: String,
+    pub per: crate::run::indicator::Per,
 }
 
 /// Q-value iteration's results.

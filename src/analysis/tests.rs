@@ -54,6 +54,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             fixed: BTreeMap::new(),
             figures: vec![],
             smoothing,
+            indicators: vec![],
             configs,
         }],
         checks: vec![],
@@ -72,7 +73,7 @@ fn learning(rewards: &[f64], ends: &[(u64, bool)]) -> Outcome {
     let mut rec = Recorder::new();
     let mut e = ends.iter().peekable();
     for (t, &r) in rewards.iter().enumerate() {
-        rec.step(r);
+        rec.step(0, 0, r);
         if let Some(&&(end, term)) = e.peek()
             && end == t as u64 + 1
         {
@@ -221,6 +222,7 @@ fn rle_final_segment_spans_runs() {
             terminated: true,
         }],
         q: vec![],
+        indicators: vec![],
     };
     acc.push(&Outcome::Learning(o));
     let m = acc.finish().metrics.unwrap();
@@ -349,6 +351,7 @@ fn full_size_configuration_is_fast() {
             rewards: RewardRuns(runs),
             episodes: vec![],
             q: vec![],
+            indicators: vec![],
         }));
     }
     let r = acc.finish();

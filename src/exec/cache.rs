@@ -10,7 +10,7 @@
 //! An entry is `MAGIC`, the key (64 hex bytes), the SHA-256 of the payload (32 bytes) and
 //! the payload: for a learning repetition a compact little-endian binary encoding (the
 //! reward runs, the episodes, the final Q-table: a few kilobytes), for anything else
-//! JSON. On read, the magic, the key and the checksum are
+//! (Q-value iteration, outcomes with indicator series) JSON. On read, the magic, the key and the checksum are
 //! checked and the payload parsed; an entry failing any of these (corrupt, truncated,
 //! foreign) is reported as [`Lookup::Invalid`] and recomputed, never trusted. Entries are
 //! written atomically ([`crate::atomic`]).
@@ -109,7 +109,12 @@ fn decode(bytes: &[u8], key: &str) -> Result<Outcome, String> {
 }
 
 fn encode(outcome: &Outcome) -> std::io::Result<Vec<u8>> {
-    let Outcome::Learning(l) = outcome else {
+    // the compact encoding: learning outcomes without indicator series (others are JSON)
+    let compact = match outcome {
+        Outcome::Learning(l) if l.indicators.is_empty() => Some(l),
+        _ => None,
+    };
+    let Some(l) = compact else {
         let mut out = vec![b'J'];
         out.extend(serde_json::to_vec(outcome).map_err(std::io::Error::other)?);
         return Ok(out);
@@ -201,6 +206,7 @@ fn decode_payload(payload: &[u8]) -> Option<Outcome> {
                 rewards: RewardRuns(runs),
                 episodes,
                 q,
+                indicators: Vec::new(),
             }))
         }
         _ => None,
@@ -222,6 +228,7 @@ mod tests {
             rewards: RewardRuns(vec![(-1.0, 9), (35.0, 1)]),
             episodes: vec![],
             q: vec![0.5; 4],
+            indicators: Vec::new(),
         })
     }
 

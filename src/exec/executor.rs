@@ -189,7 +189,18 @@ fn repetition(
     counters: &Counters,
     warnings: &Mutex<Vec<String>>,
 ) -> Outcome {
-    let key = cache::key(plan.suite.seed, &e.id, &c.canonical, rep);
+    // indicators change what is recorded, not the numbers: part of the key, not the seed
+    let key = if e.indicators.is_empty() {
+        cache::key(plan.suite.seed, &e.id, &c.canonical, rep)
+    } else {
+        let ind = serde_json::to_string(&e.indicators).unwrap_or_default();
+        cache::key(
+            plan.suite.seed,
+            &e.id,
+            &format!("{}\nindicators={ind}", c.canonical),
+            rep,
+        )
+    };
     if let Some(cache) = cache
         && !fresh
     {
@@ -201,7 +212,7 @@ fn repetition(
             }
         }
     }
-    let outcome = run_repetition(plan.suite.seed, &e.id, c, rep);
+    let outcome = run_repetition_recording(plan.suite.seed, &e.id, c, &e.indicators, rep);
     counters.computed.fetch_add(1, Ordering::Relaxed);
     if let Outcome::Learning(l) = &outcome {
         counters.steps.fetch_add(l.rewards.len(), Ordering::Relaxed);
@@ -221,9 +232,22 @@ fn repetition(
 
 /// Compute one repetition from its seed (no cache).
 pub fn run_repetition(suite_seed: u64, experiment_id: &str, c: &RunConfig, rep: u32) -> Outcome {
+    run_repetition_recording(suite_seed, experiment_id, c, &[], rep)
+}
+
+/// As [`run_repetition`], recording the experiment's indicators. A problem family's
+/// environment is the repetition's own instance ([`crate::run::env::EnvSpec::for_repetition`]).
+pub fn run_repetition_recording(
+    suite_seed: u64,
+    experiment_id: &str,
+    c: &RunConfig,
+    indicators: &[crate::run::indicator::IndicatorSpec],
+    rep: u32,
+) -> Outcome {
     let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
+    let env = c.environment.for_repetition(rep);
     c.algorithm
-        .run(&c.environment, c.policy.as_ref(), &c.budget, &mut rng)
+        .run_with_indicators(&env, c.policy.as_ref(), &c.budget, indicators, &mut rng)
 }
 
 /// Progress on stderr.

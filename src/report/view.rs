@@ -98,11 +98,25 @@ fn metric_name(m: CurveMetric) -> &'static str {
         CurveMetric::Reward => "reward",
         CurveMetric::Episodes => "episodes",
         CurveMetric::Return => "return",
+        CurveMetric::Indicator => "indicator",
     }
 }
 
-fn curve_of(c: &ConfigResult, m: CurveMetric) -> Option<&Curve> {
-    c.curves.iter().find(|k| k.metric == m)
+/// The name of a curve in `curves.csv`: its metric, or `indicator:NAME`.
+fn curve_name(c: &Curve) -> String {
+    match &c.indicator {
+        Some(i) => format!("indicator:{}", i.name),
+        None => metric_name(c.metric).to_string(),
+    }
+}
+
+/// The curve a figure plots: by metric, and for indicators by name.
+fn curve_of<'c>(c: &'c ConfigResult, f: &FigureSpec) -> Option<&'c Curve> {
+    c.curves.iter().find(|k| {
+        k.metric == f.metric
+            && (f.metric != CurveMetric::Indicator
+                || k.indicator.as_ref().map(|i| &i.name) == f.indicator.as_ref())
+    })
 }
 
 /// The learning-curve chart of one figure spec.
@@ -115,7 +129,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec) -> Option<Chart> {
                 .iter()
                 .all(|(k, v)| c.params.get(k).is_some_and(|x| values_equal(x, v)))
         })
-        .filter(|c| curve_of(c, f.metric).is_some())
+        .filter(|c| curve_of(c, f).is_some())
         .collect();
     if selected.is_empty() {
         return None;
@@ -161,7 +175,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec) -> Option<Chart> {
                     legend.len() - 1
                 }
             };
-            let cv = curve_of(c, f.metric).unwrap();
+            let Some(cv) = curve_of(c, f) else { continue };
             let d = cv.smoothing.describe();
             if !smoothing.contains(&d) {
                 smoothing.push(d);
@@ -194,15 +208,30 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec) -> Option<Chart> {
             .collect();
         out_panels.push(p);
     }
+    let per_episode = selected
+        .iter()
+        .filter_map(|c| curve_of(c, f)?.indicator.as_ref())
+        .any(|i| i.per == crate::run::indicator::Per::Episode);
+    let indicator_y = format!(
+        "fraction: {}",
+        f.indicator.as_deref().unwrap_or("indicator")
+    );
     let (x_label, y_label) = match f.metric {
         CurveMetric::Reward => ("timestep", "reward per timestep"),
         CurveMetric::Episodes => ("timestep", "episodes completed"),
         CurveMetric::Return => ("episode", "return per episode"),
+        CurveMetric::Indicator if per_episode => ("episode", indicator_y.as_str()),
+        CurveMetric::Indicator => ("timestep", indicator_y.as_str()),
     };
     let title = f.title.clone().unwrap_or_else(|| match f.metric {
         CurveMetric::Reward => format!("{}: learning curves", e.title),
         CurveMetric::Episodes => format!("{}: episodes completed", e.title),
         CurveMetric::Return => format!("{}: return per episode", e.title),
+        CurveMetric::Indicator => format!(
+            "{}: {}",
+            e.title,
+            f.indicator.as_deref().unwrap_or("indicator")
+        ),
     });
     let note = if f.metric == CurveMetric::Episodes {
         "mean over repetitions; band: 95% CI".to_string()
@@ -316,7 +345,7 @@ pub fn curves_csv(results: &Results) -> String {
                 for i in 0..cv.x.len() {
                     out.push_str(&format!(
                         "{prefix},{},{},{},{},{},{},{}\n",
-                        metric_name(cv.metric),
+                        csv_field(&curve_name(cv)),
                         cv.x[i],
                         cv.mean[i],
                         opt_num(cv.ci_low[i]),

@@ -5,11 +5,13 @@
 //! * [`env`] — the environment interface ([`env::Environment`]) and its exact model.
 //! * [`policy`] — behaviour policies (epsilon-greedy, softmax, greedy, UCB).
 //! * [`algo`] — the algorithms; one file each, registered in [`algo::AlgorithmSpec`].
+//! * [`indicator`] — per-step or per-episode events recorded on request.
 //! * [`outcome`] — what one repetition yields, in a compact, cacheable form.
 //! * [`rng`] — the seeded PCG generator and its sampling methods.
 
 pub mod algo;
 pub mod env;
+pub mod indicator;
 pub mod outcome;
 pub mod policy;
 pub mod rng;

@@ -4,6 +4,7 @@
 //! kept run-length encoded (a gridworld's rewards are long runs of the step reward), so a
 //! 50 000-step curve takes a few kilobytes and every repetition of a suite fits in memory.
 
+use crate::run::indicator::{Compiled, IndicatorSeries};
 use serde::{Deserialize, Serialize};
 
 /// One finished (or truncated) episode.
@@ -59,6 +60,9 @@ pub struct Recorder {
     t: u64,
     ep_return: f64,
     ep_len: u64,
+    /// Compiled indicators (usually none) and the table width they index with.
+    indicators: Vec<Compiled>,
+    n_actions: usize,
 }
 
 impl Recorder {
@@ -72,9 +76,22 @@ impl Recorder {
         }
     }
 
-    /// Record the reward of one environment step.
+    /// A recorder that also records `indicators`, compiled for an environment whose
+    /// tables have `n_actions` columns.
+    pub fn with_indicators(indicators: Vec<Compiled>, n_actions: usize) -> Self {
+        Recorder {
+            indicators,
+            n_actions,
+            ..Self::new()
+        }
+    }
+
+    /// Record one environment step: action `a` taken in `s` gave `reward`.
     #[inline(always)]
-    pub fn step(&mut self, reward: f64) {
+    pub fn step(&mut self, s: usize, a: usize, reward: f64) {
+        if !self.indicators.is_empty() {
+            self.observe(s * self.n_actions + a);
+        }
         self.t += 1;
         self.ep_len += 1;
         self.ep_return += reward;
@@ -84,11 +101,21 @@ impl Recorder {
         }
     }
 
+    #[inline(never)]
+    fn observe(&mut self, i: usize) {
+        for ind in &mut self.indicators {
+            ind.observe(i);
+        }
+    }
+
     /// Close the current episode; `terminated` is `false` for a truncated episode.
     /// An empty episode (no step since the last end) is not recorded.
     pub fn end_episode(&mut self, terminated: bool) {
         if self.ep_len == 0 {
             return;
+        }
+        for ind in &mut self.indicators {
+            ind.end_episode();
         }
         self.episodes.push(EpisodeRecord {
             end: self.t,
@@ -118,6 +145,7 @@ impl Recorder {
             rewards: RewardRuns(self.runs),
             episodes: self.episodes,
             q,
+            indicators: self.indicators.into_iter().map(Compiled::finish).collect(),
         }
     }
 }
@@ -131,6 +159,9 @@ pub struct LearningOutcome {
     pub episodes: Vec<EpisodeRecord>,
     /// The final Q-table, `q[s * n_actions + a]`.
     pub q: Vec<f64>,
+    /// The suite's indicators, in their order: per timestep or per episode.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub indicators: Vec<IndicatorSeries>,
 }
 
 /// The Q-table at one sweep of value iteration.

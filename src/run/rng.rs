@@ -7,7 +7,8 @@
 //! and cannot change under a dependency update:
 //!
 //! * [`RunRng::uniform`] is `(next_u64 >> 11) * 2^-53`, a double in `[0, 1)`;
-//! * [`RunRng::below`] is Lemire's nearly-divisionless method, unbiased, in `[0, n)`.
+//! * [`RunRng::below`] is Lemire's nearly-divisionless method, unbiased, in `[0, n)`;
+//! * [`RunRng::normal`] is the Box-Muller transform of two uniforms (cosine branch only).
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -48,6 +49,15 @@ impl RunRng {
         self.uniform() < p
     }
 
+    /// A standard normal draw: `sqrt(-2 ln(1 - u1)) * cos(2 pi u2)` from two uniforms
+    /// (`1 - u1` is in `(0, 1]`, so the logarithm is finite).
+    #[inline]
+    pub fn normal(&mut self) -> f64 {
+        let u1 = self.uniform();
+        let u2 = self.uniform();
+        (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
     /// A uniform integer in `[0, n)`; `n` must be positive.
     #[inline(always)]
     pub fn below(&mut self, n: usize) -> usize {
@@ -83,6 +93,23 @@ mod tests {
         for c in counts {
             assert!((c as i64 - 10_000).abs() < 450, "{counts:?}");
         }
+    }
+
+    #[test]
+    fn normal_has_mean_zero_and_unit_variance() {
+        let mut r = RunRng::seed_from_u64(11);
+        let n = 200_000;
+        let (mut s, mut s2) = (0.0, 0.0);
+        for _ in 0..n {
+            let x = r.normal();
+            s += x;
+            s2 += x * x;
+        }
+        let mean = s / n as f64;
+        let var = s2 / n as f64 - mean * mean;
+        // standard errors: 1/sqrt(n) ~ 0.0022 for the mean, sqrt(2/n) ~ 0.0032 for the variance
+        assert!(mean.abs() < 0.012, "{mean}");
+        assert!((var - 1.0).abs() < 0.016, "{var}");
     }
 
     #[test]

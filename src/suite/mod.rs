@@ -437,7 +437,9 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
                 });
             }
         }
+        indicator_checks(def, i, &configs, &mut problems);
         experiments.push(PlannedExperiment {
+            indicators: def.indicators.clone(),
             id: def.id.clone(),
             title: def.title.clone().unwrap_or_else(|| def.id.clone()),
             description: def.description.clone().unwrap_or_default(),
@@ -557,6 +559,83 @@ pub fn load_plan_from_str(file: &str, text: &str, opts: &LoadOptions) -> Result<
         }]));
     }
     Ok(plan)
+}
+
+/// Indicators: unique names, states and actions that exist in every configuration's
+/// environment, and figures that name an indicator of the experiment.
+fn indicator_checks(
+    def: &model::ExperimentDef,
+    i: usize,
+    configs: &[crate::suite::plan::RunConfig],
+    problems: &mut Vec<Problem>,
+) {
+    let ipath = Path::root().key("experiments").index(i).key("indicators");
+    let mut seen = BTreeSet::new();
+    for (k, ind) in def.indicators.iter().enumerate() {
+        if !seen.insert(ind.name.as_str()) {
+            problems.push(Problem {
+                path: ipath.index(k).key("name"),
+                message: format!("duplicate indicator name `{}`", ind.name),
+            });
+        }
+    }
+    let mut reported = BTreeSet::new();
+    for c in configs.iter().filter(|c| c.algorithm.needs_policy()) {
+        for (k, field, message) in
+            crate::run::algo::indicator_problems(&c.environment, &c.algorithm, &def.indicators)
+        {
+            if reported.insert((k, field.clone())) {
+                problems.push(Problem {
+                    path: ipath.index(k).key(&field),
+                    message: format!("{message} (environment `{}`)", c.environment_name),
+                });
+            }
+        }
+    }
+    for (j, f) in def.figures.iter().enumerate() {
+        let fpath = Path::root()
+            .key("experiments")
+            .index(i)
+            .key("figures")
+            .index(j);
+        let names: Vec<&str> = def.indicators.iter().map(|d| d.name.as_str()).collect();
+        match (&f.metric, &f.indicator) {
+            (model::CurveMetric::Indicator, None) => problems.push(Problem {
+                path: fpath.key("metric"),
+                message: format!(
+                    "`metric: indicator` needs `indicator: NAME`; the experiment's indicators: {}",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                ),
+            }),
+            (model::CurveMetric::Indicator, Some(n)) if !names.contains(&n.as_str()) => {
+                let mut message = format!("no indicator `{n}` in this experiment");
+                if let Some(m) = schema::did_you_mean(n, names.iter().copied()) {
+                    message.push_str(&format!(" (did you mean `{m}`?)"));
+                }
+                message.push_str(&format!(
+                    "; expected one of: {}",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                ));
+                problems.push(Problem {
+                    path: fpath.key("indicator"),
+                    message,
+                });
+            }
+            (m, Some(_)) if *m != model::CurveMetric::Indicator => problems.push(Problem {
+                path: fpath.key("indicator"),
+                message: "`indicator` is only used with `metric: indicator`".into(),
+            }),
+            _ => {}
+        }
+    }
 }
 
 fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>) {

@@ -119,6 +119,10 @@ pub struct ExperimentDef {
     /// Overrides the suite's smoothing for this experiment's figures.
     #[serde(default)]
     pub smoothing: Option<Smoothing>,
+    /// Events to record in every learning repetition (e.g. "action `left` taken in state
+    /// `A`", "an optimal action taken"); each gives a curve (figure `metric: indicator`).
+    #[serde(default)]
+    pub indicators: Vec<crate::run::indicator::IndicatorSpec>,
 }
 
 /// A grid: one mapping, or a list of mappings.
@@ -143,9 +147,12 @@ pub struct FigureSpec {
     #[serde(default)]
     pub filter: BTreeMap<String, serde_json::Value>,
     /// What to plot: `reward` per timestep (default), or `episodes` completed against
-    /// timesteps, or `return` per episode (episode-indexed).
+    /// timesteps, or `return` per episode (episode-indexed), or `indicator`.
     #[serde(default)]
     pub metric: CurveMetric,
+    /// With `metric: indicator`: the name of one of the experiment's `indicators`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indicator: Option<String>,
 }
 
 /// The curve a figure plots.
@@ -159,6 +166,9 @@ pub enum CurveMetric {
     Episodes,
     /// Sum of rewards per episode, against episodes (Sutton & Barto, Example 6.6).
     Return,
+    /// The fraction of repetitions in which an indicator (named by the figure's
+    /// `indicator`) holds, against timesteps or episodes (Figures 2.2 and 6.5).
+    Indicator,
 }
 
 /// Smoothing of the plotted mean curves (the raw mean stays in the results).

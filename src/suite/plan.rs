@@ -46,6 +46,9 @@ pub struct PlannedExperiment {
     pub fixed: BTreeMap<String, serde_json::Value>,
     pub figures: Vec<FigureSpec>,
     pub smoothing: Smoothing,
+    /// Events recorded in every learning repetition (each a curve).
+    #[serde(default)]
+    pub indicators: Vec<crate::run::indicator::IndicatorSpec>,
     pub configs: Vec<RunConfig>,
 }
 

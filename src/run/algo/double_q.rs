@@ -3,9 +3,10 @@
 //!
 //! `Q1(s,a) <- Q1(s,a) + alpha * ( r + gamma * Q2(s', argmax_{a'} Q1(s',a')) - Q1(s,a) )`,
 //! argmax ties uniform; target `r` alone when `s'` is terminal. The returned table is
-//! `(Q1 + Q2) / 2`.
+//! `(Q1 + Q2) / 2`. A counting step size counts the updates of each table separately.
 
-use crate::run::algo::{Budget, row};
+use crate::run::algo::step_size::{LearningRate, StepSize};
+use crate::run::algo::{Budget, row_of};
 use crate::run::env::Environment;
 use crate::run::outcome::{LearningOutcome, Recorder};
 use crate::run::policy::{Policy, greedy_action};
@@ -17,9 +18,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DoubleQLearningParams {
-    /// Step size alpha.
-    #[serde(default = "crate::run::algo::defaults::learning_rate")]
-    pub learning_rate: f64,
+    /// Step size alpha: a number in (0, 1], `sample_average` (1 / N(s, a)), or a
+    /// schedule `{ initial, power }` (initial / N(s, a)^power).
+    #[serde(default)]
+    pub learning_rate: LearningRate,
     /// Discount gamma.
     #[serde(default = "crate::run::algo::defaults::gamma")]
     pub gamma: f64,
@@ -31,35 +33,38 @@ pub fn run<E: Environment, P: Policy>(
     env: &E,
     mut policy: P,
     budget: &Budget,
+    mut rec: Recorder,
     rng: &mut RunRng,
 ) -> LearningOutcome {
-    let (alpha, gamma, na) = (p.learning_rate, p.gamma, env.n_actions());
+    let (gamma, na) = (p.gamma, env.n_actions());
     let mut q1 = vec![0.0; env.n_states() * na];
     let mut q2 = q1.clone();
+    let mut step1 = StepSize::new(&p.learning_rate, q1.len());
+    let mut step2 = step1.clone();
     let mut sum = vec![0.0; na];
-    let mut rec = Recorder::new();
     let (max_len, mut episodes, mut len) = (budget.max_len(), 0u64, 0u64);
     let mut s = env.reset(rng);
     while !budget.spent(rec.timesteps(), episodes) {
-        for (a, x) in sum.iter_mut().enumerate() {
+        let k = env.actions(s);
+        for (a, x) in sum[..k].iter_mut().enumerate() {
             *x = q1[s * na + a] + q2[s * na + a];
         }
-        let a = policy.select(s, &sum, rng);
+        let a = policy.select(s, &sum[..k], rng);
         let st = env.step(s, a, rng);
-        rec.step(st.reward);
-        let (upd, other) = if rng.bernoulli(0.5) {
-            (&mut q1, &q2)
+        rec.step(s, a, st.reward);
+        let (upd, other, step) = if rng.bernoulli(0.5) {
+            (&mut q1, &q2, &mut step1)
         } else {
-            (&mut q2, &q1)
+            (&mut q2, &q1, &mut step2)
         };
         let target = if st.terminal {
             st.reward
         } else {
-            let best = greedy_action(row(upd, st.next, na), rng);
+            let best = greedy_action(row_of(upd, env, st.next, na), rng);
             st.reward + gamma * other[st.next * na + best]
         };
         let i = s * na + a;
-        upd[i] += alpha * (target - upd[i]);
+        upd[i] += step.next(i) * (target - upd[i]);
         len += 1;
         if st.terminal || len >= max_len {
             rec.end_episode(st.terminal);

@@ -20,9 +20,11 @@ pub mod monte_carlo;
 pub mod n_step;
 pub mod q_learning;
 pub mod sarsa;
+pub mod step_size;
 pub mod value_iteration;
 
 use crate::run::env::{EnvSpec, EnvVisitor, Environment};
+use crate::run::indicator::{self, IndicatorSpec};
 use crate::run::outcome::{LearningOutcome, Outcome, Recorder};
 use crate::run::policy::{Policy, PolicySpec, PolicyVisitor};
 use crate::run::rng::RunRng;
@@ -94,13 +96,8 @@ pub enum AlgorithmSpec {
 }
 
 /// Problems of a learner's step size and discount.
-fn rate_and_discount(alpha: f64, gamma: f64, out: &mut Vec<(String, String)>) {
-    if !(alpha > 0.0 && alpha <= 1.0) {
-        out.push((
-            "learning_rate".into(),
-            format!("must be in (0, 1], found {alpha}"),
-        ));
-    }
+fn rate_and_discount(alpha: &step_size::LearningRate, gamma: f64, out: &mut Vec<(String, String)>) {
+    alpha.problems(out);
     discount(gamma, out);
 }
 
@@ -121,23 +118,36 @@ impl AlgorithmSpec {
         let mut out = Vec::new();
         match self {
             AlgorithmSpec::QValueIteration(p) => p.problems(&mut out),
-            AlgorithmSpec::QLearning(p) => rate_and_discount(p.learning_rate, p.gamma, &mut out),
-            AlgorithmSpec::Sarsa(p) => rate_and_discount(p.learning_rate, p.gamma, &mut out),
+            AlgorithmSpec::QLearning(p) => rate_and_discount(&p.learning_rate, p.gamma, &mut out),
+            AlgorithmSpec::Sarsa(p) => rate_and_discount(&p.learning_rate, p.gamma, &mut out),
             AlgorithmSpec::ExpectedSarsa(p) => {
-                rate_and_discount(p.learning_rate, p.gamma, &mut out)
+                rate_and_discount(&p.learning_rate, p.gamma, &mut out)
             }
             AlgorithmSpec::DoubleQLearning(p) => {
-                rate_and_discount(p.learning_rate, p.gamma, &mut out)
+                rate_and_discount(&p.learning_rate, p.gamma, &mut out)
             }
             AlgorithmSpec::NStepQLearning(p) => {
-                rate_and_discount(p.learning_rate, p.gamma, &mut out);
+                rate_and_discount(&p.learning_rate, p.gamma, &mut out);
                 if p.n == 0 {
                     out.push(("n".into(), "must be at least 1, found 0".into()));
                 }
             }
-            AlgorithmSpec::MonteCarlo(p) => rate_and_discount(p.learning_rate, p.gamma, &mut out),
+            AlgorithmSpec::MonteCarlo(p) => rate_and_discount(&p.learning_rate, p.gamma, &mut out),
         }
         out
+    }
+
+    /// The discount gamma.
+    pub fn gamma(&self) -> f64 {
+        match self {
+            AlgorithmSpec::QValueIteration(p) => p.gamma,
+            AlgorithmSpec::QLearning(p) => p.gamma,
+            AlgorithmSpec::Sarsa(p) => p.gamma,
+            AlgorithmSpec::ExpectedSarsa(p) => p.gamma,
+            AlgorithmSpec::DoubleQLearning(p) => p.gamma,
+            AlgorithmSpec::NStepQLearning(p) => p.gamma,
+            AlgorithmSpec::MonteCarlo(p) => p.gamma,
+        }
     }
 
     /// Run one repetition. `policy` is `Some` exactly when [`Self::needs_policy`].
@@ -147,6 +157,19 @@ impl AlgorithmSpec {
         env: &EnvSpec,
         policy: Option<&PolicySpec>,
         budget: &Budget,
+        rng: &mut RunRng,
+    ) -> Outcome {
+        self.run_with_indicators(env, policy, budget, &[], rng)
+    }
+
+    /// As [`Self::run`], recording `indicators` (checked by [`indicator_problems`]) in a
+    /// learning repetition.
+    pub fn run_with_indicators(
+        &self,
+        env: &EnvSpec,
+        policy: Option<&PolicySpec>,
+        budget: &Budget,
+        indicators: &[IndicatorSpec],
         rng: &mut RunRng,
     ) -> Outcome {
         match self {
@@ -166,6 +189,7 @@ impl AlgorithmSpec {
                     algo: self,
                     policy,
                     budget,
+                    indicators,
                     rng,
                 })
             }
@@ -182,6 +206,18 @@ impl AlgorithmSpec {
         budget: &Budget,
         rng: &mut RunRng,
     ) -> LearningOutcome {
+        self.learn_recorded(env, policy, budget, Recorder::new(), rng)
+    }
+
+    /// As [`Self::learn`], reporting to `rec` (which may record indicators).
+    pub fn learn_recorded<E: Environment, P: Policy>(
+        &self,
+        env: &E,
+        policy: P,
+        budget: &Budget,
+        rec: Recorder,
+        rng: &mut RunRng,
+    ) -> LearningOutcome {
         assert!(
             budget.timesteps.is_some() || budget.episodes.is_some(),
             "a learning budget needs timesteps or episodes"
@@ -190,12 +226,14 @@ impl AlgorithmSpec {
             AlgorithmSpec::QValueIteration(_) => {
                 panic!("Q-value iteration does not learn from a policy")
             }
-            AlgorithmSpec::QLearning(p) => q_learning::run(p, env, policy, budget, rng),
-            AlgorithmSpec::Sarsa(p) => sarsa::run(p, env, policy, budget, rng),
-            AlgorithmSpec::ExpectedSarsa(p) => expected_sarsa::run(p, env, policy, budget, rng),
-            AlgorithmSpec::DoubleQLearning(p) => double_q::run(p, env, policy, budget, rng),
-            AlgorithmSpec::NStepQLearning(p) => n_step::run(p, env, policy, budget, rng),
-            AlgorithmSpec::MonteCarlo(p) => monte_carlo::run(p, env, policy, budget, rng),
+            AlgorithmSpec::QLearning(p) => q_learning::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::Sarsa(p) => sarsa::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::ExpectedSarsa(p) => {
+                expected_sarsa::run(p, env, policy, budget, rec, rng)
+            }
+            AlgorithmSpec::DoubleQLearning(p) => double_q::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::NStepQLearning(p) => n_step::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::MonteCarlo(p) => monte_carlo::run(p, env, policy, budget, rec, rng),
         }
     }
 }
@@ -204,16 +242,21 @@ struct LearnEnv<'a> {
     algo: &'a AlgorithmSpec,
     policy: &'a PolicySpec,
     budget: &'a Budget,
+    indicators: &'a [IndicatorSpec],
     rng: &'a mut RunRng,
 }
 
 impl EnvVisitor for LearnEnv<'_> {
     type Output = Outcome;
     fn visit<E: Environment>(self, env: &E) -> Outcome {
+        // checked beforehand by `indicator_problems`; a failure here records none
+        let compiled =
+            indicator::compile(self.indicators, env, self.algo.gamma()).unwrap_or_default();
         let v = LearnPolicy {
             algo: self.algo,
             env,
             budget: self.budget,
+            rec: Recorder::with_indicators(compiled, env.n_actions()),
             rng: self.rng,
         };
         Outcome::Learning(self.policy.visit(env.n_states(), env.n_actions(), v))
@@ -224,20 +267,47 @@ struct LearnPolicy<'a, E> {
     algo: &'a AlgorithmSpec,
     env: &'a E,
     budget: &'a Budget,
+    rec: Recorder,
     rng: &'a mut RunRng,
 }
 
 impl<E: Environment> PolicyVisitor for LearnPolicy<'_, E> {
     type Output = LearningOutcome;
     fn visit<P: Policy>(self, policy: P) -> LearningOutcome {
-        self.algo.learn(self.env, policy, self.budget, self.rng)
+        self.algo
+            .learn_recorded(self.env, policy, self.budget, self.rec, self.rng)
     }
 }
 
-/// The Q-values of state `s` in a table `q[s * n_actions + a]`.
+/// The first problem of a configuration's indicators on its environment, if any:
+/// `(index of the indicator, its field, message)`.
+pub fn indicator_problems(
+    env: &EnvSpec,
+    algo: &AlgorithmSpec,
+    indicators: &[IndicatorSpec],
+) -> Vec<(usize, String, String)> {
+    struct Check<'a>(&'a [IndicatorSpec], f64);
+    impl EnvVisitor for Check<'_> {
+        type Output = Vec<(usize, String, String)>;
+        fn visit<E: Environment>(self, env: &E) -> Self::Output {
+            match indicator::compile(self.0, env, self.1) {
+                Ok(_) => Vec::new(),
+                Err(e) => vec![e],
+            }
+        }
+    }
+    if indicators.is_empty() {
+        return Vec::new();
+    }
+    env.visit(Check(indicators, algo.gamma()))
+}
+
+/// The Q-values of the actions state `s` has (its first `env.actions(s)` columns) in a
+/// table `q[s * n_actions + a]`.
 #[inline(always)]
-pub(crate) fn row(q: &[f64], s: usize, n_actions: usize) -> &[f64] {
-    &q[s * n_actions..(s + 1) * n_actions]
+pub(crate) fn row_of<'q, E: Environment>(q: &'q [f64], env: &E, s: usize, na: usize) -> &'q [f64] {
+    let i = s * na;
+    &q[i..i + env.actions(s)]
 }
 
 /// One episode collected by the episode-wise methods (n-step, Monte Carlo). The buffers
@@ -275,9 +345,9 @@ impl Episode {
         let max_len = budget.max_len();
         let mut s = env.reset(rng);
         while (self.rewards.len() as u64) < max_len && !budget.spent(rec.timesteps(), episodes) {
-            let a = policy.select(s, row(q, s, na), rng);
+            let a = policy.select(s, row_of(q, env, s, na), rng);
             let st = env.step(s, a, rng);
-            rec.step(st.reward);
+            rec.step(s, a, st.reward);
             self.states.push(s);
             self.actions.push(a);
             self.rewards.push(st.reward);

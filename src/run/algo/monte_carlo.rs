@@ -4,6 +4,7 @@
 //! `G_t = r_t + gamma * G_{t+1}` (`G_T = 0`: no bootstrap, even after a truncation),
 //! `Q(s_t,a_t) <- Q(s_t,a_t) + alpha * ( G_t - Q(s_t,a_t) )`, in order `t = T-1, ..., 0`.
 
+use crate::run::algo::step_size::{LearningRate, StepSize};
 use crate::run::algo::{Budget, Episode};
 use crate::run::env::Environment;
 use crate::run::outcome::{LearningOutcome, Recorder};
@@ -16,9 +17,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MonteCarloParams {
-    /// Step size alpha.
-    #[serde(default = "crate::run::algo::defaults::learning_rate")]
-    pub learning_rate: f64,
+    /// Step size alpha: a number in (0, 1], `sample_average` (1 / N(s, a)), or a
+    /// schedule `{ initial, power }` (initial / N(s, a)^power).
+    #[serde(default)]
+    pub learning_rate: LearningRate,
     /// Discount gamma.
     #[serde(default = "crate::run::algo::defaults::gamma")]
     pub gamma: f64,
@@ -30,11 +32,12 @@ pub fn run<E: Environment, P: Policy>(
     env: &E,
     mut policy: P,
     budget: &Budget,
+    mut rec: Recorder,
     rng: &mut RunRng,
 ) -> LearningOutcome {
-    let (alpha, gamma, na) = (p.learning_rate, p.gamma, env.n_actions());
+    let (gamma, na) = (p.gamma, env.n_actions());
     let mut q = vec![0.0; env.n_states() * na];
-    let mut rec = Recorder::new();
+    let mut step = StepSize::new(&p.learning_rate, q.len());
     let mut ep = Episode::default();
     let mut episodes = 0u64;
     while !budget.spent(rec.timesteps(), episodes) {
@@ -47,7 +50,7 @@ pub fn run<E: Environment, P: Policy>(
         for t in (0..ep.rewards.len()).rev() {
             g = ep.rewards[t] + gamma * g;
             let i = ep.states[t] * na + ep.actions[t];
-            q[i] += alpha * (g - q[i]);
+            q[i] += step.next(i) * (g - q[i]);
         }
     }
     rec.finish(q)

@@ -6,7 +6,8 @@
 //! (bootstrap left out when `s_{t+m}` is terminal),
 //! `Q(s_t,a_t) <- Q(s_t,a_t) + alpha * ( G_t - Q(s_t,a_t) )`, in order `t = 0, 1, ...`.
 
-use crate::run::algo::{Budget, Episode, row};
+use crate::run::algo::step_size::{LearningRate, StepSize};
+use crate::run::algo::{Budget, Episode, row_of};
 use crate::run::env::Environment;
 use crate::run::outcome::{LearningOutcome, Recorder};
 use crate::run::policy::{Policy, max_value};
@@ -18,9 +19,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NStepParams {
-    /// Step size alpha.
-    #[serde(default = "crate::run::algo::defaults::learning_rate")]
-    pub learning_rate: f64,
+    /// Step size alpha: a number in (0, 1], `sample_average` (1 / N(s, a)), or a
+    /// schedule `{ initial, power }` (initial / N(s, a)^power).
+    #[serde(default)]
+    pub learning_rate: LearningRate,
     /// Discount gamma.
     #[serde(default = "crate::run::algo::defaults::gamma")]
     pub gamma: f64,
@@ -34,11 +36,12 @@ pub fn run<E: Environment, P: Policy>(
     env: &E,
     mut policy: P,
     budget: &Budget,
+    mut rec: Recorder,
     rng: &mut RunRng,
 ) -> LearningOutcome {
-    let (alpha, gamma, na) = (p.learning_rate, p.gamma, env.n_actions());
+    let (gamma, na) = (p.gamma, env.n_actions());
     let mut q = vec![0.0; env.n_states() * na];
-    let mut rec = Recorder::new();
+    let mut step = StepSize::new(&p.learning_rate, q.len());
     let mut ep = Episode::default();
     let mut episodes = 0u64;
     while !budget.spent(rec.timesteps(), episodes) {
@@ -56,10 +59,10 @@ pub fn run<E: Environment, P: Policy>(
                 disc *= gamma;
             }
             if !(ep.terminated && t + m == t_ep) {
-                g += disc * max_value(row(&q, ep.states[t + m], na));
+                g += disc * max_value(row_of(&q, env, ep.states[t + m], na));
             }
             let i = ep.states[t] * na + ep.actions[t];
-            q[i] += alpha * (g - q[i]);
+            q[i] += step.next(i) * (g - q[i]);
         }
     }
     rec.finish(q)

@@ -145,13 +145,14 @@ fn sweep(model: &Model, q: &mut [f64], prev: &mut [f64], gamma: f64, in_place: b
     }
     let mut delta: f64 = 0.0;
     for s in 0..model.n_states() {
-        for a in 0..na {
+        for a in 0..model.actions(s) {
             let src: &[f64] = if in_place { q } else { prev };
             let new: f64 = model
                 .outcomes(s, a)
                 .iter()
                 .map(|t| {
-                    t.prob * (t.reward + gamma * max_value(&src[t.next * na..(t.next + 1) * na]))
+                    let row = &src[t.next * na..t.next * na + model.actions(t.next)];
+                    t.prob * (t.reward + gamma * max_value(row))
                 })
                 .sum();
             let i = s * na + a;
@@ -238,13 +239,15 @@ pub fn run<E: Environment>(p: &ValueIterationParams, env: &E, rng: &mut RunRng) 
 
     let greedy: Vec<Vec<usize>> = (0..model.n_states())
         .map(|s| {
-            let r = &sol.q[s * na..(s + 1) * na];
+            let r = &sol.q[s * na..s * na + model.actions(s)];
             let m = max_value(r);
-            (0..na).filter(|&a| r[a] >= m - p.tie_tolerance).collect()
+            (0..r.len())
+                .filter(|&a| r[a] >= m - p.tie_tolerance)
+                .collect()
         })
         .collect();
     let start = env.reset(rng);
-    let q_start = sol.q[start * na..(start + 1) * na].to_vec();
+    let q_start = sol.q[start * na..start * na + model.actions(start)].to_vec();
     let exact = greedy_eval::exact(&model, &greedy, start);
     let rollouts = greedy_eval::rollouts(
         env,

@@ -332,7 +332,7 @@ impl Environment for GridMap {
             }
         })
     }
-    fn layout(&self) -> Layout {
+    fn layout(&self) -> Option<Layout> {
         let h = self.height;
         let xy = |s: usize| (s / h, s % h);
         let of = |f: fn(&Cell) -> bool| {
@@ -341,7 +341,7 @@ impl Environment for GridMap {
                 .map(xy)
                 .collect::<Vec<_>>()
         };
-        Layout {
+        Some(Layout {
             width: self.width,
             height: h,
             cells: (0..self.n_states()).map(xy).collect(),
@@ -356,7 +356,7 @@ impl Environment for GridMap {
             cliffs: of(|c| *c == Cell::Cliff),
             wind: Vec::new(),
             actions: DELTAS.to_vec(),
-        }
+        })
     }
 }
 
@@ -393,7 +393,7 @@ mod tests {
         // from (2,0) up: goal (2,1) = state 5
         let st = env.step(2 * 2, 0, &mut rng);
         assert_eq!((st.next, st.reward, st.terminal), (5, 0.0, true));
-        let l = env.layout();
+        let l = env.layout().unwrap();
         assert_eq!(l.walls, vec![(1, 1)]);
         assert_eq!(l.cliffs, vec![(0, 0)]);
         assert_eq!(l.goals, vec![((2, 1), 0.0)]);

@@ -9,7 +9,10 @@
 //! an [`Environment`] impl, and add one variant to [`EnvSpec`]. The JSON schema, `rlsuite
 //! list` and the validation follow from the types.
 
+pub mod bandit;
 pub mod grid_map;
+pub mod random_mdp;
+pub mod tabular_mdp;
 pub mod windy;
 
 use crate::run::rng::RunRng;
@@ -57,7 +60,11 @@ pub struct Transition {
 pub struct Model {
     n_states: usize,
     n_actions: usize,
-    /// `offsets[s * n_actions + a] .. offsets[s * n_actions + a + 1]` indexes `transitions`.
+    /// Actions available in each state (`0 .. actions[s]`), or empty when every state has
+    /// all `n_actions`.
+    actions: Vec<usize>,
+    /// `offsets[s * n_actions + a] .. offsets[s * n_actions + a + 1]` indexes `transitions`
+    /// (an empty range for an action a state does not have).
     offsets: Vec<usize>,
     transitions: Vec<Transition>,
     terminal: Vec<bool>,
@@ -68,10 +75,23 @@ impl Model {
     ///
     /// Outcomes with the same next state and reward are merged; probabilities of each
     /// `(s, a)` must sum to one (checked in debug builds).
-    #[allow(clippy::needless_range_loop)]
     pub fn from_fn(
         n_states: usize,
         n_actions: usize,
+        terminal: Vec<bool>,
+        outcomes: impl FnMut(usize, usize, &mut Vec<Transition>),
+    ) -> Self {
+        Self::with_actions(n_states, n_actions, Vec::new(), terminal, outcomes)
+    }
+
+    /// As [`Model::from_fn`] for states with their own numbers of actions: state `s` has
+    /// actions `0 .. actions[s]` (each at least 1, at most `n_actions`), or all
+    /// `n_actions` when `actions` is empty. A terminal state's actions return to it.
+    #[allow(clippy::needless_range_loop)]
+    pub fn with_actions(
+        n_states: usize,
+        n_actions: usize,
+        actions: Vec<usize>,
         terminal: Vec<bool>,
         mut outcomes: impl FnMut(usize, usize, &mut Vec<Transition>),
     ) -> Self {
@@ -80,8 +100,13 @@ impl Model {
         let mut buf = Vec::new();
         offsets.push(0);
         for s in 0..n_states {
+            let available = actions.get(s).copied().unwrap_or(n_actions);
             for a in 0..n_actions {
                 buf.clear();
+                if a >= available {
+                    offsets.push(transitions.len());
+                    continue;
+                }
                 if terminal[s] {
                     buf.push(Transition {
                         next: s,
@@ -114,6 +139,7 @@ impl Model {
         Model {
             n_states,
             n_actions,
+            actions,
             offsets,
             transitions,
             terminal,
@@ -124,8 +150,15 @@ impl Model {
         self.n_states
     }
 
+    /// The most actions of any state (the width of the dense tables).
     pub fn n_actions(&self) -> usize {
         self.n_actions
+    }
+
+    /// The number of actions available in `s`: actions `0 .. actions(s)`.
+    #[inline]
+    pub fn actions(&self, s: usize) -> usize {
+        self.actions.get(s).copied().unwrap_or(self.n_actions)
     }
 
     /// The outcomes of taking `a` in `s`.
@@ -159,9 +192,20 @@ pub struct Layout {
 }
 
 /// A tabular environment.
+///
+/// States may have different numbers of actions: state `s` has actions
+/// `0 .. actions(s)`, and tables are dense with `n_actions()` (the largest count) columns,
+/// the columns a state lacks staying unused. Environments whose states all have every
+/// action keep the default [`Environment::actions`], a constant after monomorphisation.
 pub trait Environment: Send + Sync {
     fn n_states(&self) -> usize;
+    /// The most actions of any state.
     fn n_actions(&self) -> usize;
+    /// The number of actions available in `s` (at least 1, at most `n_actions()`).
+    #[inline(always)]
+    fn actions(&self, _s: usize) -> usize {
+        self.n_actions()
+    }
     /// The state an episode starts in.
     fn reset(&self, rng: &mut RunRng) -> usize;
     /// Take action `a` in state `s`.
@@ -169,8 +213,22 @@ pub trait Environment: Send + Sync {
     fn is_terminal(&self, s: usize) -> bool;
     /// The exact model, agreeing with [`Environment::step`].
     fn model(&self) -> Model;
-    /// The grid drawing.
-    fn layout(&self) -> Layout;
+    /// The grid drawing, for gridworlds only.
+    fn layout(&self) -> Option<Layout>;
+    /// The names of the states and of the actions of each state, for environments that
+    /// declare them (reports and indicators refer to them); empty otherwise.
+    fn names(&self) -> Names {
+        Names::default()
+    }
+}
+
+/// Names of states and actions, for environments that declare them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Names {
+    /// One per state.
+    pub states: Vec<String>,
+    /// One list per state, one name per action.
+    pub actions: Vec<Vec<String>>,
 }
 
 /// The registry of environments: `kind` selects one, the rest are its parameters.
@@ -181,6 +239,12 @@ pub enum EnvSpec {
     WindyGridworld(windy::WindyParams),
     /// A gridworld drawn as rows of characters (cliff walking, lakes, mazes).
     GridMap(grid_map::GridMapParams),
+    /// A Markov decision process declared state by state (each with its own actions).
+    TabularMdp(tabular_mdp::TabularMdpParams),
+    /// A random (Garnet) MDP generated from its own seed.
+    RandomMdp(random_mdp::RandomMdpParams),
+    /// A k-armed bandit: one state, episodes of one step (Sutton & Barto, chapter 2).
+    Bandit(bandit::BanditParams),
 }
 
 /// A computation generic over the concrete environment type (monomorphised).
@@ -195,6 +259,31 @@ impl EnvSpec {
         match self {
             EnvSpec::WindyGridworld(p) => p.problems(),
             EnvSpec::GridMap(p) => p.problems(),
+            EnvSpec::TabularMdp(p) => p.problems(),
+            EnvSpec::RandomMdp(p) => p.problems(),
+            EnvSpec::Bandit(p) => p.problems(),
+        }
+    }
+
+    /// The environment of repetition `rep`: a problem family (`per_repetition: true`)
+    /// draws each repetition's problem from its own seed, derived from the family's seed
+    /// and `rep`; every other environment is the same for all repetitions.
+    pub fn for_repetition(&self, rep: u32) -> std::borrow::Cow<'_, EnvSpec> {
+        use std::borrow::Cow;
+        match self {
+            EnvSpec::RandomMdp(p) if p.per_repetition => {
+                let mut p = p.clone();
+                p.seed = instance_seed(p.seed, rep);
+                p.per_repetition = false;
+                Cow::Owned(EnvSpec::RandomMdp(p))
+            }
+            EnvSpec::Bandit(p) if p.per_repetition => {
+                let mut p = p.clone();
+                p.seed = instance_seed(p.seed, rep);
+                p.per_repetition = false;
+                Cow::Owned(EnvSpec::Bandit(p))
+            }
+            _ => Cow::Borrowed(self),
         }
     }
 
@@ -203,18 +292,30 @@ impl EnvSpec {
         match self {
             EnvSpec::WindyGridworld(p) => v.visit(&windy::WindyGridworld::new(p)),
             EnvSpec::GridMap(p) => v.visit(&grid_map::GridMap::new(p)),
+            EnvSpec::TabularMdp(p) => v.visit(&tabular_mdp::TabularMdp::new(p)),
+            EnvSpec::RandomMdp(p) => v.visit(&random_mdp::RandomMdp::new(p)),
+            EnvSpec::Bandit(p) => v.visit(&bandit::Bandit::new(p)),
         }
     }
 
-    /// The grid drawing of this environment.
-    pub fn layout(&self) -> Layout {
+    /// The grid drawing of this environment (`None` for environments that are not grids).
+    pub fn layout(&self) -> Option<Layout> {
         struct L;
         impl EnvVisitor for L {
-            type Output = Layout;
-            fn visit<E: Environment>(self, env: &E) -> Layout {
+            type Output = Option<Layout>;
+            fn visit<E: Environment>(self, env: &E) -> Option<Layout> {
                 env.layout()
             }
         }
         self.visit(L)
     }
+}
+
+/// The seed of repetition `rep`'s problem in a family seeded `seed`: SplitMix64's
+/// finaliser of `seed + (rep + 1) * 0x9E3779B97F4A7C15` (wrapping), platform-independent.
+pub fn instance_seed(seed: u64, rep: u32) -> u64 {
+    let mut z = seed.wrapping_add((rep as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
 }

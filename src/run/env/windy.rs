@@ -391,9 +391,9 @@ impl Environment for WindyGridworld {
             },
         )
     }
-    fn layout(&self) -> Layout {
+    fn layout(&self) -> Option<Layout> {
         let h = self.height;
-        Layout {
+        Some(Layout {
             width: self.width,
             height: h,
             cells: (0..self.n_states()).map(|s| (s / h, s % h)).collect(),
@@ -408,7 +408,7 @@ impl Environment for WindyGridworld {
             cliffs: Vec::new(),
             wind: self.wind.clone(),
             actions: DELTAS[..self.n_actions].to_vec(),
-        }
+        })
     }
 }
 

@@ -27,12 +27,13 @@ fn default_epsilon() -> f64 {
 #[derive(Clone, Debug)]
 pub struct EpsilonGreedy {
     epsilon: f64,
-    n_actions: usize,
 }
 
 impl EpsilonGreedy {
-    pub fn new(epsilon: f64, n_actions: usize) -> Self {
-        EpsilonGreedy { epsilon, n_actions }
+    /// The policy; `_n_actions` is kept for symmetry with the other policies (the
+    /// exploratory draw is over the actions of the state, `q.len()`).
+    pub fn new(epsilon: f64, _n_actions: usize) -> Self {
+        EpsilonGreedy { epsilon }
     }
 }
 
@@ -40,7 +41,7 @@ impl Policy for EpsilonGreedy {
     #[inline(always)]
     fn select(&mut self, _s: usize, q: &[f64], rng: &mut RunRng) -> usize {
         if rng.bernoulli(self.epsilon) {
-            rng.below(self.n_actions)
+            rng.below(q.len())
         } else {
             greedy_action(q, rng)
         }

@@ -19,10 +19,11 @@ use serde::{Deserialize, Serialize};
 
 /// A behaviour policy over the Q-values of one state.
 pub trait Policy: Send {
-    /// Choose an action in state `s`, whose Q-values are `q` (one per action).
+    /// Choose an action in state `s`, whose Q-values are `q` (one per action the state
+    /// has: states may have different numbers of actions).
     fn select(&mut self, s: usize, q: &[f64], rng: &mut RunRng) -> usize;
 
-    /// Write `pi(a | s)` for every action into `out` (used by Expected SARSA).
+    /// Write `pi(a | s)` for every action into `out`, as long as `q` (Expected SARSA).
     fn probabilities(&self, s: usize, q: &[f64], out: &mut [f64]);
 }
 

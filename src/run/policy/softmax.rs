@@ -65,10 +65,11 @@ fn weights(q: &[f64], inv_tau: f64, w: &mut [f64]) -> f64 {
 impl Policy for Softmax {
     #[inline]
     fn select(&mut self, _s: usize, q: &[f64], rng: &mut RunRng) -> usize {
-        let sum = weights(q, self.inv_tau, &mut self.weights);
+        let w = &mut self.weights[..q.len()];
+        let sum = weights(q, self.inv_tau, w);
         let mut u = rng.uniform() * sum;
         let mut last = 0;
-        for (a, &w) in self.weights.iter().enumerate() {
+        for (a, &w) in w.iter().enumerate() {
             if w > 0.0 {
                 if u < w {
                     return a;

@@ -50,7 +50,7 @@ impl Ucb {
 
     /// The bounds of `s` into `out`, with `+inf` for untried actions.
     fn fill_bounds(&self, s: usize, q: &[f64], out: &mut [f64]) {
-        let counts = &self.counts[s * self.n_actions..(s + 1) * self.n_actions];
+        let counts = &self.counts[s * self.n_actions..s * self.n_actions + q.len()];
         let ln_n = (self.visits[s].max(1) as f64).ln();
         for ((b, &n), &v) in out.iter_mut().zip(counts).zip(q) {
             *b = if n == 0 {
@@ -66,8 +66,8 @@ impl Policy for Ucb {
     #[inline]
     fn select(&mut self, s: usize, q: &[f64], rng: &mut RunRng) -> usize {
         let mut bounds = std::mem::take(&mut self.bounds);
-        self.fill_bounds(s, q, &mut bounds);
-        let a = greedy_action(&bounds, rng);
+        self.fill_bounds(s, q, &mut bounds[..q.len()]);
+        let a = greedy_action(&bounds[..q.len()], rng);
         self.bounds = bounds;
         self.counts[s * self.n_actions + a] += 1;
         self.visits[s] += 1;

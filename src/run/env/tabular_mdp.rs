@@ -1,0 +1,737 @@
+//! A Markov decision process declared state by state in the suite.
+//!
+//! States are numbered in the order written; each non-terminal state lists its own
+//! actions (numbered in order; an action with `copies: N` stands for N identical
+//! actions), each action its outcomes: a next state, a probability and a reward, which
+//! is a number, `{ normal: { mean, sd } }` or `{ discrete: [{ value, probability }, ...] }`.
+//! Terminal states have no actions (one absorbing action in the tables). An episode
+//! starts in `start`: a state's name or a distribution `{ name: probability, ... }`.
+//!
+//! The exact model lists each outcome with its expected reward (a discrete reward is
+//! split into one outcome per value). Random numbers per step: one `uniform()` to pick
+//! the outcome when an action has more than one, then one `normal()` for a normal reward
+//! with `sd > 0` or one `uniform()` for a discrete reward. One `uniform()` at a reset
+//! from a start distribution of more than one state.
+
+use crate::run::env::{Environment, Layout, Model, Names, Step, Transition};
+use crate::run::rng::RunRng;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
+
+/// Probabilities must sum to one within this.
+pub const TOLERANCE: f64 = 1e-9;
+/// The most `(state, action)` entries of a declared MDP's dense tables.
+pub const MAX_ENTRIES: usize = 4_000_000;
+
+/// Parameters of tabular_mdp.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TabularMdpParams {
+    /// The states, in order (the first is state 0).
+    pub states: Vec<StateDecl>,
+    /// Where episodes start: a state's name, or a distribution `{ name: probability }`.
+    pub start: Start,
+}
+
+/// One declared state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StateDecl {
+    /// Unique name.
+    pub name: String,
+    /// Whether the episode ends on entering this state (a terminal state has no actions).
+    #[serde(default)]
+    pub terminal: bool,
+    /// The actions of a non-terminal state, in order (at least one).
+    #[serde(default)]
+    pub actions: Vec<ActionDecl>,
+}
+
+/// One declared action.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ActionDecl {
+    /// Name, unique in its state (with `copies: N > 1` the copies are `name1 .. nameN`).
+    pub name: String,
+    /// This many identical actions (Sutton & Barto's "many actions" from B in Example 6.7).
+    #[serde(default = "one_usize")]
+    pub copies: usize,
+    /// The possible outcomes; probabilities sum to 1.
+    pub outcomes: Vec<OutcomeDecl>,
+}
+
+/// One outcome of an action.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OutcomeDecl {
+    /// The next state's name.
+    pub next: String,
+    /// Its probability (default 1).
+    #[serde(default = "one_f64")]
+    pub probability: f64,
+    /// The reward (default 0).
+    #[serde(default)]
+    pub reward: Reward,
+}
+
+/// A reward: a number, a normal distribution or a discrete distribution.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum Reward {
+    /// Always this value.
+    Fixed(f64),
+    /// `{ normal: { mean, sd } }`.
+    Normal(NormalReward),
+    /// `{ discrete: [{ value, probability }, ...] }`.
+    Discrete(DiscreteReward),
+}
+
+impl Default for Reward {
+    fn default() -> Self {
+        Reward::Fixed(0.0)
+    }
+}
+
+/// A normally distributed reward.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NormalReward {
+    pub normal: MeanSd,
+}
+
+/// Mean and standard deviation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MeanSd {
+    pub mean: f64,
+    /// Standard deviation >= 0.
+    pub sd: f64,
+}
+
+/// A reward with finitely many values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DiscreteReward {
+    pub discrete: Vec<RewardValue>,
+}
+
+/// One value of a discrete reward.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RewardValue {
+    pub value: f64,
+    pub probability: f64,
+}
+
+/// Where episodes start.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum Start {
+    /// Always this state.
+    State(String),
+    /// A distribution over states (name -> probability).
+    Distribution(BTreeMap<String, f64>),
+}
+
+fn one_usize() -> usize {
+    1
+}
+fn one_f64() -> f64 {
+    1.0
+}
+
+fn closest<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    let v: Vec<&str> = names.take(12).collect();
+    v.join(", ")
+}
+
+impl TabularMdpParams {
+    /// Semantic problems: `(path relative to the environment, message)`.
+    pub fn problems(&self) -> Vec<(String, String)> {
+        let mut out: Vec<(String, String)> = Vec::new();
+        let mut bad = |p: String, m: String| out.push((p, m));
+        if self.states.is_empty() {
+            bad("states".into(), "must list at least one state".into());
+            return out;
+        }
+        let mut index: HashMap<&str, usize> = HashMap::new();
+        for (i, s) in self.states.iter().enumerate() {
+            if let Some(j) = index.insert(s.name.as_str(), i) {
+                bad(
+                    format!("states[{i}].name"),
+                    format!("duplicate state name `{}` (also states[{j}])", s.name),
+                );
+            }
+        }
+        let known = || closest(self.states.iter().map(|s| s.name.as_str()));
+        let prob_ok = |p: f64| (0.0..=1.0).contains(&p);
+        let mut entries = 0usize;
+        let mut widest = 1usize;
+        for (i, s) in self.states.iter().enumerate() {
+            let sp = format!("states[{i}]");
+            if s.terminal && !s.actions.is_empty() {
+                bad(
+                    format!("{sp}.actions"),
+                    format!("terminal state `{}` must not have actions", s.name),
+                );
+            }
+            if !s.terminal && s.actions.is_empty() {
+                bad(
+                    format!("{sp}.actions"),
+                    format!(
+                        "non-terminal state `{}` needs at least one action (or `terminal: true`)",
+                        s.name
+                    ),
+                );
+            }
+            let mut count = 0usize;
+            let mut action_names: HashMap<&str, usize> = HashMap::new();
+            for (j, a) in s.actions.iter().enumerate() {
+                let ap = format!("{sp}.actions[{j}]");
+                if let Some(k) = action_names.insert(a.name.as_str(), j) {
+                    bad(
+                        format!("{ap}.name"),
+                        format!(
+                            "duplicate action name `{}` in state `{}` (also actions[{k}])",
+                            a.name, s.name
+                        ),
+                    );
+                }
+                if a.copies == 0 || a.copies > 10_000 {
+                    bad(
+                        format!("{ap}.copies"),
+                        format!("must be in 1 ..= 10000, found {}", a.copies),
+                    );
+                }
+                count = count.saturating_add(a.copies);
+                if a.outcomes.is_empty() {
+                    bad(
+                        format!("{ap}.outcomes"),
+                        "must list at least one outcome".into(),
+                    );
+                    continue;
+                }
+                let mut total = 0.0;
+                for (k, o) in a.outcomes.iter().enumerate() {
+                    let op = format!("{ap}.outcomes[{k}]");
+                    if !index.contains_key(o.next.as_str()) {
+                        bad(
+                            format!("{op}.next"),
+                            format!("no state `{}`; expected one of {}", o.next, known()),
+                        );
+                    }
+                    if !prob_ok(o.probability) {
+                        bad(
+                            format!("{op}.probability"),
+                            format!("must be a probability in [0, 1], found {}", o.probability),
+                        );
+                    }
+                    total += o.probability;
+                    reward_problems(&o.reward, &format!("{op}.reward"), &mut bad);
+                }
+                if (total - 1.0).abs() > TOLERANCE && total.is_finite() {
+                    bad(
+                        format!("{ap}.outcomes"),
+                        format!(
+                            "the probabilities of action `{}` in state `{}` sum to {total}, expected 1 (within {TOLERANCE})",
+                            a.name, s.name
+                        ),
+                    );
+                }
+            }
+            widest = widest.max(count);
+            entries = entries.saturating_add(count.max(1));
+        }
+        if self.states.len().saturating_mul(widest) > MAX_ENTRIES {
+            bad(
+                "states".into(),
+                format!(
+                    "{} states with up to {widest} actions make tables of more than {MAX_ENTRIES} entries",
+                    self.states.len()
+                ),
+            );
+        }
+        let _ = entries;
+        let start_state =
+            |name: &str, path: String, bad: &mut dyn FnMut(String, String)| match index.get(name) {
+                None => bad(
+                    path,
+                    format!("no state `{name}`; expected one of {}", known()),
+                ),
+                Some(&i) if self.states[i].terminal => bad(
+                    path,
+                    format!("the start state `{name}` is terminal: episodes would be empty"),
+                ),
+                _ => {}
+            };
+        match &self.start {
+            Start::State(name) => start_state(name, "start".into(), &mut bad),
+            Start::Distribution(d) => {
+                if d.is_empty() {
+                    bad("start".into(), "the start distribution is empty".into());
+                }
+                let mut total = 0.0;
+                for (name, &p) in d {
+                    start_state(name, format!("start.{name}"), &mut bad);
+                    if !prob_ok(p) {
+                        bad(
+                            format!("start.{name}"),
+                            format!("must be a probability in [0, 1], found {p}"),
+                        );
+                    }
+                    total += p;
+                }
+                if !d.is_empty() && (total - 1.0).abs() > TOLERANCE && total.is_finite() {
+                    bad(
+                        "start".into(),
+                        format!(
+                            "the start probabilities sum to {total}, expected 1 (within {TOLERANCE})"
+                        ),
+                    );
+                }
+            }
+        }
+        out
+    }
+}
+
+fn reward_problems(r: &Reward, path: &str, bad: &mut impl FnMut(String, String)) {
+    match r {
+        Reward::Fixed(v) if !v.is_finite() => {
+            bad(path.into(), format!("must be a finite number, found {v}"))
+        }
+        Reward::Fixed(_) => {}
+        Reward::Normal(n) => {
+            if !n.normal.mean.is_finite() {
+                bad(
+                    format!("{path}.normal.mean"),
+                    format!("must be a finite number, found {}", n.normal.mean),
+                );
+            }
+            if !(n.normal.sd.is_finite() && n.normal.sd >= 0.0) {
+                bad(
+                    format!("{path}.normal.sd"),
+                    format!("must be a finite number >= 0, found {}", n.normal.sd),
+                );
+            }
+        }
+        Reward::Discrete(d) => {
+            if d.discrete.is_empty() {
+                bad(
+                    format!("{path}.discrete"),
+                    "must list at least one value".into(),
+                );
+                return;
+            }
+            let mut total = 0.0;
+            for (k, v) in d.discrete.iter().enumerate() {
+                if !v.value.is_finite() {
+                    bad(
+                        format!("{path}.discrete[{k}].value"),
+                        format!("must be a finite number, found {}", v.value),
+                    );
+                }
+                if !(0.0..=1.0).contains(&v.probability) {
+                    bad(
+                        format!("{path}.discrete[{k}].probability"),
+                        format!("must be a probability in [0, 1], found {}", v.probability),
+                    );
+                }
+                total += v.probability;
+            }
+            if (total - 1.0).abs() > TOLERANCE && total.is_finite() {
+                bad(
+                    format!("{path}.discrete"),
+                    format!("the probabilities sum to {total}, expected 1 (within {TOLERANCE})"),
+                );
+            }
+        }
+    }
+}
+
+/// A sampled reward.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum RewardDist {
+    Fixed(f64),
+    Normal(f64, f64),
+    /// `values[from..to]` with cumulative probabilities.
+    Discrete(u32, u32),
+}
+
+/// One outcome with its cumulative probability within its action.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Out {
+    pub next: usize,
+    pub prob: f64,
+    pub cum: f64,
+    pub reward: RewardDist,
+}
+
+/// The compiled tables of a finite MDP with per-state action counts, shared by the
+/// declared, random and bandit environments.
+#[derive(Clone, Debug)]
+pub(crate) struct Tables {
+    pub n_actions: usize,
+    /// Actions per state (1 for a terminal state).
+    pub actions: Vec<usize>,
+    pub terminal: Vec<bool>,
+    /// `offsets[s * n_actions + a] .. offsets[s * n_actions + a + 1]` indexes `outs`.
+    pub offsets: Vec<usize>,
+    pub outs: Vec<Out>,
+    /// `(value, probability, cumulative probability)` of discrete rewards.
+    pub values: Vec<(f64, f64, f64)>,
+    /// `(state, cumulative probability)` of the start distribution.
+    pub start: Vec<(usize, f64)>,
+}
+
+impl Tables {
+    /// Empty tables for `actions.len()` states.
+    pub fn new(actions: Vec<usize>, terminal: Vec<bool>) -> Self {
+        let n_actions = actions.iter().copied().max().unwrap_or(1).max(1);
+        Tables {
+            n_actions,
+            offsets: vec![0],
+            actions,
+            terminal,
+            outs: Vec::new(),
+            values: Vec::new(),
+            start: Vec::new(),
+        }
+    }
+
+    /// Add the outcomes `(next, probability, reward)` of the next `(s, a)` in row-major
+    /// order (call once per dense entry, with no outcomes for the padding).
+    pub fn push(&mut self, outcomes: impl IntoIterator<Item = (usize, f64, RewardDist)>) {
+        let mut cum = 0.0;
+        for (next, prob, reward) in outcomes {
+            cum += prob;
+            self.outs.push(Out {
+                next,
+                prob,
+                cum,
+                reward,
+            });
+        }
+        self.offsets.push(self.outs.len());
+    }
+
+    /// Add a discrete reward's values; returns its distribution.
+    pub fn discrete(&mut self, values: impl IntoIterator<Item = (f64, f64)>) -> RewardDist {
+        let from = self.values.len() as u32;
+        let mut cum = 0.0;
+        for (v, p) in values {
+            cum += p;
+            self.values.push((v, p, cum));
+        }
+        RewardDist::Discrete(from, self.values.len() as u32)
+    }
+
+    #[inline]
+    pub fn reset(&self, rng: &mut RunRng) -> usize {
+        if self.start.len() == 1 {
+            return self.start[0].0;
+        }
+        let u = rng.uniform();
+        self.start
+            .iter()
+            .find(|&&(_, c)| u < c)
+            .or(self.start.last())
+            .map_or(0, |&(s, _)| s)
+    }
+
+    #[inline]
+    pub fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
+        let i = s * self.n_actions + a;
+        let outs = &self.outs[self.offsets[i]..self.offsets[i + 1]];
+        let o = match outs {
+            [] => {
+                return Step {
+                    next: s,
+                    reward: 0.0,
+                    terminal: true,
+                };
+            }
+            [o] => o,
+            _ => {
+                let u = rng.uniform();
+                outs.iter()
+                    .find(|o| u < o.cum && o.prob > 0.0)
+                    .unwrap_or_else(|| outs.iter().rev().find(|o| o.prob > 0.0).unwrap_or(&outs[0]))
+            }
+        };
+        let reward = match o.reward {
+            RewardDist::Fixed(r) => r,
+            RewardDist::Normal(m, sd) if sd > 0.0 => m + sd * rng.normal(),
+            RewardDist::Normal(m, _) => m,
+            RewardDist::Discrete(from, to) => {
+                let vals = &self.values[from as usize..to as usize];
+                let u = rng.uniform();
+                vals.iter()
+                    .find(|v| u < v.2 && v.1 > 0.0)
+                    .or_else(|| vals.iter().rev().find(|v| v.1 > 0.0))
+                    .map_or(0.0, |v| v.0)
+            }
+        };
+        Step {
+            next: o.next,
+            reward,
+            terminal: self.terminal[o.next],
+        }
+    }
+
+    pub fn model(&self) -> Model {
+        let na = self.n_actions;
+        Model::with_actions(
+            self.actions.len(),
+            na,
+            self.actions.clone(),
+            self.terminal.clone(),
+            |s, a, buf| {
+                let i = s * na + a;
+                for o in &self.outs[self.offsets[i]..self.offsets[i + 1]] {
+                    match o.reward {
+                        RewardDist::Fixed(r) | RewardDist::Normal(r, _) => buf.push(Transition {
+                            next: o.next,
+                            prob: o.prob,
+                            reward: r,
+                        }),
+                        RewardDist::Discrete(from, to) => {
+                            for &(v, p, _) in &self.values[from as usize..to as usize] {
+                                buf.push(Transition {
+                                    next: o.next,
+                                    prob: o.prob * p,
+                                    reward: v,
+                                });
+                            }
+                        }
+                    }
+                }
+            },
+        )
+    }
+}
+
+/// The built environment.
+#[derive(Clone, Debug)]
+pub struct TabularMdp {
+    tables: Tables,
+    names: Names,
+}
+
+impl TabularMdp {
+    /// Build from parameters free of problems.
+    pub fn new(p: &TabularMdpParams) -> Self {
+        let index: HashMap<&str, usize> = p
+            .states
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.name.as_str(), i))
+            .collect();
+        let at = |name: &str| index.get(name).copied().unwrap_or(0);
+        let mut names = Names::default();
+        let mut counts = Vec::with_capacity(p.states.len());
+        for s in &p.states {
+            names.states.push(s.name.clone());
+            let mut an = Vec::new();
+            for a in &s.actions {
+                if a.copies == 1 {
+                    an.push(a.name.clone());
+                } else {
+                    an.extend((1..=a.copies).map(|k| format!("{}{k}", a.name)));
+                }
+            }
+            counts.push(an.len().max(1));
+            names.actions.push(an);
+        }
+        let terminal: Vec<bool> = p.states.iter().map(|s| s.terminal).collect();
+        let mut t = Tables::new(counts.clone(), terminal);
+        let na = t.n_actions;
+        for (si, s) in p.states.iter().enumerate() {
+            let mut col = 0;
+            for a in &s.actions {
+                for _ in 0..a.copies {
+                    let outs: Vec<(usize, f64, RewardDist)> = a
+                        .outcomes
+                        .iter()
+                        .map(|o| {
+                            let r = match &o.reward {
+                                Reward::Fixed(v) => RewardDist::Fixed(*v),
+                                Reward::Normal(n) => RewardDist::Normal(n.normal.mean, n.normal.sd),
+                                Reward::Discrete(d) => {
+                                    t.discrete(d.discrete.iter().map(|v| (v.value, v.probability)))
+                                }
+                            };
+                            (at(&o.next), o.probability, r)
+                        })
+                        .collect();
+                    t.push(outs);
+                    col += 1;
+                }
+            }
+            for _ in col..na {
+                t.push([]);
+            }
+            let _ = si;
+        }
+        t.start = match &p.start {
+            Start::State(n) => vec![(at(n), 1.0)],
+            Start::Distribution(d) => {
+                let mut cum = 0.0;
+                d.iter()
+                    .filter(|(_, p)| **p > 0.0)
+                    .map(|(n, &p)| {
+                        cum += p;
+                        (at(n), cum)
+                    })
+                    .collect()
+            }
+        };
+        if t.start.is_empty() {
+            t.start.push((0, 1.0));
+        }
+        TabularMdp { tables: t, names }
+    }
+}
+
+impl Environment for TabularMdp {
+    fn n_states(&self) -> usize {
+        self.tables.actions.len()
+    }
+    fn n_actions(&self) -> usize {
+        self.tables.n_actions
+    }
+    #[inline(always)]
+    fn actions(&self, s: usize) -> usize {
+        self.tables.actions[s]
+    }
+    fn reset(&self, rng: &mut RunRng) -> usize {
+        self.tables.reset(rng)
+    }
+    #[inline]
+    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
+        self.tables.step(s, a, rng)
+    }
+    fn is_terminal(&self, s: usize) -> bool {
+        self.tables.terminal[s]
+    }
+    fn model(&self) -> Model {
+        self.tables.model()
+    }
+    fn layout(&self) -> Option<Layout> {
+        None
+    }
+    fn names(&self) -> Names {
+        self.names.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(y: &str) -> TabularMdpParams {
+        serde_yaml::from_str(y).unwrap()
+    }
+
+    const BIAS: &str = "
+states:
+  - name: A
+    actions:
+      - { name: right, outcomes: [{ next: T }] }
+      - { name: left, outcomes: [{ next: B }] }
+  - name: B
+    actions:
+      - { name: left, copies: 10, outcomes: [{ next: T, reward: { normal: { mean: -0.1, sd: 1 } } }] }
+  - { name: T, terminal: true }
+start: A
+";
+
+    #[test]
+    fn maximization_bias_mdp_builds_with_per_state_actions() {
+        let p = parse(BIAS);
+        assert!(p.problems().is_empty(), "{:?}", p.problems());
+        let env = TabularMdp::new(&p);
+        assert_eq!((env.n_states(), env.n_actions()), (3, 10));
+        assert_eq!((env.actions(0), env.actions(1), env.actions(2)), (2, 10, 1));
+        assert_eq!(env.names().actions[1][9], "left10");
+        let m = env.model();
+        assert_eq!(m.outcomes(0, 2), &[]);
+        assert_eq!(m.outcomes(1, 7)[0].reward, -0.1);
+        let mut rng = RunRng::seed_from_u64(1);
+        assert_eq!(env.reset(&mut rng), 0);
+        let st = env.step(0, 1, &mut rng);
+        assert_eq!((st.next, st.reward, st.terminal), (1, 0.0, false));
+        assert!(env.step(1, 3, &mut rng).terminal);
+    }
+
+    #[test]
+    fn malformed_mdps_have_located_problems() {
+        let p = parse(
+            "
+states:
+  - name: A
+    actions:
+      - { name: go, outcomes: [{ next: C, probability: 0.5 }, { next: A, probability: 0.4 }] }
+      - { name: go, outcomes: [{ next: A, reward: { normal: { mean: 0, sd: -1 } } }] }
+  - { name: B }
+  - { name: A, terminal: true, actions: [{ name: x, outcomes: [{ next: A }] }] }
+start: { A: 0.5, Z: 0.6 }
+",
+        );
+        let probs = p.problems();
+        let has =
+            |path: &str, needle: &str| probs.iter().any(|(p, m)| p == path && m.contains(needle));
+        assert!(
+            has("states[0].actions[0].outcomes[0].next", "no state `C`"),
+            "{probs:?}"
+        );
+        assert!(
+            has("states[0].actions[0].outcomes", "sum to 0.9"),
+            "{probs:?}"
+        );
+        assert!(has(
+            "states[0].actions[1].name",
+            "duplicate action name `go`"
+        ));
+        assert!(has(
+            "states[0].actions[1].outcomes[0].reward.normal.sd",
+            ">= 0"
+        ));
+        assert!(has("states[1].actions", "needs at least one action"));
+        assert!(has("states[2].name", "duplicate state name `A`"));
+        assert!(has("states[2].actions", "must not have actions"));
+        assert!(has("start.Z", "no state `Z`"));
+        assert!(has("start", "sum to 1.1"));
+    }
+
+    #[test]
+    fn discrete_rewards_split_in_the_model_and_sample_their_values() {
+        let p = parse(
+            "
+states:
+  - name: S
+    actions:
+      - { name: a, outcomes: [{ next: T, reward: { discrete: [{ value: 1, probability: 0.25 }, { value: -1, probability: 0.75 }] } }] }
+  - { name: T, terminal: true }
+start: S
+",
+        );
+        assert!(p.problems().is_empty());
+        let env = TabularMdp::new(&p);
+        let m = env.model();
+        let o = m.outcomes(0, 0);
+        assert_eq!(o.len(), 2);
+        assert_eq!(
+            (o[0].prob, o[0].reward, o[1].prob, o[1].reward),
+            (0.25, 1.0, 0.75, -1.0)
+        );
+        let mut rng = RunRng::seed_from_u64(2);
+        let n = 40_000;
+        let ones = (0..n)
+            .filter(|_| env.step(0, 0, &mut rng).reward == 1.0)
+            .count();
+        // Binomial(40000, 0.25): sd ~ 87
+        assert!((ones as i64 - 10_000).abs() < 450, "{ones}");
+    }
+}

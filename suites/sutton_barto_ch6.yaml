@@ -32,6 +32,22 @@ environments:
     step_reward: -1
     goal_reward: -1
     cliff_reward: -100
+  maximization_bias:
+    # Example 6.7: from A, `right` ends the episode with reward 0; `left` leads to B,
+    # whose ten actions all end it with a reward drawn from N(-0.1, 1)
+    kind: tabular_mdp
+    states:
+      - name: A
+        actions:
+          - { name: right, outcomes: [{ next: end }] }
+          - { name: left, outcomes: [{ next: B }] }
+      - name: B
+        actions:
+          - name: left
+            copies: 10
+            outcomes: [{ next: end, reward: { normal: { mean: -0.1, sd: 1.0 } } }]
+      - { name: end, terminal: true }
+    start: A
 
 defaults:
   algorithm: { kind: sarsa, learning_rate: 0.5, gamma: 1.0 }
@@ -83,6 +99,29 @@ experiments:
     figures:
       - title: "Sum of rewards per episode (Example 6.6)"
         metric: return
+
+  - id: maximization_bias
+    title: "Example 6.7: maximization bias, Q-learning against Double Q-learning (Figure 6.5)"
+    description: |
+      Epsilon-greedy (epsilon 0.1), alpha 0.1, gamma 1, 300 episodes. Going left from A
+      is worse (expected return -0.1), so an epsilon-greedy agent that knew it would go
+      left 5% of the time. Q-learning's maximum over B's noisy estimates is biased
+      upwards, so it goes left far more often early on; Double Q-learning is essentially
+      unaffected. The book averages 10 000 runs; this suite 2 000 (the band is the 95%
+      CI of the fraction).
+    environment: maximization_bias
+    algorithm: { kind: q_learning, learning_rate: 0.1, gamma: 1.0 }
+    episodes: 300
+    max_episode_length: 10
+    repetitions: 2000
+    grid:
+      algorithm.kind: [q_learning, double_q_learning]
+    indicators:
+      - { name: left_from_a, kind: action_taken, state: A, action: left, per: episode }
+    figures:
+      - title: "% left actions from A (Figure 6.5)"
+        metric: indicator
+        indicator: left_from_a
 
 checks:
   - name: "Book windy gridworld: the optimal episode takes 15 steps"

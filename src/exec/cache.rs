@@ -9,12 +9,13 @@
 //!
 //! An entry is `MAGIC`, the key (64 hex bytes), the SHA-256 of the payload (32 bytes) and
 //! the payload: for a learning repetition a compact little-endian binary encoding (the
-//! reward runs, the episodes, the final Q-table: a few kilobytes), for anything else
-//! (Q-value iteration, outcomes with indicator series) JSON. On read, the magic, the key and the checksum are
+//! reward runs, the episodes, the final Q-table, then the indicator series if there are
+//! any: a few kilobytes), for anything else (Q-value iteration) JSON. On read, the magic, the key and the checksum are
 //! checked and the payload parsed; an entry failing any of these (corrupt, truncated,
 //! foreign) is reported as [`Lookup::Invalid`] and recomputed, never trusted. Entries are
 //! written atomically ([`crate::atomic`]).
 
+use crate::run::indicator::IndicatorSeries;
 use crate::run::outcome::{EpisodeRecord, LearningOutcome, Outcome, RewardRuns};
 use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
@@ -109,12 +110,7 @@ fn decode(bytes: &[u8], key: &str) -> Result<Outcome, String> {
 }
 
 fn encode(outcome: &Outcome) -> std::io::Result<Vec<u8>> {
-    // the compact encoding: learning outcomes without indicator series (others are JSON)
-    let compact = match outcome {
-        Outcome::Learning(l) if l.indicators.is_empty() => Some(l),
-        _ => None,
-    };
-    let Some(l) = compact else {
+    let Outcome::Learning(l) = outcome else {
         let mut out = vec![b'J'];
         out.extend(serde_json::to_vec(outcome).map_err(std::io::Error::other)?);
         return Ok(out);
@@ -137,6 +133,15 @@ fn encode(outcome: &Outcome) -> std::io::Result<Vec<u8>> {
     out.extend((l.q.len() as u64).to_le_bytes());
     for q in &l.q {
         out.extend(q.to_bits().to_le_bytes());
+    }
+    if !l.indicators.is_empty() {
+        out.extend((l.indicators.len() as u64).to_le_bytes());
+        for s in &l.indicators {
+            out.extend((s.runs.len() as u64).to_le_bytes());
+            for n in &s.runs {
+                out.extend(n.to_le_bytes());
+            }
+        }
     }
     Ok(out)
 }
@@ -199,6 +204,18 @@ fn decode_payload(payload: &[u8]) -> Option<Outcome> {
             for _ in 0..n {
                 q.push(r.f64()?);
             }
+            let mut indicators = Vec::new();
+            if !r.0.is_empty() {
+                let k = r.count(8)?;
+                for _ in 0..k {
+                    let n = r.count(8)?;
+                    let mut runs = Vec::with_capacity(n);
+                    for _ in 0..n {
+                        runs.push(r.u64()?);
+                    }
+                    indicators.push(IndicatorSeries { runs });
+                }
+            }
             if !r.0.is_empty() {
                 return None;
             }
@@ -206,7 +223,7 @@ fn decode_payload(payload: &[u8]) -> Option<Outcome> {
                 rewards: RewardRuns(runs),
                 episodes,
                 q,
-                indicators: Vec::new(),
+                indicators,
             }))
         }
         _ => None,
@@ -230,6 +247,26 @@ mod tests {
             q: vec![0.5; 4],
             indicators: Vec::new(),
         })
+    }
+
+    #[test]
+    fn indicator_series_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path());
+        let k = key(1, "e", "{}", 0);
+        let Outcome::Learning(mut l) = outcome() else {
+            unreachable!()
+        };
+        l.indicators = vec![
+            IndicatorSeries { runs: vec![0, 3, 2] },
+            IndicatorSeries { runs: vec![5] },
+        ];
+        let o = Outcome::Learning(l);
+        cache.put(&k, &o).unwrap();
+        match cache.get(&k) {
+            Lookup::Hit(h) => assert_eq!(*h, o),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

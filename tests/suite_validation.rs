@@ -220,19 +220,28 @@ fn set_overrides_reach_one_experiment_grid_entries_and_environment_names() {
     let p = load(&["experiments[3].grid[0].algorithm.n=[1, 5]"]).unwrap();
     assert_eq!(p.experiments[3].configs.len(), 15);
     // An environment by name, and an inline spec is refused with the override named.
-    let sb = suite::load_plan(
-        "suites/sutton_barto_ch6.yaml",
-        &LoadOptions {
-            overrides: vec!["environment=cliff".into()],
-            allow_large: false,
-        },
-    )
-    .unwrap();
+    let ch6 = |set: &str| {
+        suite::load_plan(
+            "suites/sutton_barto_ch6.yaml",
+            &LoadOptions {
+                overrides: vec![set.into()],
+                allow_large: false,
+            },
+        )
+    };
+    let sb = ch6("experiments[1].environment=cliff").unwrap();
     assert!(
-        sb.experiments
+        sb.experiments[1]
+            .configs
             .iter()
-            .flat_map(|e| &e.configs)
             .all(|c| c.environment_name == "cliff")
+    );
+    // Every experiment on the cliff: the maximization-bias indicator names state `A`,
+    // which a grid does not have, and the error says so at the indicator.
+    let err = ch6("environment=cliff").unwrap_err().to_string();
+    assert!(
+        err.contains("indicators[0].state: state `A`: this environment has no named states"),
+        "{err}"
     );
     let err = load(&["environment={kind: windy_gridworld}"])
         .unwrap_err()

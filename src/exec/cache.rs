@@ -258,7 +258,9 @@ mod tests {
             unreachable!()
         };
         l.indicators = vec![
-            IndicatorSeries { runs: vec![0, 3, 2] },
+            IndicatorSeries {
+                runs: vec![0, 3, 2],
+            },
             IndicatorSeries { runs: vec![5] },
         ];
         let o = Outcome::Learning(l);

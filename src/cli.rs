@@ -128,6 +128,8 @@ pub fn list_text() -> String {
         s.push('\n');
     }
     s.push_str("experiment settings (in `defaults`, an experiment, or a grid key): environment, algorithm, policy, timesteps, episodes, max_episode_length, repetitions\n");
+    s.push_str("learning_rate: a number in (0, 1], `sample_average` (1 / N(s, a)), or `{ initial, power }` (initial / N(s, a)^power)\n");
+    s.push_str("indicators (per experiment): `{ name, kind: action_taken, state, action, per: step|episode }` or `{ name, kind: optimal_action }`; plotted by a figure with `metric: indicator, indicator: NAME`\n");
     s
 }
 

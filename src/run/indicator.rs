@@ -156,10 +156,12 @@ fn resolve(r: &Ref, names: &[String], n: usize, what: &str) -> Result<usize, Str
 }
 
 /// The optimal actions of every state under the exact model: a mask over the dense table.
+/// In-place Q-value iteration from zero until the largest change is below 1e-10 (at most
+/// 10 000 sweeps); actions within 1e-9 of the maximum count as optimal.
 pub fn optimal_mask(model: &Model, gamma: f64) -> Vec<bool> {
     let (ns, na) = (model.n_states(), model.n_actions());
     let mut q = vec![0.0; ns * na];
-    for _ in 0..100_000 {
+    for _ in 0..10_000 {
         let mut delta: f64 = 0.0;
         for s in 0..ns {
             for a in 0..model.actions(s) {
@@ -175,7 +177,7 @@ pub fn optimal_mask(model: &Model, gamma: f64) -> Vec<bool> {
                 q[s * na + a] = new;
             }
         }
-        if delta < 1e-12 {
+        if delta < 1e-10 {
             break;
         }
     }

@@ -21,7 +21,7 @@ use std::collections::{BTreeMap, HashMap};
 
 /// Probabilities must sum to one within this.
 pub const TOLERANCE: f64 = 1e-9;
-/// The most `(state, action)` entries of a declared MDP's dense tables.
+/// The most `(state, action)` entries of a declared MDP's dense tables, and the most transitions.
 pub const MAX_ENTRIES: usize = 4_000_000;
 
 /// Parameters of tabular_mdp.
@@ -205,6 +205,7 @@ impl TabularMdpParams {
                     );
                 }
                 count = count.saturating_add(a.copies);
+                entries = entries.saturating_add(a.copies.saturating_mul(a.outcomes.len()));
                 if a.outcomes.is_empty() {
                     bad(
                         format!("{ap}.outcomes"),
@@ -241,7 +242,6 @@ impl TabularMdpParams {
                 }
             }
             widest = widest.max(count);
-            entries = entries.saturating_add(count.max(1));
         }
         if self.states.len().saturating_mul(widest) > MAX_ENTRIES {
             bad(
@@ -252,7 +252,14 @@ impl TabularMdpParams {
                 ),
             );
         }
-        let _ = entries;
+        if entries > MAX_ENTRIES {
+            bad(
+                "states".into(),
+                format!(
+                    "the actions' copies and outcomes make {entries} transitions; at most {MAX_ENTRIES}"
+                ),
+            );
+        }
         let start_state =
             |name: &str, path: String, bad: &mut dyn FnMut(String, String)| match index.get(name) {
                 None => bad(

@@ -121,6 +121,7 @@ fn plan() -> Plan {
                 ]),
                 figures: vec![],
                 smoothing: smoothing.clone(),
+                indicators: vec![],
                 configs: vec![dp_config()],
             },
             PlannedExperiment {
@@ -143,6 +144,7 @@ fn plan() -> Plan {
                         metric: CurveMetric::Reward,
                         sensitivity: None,
                         performance_profile: false,
+                        indicator: None,
                     },
                     FigureSpec {
                         title: None,
@@ -151,9 +153,11 @@ fn plan() -> Plan {
                         metric: CurveMetric::Episodes,
                         sensitivity: None,
                         performance_profile: false,
+                        indicator: None,
                     },
                 ],
                 smoothing,
+                indicators: vec![],
                 configs: learners,
             },
         ],
@@ -266,7 +270,7 @@ fn learning_outcome(alpha: f64, k: u32) -> Outcome {
                 break;
             }
             reached = i + 1 == len;
-            rec.step(if reached { 10.0 } else { -1.0 });
+            rec.step(0, 0, if reached { 10.0 } else { -1.0 });
         }
         rec.end_episode(reached);
         ep += 1;

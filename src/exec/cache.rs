@@ -11,7 +11,9 @@
 //!
 //! An entry is [`MAGIC`] (8 bytes), the key (32 raw bytes), the SHA-256 of the payload
 //! (32 bytes) and the payload, encoded compactly by [`crate::exec::codec`] (a 50 000-step
-//! gridworld repetition takes about 3 KB).
+//! gridworld repetition takes about 3 KB), with the experiment's indicator series if it
+//! records any. The indicators are part of the key ([`crate::exec::shard::units`]): they
+//! change what is recorded, not the numbers.
 //!
 //! Reading trusts nothing: the entry is opened without following symlinks and without
 //! blocking, and ignored unless it is a regular file no larger than its configuration's
@@ -27,6 +29,7 @@
 use crate::exec::codec;
 use crate::run::algo::{AlgorithmSpec, Budget};
 use crate::run::env::{EnvSpec, EnvVisitor, Environment};
+use crate::run::indicator::{IndicatorSpec, Per};
 use crate::run::outcome::Outcome;
 use crate::suite::plan::RunConfig;
 use crate::suite::seed::{SEED_DERIVATION, hex};
@@ -69,6 +72,8 @@ pub struct Limits {
     max_steps: u64,
     /// The Q-table's exact length (states x actions).
     q_len: usize,
+    /// The experiment's indicators: how each series is counted.
+    indicators: Vec<Per>,
 }
 
 /// Entries are never larger than this, whatever the budget says.
@@ -86,6 +91,15 @@ impl Limits {
             dp: matches!(c.algorithm, AlgorithmSpec::QValueIteration(_)),
             max_steps: b.timesteps.unwrap_or(u64::MAX).min(by_episodes),
             q_len: table_len(&c.environment),
+            indicators: Vec::new(),
+        }
+    }
+
+    /// The limits of a configuration of an experiment recording `indicators`.
+    pub fn for_unit(c: &RunConfig, indicators: &[IndicatorSpec]) -> Self {
+        Limits {
+            indicators: indicators.iter().map(|i| i.per).collect(),
+            ..Self::for_config(c)
         }
     }
 
@@ -96,9 +110,11 @@ impl Limits {
             // JSON of a few Q-tables, greedy actions and scalars.
             (1u64 << 20).saturating_add(q.saturating_mul(1024))
         } else {
-            // At most a run and an episode per step (about 60 bytes in the worst form).
+            // At most a run and an episode per step (about 60 bytes in the worst form),
+            // and a run per step of each indicator (a varint each).
+            let per_step = 60u64.saturating_add(10u64.saturating_mul(self.indicators.len() as u64));
             self.max_steps
-                .saturating_mul(60)
+                .saturating_mul(per_step)
                 .saturating_add(q.saturating_mul(9))
                 .saturating_add(4096)
         };
@@ -128,6 +144,26 @@ impl Limits {
                         "a Q-table of {} values, expected {}",
                         l.q.len(),
                         self.q_len
+                    ))
+                } else if l.indicators.len() != self.indicators.len() {
+                    Some(format!(
+                        "{} indicator series, expected {}",
+                        l.indicators.len(),
+                        self.indicators.len()
+                    ))
+                } else if let Some((i, s)) = l
+                    .indicators
+                    .iter()
+                    .zip(&self.indicators)
+                    .map(|(s, per)| (s.len(), if *per == Per::Step { t } else { e }))
+                    .enumerate()
+                    .find(|(_, (n, want))| n != want)
+                {
+                    Some(format!(
+                        "indicator series {} has {} values, expected {}",
+                        i + 1,
+                        s.0,
+                        s.1
                     ))
                 } else {
                     None
@@ -365,6 +401,7 @@ pub fn dir_for(out: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::indicator::IndicatorSeries;
     use crate::run::outcome::Recorder;
 
     fn limits(timesteps: u64, q_len: usize) -> Limits {
@@ -373,18 +410,49 @@ mod tests {
             dp: false,
             max_steps: timesteps,
             q_len,
+            indicators: Vec::new(),
         }
     }
 
     fn outcome(steps: u64) -> Outcome {
         let mut rec = Recorder::new();
         for t in 0..steps {
-            rec.step(if t % 9 == 8 { 35.0 } else { -1.0 });
+            rec.step(0, 0, if t % 9 == 8 { 35.0 } else { -1.0 });
             if t % 9 == 8 {
                 rec.end_episode(true);
             }
         }
         Outcome::Learning(rec.finish(vec![0.5; 4]))
+    }
+
+    #[test]
+    fn indicator_series_round_trip_and_must_fit_the_experiment() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path());
+        let k = key(1, "e", "{}", 0);
+        let Outcome::Learning(mut l) = outcome(10) else {
+            unreachable!()
+        };
+        // per step: 10 values; per episode: 2 (one closed, one truncated)
+        l.indicators = vec![
+            IndicatorSeries {
+                runs: vec![0, 3, 7],
+            },
+            IndicatorSeries { runs: vec![1, 1] },
+        ];
+        let o = Outcome::Learning(l);
+        cache.put(&k, &o).unwrap();
+        let mut lim = limits(10, 4);
+        lim.indicators = vec![Per::Step, Per::Episode];
+        match cache.get(&k, &lim) {
+            Lookup::Hit(h) => assert_eq!(*h, o),
+            other => panic!("{other:?}"),
+        }
+        // The same entry read for an experiment with other indicators does not fit.
+        lim.indicators = vec![Per::Step];
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("indicator")));
+        lim.indicators = vec![Per::Episode, Per::Step];
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("indicator")));
     }
 
     #[test]

@@ -17,15 +17,18 @@
 //!   episodes as (end delta, length, return bits, terminated).
 //! * `J`: anything else (Q-value iteration), as JSON.
 //!
-//! Both learning forms end with the final Q-table: a dictionary of the values' top 16
-//! bits (sign, exponent, 4 mantissa bits; at most 127 entries), then per value one
+//! Both learning forms continue with the final Q-table: a dictionary of the values' top
+//! 16 bits (sign, exponent, 4 mantissa bits; at most 127 entries), then per value one
 //! control byte (dictionary index, bit 7 set when the low 48 bits are zero) and the low 6
-//! bytes, or `0xFF` and the 8 raw bytes.
+//! bytes, or `0xFF` and the 8 raw bytes. They end with the indicator series when the
+//! experiment records any (nothing at all otherwise): their count, then per series its
+//! run-length encoding ([`IndicatorSeries`]) as a count and varint run lengths.
 //!
 //! Decoding never trusts the bytes: every count is checked against the bytes left and
 //! against the step limit the caller derives from the configuration's budget, so a
 //! forged entry can neither allocate nor loop beyond what an honest one would.
 
+use crate::run::indicator::IndicatorSeries;
 use crate::run::outcome::{EpisodeRecord, LearningOutcome, Outcome, RewardRuns};
 use std::collections::HashMap;
 
@@ -42,6 +45,7 @@ pub fn encode(outcome: &Outcome) -> Vec<u8> {
                 encode_generic(l, &mut out);
             }
             encode_q(&l.q, &mut out);
+            encode_indicators(&l.indicators, &mut out);
             out
         }
         other => {
@@ -65,8 +69,48 @@ pub fn decode(payload: &[u8], max_steps: u64, max_q: usize) -> Option<Outcome> {
         _ => return None,
     };
     let q = decode_q(&mut r, max_q)?;
+    let indicators = decode_indicators(&mut r, max_steps)?;
     r.0.is_empty()
-        .then_some(Outcome::Learning(LearningOutcome { q, ..l }))
+        .then_some(Outcome::Learning(LearningOutcome { q, indicators, ..l }))
+}
+
+/// The indicator series, if any: count, then per series its run count and runs.
+fn encode_indicators(series: &[IndicatorSeries], out: &mut Vec<u8>) {
+    if series.is_empty() {
+        return;
+    }
+    varint(out, series.len() as u64);
+    for s in series {
+        varint(out, s.runs.len() as u64);
+        for &n in &s.runs {
+            varint(out, n);
+        }
+    }
+}
+
+/// Read what [`encode_indicators`] wrote (nothing left: no series); each series holds
+/// at most `max_steps` values.
+fn decode_indicators(r: &mut Reader, max_steps: u64) -> Option<Vec<IndicatorSeries>> {
+    if r.0.is_empty() {
+        return Some(Vec::new());
+    }
+    let k = r.count(1)?;
+    if k == 0 {
+        return None;
+    }
+    let mut out = Vec::with_capacity(k);
+    for _ in 0..k {
+        let n = r.count(1)?;
+        let mut runs = Vec::with_capacity(n);
+        let mut total = 0u64;
+        for _ in 0..n {
+            let x = r.varint()?;
+            total = total.checked_add(x).filter(|&t| t <= max_steps)?;
+            runs.push(x);
+        }
+        out.push(IndicatorSeries { runs });
+    }
+    Some(out)
 }
 
 /// Whether the episodes tile the timesteps exactly and their returns are the in-order
@@ -331,6 +375,7 @@ fn decode_shaped(r: &mut Reader, max_steps: u64) -> Option<LearningOutcome> {
         rewards: RewardRuns(out_runs),
         episodes,
         q: Vec::new(),
+        indicators: Vec::new(),
     })
 }
 
@@ -388,6 +433,7 @@ fn decode_generic(r: &mut Reader, max_steps: u64) -> Option<LearningOutcome> {
         rewards: RewardRuns(runs),
         episodes,
         q: Vec::new(),
+        indicators: Vec::new(),
     })
 }
 
@@ -520,7 +566,7 @@ mod tests {
     fn recorded(steps: &[(f64, bool)], q: Vec<f64>) -> LearningOutcome {
         let mut rec = Recorder::new();
         for &(r, end) in steps {
-            rec.step(r);
+            rec.step(0, 0, r);
             if end {
                 rec.end_episode(r > 0.0);
             }
@@ -563,6 +609,7 @@ mod tests {
                 terminated: true,
             }],
             q: (0..300).map(|i| (i as f64).sqrt() * 1e-3 - 0.1).collect(),
+            indicators: Vec::new(),
         });
         let bytes = encode(&o);
         assert_eq!(bytes[0], b'G');
@@ -586,6 +633,33 @@ mod tests {
             );
         }
         assert!(decode(b"Zxyz", 10, 10).is_none());
+    }
+
+    #[test]
+    fn indicator_series_round_trip_within_the_limits() {
+        let steps: Vec<(f64, bool)> = (0..100).map(|i| (-1.0, i % 10 == 9)).collect();
+        let plain = Outcome::Learning(recorded(&steps, vec![1.0; 4]));
+        let Outcome::Learning(mut l) = plain.clone() else {
+            unreachable!()
+        };
+        l.indicators = vec![
+            IndicatorSeries {
+                runs: vec![0, 3, 2, 95],
+            },
+            IndicatorSeries { runs: vec![10] },
+        ];
+        let o = Outcome::Learning(l);
+        let bytes = encode(&o);
+        // Without indicators the encoding is unchanged; with them a few bytes more.
+        assert!(bytes.len() < encode(&plain).len() + 12, "{}", bytes.len());
+        assert_eq!(decode(&bytes, 100, 4), Some(o));
+        assert!(decode(&bytes, 99, 4).is_none(), "a series beyond the steps");
+        for cut in encode(&plain).len() + 1..bytes.len() {
+            assert!(
+                decode(&bytes[..cut], 100, 4).is_none(),
+                "truncated at {cut}"
+            );
+        }
     }
 
     #[test]

@@ -19,6 +19,7 @@ use crate::error::{Error, Result};
 use crate::exec::cache::{Cache, Limits, Lookup};
 use crate::exec::progress::Reporter;
 use crate::exec::shard::{self, Shard, Unit};
+use crate::run::indicator::IndicatorSpec;
 use crate::run::outcome::Outcome;
 use crate::run::rng::RunRng;
 use crate::suite::plan::{Plan, RunConfig};
@@ -169,7 +170,7 @@ fn run_units(
     for &i in todo {
         let u = &units[i];
         if limits[u.job].is_none() {
-            limits[u.job] = Some(Limits::for_config(u.config));
+            limits[u.job] = Some(Limits::for_unit(u.config, &u.experiment.indicators));
         }
     }
     let p = Pipeline {
@@ -352,7 +353,13 @@ impl Pipeline<'_> {
                 }
             }
         }
-        let outcome = run_repetition(self.plan.suite.seed, &u.experiment.id, u.config, u.rep);
+        let outcome = run_repetition_recording(
+            self.plan.suite.seed,
+            &u.experiment.id,
+            u.config,
+            &u.experiment.indicators,
+            u.rep,
+        );
         let steps = match &outcome {
             Outcome::Learning(l) => l.rewards.len(),
             Outcome::Dp(_) | Outcome::Failed(_) => 0,
@@ -419,16 +426,34 @@ struct Counters {
     steps: AtomicU64,
 }
 
-/// Compute one repetition from its seed (no cache): the single point where the executor
-/// asks for a repetition's numbers.
+/// Compute one repetition from its seed (no cache), recording no indicators.
 pub fn run_repetition(suite_seed: u64, experiment_id: &str, c: &RunConfig, rep: u32) -> Outcome {
+    run_repetition_recording(suite_seed, experiment_id, c, &[], rep)
+}
+
+/// Compute one repetition from its seed (no cache), recording the experiment's
+/// `indicators`: the single point where the executor asks for a repetition's numbers.
+/// A problem family's environment is the repetition's own instance
+/// ([`crate::run::env::EnvSpec::for_repetition`]).
+pub fn run_repetition_recording(
+    suite_seed: u64,
+    experiment_id: &str,
+    c: &RunConfig,
+    indicators: &[IndicatorSpec],
+    rep: u32,
+) -> Outcome {
     if let Some(agent) = &c.agent {
-        return crate::exec::agent::run_repetition(suite_seed, experiment_id, c, agent, rep);
-    }
-    if let Some(agent) = &c.agent {
-        return crate::exec::agent::run_repetition(suite_seed, experiment_id, c, agent, rep);
+        return crate::exec::agent::run_repetition(
+            suite_seed,
+            experiment_id,
+            c,
+            agent,
+            indicators,
+            rep,
+        );
     }
     let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
+    let env = c.environment.for_repetition(rep);
     c.algorithm
-        .run(&c.environment, c.policy.as_ref(), &c.budget, &mut rng)
+        .run_with_indicators(&env, c.policy.as_ref(), &c.budget, indicators, &mut rng)
 }

@@ -72,17 +72,18 @@ pub struct AgentFailure {
     pub stderr: String,
 }
 
-/// Run one repetition of `agent` on `env` under `budget`.
+/// Run one repetition of `agent` on `env` under `budget`, reporting to `rec` (which may
+/// record indicators). An action must be one of the state's own (`env.actions(s)`).
 pub fn run<E: Environment, A: Agent>(
     env: &E,
     agent: &mut A,
     budget: &Budget,
     gamma: Option<f64>,
     repetition: u32,
+    mut rec: Recorder,
     rng: &mut RunRng,
 ) -> Result<LearningOutcome, AgentFailure> {
     let (ns, na) = (env.n_states(), env.n_actions());
-    let mut rec = Recorder::new();
     let fail = |phase: &str, step: u64, e: AgentError| AgentFailure {
         repetition,
         step,
@@ -91,15 +92,23 @@ pub fn run<E: Environment, A: Agent>(
         line: e.line,
         stderr: String::new(),
     };
-    let check = |a: usize, phase: &str, step: u64| {
-        if a < na {
+    let check = |a: usize, s: usize, phase: &str, step: u64| {
+        let k = env.actions(s);
+        if a < k {
             Ok(a)
         } else {
             Err(fail(
                 phase,
                 step,
                 AgentError {
-                    message: format!("action {a} out of range: expected 0 to {}", na - 1),
+                    message: if k == na {
+                        format!("action {a} out of range: expected 0 to {}", na - 1)
+                    } else {
+                        format!(
+                            "action {a} out of range in state {s}: expected 0 to {}",
+                            k.saturating_sub(1)
+                        )
+                    },
                     line: Some(a.to_string()),
                 },
             ))
@@ -118,11 +127,11 @@ pub fn run<E: Environment, A: Agent>(
         let mut s = env.reset(rng);
         let t = rec.timesteps();
         let mut a = agent.start(s).map_err(|e| fail("start", t, e))?;
-        a = check(a, "start", t)?;
+        a = check(a, s, "start", t)?;
         let mut len = 0u64;
         loop {
             let st = env.step(s, a, rng);
-            rec.step(st.reward);
+            rec.step(s, a, st.reward);
             len += 1;
             let t = rec.timesteps();
             if st.terminal || len >= max_len || budget.spent(t, episodes) {
@@ -136,7 +145,7 @@ pub fn run<E: Environment, A: Agent>(
             a = agent
                 .step(st.reward, st.next)
                 .map_err(|e| fail("step", t, e))?;
-            a = check(a, "step", t)?;
+            a = check(a, st.next, "step", t)?;
             s = st.next;
         }
     }
@@ -239,6 +248,7 @@ mod tests {
             &budget,
             None,
             0,
+            Recorder::new(),
             &mut RunRng::seed_from_u64(1),
         )
         .unwrap();
@@ -267,6 +277,7 @@ mod tests {
             &Budget::timesteps(50),
             None,
             3,
+            Recorder::new(),
             &mut RunRng::seed_from_u64(1),
         )
         .unwrap_err();
@@ -300,6 +311,7 @@ mod tests {
             &Budget::timesteps(5),
             None,
             0,
+            Recorder::new(),
             &mut RunRng::seed_from_u64(1),
         )
         .unwrap_err();

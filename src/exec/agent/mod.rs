@@ -23,6 +23,7 @@ pub mod protocol;
 pub mod watch;
 
 use crate::run::agent::AgentFailure;
+use crate::run::indicator::IndicatorSpec;
 use crate::run::outcome::Outcome;
 use crate::run::rng::RunRng;
 use crate::suite::plan::{AgentPlan, RunConfig};
@@ -52,6 +53,7 @@ pub fn run_repetition(
     experiment_id: &str,
     c: &RunConfig,
     agent: &AgentPlan,
+    indicators: &[IndicatorSpec],
     rep: u32,
 ) -> Outcome {
     let fail = |message: String| AgentFailure {
@@ -99,8 +101,9 @@ pub fn run_repetition(
         };
         p.set_params(serde_json::to_string(&x.params).unwrap_or_else(|_| "{}".into()));
         let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
+        let env = c.environment.for_repetition(rep);
         let outcome =
-            crate::run::algo::run_agent(&c.environment, p, &c.budget, x.gamma, rep, &mut rng);
+            crate::run::algo::run_agent(&env, p, &c.budget, x.gamma, indicators, rep, &mut rng);
         match outcome {
             Outcome::Failed(mut f) => {
                 p.healthy = false;

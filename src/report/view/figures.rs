@@ -48,8 +48,13 @@ pub(crate) fn values_equal(a: &Value, b: &Value) -> bool {
     }
 }
 
-fn curve_of(c: &ConfigResult, m: CurveMetric) -> Option<&Curve> {
-    c.curves.iter().find(|k| k.metric == m)
+/// The curve a figure plots: by metric, and for indicators by name.
+fn curve_of<'c>(c: &'c ConfigResult, f: &FigureSpec) -> Option<&'c Curve> {
+    c.curves.iter().find(|k| {
+        k.metric == f.metric
+            && (f.metric != CurveMetric::Indicator
+                || k.indicator.as_ref().map(|i| &i.name) == f.indicator.as_ref())
+    })
 }
 
 /// Legend entries of `configs`, styled: the family (the categorical parameters) picks
@@ -150,7 +155,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
                 .iter()
                 .all(|(k, v)| c.params.get(k).is_some_and(|x| values_equal(x, v)))
         })
-        .filter(|c| curve_of(c, f.metric).is_some())
+        .filter(|c| curve_of(c, f).is_some())
         .collect();
     if selected.is_empty() {
         return None;
@@ -192,7 +197,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
         for c in configs {
             let label = display_label(e, c, &exclude);
             let k = legend.iter().position(|(l, _)| *l == label).unwrap_or(0);
-            let Some(cv) = curve_of(c, f.metric) else {
+            let Some(cv) = curve_of(c, f) else {
                 continue;
             };
             let points =
@@ -223,15 +228,30 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
             .collect();
         out_panels.push(p);
     }
+    let per_episode = selected
+        .iter()
+        .filter_map(|c| curve_of(c, f)?.indicator.as_ref())
+        .any(|i| i.per == crate::run::indicator::Per::Episode);
+    let indicator_y = format!(
+        "fraction: {}",
+        f.indicator.as_deref().unwrap_or("indicator")
+    );
     let (x_label, y_label) = match f.metric {
         CurveMetric::Reward => ("timestep", "reward per timestep"),
         CurveMetric::Episodes => ("timestep", "episodes completed"),
         CurveMetric::Return => ("episode", "return per episode"),
+        CurveMetric::Indicator if per_episode => ("episode", indicator_y.as_str()),
+        CurveMetric::Indicator => ("timestep", indicator_y.as_str()),
     };
     let title = f.title.clone().unwrap_or_else(|| match f.metric {
         CurveMetric::Reward => format!("{}: learning curves", e.title),
         CurveMetric::Episodes => format!("{}: episodes completed", e.title),
         CurveMetric::Return => format!("{}: return per episode", e.title),
+        CurveMetric::Indicator => format!(
+            "{}: {}",
+            e.title,
+            f.indicator.as_deref().unwrap_or("indicator")
+        ),
     });
     Some(Chart {
         id: id.to_string(),

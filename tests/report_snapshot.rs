@@ -405,11 +405,8 @@ fn report_snapshot() {
     // The contents list names every section, as in the HTML.
     assert!(md.contains("- [Reproducibility](#reproducibility)\n- [Checks](#checks)\n"));
     // Labels for people, fixed parameters left out.
-    assert!(
-        md.contains("| α = 0.5, repetitions = 3** (best)")
-            || md.contains("**α = 0.5, repetitions = 3** (best)"),
-        "{md}"
-    );
+    // (Nothing is marked best here: the lead is not significant, see above.)
+    assert!(md.contains("| α = 0.5, repetitions = 3 |"), "{md}");
 
     // HTML: self-contained, inline figures, table of contents.
     let html = read(d.path(), "report.html");

@@ -72,6 +72,8 @@ pub struct Limits {
     max_steps: u64,
     /// The Q-table's exact length (states x actions).
     q_len: usize,
+    /// Whether the Q-table may be empty (an external agent need not report one).
+    q_optional: bool,
     /// The experiment's indicators: how each series is counted.
     indicators: Vec<Per>,
 }
@@ -91,6 +93,7 @@ impl Limits {
             dp: matches!(c.algorithm, AlgorithmSpec::QValueIteration(_)),
             max_steps: b.timesteps.unwrap_or(u64::MAX).min(by_episodes),
             q_len: table_len(&c.environment),
+            q_optional: c.algorithm.external().is_some(),
             indicators: Vec::new(),
         }
     }
@@ -139,7 +142,7 @@ impl Limits {
                     Some(format!(
                         "{t} timesteps and {e} episodes do not fit the budget"
                     ))
-                } else if l.q.len() != self.q_len {
+                } else if l.q.len() != self.q_len && !(self.q_optional && l.q.is_empty()) {
                     Some(format!(
                         "a Q-table of {} values, expected {}",
                         l.q.len(),
@@ -410,6 +413,7 @@ mod tests {
             dp: false,
             max_steps: timesteps,
             q_len,
+            q_optional: false,
             indicators: Vec::new(),
         }
     }

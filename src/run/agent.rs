@@ -267,6 +267,46 @@ mod tests {
     }
 
     #[test]
+    fn the_loop_records_indicators() {
+        use crate::run::indicator::{IndicatorKind, IndicatorSpec, Per, Ref, compile};
+        let env = env();
+        // The scripted agent's first action is 0, taken in the start state.
+        let start = env.reset(&mut RunRng::seed_from_u64(1));
+        let spec = |per| IndicatorSpec {
+            name: "first".into(),
+            kind: IndicatorKind::ActionTaken,
+            state: Some(Ref::Index(start)),
+            action: Some(Ref::Index(0)),
+            per,
+        };
+        let specs = [spec(Per::Step), spec(Per::Episode)];
+        let rec = Recorder::with_indicators(compile(&specs, &env, 1.0).unwrap(), env.n_actions());
+        let budget = Budget {
+            timesteps: Some(250),
+            episodes: None,
+            max_episode_length: Some(100),
+        };
+        let out = run(
+            &env,
+            &mut agent(),
+            &budget,
+            None,
+            0,
+            rec,
+            &mut RunRng::seed_from_u64(1),
+        )
+        .unwrap();
+        let [per_step, per_episode] = &out.indicators[..] else {
+            panic!("{:?}", out.indicators)
+        };
+        assert_eq!(per_step.len(), 250);
+        assert_eq!(per_episode.len(), out.episodes.len() as u64);
+        // Every episode starts with action 0 in the start state.
+        assert_eq!(per_episode.runs, vec![0, out.episodes.len() as u64]);
+        assert!(per_step.runs.len() >= 2 && per_step.runs[1] >= 1);
+    }
+
+    #[test]
     fn failures_say_where() {
         let env = env();
         let mut a = agent();

@@ -101,6 +101,7 @@ impl Recorder {
         }
     }
 
+    #[cold]
     #[inline(never)]
     fn observe(&mut self, i: usize) {
         for ind in &mut self.indicators {

@@ -57,6 +57,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             fixed: BTreeMap::new(),
             figures: vec![],
             smoothing,
+            indicators: vec![],
             configs,
         }],
         checks: vec![],
@@ -75,7 +76,7 @@ fn learning(rewards: &[f64], ends: &[(u64, bool)]) -> Outcome {
     let mut rec = Recorder::new();
     let mut e = ends.iter().peekable();
     for (t, &r) in rewards.iter().enumerate() {
-        rec.step(r);
+        rec.step(0, 0, r);
         if let Some(&&(end, term)) = e.peek()
             && end == t as u64 + 1
         {
@@ -273,6 +274,7 @@ fn rle_final_segment_spans_runs() {
             terminated: true,
         }],
         q: vec![],
+        indicators: vec![],
     };
     acc.push(&Outcome::Learning(o));
     let m = acc.finish().metrics.unwrap();
@@ -401,6 +403,7 @@ fn full_size_configuration_is_fast() {
             rewards: RewardRuns(runs),
             episodes: vec![],
             q: vec![],
+            indicators: vec![],
         }));
     }
     let r = acc.finish();
@@ -506,7 +509,7 @@ fn episodic(id: &str, n_eps: u64, reps: &[Vec<(f64, u64, bool)>], p: &Plan) -> C
         for &(ret, len, term) in eps {
             // The whole return on the last step of the episode.
             for t in 0..len {
-                rec.step(if t + 1 == len { ret } else { 0.0 });
+                rec.step(0, 0, if t + 1 == len { ret } else { 0.0 });
             }
             rec.end_episode(term);
         }

@@ -33,14 +33,21 @@ pub fn units(plan: &Plan) -> Vec<Unit<'_>> {
     let mut out = Vec::new();
     let mut job = 0;
     for e in &plan.experiments {
+        // Indicators change what is recorded, not the numbers: part of the key, not the seed.
+        let indicators = (!e.indicators.is_empty())
+            .then(|| serde_json::to_string(&e.indicators).unwrap_or_default());
         for c in &e.configs {
+            let identity = match &indicators {
+                Some(ind) => format!("{}\nindicators={ind}", c.cache_identity()),
+                None => c.cache_identity().into_owned(),
+            };
             for rep in 0..c.repetitions {
                 out.push(Unit {
                     job,
                     experiment: e,
                     config: c,
                     rep,
-                    key: cache::key(plan.suite.seed, &e.id, &c.cache_identity(), rep),
+                    key: cache::key(plan.suite.seed, &e.id, &identity, rep),
                 });
             }
             job += 1;

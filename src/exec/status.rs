@@ -148,8 +148,7 @@ pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Status {
     let limits: Vec<Limits> = plan
         .experiments
         .iter()
-        .flat_map(|e| &e.configs)
-        .map(Limits::for_config)
+        .flat_map(|e| e.configs.iter().map(|c| Limits::for_unit(c, &e.indicators)))
         .collect();
     let present: Vec<bool> = units
         .par_iter()

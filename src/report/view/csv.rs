@@ -1,7 +1,7 @@
 //! `curves.csv`: every curve point in tidy long format.
 
 use super::labels::fmt_value;
-use crate::analysis::Results;
+use crate::analysis::{Curve, Results};
 use crate::suite::model::CurveMetric;
 
 pub fn metric_name(m: CurveMetric) -> &'static str {
@@ -9,6 +9,15 @@ pub fn metric_name(m: CurveMetric) -> &'static str {
         CurveMetric::Reward => "reward",
         CurveMetric::Episodes => "episodes",
         CurveMetric::Return => "return",
+        CurveMetric::Indicator => "indicator",
+    }
+}
+
+/// The name of a curve in `curves.csv`: its metric, or `indicator:NAME`.
+fn curve_name(c: &Curve) -> String {
+    match &c.indicator {
+        Some(i) => format!("indicator:{}", i.name),
+        None => metric_name(c.metric).to_string(),
     }
 }
 
@@ -55,7 +64,7 @@ pub fn curves_csv(results: &Results) -> String {
                 for i in 0..cv.x.len() {
                     out.push_str(&format!(
                         "{prefix},{},{},{},{},{},{},{}\n",
-                        metric_name(cv.metric),
+                        csv_field(&curve_name(cv)),
                         cv.x[i],
                         cv.mean[i],
                         opt_num(cv.ci_low[i]),

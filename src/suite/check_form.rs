@@ -7,35 +7,6 @@
 use crate::suite::model::CheckSpec;
 use std::collections::BTreeMap;
 
-/// The metrics a check can read.
-pub const METRICS: [&str; 26] = [
-    "final_mean",
-    "final_ci95_low",
-    "final_ci95_high",
-    "final_median",
-    "final_iqm",
-    "auc_mean",
-    "auc_ci95_low",
-    "auc_ci95_high",
-    "episodes_mean",
-    "truncated_mean",
-    "episode_length_mean",
-    "episode_length_ci95_low",
-    "episode_length_ci95_high",
-    "return_final_mean",
-    "return_final_ci95_low",
-    "return_final_ci95_high",
-    "return_final_median",
-    "return_final_iqm",
-    "return_mean",
-    "return_ci95_low",
-    "return_ci95_high",
-    "gap_to_optimum",
-    "sweeps",
-    "v_start",
-    "avg_reward_per_step",
-    "avg_reward_per_step_rollouts",
-];
 /// The metrics of learning configurations.
 pub const LEARNING_METRICS: [&str; 22] = [
     "final_mean",
@@ -68,6 +39,21 @@ pub const DP_METRICS: [&str; 4] = [
     "avg_reward_per_step",
     "avg_reward_per_step_rollouts",
 ];
+/// The metrics a check can read: those of learning configurations, then those of
+/// Q-value iteration.
+pub const METRICS: [&str; LEARNING_METRICS.len() + DP_METRICS.len()] = {
+    let mut out = [""; LEARNING_METRICS.len() + DP_METRICS.len()];
+    let mut i = 0;
+    while i < out.len() {
+        out[i] = if i < LEARNING_METRICS.len() {
+            LEARNING_METRICS[i]
+        } else {
+            DP_METRICS[i - LEARNING_METRICS.len()]
+        };
+        i += 1;
+    }
+    out
+};
 /// The metrics with per-repetition values (so `significance` can test them).
 pub const TESTABLE_METRICS: [&str; 6] = [
     "final_mean",

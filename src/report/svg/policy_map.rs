@@ -2,7 +2,7 @@
 //! centre (ties show several; a dot when all actions tie), start, goals, walls and
 //! cliffs marked. The legend names only what the map contains.
 
-use super::q_grid::arrows;
+use super::q_grid::{arrows, cell_marks};
 use super::text::{bold_text_width, fit, wrap};
 use super::{MAX_WIDTH, Svg};
 use crate::analysis::GridLayout;
@@ -93,33 +93,7 @@ pub fn policy_map(p: &PolicyMap) -> String {
             }
         }
     }
-    for &(x, y) in &l.walls {
-        if x < w && y < h {
-            s.rect(cx(x), cy(y), cell, cell, r##"fill="#555555""##);
-        }
-    }
-    for &(x, y) in &l.cliffs {
-        if x < w && y < h {
-            s.rect(
-                cx(x),
-                cy(y),
-                cell,
-                cell,
-                r##"fill="#D55E00" fill-opacity="0.35""##,
-            );
-        }
-    }
-    for &((x, y), _) in &l.goals {
-        if x < w && y < h {
-            s.rect(
-                cx(x),
-                cy(y),
-                cell,
-                cell,
-                r##"fill="#009E73" fill-opacity="0.35""##,
-            );
-        }
-    }
+    cell_marks(&mut s, l, cell, cx, cy);
     if cell >= 16.0 {
         for x in 1..w {
             let xx = cx(x);

@@ -192,33 +192,7 @@ pub fn q_grid(g: &QGrid) -> String {
             }
         }
     }
-    for &(x, y) in &l.walls {
-        if x < w && y < h {
-            s.rect(cx(x), cy(y), cell, cell, r##"fill="#555555""##);
-        }
-    }
-    for &(x, y) in &l.cliffs {
-        if x < w && y < h {
-            s.rect(
-                cx(x),
-                cy(y),
-                cell,
-                cell,
-                r##"fill="#D55E00" fill-opacity="0.35""##,
-            );
-        }
-    }
-    for &((x, y), _) in &l.goals {
-        if x < w && y < h {
-            s.rect(
-                cx(x),
-                cy(y),
-                cell,
-                cell,
-                r##"fill="#009E73" fill-opacity="0.35""##,
-            );
-        }
-    }
+    cell_marks(&mut s, l, cell, cx, cy);
     for x in 0..=w {
         let xx = cx(0) + x as f64 * cell;
         s.line(xx, mt, xx, mt + gh, r##"stroke="#999999""##);
@@ -414,6 +388,45 @@ fn q_grid_legend(g: &QGrid, values: bool) -> String {
         parts.push("blue shade: wind strength");
     }
     parts.join("; ")
+}
+
+/// The cells a grid's figures mark: walls dark, cliffs orange, goals green (cells outside
+/// the `w x h` grid are skipped). `cx`, `cy` give a cell's top-left corner.
+pub(super) fn cell_marks(
+    s: &mut Svg,
+    l: &GridLayout,
+    cell: f64,
+    cx: impl Fn(usize) -> f64,
+    cy: impl Fn(usize) -> f64,
+) {
+    let (w, h) = (l.width.max(1), l.height.max(1));
+    for &(x, y) in &l.walls {
+        if x < w && y < h {
+            s.rect(cx(x), cy(y), cell, cell, r##"fill="#555555""##);
+        }
+    }
+    for &(x, y) in &l.cliffs {
+        if x < w && y < h {
+            s.rect(
+                cx(x),
+                cy(y),
+                cell,
+                cell,
+                r##"fill="#D55E00" fill-opacity="0.35""##,
+            );
+        }
+    }
+    for &((x, y), _) in &l.goals {
+        if x < w && y < h {
+            s.rect(
+                cx(x),
+                cy(y),
+                cell,
+                cell,
+                r##"fill="#009E73" fill-opacity="0.35""##,
+            );
+        }
+    }
 }
 
 #[cfg(test)]

@@ -598,11 +598,12 @@ fn check_same_origin(
     plan: &rlsuite::suite::plan::Plan,
     out: &std::path::Path,
 ) -> Result<(), Error> {
-    let path = out.join("results.json");
-    let Ok(text) = std::fs::read_to_string(&path) else {
+    if std::fs::symlink_metadata(out.join("results.json")).is_err() {
         return Ok(());
-    };
-    let theirs: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    }
+    // Read as `verify` does: a FIFO, a device or a huge file is not read (its origin is
+    // then unknown, and replacing it needs `--force`).
+    let theirs = rlsuite::verify::read_results(out).unwrap_or_default();
     let file = theirs.get("file").and_then(|v| v.as_str());
     let overrides: Option<Vec<String>> = theirs
         .get("overrides")

@@ -121,3 +121,33 @@ fn verify_says_first_that_the_overrides_differ_and_lists_a_screenful() {
     assert!(lines.len() <= 24, "more than a screenful:\n{out}");
     assert!(out.contains("differences in all"), "{out}");
 }
+
+/// A `results.json` that is not a regular file (a planted FIFO) is not read: the run
+/// neither hangs on it nor replaces it without `--force`.
+#[cfg(unix)]
+#[test]
+fn a_fifo_in_place_of_the_results_is_refused_without_reading_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("results.json");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: plain system call on a path we own.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let start = std::time::Instant::now();
+    let o = rlsuite(&[
+        "run",
+        SUITE,
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(start.elapsed().as_secs() < 30, "the run hung on the FIFO");
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    use std::os::unix::fs::FileTypeExt;
+    assert!(
+        std::fs::symlink_metadata(&fifo)
+            .unwrap()
+            .file_type()
+            .is_fifo()
+    );
+}

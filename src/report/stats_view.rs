@@ -230,6 +230,18 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
     })
 }
 
+/// The `i`-th entry of a statistics figure's legend: categorical colours and dashes.
+fn legend_entry(label: String, i: usize) -> LegendEntry {
+    LegendEntry {
+        label,
+        style: LineStyle {
+            colour: palette::categorical(i).to_string(),
+            dash: palette::dash(i),
+        },
+        direct: String::new(),
+    }
+}
+
 fn ranking_criterion_note(e: &ExperimentResult) -> String {
     let reps = e
         .configs
@@ -331,14 +343,7 @@ fn profile_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figu
     let mut series = Vec::new();
     for c in &chosen {
         let xs = ranked_samples(c.metrics.as_ref().unwrap(), &metric);
-        legend.push(LegendEntry {
-            label: c.label.clone(),
-            style: LineStyle {
-                colour: palette::categorical(legend.len()).to_string(),
-                dash: palette::dash(legend.len()),
-            },
-            direct: String::new(),
-        });
+        legend.push(legend_entry(c.label.clone(), legend.len()));
         let n = xs.len().max(1) as f64;
         series.push(Series {
             key: legend.len() - 1,
@@ -431,14 +436,7 @@ fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<
         let idx = match legend.iter().position(|l| l.label == name) {
             Some(i) => i,
             None => {
-                legend.push(LegendEntry {
-                    label: name,
-                    style: LineStyle {
-                        colour: palette::categorical(legend.len()).to_string(),
-                        dash: palette::dash(legend.len()),
-                    },
-                    direct: String::new(),
-                });
+                legend.push(legend_entry(name, legend.len()));
                 series.push(Series {
                     key: legend.len() - 1,
                     points: Vec::new(),

@@ -633,22 +633,30 @@ pub fn load_plan_in(
                     });
                 }
             }
-            if let Some(facet) = &f.facet
-                && !configs.iter().any(|c| c.params.contains_key(facet))
-            {
-                let mut message = format!("unknown facet parameter `{facet}`");
-                if let Some(m) = schema::did_you_mean(facet, swept.iter().map(String::as_str)) {
+            // A figure naming a parameter the experiment does not have: the message,
+            // a "did you mean" among the swept parameters, and the list of them.
+            let unknown = |field: &str, param: &str, mut message: String| {
+                if let Some(m) = schema::did_you_mean(param, swept.iter().map(String::as_str)) {
                     message.push_str(&format!(" (did you mean `{m}`?)"));
                 }
                 message.push_str(&format!("; swept parameters: {}", swept.join(", ")));
-                problems.push(Problem {
+                Problem {
                     path: at("experiments")
                         .index(i)
                         .key("figures")
                         .index(j)
-                        .key("facet"),
+                        .key(field),
                     message,
-                });
+                }
+            };
+            if let Some(facet) = &f.facet
+                && !configs.iter().any(|c| c.params.contains_key(facet))
+            {
+                problems.push(unknown(
+                    "facet",
+                    facet,
+                    format!("unknown facet parameter `{facet}`"),
+                ));
             }
             if let Some(param) = &f.sensitivity
                 && !configs
@@ -656,20 +664,11 @@ pub fn load_plan_in(
                     .any(|c| c.params.get(param).is_some_and(|v| v.is_number()))
             {
                 // Existing but fixed is fine (a `--set` may fix a swept parameter).
-                let mut message =
-                    format!("`{param}` is not a numeric parameter of this experiment");
-                if let Some(m) = schema::did_you_mean(param, swept.iter().map(String::as_str)) {
-                    message.push_str(&format!(" (did you mean `{m}`?)"));
-                }
-                message.push_str(&format!("; swept parameters: {}", swept.join(", ")));
-                problems.push(Problem {
-                    path: at("experiments")
-                        .index(i)
-                        .key("figures")
-                        .index(j)
-                        .key("sensitivity"),
-                    message,
-                });
+                problems.push(unknown(
+                    "sensitivity",
+                    param,
+                    format!("`{param}` is not a numeric parameter of this experiment"),
+                ));
             }
         }
         indicator_checks(def, i, &configs, &mut problems);

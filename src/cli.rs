@@ -84,6 +84,24 @@ pub fn group(n: u64) -> String {
     out
 }
 
+/// A rate of environment steps per second: `40.2 M steps/s` from a million up, else in
+/// whole thousands (`164 000 steps/s`), so an external agent's rate does not read `0.0 M`.
+pub fn rate(steps_per_sec: f64) -> String {
+    if !steps_per_sec.is_finite() || steps_per_sec <= 0.0 {
+        return "0 steps/s".into();
+    }
+    if steps_per_sec >= 1e6 {
+        format!("{:.1} M steps/s", steps_per_sec / 1e6)
+    } else if steps_per_sec >= 1e4 {
+        format!(
+            "{} steps/s",
+            group((steps_per_sec / 1e3).round() as u64 * 1000)
+        )
+    } else {
+        format!("{} steps/s", group(steps_per_sec.round() as u64))
+    }
+}
+
 /// `rlsuite list`: environments, algorithms and policies with their parameters and
 /// defaults, read from the same schema the suite files are checked against.
 pub fn list_text() -> String {
@@ -203,5 +221,14 @@ mod tests {
         assert_eq!(super::group(130_000_000), "130 000 000");
         assert_eq!(super::group(999), "999");
         assert_eq!(super::group(1000), "1 000");
+    }
+
+    #[test]
+    fn rates_read_in_millions_or_thousands() {
+        assert_eq!(super::rate(40.24e6), "40.2 M steps/s");
+        assert_eq!(super::rate(163_712.0), "164 000 steps/s");
+        assert_eq!(super::rate(812.4), "812 steps/s");
+        assert_eq!(super::rate(0.0), "0 steps/s");
+        assert_eq!(super::rate(f64::NAN), "0 steps/s");
     }
 }

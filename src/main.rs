@@ -18,7 +18,12 @@ Exit codes:
      from the cache (run --merge, status)
   2  invalid input or usage (the errors name the file, line and path)
   3  an internal or I/O failure
-  130, 143  interrupted by SIGINT or SIGTERM (previous outputs and finished cache entries kept)";
+  130, 143  interrupted by SIGINT or SIGTERM (previous outputs and finished cache entries kept)
+
+Environment:
+  RLSUITE_AGENT_PIN=off  do not pin each worker thread and its external agent process to
+                         one CPU (pinning makes the agent protocol several times faster on
+                         many machines; results never depend on it)";
 
 /// The most worker threads `--threads` accepts.
 const MAX_THREADS: i64 = 1024;

@@ -76,7 +76,7 @@ impl RunStats {
             0.0
         };
         let mut s = format!(
-            "{} runs ({} computed, {} reused from the cache or shared with other configurations), {} environment steps in {:.2} s on {} thread{}: {:.1} M steps/s",
+            "{} runs ({} computed, {} reused from the cache or shared with other configurations), {} environment steps in {:.2} s on {} thread{}: {}",
             self.runs,
             self.computed,
             self.runs - self.computed,
@@ -84,7 +84,7 @@ impl RunStats {
             secs,
             self.threads,
             if self.threads == 1 { "" } else { "s" },
-            rate / 1e6
+            crate::cli::rate(rate)
         );
         if self.invalid_cache > 0 {
             s.push_str(&format!(

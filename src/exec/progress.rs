@@ -49,7 +49,7 @@ impl Reporter {
             b.inc(n);
             let secs = self.start.elapsed().as_secs_f64();
             if secs > 0.0 {
-                b.set_message(format!("{:.1} M steps/s", steps as f64 / secs / 1e6));
+                b.set_message(crate::cli::rate(steps as f64 / secs));
             }
         }
         if let Some(p) = &self.plain

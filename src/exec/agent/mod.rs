@@ -6,6 +6,7 @@
 //!   stderr tail, kill on drop.
 //! * [`watch`] — the per-answer timeout (a watchdog thread per process).
 //! * [`limits`] — CPU and memory limits, and the parent-death signal.
+//! * [`pin`] — a worker thread and its agent process share one CPU.
 //!
 //! Process reuse: each worker thread keeps at most one agent process, and reuses it for
 //! the next repetition of the same agent (the `init` message resets it), so there are
@@ -18,6 +19,7 @@
 //! the same on any number of threads.
 
 pub mod limits;
+pub mod pin;
 pub mod process;
 pub mod protocol;
 pub mod watch;
@@ -41,6 +43,8 @@ thread_local! {
 #[derive(Default)]
 struct Worker {
     process: Option<Process>,
+    /// Whether this worker has pinned itself (and so its agents) to a CPU.
+    pinned: bool,
     /// `(suite seed, experiment id, configuration id)` that failed on this worker, with
     /// the repetition that failed first here.
     failed: BTreeMap<(u64, String, String), u32>,
@@ -88,6 +92,10 @@ pub fn run_repetition(
             w.process = None;
         }
         if w.process.is_none() {
+            if !w.pinned {
+                pin::pin_this_worker();
+                w.pinned = true;
+            }
             match Process::spawn(agent) {
                 Ok(p) => w.process = Some(p),
                 Err(e) => {

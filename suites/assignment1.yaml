@@ -75,6 +75,9 @@ experiments:
         facet: algorithm.learning_rate
       - title: "Sensitivity to the learning rate"
         sensitivity: algorithm.learning_rate
+      - title: "Greedy policies learned at learning rate 0.2"
+        learned_policy: true
+        filter: { algorithm.learning_rate: 0.2 }
 
   - id: depth
     title: "4. Depth of the target: n-step Q-learning and Monte Carlo"

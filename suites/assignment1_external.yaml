@@ -45,6 +45,9 @@ experiments:
     figures:
       - title: "Q-learning versus SARSA (Python agents)"
         facet: algorithm.params.learning_rate
+      - title: "Greedy policies your agents learned at learning rate 0.2"
+        learned_policy: true
+        filter: { algorithm.params.learning_rate: 0.2 }
 
 checks:
   - name: "every agent learns to reach the goal at learning rate 0.2"
@@ -52,3 +55,8 @@ checks:
     config: { algorithm.params.learning_rate: 0.2 }
     metric: final_mean
     above: 0.0
+  - name: "every agent's greedy policy reaches the goal in at least 80% of repetitions at learning rate 0.2"
+    experiment: on_off_policy
+    config: { algorithm.params.learning_rate: 0.2 }
+    metric: greedy_terminating
+    above: 0.8

@@ -424,6 +424,16 @@ fn ci(c: &rlsuite::analysis::ConfigResult, metric: &str) -> [f64; 2] {
 /// algorithms. 50 repetitions of the on/off-policy configurations (epsilon 0.05,
 /// learning rates 0.05, 0.2, 0.4) on the course's environment, with a budget of 10 000
 /// steps to keep the test short: the 95% CIs of `auc_mean` and `final_mean` overlap.
+/// The 95% Wilson score interval of a proportion `k / n`.
+fn wilson(k: u32, n: u32) -> [f64; 2] {
+    let (k, n, z) = (k as f64, n as f64, 1.96f64);
+    let p = k / n;
+    let d = 1.0 + z * z / n;
+    let c = (p + z * z / (2.0 * n)) / d;
+    let h = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / d;
+    [c - h, c + h]
+}
+
 #[test]
 fn python_agents_agree_with_the_built_in_learners() {
     let dir = tempfile::tempdir().unwrap();
@@ -474,6 +484,37 @@ experiments:
             assert!(
                 lo1 <= hi2 && lo2 <= hi1,
                 "{metric}: {} [{lo1}, {hi1}] vs {} [{lo2}, {hi2}]",
+                cb.label,
+                cp.label
+            );
+        }
+        // The agents' returned Q-tables are evaluated exactly on the model like the
+        // built-in learners' tables, and their greedy policies agree too.
+        let (lb, lp) = (cb.learned.as_ref().unwrap(), cp.learned.as_ref().unwrap());
+        assert_eq!((lb.evaluated, lp.evaluated), (50, 50), "{}", cp.label);
+        // The fractions of repetitions whose greedy policy reaches the goal agree (95%
+        // Wilson intervals overlap), and so do the exact rewards per timestep of those
+        // policies where both have enough of them.
+        let ([lo1, hi1], [lo2, hi2]) = (
+            wilson(lb.terminating, lb.evaluated),
+            wilson(lp.terminating, lp.evaluated),
+        );
+        assert!(
+            lo1 <= hi2 && lo2 <= hi1,
+            "greedy policies reaching the goal: {} {} vs {} {}",
+            cb.label,
+            lb.terminating,
+            cp.label,
+            lp.terminating
+        );
+        if lb.terminating >= 10 && lp.terminating >= 10 {
+            let ([lo1, hi1], [lo2, hi2]) = (
+                lb.reward_per_step_ci95.unwrap(),
+                lp.reward_per_step_ci95.unwrap(),
+            );
+            assert!(
+                lo1 <= hi2 && lo2 <= hi1,
+                "greedy reward per step: {} [{lo1}, {hi1}] vs {} [{lo2}, {hi2}]",
                 cb.label,
                 cp.label
             );

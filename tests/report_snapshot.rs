@@ -143,8 +143,7 @@ fn plan() -> Plan {
                         filter: BTreeMap::new(),
                         metric: CurveMetric::Reward,
                         sensitivity: None,
-                        performance_profile: false,
-                        indicator: None,
+                        ..Default::default()
                     },
                     FigureSpec {
                         title: None,
@@ -152,8 +151,7 @@ fn plan() -> Plan {
                         filter: BTreeMap::from([("repetitions".to_string(), json!(3))]),
                         metric: CurveMetric::Episodes,
                         sensitivity: None,
-                        performance_profile: false,
-                        indicator: None,
+                        ..Default::default()
                     },
                 ],
                 smoothing,

@@ -380,3 +380,29 @@ fn parameter_docs_reach_the_json_schema() {
     let schema = serde_json::to_string(&schemars::schema_for!(EnvSpec)).unwrap();
     assert!(schema.contains("uniform_of_three") && schema.contains("king_with_stay"));
 }
+
+#[test]
+fn the_learned_policy_evaluator_gives_the_optimum_for_the_optimal_table() {
+    // The evaluator of learners' final tables, fed the DP's own optimal table, must give
+    // the DP's exact optimum: on the book's deterministic windy gridworld (15 steps of -1)
+    // and on the course's stochastic one.
+    use rlsuite::run::algo::greedy_eval;
+    let book_env = WindyGridworld::new(&book(Moves::Standard));
+    let course_env = WindyGridworld::new(&WindyParams::default());
+    for env in [&book_env, &course_env] {
+        let out = value_iteration::run(
+            &ValueIterationParams::default(),
+            env,
+            &mut RunRng::seed_from_u64(2),
+        );
+        let (r, l) = greedy_eval::learned(&env.model(), &out.q, &env.starts()).unwrap();
+        let (er, el) = (out.expected_return.unwrap(), out.expected_length.unwrap());
+        assert!((r - er).abs() <= 1e-9 * er.abs().max(1.0), "{r} vs {er}");
+        assert!((l - el).abs() <= 1e-9 * el, "{l} vs {el}");
+    }
+    // An all-zero table (every action tied everywhere) is the uniform random policy,
+    // which reaches the goal with probability 1 but takes far longer than 15 steps.
+    let zero = vec![0.0; book_env.n_states() * book_env.n_actions()];
+    let (_, l) = greedy_eval::learned(&book_env.model(), &zero, &book_env.starts()).unwrap();
+    assert!(l > 15.0 * 5.0, "uniform random policy: {l} steps");
+}

@@ -94,6 +94,7 @@ fn metric(c: &ConfigResult, name: &str) -> Option<f64> {
     let m = c.metrics.as_ref();
     let r = m.and_then(|m| m.returns.as_ref());
     let dp = c.dp.as_ref();
+    let g = c.learned.as_ref();
     let lo = |ci: Option<[f64; 2]>| ci.map(|c| c[0]);
     let hi = |ci: Option<[f64; 2]>| ci.map(|c| c[1]);
     match name {
@@ -119,6 +120,12 @@ fn metric(c: &ConfigResult, name: &str) -> Option<f64> {
         "return_ci95_low" => lo(r?.ci95),
         "return_ci95_high" => hi(r?.ci95),
         "gap_to_optimum" => c.gap_to_optimum,
+        "greedy_terminating" => g.map(|g| g.terminating as f64 / g.evaluated as f64),
+        "greedy_reward_per_step" => g?.reward_per_step_mean,
+        "greedy_reward_per_step_ci95_low" => lo(g?.reward_per_step_ci95),
+        "greedy_return" => g?.return_mean,
+        "greedy_optimal" => g?.optimal_fraction,
+        "greedy_gap_to_optimum" => g?.gap_to_optimum,
         "sweeps" => dp.map(|d| d.sweeps as f64),
         "v_start" => dp.map(|d| d.v_start),
         "avg_reward_per_step" => dp.and_then(|d| d.avg_reward_per_step),

@@ -34,6 +34,7 @@
 pub mod bootstrap;
 pub mod checks;
 pub mod compare;
+pub mod learned;
 pub mod ranking;
 pub mod results;
 pub mod smoothing;
@@ -295,6 +296,8 @@ pub struct ConfigAccumulator {
     pushed: u32,
     learning: LearningAcc,
     dp: Option<DpSummary>,
+    /// The final tables' greedy policies (learning configurations).
+    learned: Option<learned::LearnedAcc>,
     failure: Option<crate::run::agent::AgentFailure>,
     notes: Vec<String>,
 }
@@ -350,6 +353,10 @@ impl ConfigAccumulator {
                 final_episodes: 0,
             },
             dp: None,
+            learned: (!matches!(config.algorithm, AlgorithmSpec::QValueIteration(_))).then(|| {
+                let keep = experiment.figures.iter().any(|f| f.learned_policy);
+                learned::LearnedAcc::new(&config.environment, keep)
+            }),
             failure: None,
             notes: config.notes.clone(),
         }
@@ -373,6 +380,9 @@ impl ConfigAccumulator {
     }
 
     fn push_learning(&mut self, o: &LearningOutcome) {
+        if let Some(acc) = &mut self.learned {
+            acc.push(self.pushed - 1, &o.q);
+        }
         let len = o.rewards.len();
         let l = &mut self.learning;
         // Scalars straight from the run-length encoding.
@@ -555,6 +565,10 @@ impl ConfigAccumulator {
                 },
             }
         });
+        let learned = match self.learned.take() {
+            Some(acc) if self.failure.is_none() => acc.finish(|x, w| self.interval(x, w)),
+            _ => None,
+        };
         let l = self.learning;
         let mut curves = Vec::new();
         if let Some(c) = l.reward {
@@ -585,6 +599,7 @@ impl ConfigAccumulator {
             episodes: self.budget_episodes,
             metrics,
             dp: self.dp,
+            learned,
             curves,
             dp_reference: None,
             gap_to_optimum: None,
@@ -691,6 +706,9 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
                     .metrics
                     .as_ref()
                     .map(|m| d.avg_reward_per_step - m.final_mean);
+                if let Some(l) = &mut r.learned {
+                    l.set_optimum(d.avg_reward_per_step);
+                }
                 r.dp_reference = Some(d.clone());
             }
         }

@@ -84,6 +84,10 @@ pub struct ConfigResult {
     /// Q-value iteration's results (present for Q-value iteration only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dp: Option<DpSummary>,
+    /// The greedy policies of the final Q-tables, evaluated exactly on the model
+    /// (learning configurations with tables).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learned: Option<crate::analysis::learned::LearnedPolicy>,
     /// Curves at the plotted points.
     pub curves: Vec<Curve>,
     /// The Q-value iteration configuration on the same environment, if the suite has one.

@@ -8,7 +8,7 @@ use crate::suite::model::CheckSpec;
 use std::collections::BTreeMap;
 
 /// The metrics of learning configurations.
-pub const LEARNING_METRICS: [&str; 22] = [
+pub const LEARNING_METRICS: [&str; 28] = [
     "final_mean",
     "final_ci95_low",
     "final_ci95_high",
@@ -31,6 +31,12 @@ pub const LEARNING_METRICS: [&str; 22] = [
     "return_ci95_low",
     "return_ci95_high",
     "gap_to_optimum",
+    "greedy_terminating",
+    "greedy_reward_per_step",
+    "greedy_reward_per_step_ci95_low",
+    "greedy_return",
+    "greedy_optimal",
+    "greedy_gap_to_optimum",
 ];
 /// The metrics of Q-value iteration.
 pub const DP_METRICS: [&str; 4] = [

@@ -596,6 +596,12 @@ pub fn load_plan_in(
         };
         for (j, f) in figures.iter().enumerate() {
             let fpath = at("experiments").index(i).key("figures").index(j);
+            if let Some(message) = learned_figure_problem(f, &configs) {
+                problems.push(Problem {
+                    path: fpath.key("learned_policy"),
+                    message,
+                });
+            }
             for (k, v) in &f.filter {
                 let known: Vec<&str> = configs
                     .first()
@@ -610,13 +616,16 @@ pub fn load_plan_in(
                         path: fpath.key("filter").key(k),
                         message,
                     });
-                } else if crate::suite::check_form::select(
-                    &configs,
-                    |c| &c.params,
-                    &std::collections::BTreeMap::from([(k.clone(), v.clone())]),
-                )
-                .is_empty()
+                } else if opts.overrides.is_empty()
+                    && crate::suite::check_form::select(
+                        &configs,
+                        |c| &c.params,
+                        &std::collections::BTreeMap::from([(k.clone(), v.clone())]),
+                    )
+                    .is_empty()
                 {
+                    // (Under `--set` overrides a filter may match nothing: the figure
+                    // then draws nothing.)
                     let mut values: Vec<String> = configs
                         .iter()
                         .filter_map(|c| c.params.get(k))
@@ -1083,4 +1092,23 @@ pub fn config_step_bound(c: &plan::RunConfig) -> u64 {
         _ => 0,
     };
     per.saturating_mul(reps)
+}
+
+/// What is wrong with a `learned_policy` figure: combined with another kind of figure, or
+/// on an experiment with no learner on a gridworld to draw.
+fn learned_figure_problem(f: &model::FigureSpec, configs: &[plan::RunConfig]) -> Option<String> {
+    if !f.learned_policy {
+        return None;
+    }
+    if f.sensitivity.is_some() || f.performance_profile {
+        return Some(
+            "a figure is one kind: `learned_policy` cannot be combined with `sensitivity` or `performance_profile`".into(),
+        );
+    }
+    let drawable = configs
+        .iter()
+        .any(|c| c.algorithm.learns() && c.environment.layout().is_some());
+    (!drawable).then(|| {
+        "`learned_policy` draws learned tables on a grid, but no configuration of this experiment learns on a gridworld (windy_gridworld or grid_map)".into()
+    })
 }

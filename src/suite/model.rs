@@ -160,6 +160,11 @@ pub struct FigureSpec {
     /// configuration (those with the most repetitions, after `filter`).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub performance_profile: bool,
+    /// Learned-policy figures instead of curves, for gridworlds: for each configuration
+    /// (after `filter`), the greedy policy and the Q-values of repetition 1's final
+    /// Q-table, drawn on the grid.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub learned_policy: bool,
     /// With `metric: indicator`: the name of one of the experiment's `indicators`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub indicator: Option<String>,
@@ -317,7 +322,13 @@ pub struct CheckSpec {
     /// optimal average reward per step minus `final_mean`, when the suite has a Q-value
     /// iteration of the same environment), for episode budgets `return_final_mean` (mean
     /// return per episode over the final episodes) and `return_mean` (over all episodes),
-    /// an interval bound such as `final_ci95_low`, or for Q-value iteration `sweeps`,
+    /// an interval bound such as `final_ci95_low`; of the greedy policy of each
+    /// repetition's final Q-table, evaluated exactly on the model: `greedy_terminating`
+    /// (the fraction of repetitions whose policy reaches a terminal state),
+    /// `greedy_reward_per_step` (the mean exact average reward per timestep of the
+    /// policies that terminate), `greedy_reward_per_step_ci95_low`, `greedy_return`,
+    /// `greedy_optimal` (the fraction earning at least the DP optimum's average reward
+    /// per timestep) and `greedy_gap_to_optimum`; or for Q-value iteration `sweeps`,
     /// `v_start`, `avg_reward_per_step`, `avg_reward_per_step_rollouts` (the greedy
     /// rollouts' mean); the error of an unknown metric lists them all.
     #[serde(default)]

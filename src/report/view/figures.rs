@@ -21,6 +21,8 @@ pub enum FigureKind {
     Curves,
     Policy,
     QGrid,
+    /// A learned policy or Q-table (shown with the experiment's curves).
+    Learned,
 }
 
 /// A figure: its file (relative to the report) and SVG text.
@@ -286,6 +288,10 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
         .map(|e| {
             let mut figs = Vec::new();
             for (k, f) in e.figures.iter().enumerate() {
+                if f.learned_policy {
+                    figs.extend(super::learned::learned_figures(e, f, k));
+                    continue;
+                }
                 if f.sensitivity.is_some() || f.performance_profile {
                     figs.extend(crate::report::stats_view::stats_figure(e, f, k));
                     continue;

@@ -6,6 +6,7 @@
 //! - [`figures`]: the SVG figures and their styling;
 //! - [`tables`]: hyperparameters, summary, pivot table;
 //! - [`dp`]: dynamic-programming results;
+//! - [`learned`]: the learned greedy policies (figures and their exact values);
 //! - [`markdown`]: Markdown escaping and the description converter;
 //! - [`csv`]: the curves file, `curves.csv`.
 
@@ -13,6 +14,7 @@ pub mod csv;
 pub mod dp;
 pub mod figures;
 pub mod labels;
+pub mod learned;
 pub mod markdown;
 pub mod tables;
 
@@ -131,7 +133,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             .collect();
         let curve_figs: Vec<Value> = figs
             .iter()
-            .filter(|f| f.kind == FigureKind::Curves)
+            .filter(|f| matches!(f.kind, FigureKind::Curves | FigureKind::Learned))
             .map(|f| json!({"path": f.path, "title": f.title, "title_md": md_text(&f.title), "svg": f.svg}))
             .collect();
         // The notes describe the figures drawn (a figure spec selecting nothing draws none).
@@ -152,6 +154,11 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         if figs.iter().any(|f| f.few_reps) {
             figures_note.push(
                 "Bands wider than a fifth of the axis (few repetitions) are drawn lighter and cut at the axis.".to_string(),
+            );
+        }
+        if figs.iter().any(|f| f.kind == FigureKind::Learned) {
+            figures_note.push(
+                "Learned policies: the final Q-table of one repetition of each configuration; arrows: its greedy action(s).".to_string(),
             );
         }
         if figs.iter().any(|f| f.dp_line) {
@@ -217,6 +224,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             }).collect::<Vec<_>>(),
             "summary": summary,
             "pivot": tables::pivot(e),
+            "learned": learned::rows(e),
             "ranking_text_html": ranking_html,
             "ranking_text": ranking_md,
             "figures": curve_figs,

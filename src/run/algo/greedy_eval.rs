@@ -12,6 +12,9 @@
 //!   `R_i - mean * L_i` over the `n` episodes (zero width when `n = 1` or the environment
 //!   is deterministic). Random numbers: one `below(|greedy(s)|)` per step for the action
 //!   (also when there is one greedy action), then the environment's own.
+//! * [`learned`], a learner's final Q-table made greedy (uniform over the actions of
+//!   exactly maximal value, as the learners break ties) and evaluated by [`exact`] from
+//!   each start state, weighted by the start distribution.
 
 use crate::run::env::{Environment, Model};
 use crate::run::outcome::RolloutEstimate;
@@ -87,6 +90,41 @@ pub fn exact(model: &Model, greedy: &[Vec<usize>], start: usize) -> Option<(f64,
         iterate(&p_rows, &b)
     };
     Some(x[0])
+}
+
+/// The greedy actions of every state of `q` (`q[s * n_actions + a]`): all actions of
+/// exactly maximal value among the state's own; `None` if a value is not finite or the
+/// table does not fit the model.
+pub fn greedy_sets(model: &Model, q: &[f64]) -> Option<Vec<Vec<usize>>> {
+    let na = model.n_actions();
+    if q.len() != model.n_states() * na || q.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    Some(
+        (0..model.n_states())
+            .map(|s| {
+                let row = &q[s * na..s * na + model.actions(s).max(1)];
+                let m = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                (0..row.len()).filter(|&a| row[a] == m).collect()
+            })
+            .collect(),
+    )
+}
+
+/// The expected return and episode length of the greedy policy of `q` from the start
+/// distribution `starts`; `None` when the table does not fit or a terminal state is not
+/// reached with probability 1 from some start.
+pub fn learned(model: &Model, q: &[f64], starts: &[(usize, f64)]) -> Option<(f64, f64)> {
+    let greedy = greedy_sets(model, q)?;
+    let (mut r, mut l) = (0.0, 0.0);
+    for &(s, p) in starts {
+        if p > 0.0 {
+            let (rs, ls) = exact(model, &greedy, s)?;
+            r += p * rs;
+            l += p * ls;
+        }
+    }
+    Some((r, l))
 }
 
 /// Solve `(I - P) x = b` (two right-hand sides) by Gaussian elimination, partial pivoting.
@@ -192,5 +230,48 @@ pub fn rollouts<E: Environment>(
         mean,
         ci_low: mean - half,
         ci_high: mean + half,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::env::Transition;
+
+    /// States 0 and 1 step right to the terminal state 2 (action 0) or stay (action 1),
+    /// every step rewarded -1.
+    fn chain() -> Model {
+        Model::from_fn(3, 2, vec![false, false, true], |s, a, out| {
+            out.push(Transition {
+                next: if a == 0 { s + 1 } else { s },
+                prob: 1.0,
+                reward: -1.0,
+            })
+        })
+    }
+
+    #[test]
+    fn a_learned_table_is_evaluated_by_hand_solved_values() {
+        let m = chain();
+        // right preferred everywhere: two steps of -1
+        let q = [0.0, -1.0, 0.0, -1.0, 0.0, 0.0];
+        assert_eq!(learned(&m, &q, &[(0, 1.0)]), Some((-2.0, 2.0)));
+        // a tie in state 1: L1 = 1 + L1 / 2, so L1 = 2 and L0 = 3
+        let tie = [0.0, -1.0, 5.0, 5.0, 0.0, 0.0];
+        assert_eq!(greedy_sets(&m, &tie).unwrap()[1], vec![0, 1]);
+        let (r, l) = learned(&m, &tie, &[(0, 1.0)]).unwrap();
+        assert!(
+            (r + 3.0).abs() < 1e-12 && (l - 3.0).abs() < 1e-12,
+            "{r} {l}"
+        );
+        // a start distribution weights the starts: (2 + 1) / 2 steps
+        assert_eq!(learned(&m, &q, &[(0, 0.5), (1, 0.5)]), Some((-1.5, 1.5)));
+        // staying forever never terminates
+        let stay = [-1.0, 0.0, -1.0, 0.0, 0.0, 0.0];
+        assert_eq!(learned(&m, &stay, &[(0, 1.0)]), None);
+        // tables that do not fit, or hold a non-finite value, are not evaluated
+        assert_eq!(learned(&m, &q[..4], &[(0, 1.0)]), None);
+        let nan = [f64::NAN, -1.0, 0.0, -1.0, 0.0, 0.0];
+        assert_eq!(learned(&m, &nan, &[(0, 1.0)]), None);
     }
 }

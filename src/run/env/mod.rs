@@ -208,6 +208,11 @@ pub trait Environment: Send + Sync {
     }
     /// The state an episode starts in.
     fn reset(&self, rng: &mut RunRng) -> usize;
+    /// The start distribution, `(state, probability)`. The default is the one state
+    /// `reset` returns, right for every environment whose `reset` ignores its generator.
+    fn starts(&self) -> Vec<(usize, f64)> {
+        vec![(self.reset(&mut RunRng::from_seed([0; 16])), 1.0)]
+    }
     /// Take action `a` in state `s`.
     fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step;
     fn is_terminal(&self, s: usize) -> bool;
@@ -285,6 +290,18 @@ impl EnvSpec {
             }
             _ => Cow::Borrowed(self),
         }
+    }
+
+    /// The exact model and the start distribution (for evaluating a policy).
+    pub fn model_and_starts(&self) -> (Model, Vec<(usize, f64)>) {
+        struct M;
+        impl EnvVisitor for M {
+            type Output = (Model, Vec<(usize, f64)>);
+            fn visit<E: Environment>(self, env: &E) -> Self::Output {
+                (env.model(), env.starts())
+            }
+        }
+        self.visit(M)
     }
 
     /// Build the environment and run `v` on it. The spec must be free of problems.

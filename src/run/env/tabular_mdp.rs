@@ -434,6 +434,19 @@ impl Tables {
         RewardDist::Discrete(from, self.values.len() as u32)
     }
 
+    /// The start distribution as `(state, probability)`.
+    pub fn starts(&self) -> Vec<(usize, f64)> {
+        let mut prev = 0.0;
+        self.start
+            .iter()
+            .map(|&(s, c)| {
+                let p = c - prev;
+                prev = c;
+                (s, p)
+            })
+            .collect()
+    }
+
     #[inline]
     pub fn reset(&self, rng: &mut RunRng) -> usize {
         if self.start.len() == 1 {
@@ -614,6 +627,9 @@ impl Environment for TabularMdp {
     }
     fn reset(&self, rng: &mut RunRng) -> usize {
         self.tables.reset(rng)
+    }
+    fn starts(&self) -> Vec<(usize, f64)> {
+        self.tables.starts()
     }
     #[inline]
     fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {

@@ -50,14 +50,24 @@ struct SuiteArgs {
     /// Accept a suite that expands to an unusually large number of runs or steps.
     #[arg(long)]
     allow_large: bool,
+    /// A folder of agents (a class's hand-ins: `*.py` files, or executables), one
+    /// configuration each in every experiment of external agents; recorded as `--set`
+    /// overrides of `grid.algorithm.command`.
+    #[arg(long, value_name = "DIR")]
+    agents: Option<PathBuf>,
 }
 
 impl SuiteArgs {
-    fn load(&self) -> LoadOptions {
-        LoadOptions {
+    fn load(&self, suite_file: &str) -> rlsuite::error::Result<LoadOptions> {
+        let mut opts = LoadOptions {
             overrides: self.set.clone(),
             allow_large: self.allow_large,
+        };
+        if let Some(dir) = &self.agents {
+            let more = suite::agent_folder::overrides(suite_file, dir, &opts)?;
+            opts.overrides.extend(more);
         }
+        Ok(opts)
     }
 }
 
@@ -277,7 +287,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
         Command::Validate { suites, args } => {
             let mut failed = false;
             for s in &suites {
-                match suite::load_plan(s, &args.load()) {
+                match args.load(s).and_then(|o| suite::load_plan(s, &o)) {
                     Ok(plan) => {
                         let (runs, steps) = plan.size();
                         println!(
@@ -304,7 +314,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             threads,
             args,
         } => {
-            let plan = suite::load_plan(&s, &args.load())?;
+            let plan = suite::load_plan(&s, &args.load(&s)?)?;
             let Some(kind) = emit else {
                 print!("{}", rlsuite::cli::plan_text(&plan));
                 return Ok(EXIT_OK);
@@ -335,7 +345,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             shards,
             args,
         } => {
-            let plan = suite::load_plan(&s, &args.load())?;
+            let plan = suite::load_plan(&s, &args.load(&s)?)?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let cache = Cache::new(cache.unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out)));
             check_cache_dir(cache.dir())?;
@@ -367,7 +377,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
         } => {
             let plans = suites
                 .iter()
-                .map(|s| suite::load_plan(s, &args.load()))
+                .map(|s| args.load(s).and_then(|o| suite::load_plan(s, &o)))
                 .collect::<Result<Vec<_>, _>>()?;
             let dir = cache.unwrap_or_else(|| {
                 rlsuite::exec::cache::dir_for(&PathBuf::from("reports").join(&plans[0].suite.name))
@@ -398,7 +408,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             force,
             args,
         } => {
-            let plan = suite::load_plan(&s, &args.load())?;
+            let plan = suite::load_plan(&s, &args.load(&s)?)?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let cache_dir = scale
                 .cache
@@ -493,7 +503,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             quiet,
             args,
         } => {
-            let plan = suite::load_plan(&s, &args.load())?;
+            let plan = suite::load_plan(&s, &args.load(&s)?)?;
             let dir = against.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             // Fail before computing when there is nothing to compare with.
             rlsuite::verify::read_results(&dir)?;

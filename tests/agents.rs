@@ -543,3 +543,103 @@ fn resource_limits_stop_a_runaway_agent() {
     assert_eq!((cpu.phase.as_str(), cpu.step), ("step", 4), "{cpu:?}");
     assert!(cpu.message.contains("signal"), "{cpu:?}");
 }
+
+#[test]
+fn a_folder_of_agents_is_graded_agent_by_agent() {
+    let dir = tempfile::tempdir().unwrap();
+    let helper = repo().join("python");
+    let student = |example: &str| {
+        std::fs::read_to_string(repo().join("agents").join(example))
+            .unwrap()
+            .replace(
+                r#"os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python")"#,
+                &format!("{:?}", helper.display().to_string()),
+            )
+    };
+    write(dir.path(), "class/bob.py", &student("sarsa.py"));
+    write(dir.path(), "class/alice.py", &student("q_learning.py"));
+    // left out: notes, shared helpers, hidden files
+    write(dir.path(), "class/README.txt", "hand-ins of week 3");
+    write(dir.path(), "class/_shared.py", "X = 1");
+    write(dir.path(), "class/.alice.py.swp", "");
+    let suite = write(
+        dir.path(),
+        "suites/grade.yaml",
+        &format!(
+            "\
+name: grade
+seed: 5
+environments:
+  windy: {{kind: windy_gridworld}}
+defaults:
+  environment: windy
+  timesteps: 2000
+  repetitions: 2
+experiments:
+  - id: week3
+    algorithm:
+      kind: external
+      command: [python3, '{}']
+      params: {{epsilon: 0.05, learning_rate: 0.25}}
+checks:
+  - name: completes episodes
+    experiment: week3
+    metric: episodes_mean
+    above: 0
+",
+            repo().join("agents/q_learning.py").display()
+        ),
+    );
+    let rlsuite = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap()
+    };
+    let o = rlsuite(&[
+        "run",
+        suite.to_str().unwrap(),
+        "--agents",
+        "class",
+        "--quiet",
+        "--out",
+        "out",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("out/results.json")).unwrap())
+            .unwrap();
+    // One configuration per agent, in file-name order, named by the file, with the
+    // command relative to the suite's folder; the grading table has a row each.
+    let labels: Vec<&str> = results["experiments"][0]["configs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(labels, ["alice.py", "bob.py"]);
+    assert_eq!(
+        results["grading"]["agents"],
+        serde_json::json!(["alice.py", "bob.py"])
+    );
+    assert_eq!(
+        results["overrides"][0],
+        r#"experiments[0].grid.algorithm.command=[["python3","../class/alice.py"],["python3","../class/bob.py"]]"#
+    );
+    // A symbolic link in the folder is refused, not followed; so is a folder without agents.
+    std::os::unix::fs::symlink("/etc/passwd", dir.path().join("class/mallory.py")).unwrap();
+    let o = rlsuite(&["plan", suite.to_str().unwrap(), "--agents", "class"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`mallory.py` is a symbolic link"), "{err}");
+    std::fs::create_dir(dir.path().join("empty")).unwrap();
+    let o = rlsuite(&["plan", suite.to_str().unwrap(), "--agents", "empty"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no agents found"));
+}

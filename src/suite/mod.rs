@@ -8,6 +8,7 @@
 //! suite.
 
 pub mod agent;
+pub mod agent_folder;
 pub mod check_form;
 pub mod expand;
 pub mod model;

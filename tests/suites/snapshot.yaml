@@ -45,6 +45,9 @@ experiments:
     figures:
       - facet: algorithm.learning_rate
       - sensitivity: algorithm.learning_rate
+      - title: "Greedy policies learned at alpha 0.5"
+        learned_policy: true
+        filter: { algorithm.learning_rate: 0.5 }
 
   - id: episodic
     title: "Episode budget: return per episode"
@@ -81,3 +84,8 @@ checks:
     metric: episode_length_mean
     below: 50
     significance: 0.05
+  - name: "Q-learning's greedy policy at alpha 0.5 earns the DP optimum in every repetition"
+    experiment: td
+    config: { algorithm.kind: q_learning, algorithm.learning_rate: 0.5 }
+    metric: greedy_optimal
+    above: 0.99

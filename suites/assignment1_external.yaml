@@ -27,6 +27,14 @@ report:
   points: 400
 
 experiments:
+  - id: dynamic_programming
+    title: "The optimum your agents are measured against"
+    description: |
+      Q-value iteration on the same environment: its greedy policy's exact average
+      reward per timestep is the DP optimum of the gap columns and the learned-policy
+      table.
+    algorithm: { kind: q_value_iteration, gamma: 1.0, threshold: 0.001 }
+
   - id: on_off_policy
     title: "On-policy versus off-policy: your SARSA and Q-learning agents"
     description: |

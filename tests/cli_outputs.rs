@@ -202,11 +202,34 @@ fn results_json_has_the_contract_shape() {
     }
     assert_eq!(r["statistics"]["interval"], "bootstrap");
     let checks = r["checks"].as_array().unwrap();
-    assert_eq!(checks.len(), 4);
+    assert_eq!(checks.len(), 5);
     assert_eq!(checks[0]["passed"], true);
     assert_eq!(checks[1]["passed"], false);
     assert_eq!(checks[2]["passed"], false);
     assert_eq!(checks[3]["passed"], true);
+    assert_eq!(checks[4]["passed"], true);
+    // Every learning configuration's final tables are evaluated, one value per
+    // repetition; the learned-policy figure keeps repetition 1's table with its grid.
+    for e in &exps[1..] {
+        for c in e["configs"].as_array().unwrap() {
+            let l = &c["learned"];
+            assert_eq!(l["evaluated"], 4, "{}", c["label"]);
+            assert_eq!(
+                l["per_repetition"]["reward_per_step"]
+                    .as_array()
+                    .unwrap()
+                    .len(),
+                4
+            );
+        }
+    }
+    let tables = exps[1]["configs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["learned"]["table"]["layout"].is_object())
+        .count();
+    assert_eq!(tables, 2, "alpha 0.5 only (the figure's filter)");
 }
 
 #[test]

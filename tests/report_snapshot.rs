@@ -556,9 +556,10 @@ fn suite_text_cannot_inject_html_into_the_reports() {
 }
 
 /// The assignment's report.html, re-rendered from its committed results, weighs less
-/// than 500 KB (it was 1.25 MB with absolute two-decimal coordinates and every point).
+/// than 600 KB (it was 1.25 MB with absolute two-decimal coordinates and every point;
+/// 405 KB before the two learned policies and Q-grids of about 55 KB each were added).
 #[test]
-fn assignment_report_weighs_under_500_kb() {
+fn assignment_report_weighs_under_600_kb() {
     let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/assignment1/results.json");
     if !committed.is_file() {
         println!("skipped: no reports/assignment1/results.json");
@@ -570,5 +571,5 @@ fn assignment_report_weighs_under_500_kb() {
     let html = std::fs::metadata(d.path().join("report.html"))
         .unwrap()
         .len();
-    assert!(html < 500_000, "report.html is {html} bytes");
+    assert!(html < 600_000, "report.html is {html} bytes");
 }

@@ -69,7 +69,8 @@ pub struct LearnedTable {
     pub q: Vec<f64>,
     /// The greedy action(s) of every state.
     pub greedy: Vec<Vec<usize>>,
-    #[serde(skip)]
+    /// The grid to draw it on (gridworlds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layout: Option<Layout>,
 }
 

@@ -478,7 +478,7 @@ pub(crate) mod tests {
         let out = d.path().join("out");
         let mut r = snapshot_results();
         let written = write_outputs(&r, &out, None).unwrap();
-        assert_eq!(written.len(), 10);
+        assert_eq!(written.len(), 14);
         let before = files_of(&out);
 
         // A template that parses but fails to render (an unknown variable).

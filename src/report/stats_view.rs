@@ -370,6 +370,7 @@ fn profile_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figu
             hlines: Vec::new(),
         }],
         note: format!("{most} repetitions per configuration"),
+        ..Chart::default()
     };
     Some(Figure {
         path: format!("figures/{}-{}.svg", e.id, k + 1),
@@ -405,9 +406,30 @@ fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<
     if selected.is_empty() {
         return None;
     }
-    // A linear axis (the shared line chart starts axes at 0 for values up to 1, so a
-    // log axis of values below 1 would not fit it).
-    let tx = |x: f64| x;
+    // A log axis for a geometric sweep (positive values spanning a factor of 8 or more,
+    // as epsilon 0.01, 0.05, 0.2), ticked at the swept values; else a linear one.
+    let mut values: Vec<f64> = selected.iter().map(|s| s.1).collect();
+    values.sort_by(f64::total_cmp);
+    values.dedup();
+    let (lo, hi) = (values[0], values[values.len() - 1]);
+    let log = lo > 0.0 && hi / lo >= 8.0;
+    let tx = |x: f64| if log { x.log10() } else { x };
+    let x_ticks: Vec<(f64, String)> = if log {
+        values
+            .iter()
+            .map(|&v| {
+                // The value as the suite wrote it (`3`, not `3.0`).
+                let written = selected
+                    .iter()
+                    .find(|s| s.1 == v)
+                    .and_then(|s| s.0.params.get(param))
+                    .map_or_else(|| v.to_string(), fmt_value);
+                (tx(v), written)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     // Lines: one per combination of the other swept parameters (and filter-free keys).
     let others: Vec<&String> = e
         .swept
@@ -462,7 +484,11 @@ fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<
     let chart = Chart {
         id: format!("{}-{}", e.id, k + 1),
         title: title.clone(),
-        x_label: param.clone(),
+        x_label: if log {
+            format!("{param} (log scale)")
+        } else {
+            param.clone()
+        },
         y_label: metric_words(&metric).to_string(),
         legend,
         panels: vec![Panel {
@@ -471,6 +497,8 @@ fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<
             hlines: Vec::new(),
         }],
         note: "points: mean over repetitions; band: 95% CI of the mean".to_string(),
+        x_ticks,
+        markers: true,
     };
     Some(Figure {
         path: format!("figures/{}-{}.svg", e.id, k + 1),

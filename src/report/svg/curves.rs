@@ -1,6 +1,6 @@
 //! The curves of one line-chart panel: 95% bands (lighter when many overlap or when
-//! wider than a fifth of the axis) and mean lines, clipped to the plot area and thinned
-//! to a fraction of a pixel.
+//! wider than a fifth of the axis), mean lines and (when asked) point markers, clipped to
+//! the plot area and thinned to a fraction of a pixel.
 
 use super::line_chart::{Chart, Panel};
 use super::{Svg, num, simplify};
@@ -83,6 +83,22 @@ pub fn draw_curves(s: &mut Svg, c: &Chart, p: &Panel, f: &Frame, clip: &str) {
                 dash_attr(entry.style.dash)
             ),
         );
+    }
+    if c.markers {
+        for se in &p.series {
+            let Some(entry) = c.legend.get(se.key) else {
+                continue;
+            };
+            for &(x, y) in se.points.iter().filter(|q| q.1.is_finite()) {
+                let (px, py) = to_px(x, y);
+                s.raw(&format!(
+                    "<circle cx=\"{}\" cy=\"{}\" r=\"3.5\" fill=\"{}\" stroke=\"#ffffff\" stroke-width=\"1\"/>\n",
+                    num(px),
+                    num(py),
+                    entry.style.colour
+                ));
+            }
+        }
     }
     s.raw("</g>\n");
 }

@@ -57,6 +57,11 @@ pub struct Chart {
     pub panels: Vec<Panel>,
     /// Note under the legend (only what the report's text does not say already).
     pub note: String,
+    /// Ticks of the x axis `(position, label)` replacing the automatic ones (say, the
+    /// swept values of a parameter on a log axis); the axis then spans them with a margin.
+    pub x_ticks: Vec<(f64, String)>,
+    /// Mark every point of every series (a sensitivity figure's measured values).
+    pub markers: bool,
 }
 
 const TITLE_H: f64 = 34.0;
@@ -129,17 +134,26 @@ pub fn line_chart(c: &Chart) -> String {
         }
         refs.extend(p.hlines.iter().map(|h| h.0));
     }
+    for &(t, _) in c.x_ticks.iter().filter(|t| t.0.is_finite()) {
+        xmin = xmin.min(t);
+        xmax = xmax.max(t);
+    }
     if !xmin.is_finite() {
         (xmin, xmax) = (0.0, 1.0);
     }
-    if (0.0..=1.0).contains(&xmin) {
+    if !c.x_ticks.is_empty() {
+        // Given ticks: span them with a margin, so points at the ends stay visible.
+        let pad = 0.04 * (xmax - xmin).max(1e-9);
+        (xmin, xmax) = (xmin - pad, xmax + pad);
+    } else if (0.0..=1.0).contains(&xmin) {
         xmin = 0.0;
     }
     if xmax <= xmin {
         xmax = xmin + 1.0;
     }
     // End the axis at a tick when one lies just beyond the data.
-    if let Some(&t) = nice_ticks(xmin, xmax * 1.03, if cols == 1 { 8 } else { 4 }).last()
+    if c.x_ticks.is_empty()
+        && let Some(&t) = nice_ticks(xmin, xmax * 1.03, if cols == 1 { 8 } else { 4 }).last()
         && t > xmax
         && t <= xmax * 1.03
     {
@@ -249,8 +263,13 @@ pub fn line_chart(c: &Chart) -> String {
 
     let sx = |x: f64| (x - xmin) / (xmax - xmin) * plot_w;
     let sy = |y: f64| plot_h - (y - yr.lo) / (yr.hi - yr.lo) * plot_h;
-    let xt = nice_ticks(xmin, xmax, if cols == 1 { 8 } else { 4 });
-    let xstep = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
+    let xt: Vec<(f64, String)> = if c.x_ticks.is_empty() {
+        let xt = nice_ticks(xmin, xmax, if cols == 1 { 8 } else { 4 });
+        let xstep = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
+        xt.iter().map(|&t| (t, tick_label(t, xstep))).collect()
+    } else {
+        c.x_ticks.clone()
+    };
     let yt = nice_ticks(yr.lo, yr.hi, 6);
     let ystep = if yt.len() > 1 { yt[1] - yt[0] } else { 1.0 };
     let id: String =
@@ -276,17 +295,10 @@ pub fn line_chart(c: &Chart) -> String {
             plot_h,
             r##"fill="#fbfbfb" stroke="#888888""##,
         );
-        for &t in &xt {
-            let x = ox + sx(t);
+        for (t, label) in &xt {
+            let x = ox + sx(*t);
             s.line(x, oy, x, oy + plot_h, r##"stroke="#e6e6e6""##);
-            s.text(
-                x,
-                oy + plot_h + 16.0,
-                11.0,
-                "middle",
-                &tick_label(t, xstep),
-                "",
-            );
+            s.text(x, oy + plot_h + 16.0, 11.0, "middle", label, "");
         }
         for &t in &yt {
             let y = oy + sy(t);
@@ -478,8 +490,31 @@ mod tests {
                     hlines: vec![],
                 },
             ],
-            note: String::new(),
+            ..Chart::default()
         }
+    }
+
+    #[test]
+    fn given_ticks_replace_the_automatic_ones_and_markers_mark_every_point() {
+        let mut c = chart();
+        c.panels.truncate(1);
+        c.x_ticks = vec![(0.0, "1".into()), (1.0, "10".into()), (2.0, "100".into())];
+        for p in &mut c.panels {
+            for se in &mut p.series {
+                se.points = vec![(0.0, 0.1), (1.0, 0.3), (2.0, 0.2)];
+                se.band.clear();
+            }
+        }
+        let plain = line_chart(&c);
+        c.markers = true;
+        let marked = line_chart(&c);
+        assert_eq!(plain.matches("<circle").count(), 0);
+        assert_eq!(marked.matches("<circle").count(), 3);
+        for label in [">1<", ">10<", ">100<"] {
+            assert!(marked.contains(label), "{label}");
+        }
+        // the automatic tick labels of 0..2 are gone
+        assert!(!marked.contains(">0.5<"));
     }
 
     #[test]

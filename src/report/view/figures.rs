@@ -262,7 +262,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
         y_label: y_label.into(),
         legend: legend.into_iter().map(|(_, l)| l).collect(),
         panels: out_panels,
-        note: String::new(),
+        ..Chart::default()
     })
 }
 

@@ -51,9 +51,23 @@ pub fn kind_name(kind: &str) -> String {
 pub fn param_text(path: &str, v: &Value) -> String {
     if path.ends_with(".kind") {
         kind_name(&fmt_value(v))
+    } else if let Some(command) = agent_command(path, v) {
+        // An external agent by its name (`q_learning.py`), as the grading table has it.
+        crate::run::algo::external::agent_name(&command)
     } else {
         format!("{} = {}", short_param(path), fmt_value(v))
     }
+}
+
+/// The command of an external agent, when `path` sweeps agents.
+fn agent_command(path: &str, v: &Value) -> Option<Vec<String>> {
+    if path != "algorithm.command" {
+        return None;
+    }
+    v.as_array()?
+        .iter()
+        .map(|a| a.as_str().map(str::to_string))
+        .collect()
 }
 
 /// Parameters as `(path, value)`.
@@ -142,5 +156,12 @@ mod tests {
         );
         assert_eq!(param_text("policy.epsilon", &json!(0.05)), "ε = 0.05");
         assert_eq!(fmt_value(&json!("q_learning")), "q_learning");
+        assert_eq!(
+            param_text(
+                "algorithm.command",
+                &json!(["python3", "../class/alice.py"])
+            ),
+            "alice.py"
+        );
     }
 }

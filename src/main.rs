@@ -339,13 +339,13 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             counts.sort_unstable();
             counts.dedup();
             let st = status::scan(&plan, &cache, &counts);
-            print!(
-                "{}",
-                st.text(cache.dir(), &rerun_prefix(&s, &args, cache.dir()))
-            );
+            let rerun = rerun_prefix(&s, &args, cache.dir());
+            print!("{}", st.text(cache.dir(), &rerun));
+            let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &counts)?;
+            print!("{}", stages.text(&rerun));
             let (files, bytes) = status::size_of(cache.dir());
             println!("cache size: {files} files, {bytes} bytes");
-            Ok(if st.complete() {
+            Ok(if st.complete() && stages.complete() {
                 EXIT_OK
             } else {
                 EXIT_CHECK_FAILED
@@ -440,10 +440,23 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                         "{}",
                         st.text(cache.dir(), &rerun_prefix(&s, &args, cache.dir()))
                     );
+                    let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &[n])?;
+                    eprint!("{}", stages.text(&rerun_prefix(&s, &args, cache.dir())));
                     eprintln!(
                         "error: cannot merge: {} of {} repetitions are missing from {}; no report written",
                         st.total() - st.done(),
                         st.total(),
+                        cache_dir.display()
+                    );
+                    return Ok(EXIT_CHECK_FAILED);
+                }
+                // Tune, then evaluate: the evaluation repetitions too.
+                let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &[n])?;
+                if !stages.complete() {
+                    eprint!("{}", stages.text(&rerun_prefix(&s, &args, cache.dir())));
+                    eprintln!(
+                        "error: cannot merge: {} evaluation repetitions are missing from {} (every tuning repetition is there: run the shards again to compute them); no report written",
+                        stages.missing(),
                         cache_dir.display()
                     );
                     return Ok(EXIT_CHECK_FAILED);

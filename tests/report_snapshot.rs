@@ -56,6 +56,7 @@ fn learner(alpha: f64, reps: u32) -> RunConfig {
         canonical: format!("ql-a{alpha}"),
         agent: None,
         notes: vec![],
+        stage: Default::default(),
     }
 }
 
@@ -77,6 +78,7 @@ fn dp_config() -> RunConfig {
         canonical: "qvi".into(),
         agent: None,
         notes: vec![],
+        stage: Default::default(),
     }
 }
 
@@ -122,6 +124,7 @@ fn plan() -> Plan {
                 figures: vec![],
                 smoothing: smoothing.clone(),
                 indicators: vec![],
+                evaluate: None,
                 configs: vec![dp_config()],
             },
             PlannedExperiment {
@@ -159,6 +162,7 @@ fn plan() -> Plan {
                 smoothing,
                 indicators: vec![],
                 configs: learners,
+                evaluate: None,
             },
         ],
         checks: vec![

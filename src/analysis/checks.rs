@@ -90,7 +90,8 @@ pub fn grading(results: &[CheckResult]) -> Option<Grading> {
     })
 }
 
-fn metric(c: &ConfigResult, name: &str) -> Option<f64> {
+/// The value of check metric `name` of a configuration (`None` when it has none).
+pub fn metric(c: &ConfigResult, name: &str) -> Option<f64> {
     let m = c.metrics.as_ref();
     let r = m.and_then(|m| m.returns.as_ref());
     let dp = c.dp.as_ref();

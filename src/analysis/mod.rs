@@ -34,6 +34,7 @@
 pub mod bootstrap;
 pub mod checks;
 pub mod compare;
+pub mod evaluation;
 pub mod ranking;
 pub mod results;
 pub mod smoothing;
@@ -279,6 +280,9 @@ struct LearningAcc {
 /// Aggregates one configuration's repetitions online, in repetition order.
 pub struct ConfigAccumulator {
     id: String,
+    /// The configuration's identity in bootstrap seeds (`<id>/evaluation` for the
+    /// evaluation stage, so its resamples differ from the tuning ones).
+    seed_id: String,
     experiment: String,
     seed: u64,
     statistics: StatisticsOptions,
@@ -318,6 +322,10 @@ impl ConfigAccumulator {
     ) -> Self {
         ConfigAccumulator {
             id: config.id.clone(),
+            seed_id: match config.stage {
+                crate::suite::plan::Stage::Tuning => config.id.clone(),
+                crate::suite::plan::Stage::Evaluation => format!("{}/evaluation", config.id),
+            },
             experiment: experiment.id.clone(),
             seed: plan.suite.seed,
             statistics: plan.report.statistics.clone(),
@@ -490,7 +498,7 @@ impl ConfigAccumulator {
             IntervalMethod::Bootstrap => bootstrap::mean_interval(
                 xs,
                 self.seed,
-                &format!("{}/{}/{what}", self.experiment, self.id),
+                &format!("{}/{}/{what}", self.experiment, self.seed_id),
                 self.statistics.resamples,
                 self.statistics.bootstrap,
             ),
@@ -650,6 +658,16 @@ pub fn command_line(file: &str, overrides: &[String]) -> String {
 /// Assemble the results of a suite from its configurations' results (in plan order):
 /// rankings and DP references.
 pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
+    assemble_staged(plan, configs, BTreeMap::new())
+}
+
+/// As [`assemble`], with the results of the evaluation stages that ran (experiment id ->
+/// the selected configuration's result on its fresh repetitions).
+pub fn assemble_staged(
+    plan: &Plan,
+    configs: Vec<Vec<ConfigResult>>,
+    mut evaluated: BTreeMap<String, ConfigResult>,
+) -> Results {
     // DP references: every Q-value iteration result with its environment, in plan order.
     let mut dps: Vec<(&crate::run::env::EnvSpec, DpReference)> = Vec::new();
     for (pe, results) in plan.experiments.iter().zip(&configs) {
@@ -679,7 +697,8 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
     let mut configs = configs.into_iter();
     for pe in &plan.experiments {
         let mut results = configs.next().unwrap_or_default();
-        for r in results.iter_mut() {
+        let mut fresh = evaluated.remove(&pe.id);
+        for r in results.iter_mut().chain(fresh.as_mut()) {
             if r.dp.is_some() || r.metrics.is_none() {
                 continue;
             }
@@ -706,7 +725,12 @@ pub fn assemble(plan: &Plan, configs: Vec<Vec<ConfigResult>>) -> Results {
             &pe.id,
             plan.report.statistics.resamples,
         );
+        let evaluation = pe
+            .evaluate
+            .as_ref()
+            .map(|spec| evaluation::evaluation(spec, &results, fresh));
         experiments.push(ExperimentResult {
+            evaluation,
             id: pe.id.clone(),
             title: pe.title.clone(),
             description: pe.description.clone(),

@@ -62,6 +62,10 @@ pub struct ExperimentResult {
     pub configs: Vec<ConfigResult>,
     /// Learning configurations ranked by `final_mean` (absent without learners).
     pub ranking: Option<Ranking>,
+    /// Tune, then evaluate: the selected configuration on fresh repetitions (when the
+    /// experiment has an `evaluate` stage).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluation: Option<crate::analysis::evaluation::Evaluation>,
 }
 
 /// One configuration's results.

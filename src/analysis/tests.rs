@@ -28,6 +28,7 @@ fn config(id: &str, alg: serde_json::Value, timesteps: u64, reps: u32) -> RunCon
         canonical: id.to_string(),
         agent: None,
         notes: vec![],
+        stage: Default::default(),
     }
 }
 
@@ -58,6 +59,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             figures: vec![],
             smoothing,
             indicators: vec![],
+            evaluate: None,
             configs,
         }],
         checks: vec![],
@@ -652,6 +654,7 @@ fn checks_require_significance_and_read_interval_bounds() {
         smoothing: none(),
         configs: vec![mk("a", &[1.0, 2.0, 3.0]), mk("b", &[0.0, 1.5, 2.5])],
         ranking: None,
+        evaluation: None,
     };
     let exps = [ex];
     let beats = |level: Option<f64>| {

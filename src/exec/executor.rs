@@ -23,7 +23,6 @@ use crate::run::indicator::IndicatorSpec;
 use crate::run::outcome::Outcome;
 use crate::run::rng::RunRng;
 use crate::suite::plan::{Plan, RunConfig};
-use crate::suite::seed;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -67,6 +66,16 @@ pub struct RunStats {
 }
 
 impl RunStats {
+    /// Add the work of a later stage of the same run.
+    pub fn add(&mut self, other: &RunStats) {
+        self.runs += other.runs;
+        self.computed += other.computed;
+        self.invalid_cache += other.invalid_cache;
+        self.steps += other.steps;
+        self.wall += other.wall;
+        self.threads = self.threads.max(other.threads);
+    }
+
     /// The one summary line.
     pub fn summary(&self) -> String {
         let secs = self.wall.as_secs_f64();
@@ -100,13 +109,16 @@ impl RunStats {
 pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
     let units = shard::units(plan);
     let all: Vec<usize> = (0..units.len()).collect();
-    let (results, stats) = run_units(plan, &units, &all, opts, Sink::Analyse)?;
+    let (results, mut stats) = run_units(plan, &units, &all, opts, Sink::Analyse)?;
     let mut grouped = Vec::with_capacity(plan.experiments.len());
     let mut it = results.into_iter();
     for e in &plan.experiments {
         grouped.push(it.by_ref().take(e.configs.len()).collect());
     }
-    Ok((analysis::assemble(plan, grouped), stats))
+    // Tune, then evaluate: the selected configurations on fresh repetitions.
+    let (evaluated, more) = crate::exec::evaluate::run_stages(plan, &grouped, opts)?;
+    stats.add(&more);
+    Ok((analysis::assemble_staged(plan, grouped, evaluated), stats))
 }
 
 /// Compute shard `shard` of the plan into the cache (`opts.cache` must name one); no
@@ -123,12 +135,21 @@ pub fn compute_shard(plan: &Plan, opts: &RunOptions, shard: Shard) -> Result<Run
     let mine: Vec<usize> = (0..units.len())
         .filter(|&i| of[i] == shard.index && seen.insert(units[i].key.as_str()))
         .collect();
-    run_units(plan, &units, &mine, opts, Sink::CacheOnly).map(|(_, s)| s)
+    let mut stats = run_units(plan, &units, &mine, opts, Sink::CacheOnly)?.1;
+    // The evaluation stages whose selection the cache now determines.
+    let (more, pending) = crate::exec::evaluate::compute_shard_stages(plan, opts, shard)?;
+    stats.add(&more);
+    for id in pending {
+        eprintln!(
+            "shard {shard}: the evaluation stage of `{id}` waits for all its tuning repetitions; run this shard again once every shard has finished"
+        );
+    }
+    Ok(stats)
 }
 
 /// Where computed outcomes go.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Sink {
+pub(crate) enum Sink {
     /// To each configuration's accumulator, in repetition order.
     Analyse,
     /// Only into the cache.
@@ -152,7 +173,7 @@ fn thread_count(opts: &RunOptions) -> usize {
 /// the accumulators of the configurations in progress, whatever the repetition count.
 /// The lowest unconsumed unit is always being computed or can be consumed at once, so the
 /// window never deadlocks.
-fn run_units(
+pub(crate) fn run_units(
     plan: &Plan,
     units: &[Unit],
     todo: &[usize],
@@ -452,7 +473,7 @@ pub fn run_repetition_recording(
             rep,
         );
     }
-    let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
+    let mut rng = RunRng::from_seed(c.seed(suite_seed, experiment_id, rep));
     let env = c.environment.for_repetition(rep);
     c.algorithm
         .run_with_indicators(&env, c.policy.as_ref(), &c.budget, indicators, &mut rng)

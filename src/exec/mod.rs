@@ -7,6 +7,8 @@
 //! * [`executor`] — runs a plan on worker threads, deterministically, in bounded memory,
 //!   with progress on stderr (`progress.rs`); or one shard of it into the cache.
 //! * [`shard`] — the plan as work units and their balanced division into shards.
+//! * [`evaluate`] — the evaluation stage of tune-then-evaluate experiments, planned from
+//!   the tuning results and run after them (also in shards, `status` and `--merge`).
 //! * [`cache`] — the per-repetition, content-addressed cache; [`codec`] its compact
 //!   encoding.
 //! * [`agent`] — external agents: their processes and the line protocol.
@@ -19,6 +21,7 @@ pub mod agent;
 pub mod cache;
 pub mod codec;
 pub mod emit;
+pub mod evaluate;
 pub mod executor;
 mod progress;
 pub mod shard;

@@ -222,6 +222,10 @@ pub fn prune(dir: &Path, plans: &[&Plan], dry_run: bool) -> std::io::Result<Prun
         for u in shard::units(p) {
             keep.insert(format!("{}.bin", u.key));
         }
+        // Evaluation stages' entries, whatever they select.
+        for k in crate::exec::evaluate::possible_keys(p) {
+            keep.insert(format!("{k}.bin"));
+        }
         marks.insert(plan_id(p));
     }
     let mut out = Pruned::default();

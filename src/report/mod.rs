@@ -14,6 +14,7 @@
 //! custom templates stay simple. Nothing in the outputs depends on the clock, the
 //! machine or absolute paths.
 
+mod evaluation_view;
 pub mod sandbox;
 mod stats_view;
 pub mod svg;
@@ -47,6 +48,14 @@ pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
     (
         "_rankings.html.tera",
         include_str!("../../templates/_rankings.html.tera"),
+    ),
+    (
+        "_evaluation.md.tera",
+        include_str!("../../templates/_evaluation.md.tera"),
+    ),
+    (
+        "_evaluation.html.tera",
+        include_str!("../../templates/_evaluation.html.tera"),
     ),
     (
         "report.html.tera",

@@ -132,7 +132,9 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
                 r.tied_for_best.len()
             ));
         }
-        if !r.comparisons.is_empty() {
+        if !r.comparisons.is_empty() && e.evaluation.as_ref().is_some_and(|v| v.result.is_some()) {
+            text.push_str(" The highest is selected and measured on the same repetitions, so its value is optimistic (the winner's curse); the evaluation below measures the selected configuration on fresh repetitions with new seeds, without that bias.");
+        } else if !r.comparisons.is_empty() {
             text.push_str(" The highest is selected and measured on the same repetitions, so its value is optimistic (the winner's curse); only fresh repetitions with new seeds would estimate it without that bias.");
         }
         let rows: Vec<Value> = r

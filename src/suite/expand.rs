@@ -798,6 +798,7 @@ fn build_config(
         canonical,
         agent,
         notes,
+        stage: Default::default(),
     })
 }
 

@@ -9,6 +9,7 @@
 
 pub mod agent;
 pub mod check_form;
+pub mod evaluate;
 pub mod expand;
 pub mod model;
 pub mod path;
@@ -672,7 +673,11 @@ pub fn load_plan_in(
             }
         }
         indicator_checks(def, i, &configs, &mut problems);
+        if let Some(spec) = &def.evaluate {
+            problems.extend(evaluate::problems(spec, i, &configs));
+        }
         experiments.push(PlannedExperiment {
+            evaluate: def.evaluate.clone(),
             indicators: def.indicators.clone(),
             id: def.id.clone(),
             title: def.title.clone().unwrap_or_else(|| def.id.clone()),
@@ -1042,7 +1047,7 @@ fn is_slug(s: &str) -> bool {
 
 impl Plan {
     /// Total (runs, environment steps) of the plan; a Q-value iteration counts as one run
-    /// and no steps.
+    /// and no steps; an evaluation stage counts as its most expensive possible selection.
     pub fn size(&self) -> (u64, u64) {
         let mut runs = 0u64;
         let mut steps = 0u64;
@@ -1052,6 +1057,10 @@ impl Plan {
                 let per = c.budget.timesteps.unwrap_or(0);
                 steps = steps.saturating_add(per.saturating_mul(c.repetitions as u64));
             }
+            // An evaluation stage: its most expensive possible selection.
+            let (r, s, _) = evaluate::bound(e);
+            runs = runs.saturating_add(r);
+            steps = steps.saturating_add(s);
         }
         (runs, steps)
     }
@@ -1060,10 +1069,12 @@ impl Plan {
     /// maximum episode length) and of Q-value iteration's greedy rollouts
     /// (`rollout_episodes` times `rollout_max_length`), over every repetition.
     pub fn episode_step_bound(&self) -> u64 {
-        self.experiments
-            .iter()
-            .flat_map(|e| &e.configs)
-            .fold(0u64, |b, c| b.saturating_add(config_step_bound(c)))
+        self.experiments.iter().fold(0u64, |b, e| {
+            e.configs
+                .iter()
+                .fold(b, |b, c| b.saturating_add(config_step_bound(c)))
+                .saturating_add(evaluate::bound(e).2)
+        })
     }
 }
 

@@ -123,6 +123,26 @@ pub struct ExperimentDef {
     /// `A`", "an optimal action taken"); each gives a curve (figure `metric: indicator`).
     #[serde(default)]
     pub indicators: Vec<crate::run::indicator::IndicatorSpec>,
+    /// Tune, then evaluate: after every configuration has run its (tuning) repetitions,
+    /// the best by `select_by` is run again on `repetitions` fresh repetitions whose seeds
+    /// are disjoint from every tuning seed; the report gives both, the evaluation being
+    /// free of the selection's optimism.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluate: Option<EvaluateSpec>,
+}
+
+/// The evaluation stage of an experiment (tune, then evaluate).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluateSpec {
+    /// The summary metric the best configuration is selected by, higher being better as in
+    /// the rankings: `final_mean`, `final_median`, `final_iqm`, `auc_mean`, and for episode
+    /// budgets `return_final_mean`, `return_final_median`, `return_final_iqm`,
+    /// `return_mean`. Among the configurations with the most repetitions; ties go to the
+    /// first in configuration order.
+    pub select_by: String,
+    /// Fresh repetitions of the selected configuration (at least 2).
+    pub repetitions: u32,
 }
 
 /// A grid: one mapping, or a list of mappings.

@@ -50,6 +50,9 @@ pub struct PlannedExperiment {
     #[serde(default)]
     pub indicators: Vec<crate::run::indicator::IndicatorSpec>,
     pub configs: Vec<RunConfig>,
+    /// The evaluation stage (tune, then evaluate), when the experiment asks for one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluate: Option<crate::suite::model::EvaluateSpec>,
 }
 
 /// One configuration: everything that determines its numbers, plus its labels.
@@ -77,15 +80,58 @@ pub struct RunConfig {
     /// Notes about the configuration shown in the report (e.g. an ignored inherited policy).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+    /// Which stage the repetitions belong to: tuning (the experiment's own) or the
+    /// evaluation of the selected configuration on fresh seeds.
+    #[serde(default, skip_serializing_if = "Stage::is_tuning")]
+    pub stage: Stage,
+}
+
+/// The stage of an experiment a configuration's repetitions belong to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// The experiment's configurations on their own repetitions (selection happens here).
+    #[default]
+    Tuning,
+    /// The selected configuration on fresh repetitions ([`crate::suite::seed::derive_evaluation`]).
+    Evaluation,
+}
+
+impl Stage {
+    pub fn is_tuning(&self) -> bool {
+        *self == Stage::Tuning
+    }
 }
 
 impl RunConfig {
     /// What identifies the configuration's numbers for the cache: the canonical
     /// parameters, plus the digest of an external agent's files.
     pub fn cache_identity(&self) -> std::borrow::Cow<'_, str> {
-        match &self.agent {
+        let base: std::borrow::Cow<'_, str> = match &self.agent {
             Some(a) => format!("{}\nagent={}", self.canonical, a.digest).into(),
             None => self.canonical.as_str().into(),
+        };
+        match self.stage {
+            Stage::Tuning => base,
+            // Evaluation repetitions have their own seeds, so their own entries.
+            Stage::Evaluation => format!("{base}\nstage=evaluation").into(),
+        }
+    }
+
+    /// The 16 seed bytes of repetition `rep`: tuning repetitions from
+    /// [`crate::suite::seed::derive`], evaluation ones from
+    /// [`crate::suite::seed::derive_evaluation`] (a different tag, so disjoint).
+    pub fn seed(&self, suite_seed: u64, experiment_id: &str, rep: u32) -> [u8; 16] {
+        match self.stage {
+            Stage::Tuning => {
+                crate::suite::seed::derive(suite_seed, experiment_id, &self.canonical, rep)
+            }
+            Stage::Evaluation => crate::suite::seed::derive_evaluation(
+                suite_seed,
+                experiment_id,
+                &self.canonical,
+                rep,
+            ),
         }
     }
 }

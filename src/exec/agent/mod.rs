@@ -27,7 +27,6 @@ use crate::run::indicator::IndicatorSpec;
 use crate::run::outcome::Outcome;
 use crate::run::rng::RunRng;
 use crate::suite::plan::{AgentPlan, RunConfig};
-use crate::suite::seed;
 use process::Process;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -100,7 +99,7 @@ pub fn run_repetition(
             return Outcome::Failed(fail("no agent process (internal error)".into()));
         };
         p.set_params(serde_json::to_string(&x.params).unwrap_or_else(|_| "{}".into()));
-        let mut rng = RunRng::from_seed(seed::derive(suite_seed, experiment_id, &c.canonical, rep));
+        let mut rng = RunRng::from_seed(c.seed(suite_seed, experiment_id, rep));
         let env = c.environment.for_repetition(rep);
         let outcome =
             crate::run::algo::run_agent(&env, p, &c.budget, x.gamma, indicators, rep, &mut rng);

@@ -1,0 +1,177 @@
+//! The report's "Evaluation" section of a tune-then-evaluate experiment: which
+//! configuration was selected and by what, its metrics with intervals on the tuning
+//! repetitions beside those on the fresh ones, and the plain statement that the former
+//! are optimistically biased by the selection while the latter are not.
+//!
+//! [`experiment`] gives the `e.evaluation` object of the template context (rendered by
+//! `_evaluation.md.tera` and `_evaluation.html.tera`); `null` without an evaluation stage.
+
+use crate::analysis::evaluation::Evaluation;
+use crate::analysis::{ConfigResult, ExperimentResult};
+use crate::report::view::f3;
+use crate::report::view::markdown::{inline_md_html, md_text};
+use serde_json::{Value, json};
+
+const LABEL_START: char = '\u{1}';
+const LABEL_END: char = '\u{2}';
+
+/// `s` with the marked label replaced by `f(label)`.
+fn unmark(s: &str, f: impl Fn(&str) -> String) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut rest = s;
+    while let Some(i) = rest.find(LABEL_START) {
+        out.push_str(&rest[..i]);
+        let after = &rest[i + LABEL_START.len_utf8()..];
+        let j = after.find(LABEL_END).unwrap_or(after.len());
+        out.push_str(&f(&after[..j]));
+        rest = after.get(j + LABEL_END.len_utf8()..).unwrap_or("");
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A metric in words.
+fn words(metric: &str) -> &'static str {
+    match metric {
+        "final_mean" => "final mean reward per timestep",
+        "final_median" => "median of the final mean reward per timestep",
+        "final_iqm" => "interquartile mean of the final mean reward per timestep",
+        "auc_mean" => "mean reward per timestep over the whole budget",
+        "return_final_mean" => "return per episode over the final episodes",
+        "return_final_median" => "median return per episode over the final episodes",
+        "return_final_iqm" => {
+            "interquartile mean of the return per episode over the final episodes"
+        }
+        "return_mean" => "return per episode over all episodes",
+        "episodes_mean" => "episodes completed per repetition",
+        _ => "selection metric",
+    }
+}
+
+/// The value and interval of `metric` of a configuration (`None` without a value).
+fn value(c: &ConfigResult, metric: &str) -> Option<(f64, Option<[f64; 2]>)> {
+    let m = c.metrics.as_ref()?;
+    let r = m.returns.as_ref();
+    let v = crate::analysis::checks::metric(c, metric)?;
+    let ci = match metric {
+        "final_mean" => m.final_ci95,
+        "auc_mean" => m.auc_ci95,
+        "episodes_mean" => m.episodes_ci95,
+        "return_final_mean" => r.and_then(|r| r.final_ci95),
+        "return_mean" => r.and_then(|r| r.ci95),
+        _ => None,
+    };
+    Some((v, ci))
+}
+
+fn ci_text(ci: Option<[f64; 2]>, has_value: bool) -> String {
+    match ci {
+        Some([lo, hi]) => format!("[{}, {}]", f3(lo), f3(hi)),
+        None if has_value => "—".into(),
+        None => String::new(),
+    }
+}
+
+/// The rows of the comparison table: the selection metric first, then the summary
+/// metrics the configuration has.
+fn rows(
+    ev: &Evaluation,
+    tuning: Option<&ConfigResult>,
+    fresh: Option<&ConfigResult>,
+) -> Vec<Value> {
+    let episodes = tuning
+        .and_then(|c| c.metrics.as_ref())
+        .is_some_and(|m| m.returns.is_some());
+    let mut metrics: Vec<&str> = vec![ev.select_by.as_str()];
+    let more: &[&str] = if episodes {
+        &[
+            "return_final_mean",
+            "return_mean",
+            "final_mean",
+            "auc_mean",
+            "episodes_mean",
+        ]
+    } else {
+        &["final_mean", "auc_mean", "episodes_mean"]
+    };
+    for m in more {
+        if !metrics.contains(m) {
+            metrics.push(m);
+        }
+    }
+    metrics
+        .into_iter()
+        .map(|m| {
+            let t = tuning.and_then(|c| value(c, m));
+            let f = fresh.and_then(|c| value(c, m));
+            json!({
+                "metric": m,
+                "selected_by": m == ev.select_by,
+                "words": words(m),
+                "tuning": t.map(|v| f3(v.0)).unwrap_or_else(|| "—".into()),
+                "tuning_ci": ci_text(t.and_then(|v| v.1), t.is_some()),
+                "evaluation": f.map(|v| f3(v.0)).unwrap_or_else(|| "—".into()),
+                "evaluation_ci": ci_text(f.and_then(|v| v.1), f.is_some()),
+            })
+        })
+        .collect()
+}
+
+/// The `e.evaluation` context of one experiment (`null` without an evaluation stage).
+pub fn experiment(e: &ExperimentResult) -> Value {
+    let Some(ev) = &e.evaluation else {
+        return Value::Null;
+    };
+    let tuning = ev
+        .selected
+        .as_ref()
+        .and_then(|id| e.configs.iter().find(|c| c.id == *id));
+    let fresh = ev.result.as_ref();
+    let tuning_reps = tuning.map(|c| c.repetitions).unwrap_or(0);
+    let fresh_reps = fresh.map(|c| c.repetitions).unwrap_or(0);
+    let marked = format!("{LABEL_START}{}{LABEL_END}", ev.label);
+    let mut text = match (&ev.selected, ev.candidates) {
+        (None, _) => String::new(),
+        (Some(_), 1) => format!(
+            "Tune, then evaluate: **{marked}** is the only candidate, so nothing was selected; it was run on {} fresh repetitions whose seeds are disjoint from every tuning seed.",
+            ev.repetitions
+        ),
+        (Some(_), n) => format!(
+            "Tune, then evaluate: **{marked}** was selected as the highest {} on the tuning repetitions ({tuning_reps} each) among {n} configurations, then run on {} fresh repetitions whose seeds are disjoint from every tuning seed.",
+            words(&ev.select_by),
+            ev.repetitions
+        ),
+    };
+    let caveat = match (&ev.selected, ev.candidates) {
+        (None, _) => String::new(),
+        (Some(_), 1) => "With a single candidate the tuning figures carry no selection bias; the evaluation figures are further independent repetitions.".to_string(),
+        (Some(_), _) => "The tuning figures of the selected configuration are optimistically biased: it was judged on the same repetitions that selected it. The evaluation figures, on fresh seeds, are not.".to_string(),
+    };
+    if let Some(n) = &ev.note {
+        if !text.is_empty() {
+            text.push(' ');
+        }
+        let mut n = n.clone();
+        if let Some(f) = fresh.and_then(|c| c.failure.as_ref()) {
+            // The agent's message is marked like a label: escaped in Markdown.
+            n.push_str(&format!(
+                " (repetition {}, step {}: {LABEL_START}{}{LABEL_END})",
+                f.repetition, f.step, f.message
+            ));
+        }
+        text.push_str(&format!("*Note:* {n}."));
+    }
+    let plain = unmark(&text, |l| l.to_string());
+    json!({
+        "text": plain,
+        "text_md": unmark(&text, md_text),
+        "text_html": inline_md_html(&plain),
+        "caveat": caveat,
+        "label": ev.label,
+        "label_md": md_text(&ev.label),
+        "select_by": ev.select_by,
+        "tuning_repetitions": tuning_reps,
+        "evaluation_repetitions": fresh_reps,
+        "rows": if fresh.is_some() && ev.selected.is_some() { rows(ev, tuning, fresh) } else { Vec::new() },
+    })
+}

@@ -50,6 +50,16 @@ pub fn plan_text(plan: &Plan) -> String {
             exp_runs,
             group(exp_steps)
         );
+        if let Some(spec) = &e.evaluate {
+            let (_, steps, bound) = crate::suite::evaluate::bound(e);
+            let _ = writeln!(
+                s,
+                "  then evaluate: the best by {} rerun on {} fresh repetitions (at most {} environment steps)",
+                spec.select_by,
+                spec.repetitions,
+                group(steps.max(bound))
+            );
+        }
     }
     let (runs, steps) = plan.size();
     let bound = plan.episode_step_bound();

@@ -705,3 +705,38 @@ fn checks_require_significance_and_read_interval_bounds() {
     let probs = checks::form_problems(&bad);
     assert_eq!(probs.len(), 2, "{probs:?}");
 }
+
+#[test]
+fn evaluation_selects_the_highest_among_the_most_repetitions_first_on_ties() {
+    let p = plan(vec![], none(), 400);
+    let mk = |id: &str, rets: &[f64]| {
+        let reps: Vec<_> = rets.iter().map(|&r| vec![(r, 2, true)]).collect();
+        episodic(id, 1, &reps, &p)
+    };
+    // `few` is highest but has fewer repetitions; `b` and `c` tie at the top.
+    let results = vec![
+        mk("a", &[1.0, 2.0, 3.0]),
+        mk("few", &[9.0, 9.0]),
+        mk("b", &[4.0, 5.0, 6.0]),
+        mk("c", &[6.0, 5.0, 4.0]),
+    ];
+    let pick = |m: &str| crate::analysis::evaluation::select(&results, m).map(|i| &results[i].id);
+    assert_eq!(pick("return_final_mean").map(String::as_str), Some("b"));
+    assert_eq!(pick("return_mean").map(String::as_str), Some("b"));
+    let r = rank(&results, 1, "e", 200).unwrap();
+    assert_eq!(Some(&r.best), pick("return_final_mean"));
+    // A metric no configuration has: nothing selected, and the evaluation says why.
+    assert_eq!(pick("no_such_metric"), None);
+    let spec = crate::suite::model::EvaluateSpec {
+        select_by: "return_final_mean".into(),
+        repetitions: 5,
+    };
+    let ev = crate::analysis::evaluation::evaluation(&spec, &results, None);
+    assert_eq!(ev.selected.as_deref(), Some("b"));
+    assert_eq!(ev.candidates, 3);
+    assert_eq!(ev.tuning_value, Some(5.0));
+    assert!(ev.note.unwrap().contains("not run"));
+    let none = crate::analysis::evaluation::evaluation(&spec, &[], None);
+    assert_eq!(none.selected, None);
+    assert!(none.note.unwrap().contains("none was selected"));
+}

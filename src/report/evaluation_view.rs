@@ -130,6 +130,7 @@ pub fn experiment(e: &ExperimentResult) -> Value {
     let tuning_reps = tuning.map(|c| c.repetitions).unwrap_or(0);
     let fresh_reps = fresh.map(|c| c.repetitions).unwrap_or(0);
     let marked = format!("{LABEL_START}{}{LABEL_END}", ev.label);
+    let learners = e.configs.iter().filter(|c| c.metrics.is_some()).count();
     let mut text = match (&ev.selected, ev.candidates) {
         (None, _) => String::new(),
         (Some(_), 1) => format!(
@@ -137,8 +138,13 @@ pub fn experiment(e: &ExperimentResult) -> Value {
             ev.repetitions
         ),
         (Some(_), n) => format!(
-            "Tune, then evaluate: **{marked}** was selected as the highest {} on the tuning repetitions ({tuning_reps} each) among {n} configurations, then run on {} fresh repetitions whose seeds are disjoint from every tuning seed.",
+            "Tune, then evaluate: **{marked}** was selected as the highest {} on the tuning repetitions ({tuning_reps} each) among {n} configurations{}, then run on {} fresh repetitions whose seeds are disjoint from every tuning seed.",
             words(&ev.select_by),
+            if learners > n as usize {
+                " (those with the most repetitions)"
+            } else {
+                ""
+            },
             ev.repetitions
         ),
     };

@@ -151,3 +151,37 @@ pub fn bound(e: &PlannedExperiment) -> (u64, u64, u64) {
         episode_bound.saturating_mul(reps),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evaluation_configs_have_their_own_stage_seeds_keys_and_problem_instances() {
+        let plan = crate::suite::load_plan_from_str(
+            "t.yaml",
+            "name: t\nseed: 3\nenvironments:\n  b: {kind: bandit, arms: 3, per_repetition: true, seed: 9}\n  w: {kind: windy_gridworld}\nexperiments:\n  - id: e\n    environment: b\n    algorithm: {kind: q_learning}\n    policy: {kind: epsilon_greedy, epsilon: 0.1}\n    timesteps: 100\n    repetitions: 2\n    evaluate: {select_by: final_mean, repetitions: 4}\n  - id: g\n    environment: w\n    algorithm: {kind: q_learning}\n    policy: {kind: epsilon_greedy, epsilon: 0.1}\n    timesteps: 100\n    repetitions: 2\n",
+            &Default::default(),
+        )
+        .unwrap();
+        let c = &plan.experiments[0].configs[0];
+        let e = evaluation_config(c, 4);
+        assert_eq!((e.repetitions, e.stage), (4, Stage::Evaluation));
+        assert_eq!(
+            (e.id.as_str(), e.canonical.as_str()),
+            (c.id.as_str(), c.canonical.as_str())
+        );
+        assert_ne!(e.cache_identity(), c.cache_identity());
+        assert_ne!(e.seed(3, "e", 0), c.seed(3, "e", 0));
+        // A problem family draws other problems; a fixed environment stays as it is.
+        let (EnvSpec::Bandit(t), EnvSpec::Bandit(v)) = (&c.environment, &e.environment) else {
+            panic!("a bandit");
+        };
+        assert_eq!(v.seed, crate::suite::seed::evaluation_instance_base(t.seed));
+        let g = &plan.experiments[1].configs[0];
+        assert_eq!(evaluation_config(g, 4).environment, g.environment);
+        // The plan counts the evaluation stage's runs and steps.
+        assert_eq!(plan.size(), (8, 800));
+        assert_eq!(bound(&plan.experiments[0]), (4, 400, 0));
+    }
+}

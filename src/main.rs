@@ -319,7 +319,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             };
             match kind {
                 EmitKind::Slurm => print!("{}", e.slurm(&plan)),
-                EmitKind::Parallel => print!("{}", e.parallel()),
+                EmitKind::Parallel => print!("{}", e.parallel(&plan)),
             }
             Ok(EXIT_OK)
         }

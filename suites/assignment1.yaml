@@ -70,6 +70,9 @@ experiments:
     grid:
       algorithm.kind: [q_learning, sarsa]
       algorithm.learning_rate: [0.05, 0.2, 0.4]
+    # Tune, then evaluate: the best of the six by its final mean, rerun on 100 fresh
+    # repetitions (new seeds), so its reported value is free of the selection's optimism.
+    evaluate: { select_by: final_mean, repetitions: 100 }
     figures:
       - title: "Q-learning versus SARSA"
         facet: algorithm.learning_rate

@@ -47,6 +47,7 @@ experiments:
     grid:
       algorithm.kind: [q_learning, sarsa]
       algorithm.learning_rate: [0.05, 0.2, 0.4]
+    evaluate: { select_by: final_mean, repetitions: 10 }
     figures:
       - facet: algorithm.learning_rate
 

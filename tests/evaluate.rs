@@ -320,6 +320,33 @@ fn shards_compute_the_evaluation_in_a_second_pass_and_merge_to_the_single_run() 
     assert!(stdout(&p).contains(": 0 entries"), "{}", stdout(&p));
 }
 
+#[test]
+fn emitted_scripts_run_the_shards_twice_before_the_merge() {
+    let d = suite_dir();
+    let o = rlsuite(
+        d.path(),
+        &[
+            "plan", "s.yaml", "--emit", "parallel", "--shards", "3", "--cache", "c",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert_eq!(text.matches("parallel --halt").count(), 2, "{text}");
+    assert!(text.trim_end().ends_with("--merge 3"), "{text}");
+    let o = rlsuite(
+        d.path(),
+        &[
+            "plan", "s.yaml", "--emit", "slurm", "--shards", "3", "--cache", "c",
+        ],
+    );
+    let text = stdout(&o);
+    assert_eq!(text.matches("--array=0-2").count(), 2, "{text}");
+    assert!(
+        text.contains("-evaluate --array=0-2 --dependency=afterok:$array"),
+        "{text}"
+    );
+}
+
 /// The section of `md` from the heading `### Evaluation` to the next `### `.
 fn evaluation_sections(md: &str) -> String {
     let mut out = String::new();

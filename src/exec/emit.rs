@@ -3,7 +3,10 @@
 //!
 //! Both run `rlsuite run SUITE --shard I/N --cache DIR` for every shard and then
 //! `rlsuite run SUITE --cache DIR --merge N`, which computes nothing, fails naming any
-//! shard whose repetitions are missing, and writes the report.
+//! shard whose repetitions are missing, and writes the report. A suite with evaluation
+//! stages (tune, then evaluate) runs the shards twice: the second pass finds every
+//! tuning repetition in the cache and computes the evaluation repetitions
+//! ([`crate::exec::evaluate`]).
 
 use crate::suite::plan::Plan;
 use std::path::Path;
@@ -99,7 +102,7 @@ exec "${{RLSUITE:-rlsuite}}" run {suite_args} --shard slurm --cache {cache} --th
 EOF
 )
 array=${{array%%;*}}
-
+{second}
 # shellcheck disable=SC2086
 merge=$(sbatch --parsable $SBATCH_ARGS --job-name={name}-merge --dependency=afterok:$array \
   --cpus-per-task={threads} --output=logs/%x-%j.out <<'EOF'
@@ -119,21 +122,51 @@ echo "submitted shards: job array $array (0-{last}); merge: job ${{merge%%;*}}"
             last = last,
             threads = self.threads,
             merge = self.merge_args(),
+            second = if crate::exec::evaluate::has_stages(plan) {
+                format!(
+                    r#"
+# Tune, then evaluate: a second pass of the shards, once the first has finished, computes
+# the evaluation repetitions (the tuning ones come from the cache).
+# shellcheck disable=SC2086
+array=$(sbatch --parsable $SBATCH_ARGS --job-name={name}-evaluate --array=0-{last} --dependency=afterok:$array \
+  --cpus-per-task={threads} --output=logs/%x-%A_%a.out <<'EOF'
+#!/usr/bin/env bash
+exec "${{RLSUITE:-rlsuite}}" run {suite_args} --shard slurm --cache {cache} --threads {threads} --quiet
+EOF
+)
+array=${{array%%;*}}
+"#,
+                    name = name,
+                    last = last,
+                    threads = self.threads,
+                    suite_args = self.suite_args(),
+                    cache = self.cache(),
+                )
+            } else {
+                String::new()
+            },
         )
     }
 
     /// A GNU parallel command line (one job per shard on this machine; add
     /// `--sshlogin` for several machines sharing the cache folder) and the merge.
-    pub fn parallel(&self) -> String {
-        format!(
-            "parallel --halt now,fail=1 rlsuite run {suite} --shard {{}}/{n} --cache {cache} --threads {threads} --quiet ::: $(seq 0 {last}) \\\n  && rlsuite {merge}\n",
+    /// With evaluation stages the shards run twice (the second pass computes them).
+    pub fn parallel(&self, plan: &Plan) -> String {
+        let shards = format!(
+            "parallel --halt now,fail=1 rlsuite run {suite} --shard {{}}/{n} --cache {cache} --threads {threads} --quiet ::: $(seq 0 {last}) \\\n",
             suite = self.suite_args(),
             n = self.shards,
             cache = self.cache(),
             threads = self.threads,
             last = self.shards.saturating_sub(1),
-            merge = self.merge_args(),
-        )
+        );
+        let mut s = shards.clone();
+        if crate::exec::evaluate::has_stages(plan) {
+            s.push_str("  && ");
+            s.push_str(&shards);
+        }
+        s.push_str(&format!("  && rlsuite {}\n", self.merge_args()));
+        s
     }
 }
 

@@ -31,6 +31,7 @@
 //! repetition, `episodes` the terminated episodes per repetition; each with the mean and
 //! a 95% Student-t CI across repetitions (none with one repetition).
 
+pub mod band;
 pub mod bootstrap;
 pub mod checks;
 pub mod compare;
@@ -83,6 +84,9 @@ struct CurveAcc {
     /// The range of every value pushed: smoothed values and bands are clamped to it.
     lo: f64,
     hi: f64,
+    /// Bootstrap bands: every repetition's smoothed values at the plotted points.
+    band: Option<band::BandSamples>,
+    band_kind: band::BandKind,
 }
 
 impl CurveAcc {
@@ -102,7 +106,22 @@ impl CurveAcc {
             indices,
             applied,
             smoother,
+            band: None,
+            band_kind: band::BandKind::StudentT,
         }
+    }
+
+    /// Bootstrap bands for this curve (`None`: Student-t), over `repetitions`.
+    fn with_band(mut self, spec: Option<band::BandBootstrap>, repetitions: u32) -> Self {
+        if let Some(spec) = spec {
+            if band::within_limit(repetitions, self.indices.len()) {
+                self.band = Some(band::BandSamples::new(spec, self.indices.len()));
+                self.band_kind = band::BandKind::Bootstrap;
+            } else {
+                self.band_kind = band::BandKind::StudentTOverLimit;
+            }
+        }
+        self
     }
 
     /// Add one repetition's full curve `x` (any length; cut to `len`).
@@ -125,10 +144,20 @@ impl CurveAcc {
         self.lo = self.lo.min(lo);
         self.hi = self.hi.max(hi);
         let clamp = |v: f64| v.clamp(lo, hi);
+        let mut band = self.band.as_mut();
+        if let Some(b) = band.as_mut() {
+            b.begin();
+        }
+        let mut record = |sm: &mut Vec<Welford>, k: usize, v: f64| {
+            let v = clamp(v);
+            sm[k].push(v);
+            if let Some(b) = band.as_mut() {
+                b.set(k, v);
+            }
+        };
         if n == self.len {
             let sm = &mut self.smoothed;
-            self.smoother
-                .apply_with(&x[..n], |k, v| sm[k].push(clamp(v)));
+            self.smoother.apply_with(&x[..n], |k, v| record(sm, k, v));
         } else if n > 0 {
             // A shorter repetition: smooth its own curve, points it reaches only.
             let reach: Vec<usize> = self.indices.iter().copied().filter(|&i| i < n).collect();
@@ -142,7 +171,10 @@ impl CurveAcc {
             );
             let s = Smoother::new(&applied, n, &reach);
             let sm = &mut self.smoothed;
-            s.apply_with(&x[..n], |k, v| sm[k].push(clamp(v)));
+            s.apply_with(&x[..n], |k, v| record(sm, k, v));
+        }
+        if let Some(b) = self.band.as_mut() {
+            b.end();
         }
     }
 
@@ -174,15 +206,22 @@ impl CurveAcc {
         let mean: Vec<f64> = mean.into_iter().map(|v| v.clamp(lo, hi)).collect();
         let mut ci_low = Vec::with_capacity(mean.len());
         let mut ci_high = Vec::with_capacity(mean.len());
-        for (w, &m) in self.smoothed.iter().zip(&mean) {
-            match w.ci95_half_width() {
-                Some(h) => {
-                    ci_low.push(Some((m - h).clamp(lo, hi)));
-                    ci_high.push(Some((m + h).clamp(lo, hi)));
-                }
-                None => {
-                    ci_low.push(None);
-                    ci_high.push(None);
+        if let Some(b) = &self.band {
+            for iv in b.intervals() {
+                ci_low.push(iv.map(|i| i[0].clamp(lo, hi)));
+                ci_high.push(iv.map(|i| i[1].clamp(lo, hi)));
+            }
+        } else {
+            for (w, &m) in self.smoothed.iter().zip(&mean) {
+                match w.ci95_half_width() {
+                    Some(h) => {
+                        ci_low.push(Some((m - h).clamp(lo, hi)));
+                        ci_high.push(Some((m + h).clamp(lo, hi)));
+                    }
+                    None => {
+                        ci_low.push(None);
+                        ci_high.push(None);
+                    }
                 }
             }
         }
@@ -196,6 +235,7 @@ impl CurveAcc {
             raw_mean,
             n,
             smoothing: self.applied,
+            band: self.band_kind,
         }
     }
 }
@@ -204,6 +244,8 @@ impl CurveAcc {
 struct EpisodesAcc {
     x: Vec<u64>,
     points: Vec<Welford>,
+    band: Option<band::BandSamples>,
+    band_kind: band::BandKind,
 }
 
 impl EpisodesAcc {
@@ -211,7 +253,10 @@ impl EpisodesAcc {
         let len = o.rewards.len();
         let mut done = 0u64;
         let mut e = o.episodes.iter().peekable();
-        for (w, &t) in self.points.iter_mut().zip(&self.x) {
+        if let Some(b) = self.band.as_mut() {
+            b.begin();
+        }
+        for (k, (w, &t)) in self.points.iter_mut().zip(&self.x).enumerate() {
             if t > len {
                 break;
             }
@@ -226,24 +271,42 @@ impl EpisodesAcc {
                 }
             }
             w.push(done as f64);
+            if let Some(b) = self.band.as_mut() {
+                b.set(k, done as f64);
+            }
+        }
+        if let Some(b) = self.band.as_mut() {
+            b.end();
         }
     }
 
     fn finish(self) -> Curve {
         let mean: Vec<f64> = self.points.iter().map(|w| w.mean()).collect();
         let half: Vec<Option<f64>> = self.points.iter().map(|w| w.ci95_half_width()).collect();
+        let (ci_low, ci_high) = match &self.band {
+            Some(b) => {
+                let iv = b.intervals();
+                (
+                    iv.iter().map(|i| i.map(|i| i[0])).collect(),
+                    iv.iter().map(|i| i.map(|i| i[1])).collect(),
+                )
+            }
+            None => (
+                mean.iter()
+                    .zip(&half)
+                    .map(|(m, h)| h.map(|h| m - h))
+                    .collect(),
+                mean.iter()
+                    .zip(&half)
+                    .map(|(m, h)| h.map(|h| m + h))
+                    .collect(),
+            ),
+        };
         Curve {
             metric: CurveMetric::Episodes,
-            ci_low: mean
-                .iter()
-                .zip(&half)
-                .map(|(m, h)| h.map(|h| m - h))
-                .collect(),
-            ci_high: mean
-                .iter()
-                .zip(&half)
-                .map(|(m, h)| h.map(|h| m + h))
-                .collect(),
+            band: self.band_kind,
+            ci_low,
+            ci_high,
             raw_mean: mean.clone(),
             mean,
             n: self.points.iter().map(|w| w.count() as u32).collect(),
@@ -277,6 +340,36 @@ struct LearningAcc {
     final_episodes: u64,
 }
 
+/// Where a configuration's curve bands come from: Student-t, or a bootstrap seeded by
+/// `"<experiment>/<config id>/band/<curve>"` (`<config id>/evaluation` for an evaluation
+/// stage; `<curve>`: `reward`, `episodes`, `return`, `indicator/<name>`).
+struct BandOrigin {
+    bootstrap: bool,
+    seed: u64,
+    prefix: String,
+    resamples: u32,
+    repetitions: u32,
+}
+
+impl BandOrigin {
+    fn spec(&self, curve: &str) -> Option<band::BandBootstrap> {
+        self.bootstrap.then(|| band::BandBootstrap {
+            seed: self.seed,
+            what: format!("{}/{curve}", self.prefix),
+            resamples: self.resamples,
+        })
+    }
+
+    /// The kind of band a curve of `points` plotted points gets.
+    fn kind(&self, points: usize) -> band::BandKind {
+        match (self.bootstrap, band::within_limit(self.repetitions, points)) {
+            (false, _) => band::BandKind::StudentT,
+            (true, true) => band::BandKind::Bootstrap,
+            (true, false) => band::BandKind::StudentTOverLimit,
+        }
+    }
+}
+
 /// Aggregates one configuration's repetitions online, in repetition order.
 pub struct ConfigAccumulator {
     id: String,
@@ -297,6 +390,7 @@ pub struct ConfigAccumulator {
     layout: Option<GridLayout>,
     indicators: Vec<crate::run::indicator::IndicatorSpec>,
     pushed: u32,
+    bands: BandOrigin,
     learning: LearningAcc,
     dp: Option<DpSummary>,
     failure: Option<crate::run::agent::AgentFailure>,
@@ -340,6 +434,22 @@ impl ConfigAccumulator {
             layout,
             indicators: experiment.indicators.clone(),
             pushed: 0,
+            bands: BandOrigin {
+                bootstrap: plan.report.statistics.bands
+                    == crate::suite::model::BandMethod::Bootstrap,
+                seed: plan.suite.seed,
+                prefix: format!(
+                    "{}/{}/band",
+                    experiment.id,
+                    match config.stage {
+                        crate::suite::plan::Stage::Tuning => config.id.clone(),
+                        crate::suite::plan::Stage::Evaluation =>
+                            format!("{}/evaluation", config.id),
+                    }
+                ),
+                resamples: plan.report.statistics.band_resamples,
+                repetitions: config.repetitions,
+            },
             learning: LearningAcc {
                 reward: None,
                 episodes_curve: None,
@@ -433,14 +543,23 @@ impl ConfigAccumulator {
         let axis = self.budget_timesteps.unwrap_or(len) as usize;
         let reward = l.reward.get_or_insert_with(|| {
             CurveAcc::new(CurveMetric::Reward, axis, self.points, &self.smoothing)
+                .with_band(self.bands.spec("reward"), self.bands.repetitions)
         });
         l.buf.resize(len as usize, 0.0);
         o.rewards.decode_into(&mut l.buf);
         reward.push(&l.buf);
         let x: Vec<u64> = reward.indices.iter().map(|&i| i as u64 + 1).collect();
-        let ep = l.episodes_curve.get_or_insert_with(|| EpisodesAcc {
-            points: vec![Welford::new(); x.len()],
-            x,
+        let ep = l.episodes_curve.get_or_insert_with(|| {
+            let spec = self
+                .bands
+                .spec("episodes")
+                .filter(|_| band::within_limit(self.bands.repetitions, x.len()));
+            EpisodesAcc {
+                points: vec![Welford::new(); x.len()],
+                band_kind: self.bands.kind(x.len()),
+                band: spec.map(|s| band::BandSamples::new(s, x.len())),
+                x,
+            }
         });
         ep.push(o);
 
@@ -453,6 +572,7 @@ impl ConfigAccumulator {
                     self.points,
                     &self.smoothing,
                 )
+                .with_band(self.bands.spec("return"), self.bands.repetitions)
             });
             let rets: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
             returns.push(&rets);
@@ -477,6 +597,10 @@ impl ConfigAccumulator {
                     axis as usize,
                     self.points,
                     &self.smoothing,
+                )
+                .with_band(
+                    self.bands.spec(&format!("indicator/{}", spec.name)),
+                    self.bands.repetitions,
                 );
                 c.indicator = Some(CurveIndicator {
                     name: spec.name.clone(),

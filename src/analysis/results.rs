@@ -207,6 +207,12 @@ pub struct Curve {
     /// episodes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub indicator: Option<CurveIndicator>,
+    /// The kind of the band `ci_low`..`ci_high` (absent: pointwise Student-t).
+    #[serde(
+        default,
+        skip_serializing_if = "crate::analysis::band::BandKind::is_student_t"
+    )]
+    pub band: crate::analysis::band::BandKind,
 }
 
 /// The indicator a curve plots.

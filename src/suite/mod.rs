@@ -43,6 +43,9 @@ pub const HARD_MAX_RUNS: u64 = 10_000_000;
 /// The most repetitions of one configuration, even with `--allow-large` (a
 /// configuration's repetitions are aggregated together).
 pub const HARD_MAX_REPETITIONS: u32 = 100_000;
+/// The most bootstrap resamples of a curve's band (each costs a pass over the
+/// repetitions' plotted points).
+pub const MAX_BAND_RESAMPLES: u32 = 100_000;
 /// The longest experiment id and suite name (they name files and folders).
 pub const MAX_ID_LEN: usize = 100;
 
@@ -403,6 +406,17 @@ pub fn load_plan_in(
         });
     }
     check_smoothing(&r.smoothing, &at("report").key("smoothing"), &mut problems);
+    let band_resamples = r.statistics.band_resamples;
+    if r.statistics.bands == model::BandMethod::Bootstrap
+        && !(1..=MAX_BAND_RESAMPLES).contains(&band_resamples)
+    {
+        problems.push(Problem {
+            path: at("report").key("statistics").key("band_resamples"),
+            message: format!(
+                "expected between 1 and {MAX_BAND_RESAMPLES} resamples per band, found {band_resamples}"
+            ),
+        });
+    }
     for (i, c) in suite.checks.iter().enumerate() {
         if !broken.checks.contains(&i) && !ids.contains(&c.experiment) {
             let mut message = format!("unknown experiment `{}`", c.experiment);

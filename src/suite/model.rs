@@ -276,6 +276,37 @@ pub struct StatisticsOptions {
     /// Bootstrap resamples (the generator is derived from the suite seed, so intervals are
     /// byte-stable).
     pub resamples: u32,
+    /// The bands of curves: `student_t` (default: the pointwise Student-t interval) or
+    /// `bootstrap` (the pointwise percentile bootstrap interval over repetitions, seeded
+    /// from the suite seed and the curve's identity).
+    #[serde(skip_serializing_if = "BandMethod::is_student_t")]
+    pub bands: BandMethod,
+    /// Bootstrap resamples of each curve's band (with `bands: bootstrap`; default 1000).
+    #[serde(skip_serializing_if = "is_default_band_resamples")]
+    pub band_resamples: u32,
+}
+
+const DEFAULT_BAND_RESAMPLES: u32 = 1000;
+
+fn is_default_band_resamples(n: &u32) -> bool {
+    *n == DEFAULT_BAND_RESAMPLES
+}
+
+impl BandMethod {
+    pub fn is_student_t(&self) -> bool {
+        *self == BandMethod::StudentT
+    }
+}
+
+/// The pointwise band of curves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BandMethod {
+    /// Student-t interval at each plotted point.
+    #[default]
+    StudentT,
+    /// Percentile bootstrap interval at each plotted point.
+    Bootstrap,
 }
 
 impl Default for StatisticsOptions {
@@ -284,6 +315,8 @@ impl Default for StatisticsOptions {
             interval: IntervalMethod::StudentT,
             bootstrap: BootstrapMethod::Bca,
             resamples: 10000,
+            bands: BandMethod::StudentT,
+            band_resamples: DEFAULT_BAND_RESAMPLES,
         }
     }
 }

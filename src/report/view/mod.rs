@@ -108,6 +108,30 @@ fn ranking_text(
 }
 
 /// The template context.
+/// The kind of the bands of an experiment's curves, in words: Student-t or percentile
+/// bootstrap (and the configurations over the bootstrap's size limit, if any).
+fn band_words(results: &Results, e: &crate::analysis::ExperimentResult) -> String {
+    use crate::analysis::band::{BandKind, MAX_BAND_VALUES};
+    let kinds: Vec<BandKind> = e
+        .configs
+        .iter()
+        .flat_map(|c| c.curves.iter().map(|k| k.band))
+        .collect();
+    let boot = kinds.contains(&BandKind::Bootstrap);
+    let over = kinds.contains(&BandKind::StudentTOverLimit);
+    let b = results.statistics.band_resamples;
+    match (boot, over) {
+        (true, false) => format!("percentile bootstrap CI ({b} resamples of the repetitions)"),
+        (true, true) => format!(
+            "percentile bootstrap CI ({b} resamples of the repetitions; Student-t for configurations whose repetitions times plotted points exceed {MAX_BAND_VALUES}, the bootstrap's memory bound)"
+        ),
+        (false, true) => format!(
+            "Student-t CI (not bootstrap: the repetitions times plotted points exceed {MAX_BAND_VALUES}, the bootstrap's memory bound)"
+        ),
+        (false, false) => "Student-t CI".to_string(),
+    }
+}
+
 pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
     let mut experiments = Vec::new();
     let mut notes_given: Vec<String> = Vec::new();
@@ -137,17 +161,18 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         // The notes describe the figures drawn (a figure spec selecting nothing draws none).
         let metrics: Vec<CurveMetric> = figs.iter().filter_map(|f| f.metric).collect();
         let mut figures_note = Vec::new();
+        let bands = band_words(results, e);
         if metrics.iter().any(|m| *m != CurveMetric::Episodes) {
             figures_note.push(format!(
-                "Curves: mean over repetitions, smoothed ({}); shaded band: pointwise 95% CI across repetitions of each repetition's smoothed curve (an interval at each point, not a simultaneous band), clamped to the range of the values smoothed.",
-                tables::smoothing_words(&e.smoothing)
+                "Curves: mean over repetitions, smoothed ({}); shaded band: pointwise 95% {} across repetitions of each repetition's smoothed curve (an interval at each point, not a simultaneous band), clamped to the range of the values smoothed.",
+                tables::smoothing_words(&e.smoothing),
+                bands
             ));
         }
         if metrics.contains(&CurveMetric::Episodes) {
-            figures_note.push(
-                "Episodes completed: mean over repetitions with a 95% CI band (not smoothed)."
-                    .to_string(),
-            );
+            figures_note.push(format!(
+                "Episodes completed: mean over repetitions with a pointwise 95% {bands} band (not smoothed)."
+            ));
         }
         if figs.iter().any(|f| f.few_reps) {
             figures_note.push(

@@ -334,7 +334,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             };
             match kind {
                 EmitKind::Slurm => print!("{}", e.slurm(&plan)),
-                EmitKind::Parallel => print!("{}", e.parallel()),
+                EmitKind::Parallel => print!("{}", e.parallel(&plan)),
             }
             Ok(EXIT_OK)
         }
@@ -354,13 +354,13 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             counts.sort_unstable();
             counts.dedup();
             let st = status::scan(&plan, &cache, &counts);
-            print!(
-                "{}",
-                st.text(cache.dir(), &rerun_prefix(&s, &args, cache.dir()))
-            );
+            let rerun = rerun_prefix(&s, &args, cache.dir());
+            print!("{}", st.text(cache.dir(), &rerun));
+            let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &counts)?;
+            print!("{}", stages.text(&rerun));
             let (files, bytes) = status::size_of(cache.dir());
             println!("cache size: {files} files, {bytes} bytes");
-            Ok(if st.complete() {
+            Ok(if st.complete() && stages.complete() {
                 EXIT_OK
             } else {
                 EXIT_CHECK_FAILED
@@ -455,10 +455,23 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                         "{}",
                         st.text(cache.dir(), &rerun_prefix(&s, &args, cache.dir()))
                     );
+                    let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &[n])?;
+                    eprint!("{}", stages.text(&rerun_prefix(&s, &args, cache.dir())));
                     eprintln!(
                         "error: cannot merge: {} of {} repetitions are missing from {}; no report written",
                         st.total() - st.done(),
                         st.total(),
+                        cache_dir.display()
+                    );
+                    return Ok(EXIT_CHECK_FAILED);
+                }
+                // Tune, then evaluate: the evaluation repetitions too.
+                let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &[n])?;
+                if !stages.complete() {
+                    eprint!("{}", stages.text(&rerun_prefix(&s, &args, cache.dir())));
+                    eprintln!(
+                        "error: cannot merge: {} evaluation repetitions are missing from {} (every tuning repetition is there: run the shards again to compute them); no report written",
+                        stages.missing(),
                         cache_dir.display()
                     );
                     return Ok(EXIT_CHECK_FAILED);

@@ -10,6 +10,7 @@
 pub mod agent;
 pub mod agent_folder;
 pub mod check_form;
+pub mod evaluate;
 pub mod expand;
 pub mod model;
 pub mod path;
@@ -43,6 +44,9 @@ pub const HARD_MAX_RUNS: u64 = 10_000_000;
 /// The most repetitions of one configuration, even with `--allow-large` (a
 /// configuration's repetitions are aggregated together).
 pub const HARD_MAX_REPETITIONS: u32 = 100_000;
+/// The most bootstrap resamples of a curve's band (each costs a pass over the
+/// repetitions' plotted points).
+pub const MAX_BAND_RESAMPLES: u32 = 100_000;
 /// The longest experiment id and suite name (they name files and folders).
 pub const MAX_ID_LEN: usize = 100;
 
@@ -403,6 +407,17 @@ pub fn load_plan_in(
         });
     }
     check_smoothing(&r.smoothing, &at("report").key("smoothing"), &mut problems);
+    let band_resamples = r.statistics.band_resamples;
+    if r.statistics.bands == model::BandMethod::Bootstrap
+        && !(1..=MAX_BAND_RESAMPLES).contains(&band_resamples)
+    {
+        problems.push(Problem {
+            path: at("report").key("statistics").key("band_resamples"),
+            message: format!(
+                "expected between 1 and {MAX_BAND_RESAMPLES} resamples per band, found {band_resamples}"
+            ),
+        });
+    }
     for (i, c) in suite.checks.iter().enumerate() {
         if !broken.checks.contains(&i) && !ids.contains(&c.experiment) {
             let mut message = format!("unknown experiment `{}`", c.experiment);
@@ -682,7 +697,11 @@ pub fn load_plan_in(
             }
         }
         indicator_checks(def, i, &configs, &mut problems);
+        if let Some(spec) = &def.evaluate {
+            problems.extend(evaluate::problems(spec, i, &configs));
+        }
         experiments.push(PlannedExperiment {
+            evaluate: def.evaluate.clone(),
             indicators: def.indicators.clone(),
             id: def.id.clone(),
             title: def.title.clone().unwrap_or_else(|| def.id.clone()),
@@ -1052,7 +1071,7 @@ fn is_slug(s: &str) -> bool {
 
 impl Plan {
     /// Total (runs, environment steps) of the plan; a Q-value iteration counts as one run
-    /// and no steps.
+    /// and no steps; an evaluation stage counts as its most expensive possible selection.
     pub fn size(&self) -> (u64, u64) {
         let mut runs = 0u64;
         let mut steps = 0u64;
@@ -1062,6 +1081,10 @@ impl Plan {
                 let per = c.budget.timesteps.unwrap_or(0);
                 steps = steps.saturating_add(per.saturating_mul(c.repetitions as u64));
             }
+            // An evaluation stage: its most expensive possible selection.
+            let (r, s, _) = evaluate::bound(e);
+            runs = runs.saturating_add(r);
+            steps = steps.saturating_add(s);
         }
         (runs, steps)
     }
@@ -1070,10 +1093,12 @@ impl Plan {
     /// maximum episode length) and of Q-value iteration's greedy rollouts
     /// (`rollout_episodes` times `rollout_max_length`), over every repetition.
     pub fn episode_step_bound(&self) -> u64 {
-        self.experiments
-            .iter()
-            .flat_map(|e| &e.configs)
-            .fold(0u64, |b, c| b.saturating_add(config_step_bound(c)))
+        self.experiments.iter().fold(0u64, |b, e| {
+            e.configs
+                .iter()
+                .fold(b, |b, c| b.saturating_add(config_step_bound(c)))
+                .saturating_add(evaluate::bound(e).2)
+        })
     }
 }
 

@@ -123,6 +123,26 @@ pub struct ExperimentDef {
     /// `A`", "an optimal action taken"); each gives a curve (figure `metric: indicator`).
     #[serde(default)]
     pub indicators: Vec<crate::run::indicator::IndicatorSpec>,
+    /// Tune, then evaluate: after every configuration has run its (tuning) repetitions,
+    /// the best by `select_by` is run again on `repetitions` fresh repetitions whose seeds
+    /// are disjoint from every tuning seed; the report gives both, the evaluation being
+    /// free of the selection's optimism.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluate: Option<EvaluateSpec>,
+}
+
+/// The evaluation stage of an experiment (tune, then evaluate).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluateSpec {
+    /// The summary metric the best configuration is selected by, higher being better as in
+    /// the rankings: `final_mean`, `final_median`, `final_iqm`, `auc_mean`, and for episode
+    /// budgets `return_final_mean`, `return_final_median`, `return_final_iqm`,
+    /// `return_mean`. Among the configurations with the most repetitions; ties go to the
+    /// first in configuration order.
+    pub select_by: String,
+    /// Fresh repetitions of the selected configuration (at least 2).
+    pub repetitions: u32,
 }
 
 /// A grid: one mapping, or a list of mappings.
@@ -261,6 +281,37 @@ pub struct StatisticsOptions {
     /// Bootstrap resamples (the generator is derived from the suite seed, so intervals are
     /// byte-stable).
     pub resamples: u32,
+    /// The bands of curves: `student_t` (default: the pointwise Student-t interval) or
+    /// `bootstrap` (the pointwise percentile bootstrap interval over repetitions, seeded
+    /// from the suite seed and the curve's identity).
+    #[serde(skip_serializing_if = "BandMethod::is_student_t")]
+    pub bands: BandMethod,
+    /// Bootstrap resamples of each curve's band (with `bands: bootstrap`; default 1000).
+    #[serde(skip_serializing_if = "is_default_band_resamples")]
+    pub band_resamples: u32,
+}
+
+const DEFAULT_BAND_RESAMPLES: u32 = 1000;
+
+fn is_default_band_resamples(n: &u32) -> bool {
+    *n == DEFAULT_BAND_RESAMPLES
+}
+
+impl BandMethod {
+    pub fn is_student_t(&self) -> bool {
+        *self == BandMethod::StudentT
+    }
+}
+
+/// The pointwise band of curves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BandMethod {
+    /// Student-t interval at each plotted point.
+    #[default]
+    StudentT,
+    /// Percentile bootstrap interval at each plotted point.
+    Bootstrap,
 }
 
 impl Default for StatisticsOptions {
@@ -269,6 +320,8 @@ impl Default for StatisticsOptions {
             interval: IntervalMethod::StudentT,
             bootstrap: BootstrapMethod::Bca,
             resamples: 10000,
+            bands: BandMethod::StudentT,
+            band_resamples: DEFAULT_BAND_RESAMPLES,
         }
     }
 }

@@ -12,7 +12,9 @@ pub mod agent_folder;
 pub mod check_form;
 pub mod evaluate;
 pub mod expand;
+pub mod figures;
 pub mod model;
+pub mod overrides;
 pub mod path;
 pub mod plan;
 pub mod recover;
@@ -22,7 +24,7 @@ pub mod selector;
 pub mod yaml;
 
 use crate::error::{Diagnostic, Error, Result};
-use crate::suite::expand::{Context, Problem, SETTINGS};
+use crate::suite::expand::{Context, Problem};
 use crate::suite::model::SuiteFile;
 use crate::suite::path::{Path, Seg};
 use crate::suite::plan::{Plan, PlannedExperiment, SuiteMeta};
@@ -202,91 +204,8 @@ pub fn load_plan_in(
         .and_then(Value::as_object)
         .map(|p| p.keys().cloned().collect())
         .unwrap_or_default();
-    let mut forced = Vec::new();
-    // Document paths set by `--set`: problems under them are reported against the override.
-    let mut overridden: Vec<(Path, String)> = Vec::new();
-    let mut set_errors = Vec::new();
-    for o in &opts.overrides {
-        let set_diag = |message: String| Diagnostic {
-            file: "--set".into(),
-            line: None,
-            path: o.clone(),
-            message,
-        };
-        let Some((p, v)) = o.split_once('=') else {
-            set_errors.push(set_diag(
-                "expected `path=value`, e.g. `repetitions=2` or `experiments[0].timesteps=1000`"
-                    .into(),
-            ));
-            continue;
-        };
-        let Some(path) = Path::parse(p.trim()) else {
-            set_errors.push(set_diag(format!("`{p}` is not a path like `defaults.timesteps` or `experiments[1].algorithm.learning_rate`")));
-            continue;
-        };
-        let value = match yaml::parse_value(v) {
-            Ok(v) => v,
-            Err(e) => {
-                set_errors.push(set_diag(format!(
-                    "cannot read the value `{v}`: {}",
-                    e.message
-                )));
-                continue;
-            }
-        };
-        let path = join_grid_key(path);
-        let Some(Seg::Key(first)) = path.0.first() else {
-            continue;
-        };
-        // `experiments[i].<setting>...` overrides that experiment's setting after its grid,
-        // like `<setting>...` does for every experiment.
-        let scoped = match &path.0[..] {
-            [Seg::Key(e), Seg::Index(i), Seg::Key(k), ..]
-                if e == "experiments" && SETTINGS.contains(&k.as_str()) =>
-            {
-                Some(*i)
-            }
-            _ => None,
-        };
-        if let Some(i) = scoped {
-            let n = doc
-                .get("experiments")
-                .and_then(Value::as_array)
-                .map_or(0, Vec::len);
-            if i >= n {
-                set_errors.push(set_diag(format!(
-                    "the suite has {n} experiments; `experiments[{i}]` does not exist"
-                )));
-            } else {
-                forced.push((Some(i), Path(path.0[2..].to_vec()), value, o.clone()));
-            }
-        } else if top_keys.contains(first) {
-            let ok = doc
-                .as_object_mut()
-                .is_some_and(|m| expand::set_path(m, &path.0, value));
-            if ok {
-                overridden.push((path.clone(), o.clone()));
-            } else {
-                set_errors.push(set_diag(format!(
-                    "`{p}` does not exist in the suite (a list index out of range?)"
-                )));
-            }
-        } else if SETTINGS.contains(&first.as_str()) {
-            forced.push((None, path, value, o.clone()));
-        } else {
-            let mut cands: Vec<&str> = top_keys.iter().map(String::as_str).collect();
-            cands.extend(SETTINGS);
-            let mut message = format!("unknown path `{p}`");
-            if let Some(m) = schema::did_you_mean(first, cands.iter().copied()) {
-                message.push_str(&format!(" (did you mean `{m}`?)"));
-            }
-            message.push_str(&format!("; a path starts with a suite key ({}) or an experiment setting applied to every experiment ({})", top_keys.join(", "), SETTINGS.join(", ")));
-            set_errors.push(set_diag(message));
-        }
-    }
-    if !set_errors.is_empty() {
-        return Err(Error::Invalid(set_errors));
-    }
+    let overrides::Applied { forced, overridden } =
+        overrides::apply(&mut doc, &opts.overrides, &top_keys).map_err(Error::Invalid)?;
     let diag =
         |path: &Path, message: String| match overridden.iter().find(|(p, _)| path.starts_with(p)) {
             Some((p, o)) => Diagnostic {
@@ -604,99 +523,15 @@ pub fn load_plan_in(
                 }
             }
         }
-        // Figures are checked against the configurations (when they could be built).
-        let figures: &[model::FigureSpec] = if configs.is_empty() {
-            &[]
-        } else {
-            &def.figures
-        };
-        for (j, f) in figures.iter().enumerate() {
-            let fpath = at("experiments").index(i).key("figures").index(j);
-            if let Some(message) = learned_figure_problem(f, &configs) {
-                problems.push(Problem {
-                    path: fpath.key("learned_policy"),
-                    message,
-                });
-            }
-            for (k, v) in &f.filter {
-                let known: Vec<&str> = configs
-                    .first()
-                    .map(|c| c.params.keys().map(String::as_str).collect())
-                    .unwrap_or_default();
-                if !known.contains(&k.as_str()) {
-                    let mut message = format!("unknown parameter `{k}`");
-                    if let Some(m) = schema::did_you_mean(k, known.iter().copied()) {
-                        message.push_str(&format!(" (did you mean `{m}`?)"));
-                    }
-                    problems.push(Problem {
-                        path: fpath.key("filter").key(k),
-                        message,
-                    });
-                } else if opts.overrides.is_empty()
-                    && crate::suite::check_form::select(
-                        &configs,
-                        |c| &c.params,
-                        &std::collections::BTreeMap::from([(k.clone(), v.clone())]),
-                    )
-                    .is_empty()
-                {
-                    // (Under `--set` overrides a filter may match nothing: the figure
-                    // then draws nothing.)
-                    let mut values: Vec<String> = configs
-                        .iter()
-                        .filter_map(|c| c.params.get(k))
-                        .map(|v| v.to_string())
-                        .collect();
-                    values.sort();
-                    values.dedup();
-                    problems.push(Problem {
-                        path: fpath.key("filter").key(k),
-                        message: format!(
-                            "no configuration has `{k}` = {v}; its values are {}",
-                            values.join(", ")
-                        ),
-                    });
-                }
-            }
-            // A figure naming a parameter the experiment does not have: the message,
-            // a "did you mean" among the swept parameters, and the list of them.
-            let unknown = |field: &str, param: &str, mut message: String| {
-                if let Some(m) = schema::did_you_mean(param, swept.iter().map(String::as_str)) {
-                    message.push_str(&format!(" (did you mean `{m}`?)"));
-                }
-                message.push_str(&format!("; swept parameters: {}", swept.join(", ")));
-                Problem {
-                    path: at("experiments")
-                        .index(i)
-                        .key("figures")
-                        .index(j)
-                        .key(field),
-                    message,
-                }
-            };
-            if let Some(facet) = &f.facet
-                && !configs.iter().any(|c| c.params.contains_key(facet))
-            {
-                problems.push(unknown(
-                    "facet",
-                    facet,
-                    format!("unknown facet parameter `{facet}`"),
-                ));
-            }
-            if let Some(param) = &f.sensitivity
-                && !configs
-                    .iter()
-                    .any(|c| c.params.get(param).is_some_and(|v| v.is_number()))
-            {
-                // Existing but fixed is fine (a `--set` may fix a swept parameter).
-                problems.push(unknown(
-                    "sensitivity",
-                    param,
-                    format!("`{param}` is not a numeric parameter of this experiment"),
-                ));
-            }
-        }
-        indicator_checks(def, i, &configs, &mut problems);
+        figures::check(
+            def,
+            i,
+            &configs,
+            &swept,
+            !opts.overrides.is_empty(),
+            &mut problems,
+        );
+        figures::indicator_checks(def, i, &configs, &mut problems);
         if let Some(spec) = &def.evaluate {
             problems.extend(evaluate::problems(spec, i, &configs));
         }
@@ -934,87 +769,6 @@ fn extreme_numbers(v: &Value, at: &Path, out: &mut Vec<(Path, String)>) {
     }
 }
 
-/// Indicators: unique names, states and actions that exist in every configuration's
-/// environment, and figures that name an indicator of the experiment.
-fn indicator_checks(
-    def: &model::ExperimentDef,
-    i: usize,
-    configs: &[crate::suite::plan::RunConfig],
-    problems: &mut Vec<Problem>,
-) {
-    let ipath = Path::root().key("experiments").index(i).key("indicators");
-    let mut seen = BTreeSet::new();
-    for (k, ind) in def.indicators.iter().enumerate() {
-        if !seen.insert(ind.name.as_str()) {
-            problems.push(Problem {
-                path: ipath.index(k).key("name"),
-                message: format!("duplicate indicator name `{}`", ind.name),
-            });
-        }
-    }
-    let mut reported = BTreeSet::new();
-    // Learners and external agents record indicators; Q-value iteration takes no steps.
-    let learners = configs
-        .iter()
-        .filter(|c| c.algorithm.needs_policy() || c.algorithm.external().is_some());
-    for c in learners {
-        for (k, field, message) in
-            crate::run::algo::indicator_problems(&c.environment, &c.algorithm, &def.indicators)
-        {
-            if reported.insert((k, field.clone())) {
-                problems.push(Problem {
-                    path: ipath.index(k).key(&field),
-                    message: format!("{message} (environment `{}`)", c.environment_name),
-                });
-            }
-        }
-    }
-    for (j, f) in def.figures.iter().enumerate() {
-        let fpath = Path::root()
-            .key("experiments")
-            .index(i)
-            .key("figures")
-            .index(j);
-        let names: Vec<&str> = def.indicators.iter().map(|d| d.name.as_str()).collect();
-        match (&f.metric, &f.indicator) {
-            (model::CurveMetric::Indicator, None) => problems.push(Problem {
-                path: fpath.key("metric"),
-                message: format!(
-                    "`metric: indicator` needs `indicator: NAME`; the experiment's indicators: {}",
-                    if names.is_empty() {
-                        "none".to_string()
-                    } else {
-                        names.join(", ")
-                    }
-                ),
-            }),
-            (model::CurveMetric::Indicator, Some(n)) if !names.contains(&n.as_str()) => {
-                let mut message = format!("no indicator `{n}` in this experiment");
-                if let Some(m) = schema::did_you_mean(n, names.iter().copied()) {
-                    message.push_str(&format!(" (did you mean `{m}`?)"));
-                }
-                message.push_str(&format!(
-                    "; expected one of: {}",
-                    if names.is_empty() {
-                        "none".to_string()
-                    } else {
-                        names.join(", ")
-                    }
-                ));
-                problems.push(Problem {
-                    path: fpath.key("indicator"),
-                    message,
-                });
-            }
-            (m, Some(_)) if *m != model::CurveMetric::Indicator => problems.push(Problem {
-                path: fpath.key("indicator"),
-                message: "`indicator` is only used with `metric: indicator`".into(),
-            }),
-            _ => {}
-        }
-    }
-}
-
 fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>) {
     if s.method == model::SmoothingMethod::None {
         return;
@@ -1034,33 +788,6 @@ fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>)
             ),
         });
     }
-}
-
-/// In `experiments[i].grid.algorithm.n` (or `grid[g]...`), everything after the grid is
-/// one grid key (`algorithm.n`), as grid keys are dotted paths themselves.
-fn join_grid_key(path: Path) -> Path {
-    let segs = path.0;
-    let Some(g) = segs.iter().position(|s| *s == Seg::Key("grid".into())) else {
-        return Path(segs);
-    };
-    let mut start = g + 1;
-    if matches!(segs.get(start), Some(Seg::Index(_))) {
-        start += 1;
-    }
-    let keys: Vec<&str> = segs[start..]
-        .iter()
-        .map_while(|s| match s {
-            Seg::Key(k) => Some(k.as_str()),
-            Seg::Index(_) => None,
-        })
-        .collect();
-    if keys.len() < 2 {
-        return Path(segs);
-    }
-    let mut out = segs[..start].to_vec();
-    out.push(Seg::Key(keys.join(".")));
-    out.extend(segs[start + keys.len()..].iter().cloned());
-    Path(out)
 }
 
 fn is_slug(s: &str) -> bool {
@@ -1118,23 +845,4 @@ pub fn config_step_bound(c: &plan::RunConfig) -> u64 {
         _ => 0,
     };
     per.saturating_mul(reps)
-}
-
-/// What is wrong with a `learned_policy` figure: combined with another kind of figure, or
-/// on an experiment with no learner on a gridworld to draw.
-fn learned_figure_problem(f: &model::FigureSpec, configs: &[plan::RunConfig]) -> Option<String> {
-    if !f.learned_policy {
-        return None;
-    }
-    if f.sensitivity.is_some() || f.performance_profile {
-        return Some(
-            "a figure is one kind: `learned_policy` cannot be combined with `sensitivity` or `performance_profile`".into(),
-        );
-    }
-    let drawable = configs
-        .iter()
-        .any(|c| c.algorithm.learns() && c.environment.layout().is_some());
-    (!drawable).then(|| {
-        "`learned_policy` draws learned tables on a grid, but no configuration of this experiment learns on a gridworld (windy_gridworld or grid_map)".into()
-    })
 }

@@ -31,6 +31,7 @@
 //! repetition, `episodes` the terminated episodes per repetition; each with the mean and
 //! a 95% Student-t CI across repetitions (none with one repetition).
 
+pub mod aggregate;
 pub mod band;
 pub mod bootstrap;
 pub mod checks;
@@ -853,8 +854,22 @@ pub fn assemble_staged(
             .evaluate
             .as_ref()
             .map(|spec| evaluation::evaluation(spec, &results, fresh));
+        let aggregates = ranking
+            .as_ref()
+            .map(|r| {
+                aggregate::aggregates(
+                    &results,
+                    &pe.swept,
+                    &r.metric,
+                    plan.suite.seed,
+                    &pe.id,
+                    plan.report.statistics.resamples,
+                )
+            })
+            .unwrap_or_default();
         experiments.push(ExperimentResult {
             evaluation,
+            aggregates,
             id: pe.id.clone(),
             title: pe.title.clone(),
             description: pe.description.clone(),

@@ -66,6 +66,10 @@ pub struct ExperimentResult {
     /// experiment has an `evaluate` stage).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evaluation: Option<crate::analysis::evaluation::Evaluation>,
+    /// Summaries across environments (when the experiment sweeps `environment`): per
+    /// group of configurations that differ only in their environment.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub aggregates: Vec<crate::analysis::aggregate::Aggregate>,
 }
 
 /// One configuration's results.

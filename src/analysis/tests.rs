@@ -655,6 +655,7 @@ fn checks_require_significance_and_read_interval_bounds() {
         configs: vec![mk("a", &[1.0, 2.0, 3.0]), mk("b", &[0.0, 1.5, 2.5])],
         ranking: None,
         evaluation: None,
+        aggregates: vec![],
     };
     let exps = [ex];
     let beats = |level: Option<f64>| {

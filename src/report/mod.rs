@@ -14,6 +14,7 @@
 //! custom templates stay simple. Nothing in the outputs depends on the clock, the
 //! machine or absolute paths.
 
+mod aggregate_view;
 mod evaluation_view;
 pub mod sandbox;
 mod stats_view;
@@ -48,6 +49,14 @@ pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
     (
         "_rankings.html.tera",
         include_str!("../../templates/_rankings.html.tera"),
+    ),
+    (
+        "_aggregates.md.tera",
+        include_str!("../../templates/_aggregates.md.tera"),
+    ),
+    (
+        "_aggregates.html.tera",
+        include_str!("../../templates/_aggregates.html.tera"),
     ),
     (
         "_evaluation.md.tera",

@@ -164,6 +164,54 @@ impl BandSamples {
     }
 }
 
+/// Where a configuration's curve bands come from: Student-t, or a bootstrap seeded by
+/// `"<experiment>/<config id>/band/<curve>"` (`<config id>/evaluation` for an evaluation
+/// stage; `<curve>`: `reward`, `episodes`, `return`, `indicator/<name>`).
+pub(crate) struct BandOrigin {
+    bootstrap: bool,
+    seed: u64,
+    prefix: String,
+    resamples: u32,
+    pub(crate) repetitions: u32,
+}
+
+impl BandOrigin {
+    pub(crate) fn new(
+        plan: &crate::suite::plan::Plan,
+        experiment: &crate::suite::plan::PlannedExperiment,
+        config: &crate::suite::plan::RunConfig,
+    ) -> Self {
+        let id = match config.stage {
+            crate::suite::plan::Stage::Tuning => config.id.clone(),
+            crate::suite::plan::Stage::Evaluation => format!("{}/evaluation", config.id),
+        };
+        BandOrigin {
+            bootstrap: plan.report.statistics.bands == crate::suite::model::BandMethod::Bootstrap,
+            seed: plan.suite.seed,
+            prefix: format!("{}/{id}/band", experiment.id),
+            resamples: plan.report.statistics.band_resamples,
+            repetitions: config.repetitions,
+        }
+    }
+
+    pub(crate) fn spec(&self, curve: &str) -> Option<BandBootstrap> {
+        self.bootstrap.then(|| BandBootstrap {
+            seed: self.seed,
+            what: format!("{}/{curve}", self.prefix),
+            resamples: self.resamples,
+        })
+    }
+
+    /// The kind of band a curve of `points` plotted points gets.
+    pub(crate) fn kind(&self, points: usize) -> BandKind {
+        match (self.bootstrap, within_limit(self.repetitions, points)) {
+            (false, _) => BandKind::StudentT,
+            (true, true) => BandKind::Bootstrap,
+            (true, false) => BandKind::StudentTOverLimit,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -341,36 +341,6 @@ struct LearningAcc {
     final_episodes: u64,
 }
 
-/// Where a configuration's curve bands come from: Student-t, or a bootstrap seeded by
-/// `"<experiment>/<config id>/band/<curve>"` (`<config id>/evaluation` for an evaluation
-/// stage; `<curve>`: `reward`, `episodes`, `return`, `indicator/<name>`).
-struct BandOrigin {
-    bootstrap: bool,
-    seed: u64,
-    prefix: String,
-    resamples: u32,
-    repetitions: u32,
-}
-
-impl BandOrigin {
-    fn spec(&self, curve: &str) -> Option<band::BandBootstrap> {
-        self.bootstrap.then(|| band::BandBootstrap {
-            seed: self.seed,
-            what: format!("{}/{curve}", self.prefix),
-            resamples: self.resamples,
-        })
-    }
-
-    /// The kind of band a curve of `points` plotted points gets.
-    fn kind(&self, points: usize) -> band::BandKind {
-        match (self.bootstrap, band::within_limit(self.repetitions, points)) {
-            (false, _) => band::BandKind::StudentT,
-            (true, true) => band::BandKind::Bootstrap,
-            (true, false) => band::BandKind::StudentTOverLimit,
-        }
-    }
-}
-
 /// Aggregates one configuration's repetitions online, in repetition order.
 pub struct ConfigAccumulator {
     id: String,
@@ -391,7 +361,7 @@ pub struct ConfigAccumulator {
     layout: Option<GridLayout>,
     indicators: Vec<crate::run::indicator::IndicatorSpec>,
     pushed: u32,
-    bands: BandOrigin,
+    bands: band::BandOrigin,
     learning: LearningAcc,
     dp: Option<DpSummary>,
     failure: Option<crate::run::agent::AgentFailure>,
@@ -435,22 +405,7 @@ impl ConfigAccumulator {
             layout,
             indicators: experiment.indicators.clone(),
             pushed: 0,
-            bands: BandOrigin {
-                bootstrap: plan.report.statistics.bands
-                    == crate::suite::model::BandMethod::Bootstrap,
-                seed: plan.suite.seed,
-                prefix: format!(
-                    "{}/{}/band",
-                    experiment.id,
-                    match config.stage {
-                        crate::suite::plan::Stage::Tuning => config.id.clone(),
-                        crate::suite::plan::Stage::Evaluation =>
-                            format!("{}/evaluation", config.id),
-                    }
-                ),
-                resamples: plan.report.statistics.band_resamples,
-                repetitions: config.repetitions,
-            },
+            bands: band::BandOrigin::new(plan, experiment, config),
             learning: LearningAcc {
                 reward: None,
                 episodes_curve: None,

@@ -347,6 +347,65 @@ fn emitted_scripts_run_the_shards_twice_before_the_merge() {
     );
 }
 
+/// A stand-in for `sbatch`: runs the job script from stdin at once, every task of an
+/// `--array=0-N` in turn with the Slurm variables set (dependencies hold by order).
+const FAKE_SBATCH: &str = r#"#!/usr/bin/env bash
+set -euo pipefail
+array=""
+for a in "$@"; do
+  case "$a" in --array=*) array="${a#--array=}" ;; esac
+done
+script=$(mktemp)
+cat > "$script"
+if [ -n "$array" ]; then
+  last="${array#0-}"
+  for i in $(seq 0 "$last"); do
+    SLURM_ARRAY_TASK_ID=$i SLURM_ARRAY_TASK_COUNT=$((last + 1)) bash "$script" >> sbatch.log 2>&1
+  done
+else
+  bash "$script" >> sbatch.log 2>&1
+fi
+echo "$RANDOM"
+"#;
+
+#[test]
+fn the_emitted_slurm_script_runs_both_passes_and_merges_to_the_single_run() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = suite_dir();
+    let single = rlsuite(d.path(), &["run", "s.yaml", "--quiet", "--out", "single"]);
+    assert_eq!(single.status.code(), Some(0), "{}", stderr(&single));
+    let bin = d.path().join("bin");
+    std::fs::create_dir(&bin).unwrap();
+    std::fs::write(bin.join("sbatch"), FAKE_SBATCH).unwrap();
+    std::fs::set_permissions(bin.join("sbatch"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    let script = rlsuite(
+        d.path(),
+        &[
+            "plan", "s.yaml", "--emit", "slurm", "--shards", "3", "--cache", "c", "--out", "merged",
+        ],
+    );
+    std::fs::write(d.path().join("submit.sh"), stdout(&script)).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let out = Command::new("bash")
+        .arg("submit.sh")
+        .current_dir(d.path())
+        .env("PATH", path)
+        .env("RLSUITE", env!("CARGO_BIN_EXE_rlsuite"))
+        .output()
+        .unwrap();
+    let log = std::fs::read_to_string(d.path().join("sbatch.log")).unwrap_or_default();
+    assert!(out.status.success(), "{}\n{log}", stderr(&out));
+    assert_eq!(
+        outputs(&d.path().join("single")),
+        outputs(&d.path().join("merged")),
+        "{log}"
+    );
+}
+
 /// The section of `md` from the heading `### Evaluation` to the next `### `.
 fn evaluation_sections(md: &str) -> String {
     let mut out = String::new();

@@ -110,7 +110,7 @@ merge=$(sbatch --parsable $SBATCH_ARGS --job-name={name}-merge --dependency=afte
 exec "${{RLSUITE:-rlsuite}}" {merge} --threads {threads} --quiet
 EOF
 )
-echo "submitted shards: job array $array (0-{last}); merge: job ${{merge%%;*}}"
+echo "submitted shards: job array $array (0-{last}){second_note}; merge: job ${{merge%%;*}}"
 "#,
             suite = self.suite,
             suite_args = self.suite_args(),
@@ -122,11 +122,17 @@ echo "submitted shards: job array $array (0-{last}); merge: job ${{merge%%;*}}"
             last = last,
             threads = self.threads,
             merge = self.merge_args(),
+            second_note = if crate::exec::evaluate::has_stages(plan) {
+                ", the second pass (evaluation stages) after job array $first"
+            } else {
+                ""
+            },
             second = if crate::exec::evaluate::has_stages(plan) {
                 format!(
                     r#"
 # Tune, then evaluate: a second pass of the shards, once the first has finished, computes
 # the evaluation repetitions (the tuning ones come from the cache).
+first=$array
 # shellcheck disable=SC2086
 array=$(sbatch --parsable $SBATCH_ARGS --job-name={name}-evaluate --array=0-{last} --dependency=afterok:$array \
   --cpus-per-task={threads} --output=logs/%x-%A_%a.out <<'EOF'

@@ -31,6 +31,7 @@
 //! repetition, `episodes` the terminated episodes per repetition; each with the mean and
 //! a 95% Student-t CI across repetitions (none with one repetition).
 
+pub mod aggregate;
 pub mod band;
 pub mod bootstrap;
 pub mod checks;
@@ -341,36 +342,6 @@ struct LearningAcc {
     final_episodes: u64,
 }
 
-/// Where a configuration's curve bands come from: Student-t, or a bootstrap seeded by
-/// `"<experiment>/<config id>/band/<curve>"` (`<config id>/evaluation` for an evaluation
-/// stage; `<curve>`: `reward`, `episodes`, `return`, `indicator/<name>`).
-struct BandOrigin {
-    bootstrap: bool,
-    seed: u64,
-    prefix: String,
-    resamples: u32,
-    repetitions: u32,
-}
-
-impl BandOrigin {
-    fn spec(&self, curve: &str) -> Option<band::BandBootstrap> {
-        self.bootstrap.then(|| band::BandBootstrap {
-            seed: self.seed,
-            what: format!("{}/{curve}", self.prefix),
-            resamples: self.resamples,
-        })
-    }
-
-    /// The kind of band a curve of `points` plotted points gets.
-    fn kind(&self, points: usize) -> band::BandKind {
-        match (self.bootstrap, band::within_limit(self.repetitions, points)) {
-            (false, _) => band::BandKind::StudentT,
-            (true, true) => band::BandKind::Bootstrap,
-            (true, false) => band::BandKind::StudentTOverLimit,
-        }
-    }
-}
-
 /// Aggregates one configuration's repetitions online, in repetition order.
 pub struct ConfigAccumulator {
     id: String,
@@ -391,7 +362,7 @@ pub struct ConfigAccumulator {
     layout: Option<GridLayout>,
     indicators: Vec<crate::run::indicator::IndicatorSpec>,
     pushed: u32,
-    bands: BandOrigin,
+    bands: band::BandOrigin,
     learning: LearningAcc,
     dp: Option<DpSummary>,
     /// The final tables' greedy policies (learning configurations).
@@ -437,22 +408,7 @@ impl ConfigAccumulator {
             layout,
             indicators: experiment.indicators.clone(),
             pushed: 0,
-            bands: BandOrigin {
-                bootstrap: plan.report.statistics.bands
-                    == crate::suite::model::BandMethod::Bootstrap,
-                seed: plan.suite.seed,
-                prefix: format!(
-                    "{}/{}/band",
-                    experiment.id,
-                    match config.stage {
-                        crate::suite::plan::Stage::Tuning => config.id.clone(),
-                        crate::suite::plan::Stage::Evaluation =>
-                            format!("{}/evaluation", config.id),
-                    }
-                ),
-                resamples: plan.report.statistics.band_resamples,
-                repetitions: config.repetitions,
-            },
+            bands: band::BandOrigin::new(plan, experiment, config),
             learning: LearningAcc {
                 reward: None,
                 episodes_curve: None,
@@ -883,8 +839,22 @@ pub fn assemble_staged(
             .evaluate
             .as_ref()
             .map(|spec| evaluation::evaluation(spec, &results, fresh));
+        let aggregates = ranking
+            .as_ref()
+            .map(|r| {
+                aggregate::aggregates(
+                    &results,
+                    &pe.swept,
+                    &r.metric,
+                    plan.suite.seed,
+                    &pe.id,
+                    plan.report.statistics.resamples,
+                )
+            })
+            .unwrap_or_default();
         experiments.push(ExperimentResult {
             evaluation,
+            aggregates,
             id: pe.id.clone(),
             title: pe.title.clone(),
             description: pe.description.clone(),

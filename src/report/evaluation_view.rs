@@ -129,7 +129,11 @@ pub fn experiment(e: &ExperimentResult) -> Value {
     let fresh = ev.result.as_ref();
     let tuning_reps = tuning.map(|c| c.repetitions).unwrap_or(0);
     let fresh_reps = fresh.map(|c| c.repetitions).unwrap_or(0);
-    let marked = format!("{LABEL_START}{}{LABEL_END}", ev.label);
+    // The selected configuration as the report's tables name it (`Q-learning, α = 0.4`).
+    let label = tuning
+        .map(|c| super::view::labels::display_label(e, c, &[]))
+        .unwrap_or_else(|| ev.label.clone());
+    let marked = format!("{LABEL_START}{label}{LABEL_END}");
     let learners = e.configs.iter().filter(|c| c.metrics.is_some()).count();
     let mut text = match (&ev.selected, ev.candidates) {
         (None, _) => String::new(),
@@ -173,8 +177,8 @@ pub fn experiment(e: &ExperimentResult) -> Value {
         "text_md": unmark(&text, md_text),
         "text_html": inline_md_html(&plain),
         "caveat": caveat,
-        "label": ev.label,
-        "label_md": md_text(&ev.label),
+        "label": label,
+        "label_md": md_text(&label),
         "select_by": ev.select_by,
         "tuning_repetitions": tuning_reps,
         "evaluation_repetitions": fresh_reps,

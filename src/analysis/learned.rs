@@ -12,12 +12,16 @@
 //! flatters a learner that often fails). An
 //! external agent that answers `close` with `none` is not evaluated. The environment's
 //! model is built once per configuration (once per repetition for problem families).
+//! Environments of more than [`MAX_STATES`] states are not evaluated: the exact solve is
+//! cubic in the states a policy reaches, and it runs once per repetition.
 //! Repetition 1's table is kept for the report's learned-policy figure when the
 //! experiment asks for one.
 
 use crate::run::algo::greedy_eval;
 use crate::run::env::{EnvSpec, Layout, Model};
 use serde::{Deserialize, Serialize};
+
+pub use greedy_eval::MAX_LEARNED_STATES as MAX_STATES;
 
 /// The greedy policies learned by a configuration's repetitions, evaluated exactly.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -76,7 +80,8 @@ pub struct LearnedTable {
 
 /// Evaluates each repetition's final table as it arrives, in repetition order.
 pub struct LearnedAcc {
-    env: EnvSpec,
+    /// `None` when the environment is too large to evaluate.
+    env: Option<EnvSpec>,
     /// The model and starts, when every repetition has the same environment.
     shared: Option<(Model, Vec<(usize, f64)>)>,
     keep_table: bool,
@@ -88,7 +93,7 @@ impl LearnedAcc {
     /// An evaluator for configurations on `env`; `keep_table` keeps repetition 1's table.
     pub fn new(env: &EnvSpec, keep_table: bool) -> Self {
         LearnedAcc {
-            env: env.clone(),
+            env: (env.n_states() <= MAX_STATES).then(|| env.clone()),
             shared: None,
             keep_table,
             table: None,
@@ -98,11 +103,12 @@ impl LearnedAcc {
 
     /// Evaluate repetition `rep`'s final table (an empty table is not evaluated).
     pub fn push(&mut self, rep: u32, q: &[f64]) {
+        let Some(env) = &self.env else { return };
         if q.is_empty() {
             return;
         }
         let owned;
-        let (model, starts) = match self.env.for_repetition(rep) {
+        let (model, starts) = match env.for_repetition(rep) {
             std::borrow::Cow::Borrowed(env) => {
                 &*self.shared.get_or_insert_with(|| env.model_and_starts())
             }
@@ -121,7 +127,7 @@ impl LearnedAcc {
                 n_actions: model.n_actions(),
                 q: q.to_vec(),
                 greedy,
-                layout: self.env.for_repetition(rep).layout(),
+                layout: env.for_repetition(rep).layout(),
             });
         }
         let p = &mut self.per;

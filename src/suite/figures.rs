@@ -126,11 +126,14 @@ fn learned_figure_problem(f: &model::FigureSpec, configs: &[RunConfig]) -> Optio
             "a figure is one kind: `learned_policy` cannot be combined with `sensitivity` or `performance_profile`".into(),
         );
     }
-    let drawable = configs
-        .iter()
-        .any(|c| c.algorithm.learns() && c.environment.layout().is_some());
+    use crate::run::algo::greedy_eval::MAX_LEARNED_STATES;
+    let drawable = configs.iter().any(|c| {
+        c.algorithm.learns()
+            && c.environment.layout().is_some()
+            && c.environment.n_states() <= MAX_LEARNED_STATES
+    });
     (!drawable).then(|| {
-        "`learned_policy` draws learned tables on a grid, but no configuration of this experiment learns on a gridworld (windy_gridworld or grid_map)".into()
+        format!("`learned_policy` draws learned tables on a grid, but no configuration of this experiment learns on a gridworld (windy_gridworld or grid_map) of at most {MAX_LEARNED_STATES} states")
     })
 }
 

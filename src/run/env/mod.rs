@@ -292,6 +292,18 @@ impl EnvSpec {
         }
     }
 
+    /// The number of states.
+    pub fn n_states(&self) -> usize {
+        struct N;
+        impl EnvVisitor for N {
+            type Output = usize;
+            fn visit<E: Environment>(self, env: &E) -> usize {
+                env.n_states()
+            }
+        }
+        self.visit(N)
+    }
+
     /// The exact model and the start distribution (for evaluating a policy).
     pub fn model_and_starts(&self) -> (Model, Vec<(usize, f64)>) {
         struct M;

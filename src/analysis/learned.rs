@@ -186,3 +186,37 @@ impl LearnedPolicy {
         self.optimal_fraction = Some(hits as f64 / self.evaluated as f64);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(width: usize, height: usize) -> EnvSpec {
+        let mut rows: Vec<String> = vec![".".repeat(width); height];
+        rows[0].replace_range(0..1, "S");
+        rows[height - 1].replace_range(width - 1..width, "G");
+        serde_json::from_value(serde_json::json!({"kind": "grid_map", "rows": rows})).unwrap()
+    }
+
+    #[test]
+    fn tables_are_evaluated_in_order_and_large_environments_are_not() {
+        let small = grid(4, 3);
+        let n = small.n_states();
+        let mut acc = LearnedAcc::new(&small, true);
+        // all-zero: the uniform random policy reaches the goal; an empty table (an agent
+        // answering `none`) is not evaluated
+        acc.push(0, &vec![0.0; n * 4]);
+        acc.push(1, &[]);
+        let l = acc.finish(|_, _| None).unwrap();
+        assert_eq!((l.evaluated, l.terminating), (1, 1));
+        assert!(l.length_mean.unwrap() > 5.0, "{:?}", l.length_mean);
+        assert_eq!(l.table.as_ref().unwrap().repetition, 0);
+        assert!(l.table.unwrap().layout.is_some());
+
+        let large = grid(30, 20);
+        assert!(large.n_states() > MAX_STATES);
+        let mut acc = LearnedAcc::new(&large, true);
+        acc.push(0, &vec![0.0; large.n_states() * 4]);
+        assert_eq!(acc.finish(|_, _| None), None);
+    }
+}

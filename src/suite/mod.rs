@@ -10,9 +10,11 @@
 pub mod agent;
 pub mod agent_folder;
 pub mod check_form;
+pub mod config;
 pub mod evaluate;
 pub mod expand;
 pub mod figures;
+pub mod label;
 pub mod model;
 pub mod overrides;
 pub mod path;
@@ -470,9 +472,9 @@ pub fn load_plan_in(
         // Identical configurations (e.g. after `--set repetitions=2`) run once.
         let mut seen = BTreeSet::new();
         configs.retain(|c| seen.insert(c.id.clone()));
-        let swept = expand::swept_params(&configs, &grid_keys);
+        let swept = label::swept_params(&configs, &grid_keys);
         for c in &mut configs {
-            c.label = expand::label(c, &swept, &grid_keys);
+            c.label = label::label(c, &swept, &grid_keys);
         }
         let smoothing = def.smoothing.clone().unwrap_or_else(|| r.smoothing.clone());
         let spath = if def.smoothing.is_some() {

@@ -1,0 +1,339 @@
+//! One expanded configuration checked and typed: its environment, algorithm, policy and
+//! budget read from the merged JSON tree, each problem reported where its value came from
+//! ([`Provenance`]).
+
+use crate::run::algo::{AlgorithmSpec, Budget};
+use crate::run::env::EnvSpec;
+use crate::run::policy::PolicySpec;
+use crate::suite::expand::{Context, Problem, Provenance, flatten};
+use crate::suite::path::{Path, Seg};
+use crate::suite::plan::RunConfig;
+use crate::suite::schema::{self, Violation};
+use crate::suite::seed::sha256_hex;
+use serde_json::{Map, Value};
+use std::collections::BTreeMap;
+
+pub(crate) fn violations_to_problems(
+    vs: Vec<Violation>,
+    base: &[Seg],
+    prov: &Provenance,
+    fallback: &Path,
+    problems: &mut Vec<Problem>,
+) {
+    for v in vs {
+        let mut at = base.to_vec();
+        at.extend(v.path.0);
+        problems.push(Problem {
+            path: prov.map(&at, fallback),
+            message: v.message,
+        });
+    }
+}
+
+pub(crate) fn relative_problems(
+    list: Vec<(String, String)>,
+    base: &str,
+    prov: &Provenance,
+    fallback: &Path,
+    problems: &mut Vec<Problem>,
+) {
+    for (rel, message) in list {
+        let mut at = vec![Seg::Key(base.into())];
+        if let Some(p) = Path::parse(&rel) {
+            at.extend(p.0);
+        }
+        problems.push(Problem {
+            path: prov.map(&at, fallback),
+            message,
+        });
+    }
+}
+
+/// Check and type one configuration.
+pub(crate) fn build_config(
+    ctx: &Context<'_>,
+    cfg: &Map<String, Value>,
+    prov: &Provenance,
+    exp_path: &Path,
+    problems: &mut Vec<Problem>,
+) -> Option<RunConfig> {
+    let before = problems.len();
+    let root = ctx.root_schema;
+    let check = |key: &str, def: &str, problems: &mut Vec<Problem>| -> Option<Value> {
+        let v = cfg.get(key).filter(|v| !v.is_null())?;
+        let mut vs = Vec::new();
+        if let Some(s) = schema::definition(root, def) {
+            schema::validate(v, s, root, &Path::root(), &mut vs);
+        }
+        violations_to_problems(vs, &[Seg::Key(key.into())], prov, exp_path, problems);
+        Some(v.clone())
+    };
+    let env_v = check("environment", "EnvSpec", problems);
+    // A missing setting is reported unless broken `defaults` may have been meant to
+    // supply it (their error is reported already).
+    let missing = |problems: &mut Vec<Problem>, p: Problem| {
+        if !ctx.defaults_broken {
+            problems.push(p);
+        }
+    };
+    let Some(alg_v) = check("algorithm", "AlgorithmSpec", problems) else {
+        missing(
+            problems,
+            Problem {
+                path: exp_path.clone(),
+                message: "no algorithm: set `algorithm` in the experiment or in `defaults`".into(),
+            },
+        );
+        return None;
+    };
+    // Q-value iteration uses no policy: one inherited from `defaults` or set for every
+    // experiment by `--set policy.*` is ignored, not checked.
+    let plans = serde_json::from_value::<AlgorithmSpec>(alg_v.clone()).is_ok_and(|a| !a.learns());
+    let shared = |key: &str| {
+        prov.get(&[Seg::Key(key.into())]).is_some_and(|src| {
+            src.starts_with(&Path::root().key("defaults"))
+                || matches!(src.0.first(), Some(Seg::Key(k)) if k.starts_with("--set "))
+        })
+    };
+    let unused_policy = plans && shared("policy");
+    let pol_v = if unused_policy {
+        None
+    } else {
+        check("policy", "PolicySpec", problems)
+    };
+    let mut ints: BTreeMap<&str, u64> = BTreeMap::new();
+    for key in ["timesteps", "episodes", "max_episode_length", "repetitions"] {
+        // Nor does it use a budget or repetitions given to every experiment.
+        if plans && shared(key) {
+            continue;
+        }
+        if let Some(v) = cfg.get(key).filter(|v| !v.is_null()) {
+            let at = [Seg::Key(key.into())];
+            match v.as_u64() {
+                Some(0) => {
+                    let what = match key {
+                        "repetitions" => "at least 1 repetition",
+                        "max_episode_length" => "a maximum episode length of at least 1",
+                        _ => "a budget of at least 1",
+                    };
+                    problems.push(Problem {
+                        path: prov.map(&at, exp_path),
+                        message: format!("expected {what}, found 0"),
+                    });
+                }
+                Some(n) if key == "repetitions" && n > u32::MAX as u64 => problems.push(Problem {
+                    path: prov.map(&at, exp_path),
+                    message: format!("expected at most {} repetitions, found {n}", u32::MAX),
+                }),
+                Some(n) => {
+                    ints.insert(key, n);
+                }
+                None => problems.push(Problem {
+                    path: prov.map(&at, exp_path),
+                    message: format!("expected a positive integer, found {}", schema::describe(v)),
+                }),
+            }
+        }
+    }
+    if problems.len() > before {
+        return None;
+    }
+    // Without an environment (an unknown one, reported already) the other parts are
+    // still checked.
+    let env: Option<EnvSpec> = match env_v {
+        Some(v) => Some(typed(v, "environment", prov, exp_path, problems)?),
+        None => None,
+    };
+    let algorithm: AlgorithmSpec = typed(alg_v, "algorithm", prov, exp_path, problems)?;
+    let mut policy: Option<PolicySpec> = None;
+    let mut notes = Vec::new();
+    let policy_src = prov
+        .get(&[Seg::Key("policy".into())])
+        .filter(|_| pol_v.is_some());
+    let inherited = |src: &Path| src.starts_with(&Path::root().key("defaults"));
+    if algorithm.needs_policy() {
+        match pol_v {
+            Some(v) => policy = Some(typed(v, "policy", prov, exp_path, problems)?),
+            None => missing(problems, Problem { path: prov.map(&[Seg::Key("algorithm".into())], exp_path), message: "this algorithm learns from a behaviour policy: set `policy` (e.g. `{kind: epsilon_greedy, epsilon: 0.1}`)".into() }),
+        }
+    } else if let Some(src) = policy_src {
+        match (&algorithm, inherited(&src)) {
+            // A policy inherited from `defaults` is simply not used by Q-value iteration.
+            (AlgorithmSpec::QValueIteration(_), true) => {}
+            (AlgorithmSpec::QValueIteration(_), false) => problems.push(Problem {
+                path: src,
+                message: "Q-value iteration takes no policy; remove it".into(),
+            }),
+            (_, true) => notes.push(
+                "the `policy` inherited from `defaults` is ignored: an external agent uses its own behaviour policy".to_string(),
+            ),
+            (_, false) => problems.push(Problem {
+                path: src,
+                message: "an external agent chooses its own actions and takes no `policy`; remove it (its behaviour policy is the agent's own)".into(),
+            }),
+        }
+    }
+    if algorithm.learns() {
+        match (ints.get("timesteps"), ints.get("episodes")) {
+            (None, None) => missing(problems, Problem {
+                path: exp_path.clone(),
+                message:
+                    "no budget: set `timesteps` or `episodes` (in the experiment or in `defaults`)"
+                        .into(),
+            }),
+            (None, Some(_)) if !ints.contains_key("max_episode_length") => missing(problems, Problem {
+                path: prov.map(&[Seg::Key("episodes".into())], exp_path),
+                message: "an episode budget needs `max_episode_length` too: an episode that never reaches a terminal state would otherwise run forever".into(),
+            }),
+            (Some(_), Some(_)) => problems.push(both_budgets(prov, exp_path)),
+            _ => {}
+        }
+    }
+    let agent = match algorithm.external() {
+        Some(x) => crate::suite::agent::resolve(x, ctx.base_dir, &|at: &[Seg]| {
+            let mut full = vec![Seg::Key("algorithm".into())];
+            full.extend_from_slice(at);
+            prov.map(&full, exp_path)
+        })
+        .map_err(|ps| problems.extend(ps))
+        .ok(),
+        None => None,
+    };
+    if let Some(env) = &env {
+        relative_problems(env.problems(), "environment", prov, exp_path, problems);
+    }
+    relative_problems(algorithm.problems(), "algorithm", prov, exp_path, problems);
+    if let Some(p) = &policy {
+        relative_problems(p.problems(), "policy", prov, exp_path, problems);
+    }
+    if problems.len() > before {
+        return None;
+    }
+    let env = env?;
+    let needs_budget = algorithm.learns();
+    let budget = Budget {
+        timesteps: if needs_budget {
+            ints.get("timesteps").copied()
+        } else {
+            None
+        },
+        episodes: if needs_budget {
+            ints.get("episodes").copied()
+        } else {
+            None
+        },
+        max_episode_length: if needs_budget {
+            ints.get("max_episode_length").copied()
+        } else {
+            None
+        },
+    };
+    let repetitions = if needs_budget {
+        ints.get("repetitions").copied().unwrap_or(1) as u32
+    } else {
+        1
+    };
+
+    let mut params = BTreeMap::new();
+    flatten(
+        "environment",
+        &serde_json::to_value(&env).expect("serialise"),
+        &mut params,
+    );
+    flatten(
+        "algorithm",
+        &serde_json::to_value(&algorithm).expect("serialise"),
+        &mut params,
+    );
+    if let Some(p) = &policy {
+        flatten(
+            "policy",
+            &serde_json::to_value(p).expect("serialise"),
+            &mut params,
+        );
+    }
+    for (k, v) in [
+        ("timesteps", budget.timesteps),
+        ("episodes", budget.episodes),
+        ("max_episode_length", budget.max_episode_length),
+    ] {
+        if let Some(v) = v {
+            params.insert(k.to_string(), Value::from(v));
+        }
+    }
+    // Operational settings of an external agent (timeout, limits, extra files) do not
+    // change its numbers: they stay out of the seed and the configuration's id.
+    let numeric: BTreeMap<&String, &Value> = params
+        .iter()
+        .filter(|(k, _)| !crate::run::algo::external::OPERATIONAL.contains(&k.as_str()))
+        .collect();
+    let canonical = serde_json::to_string(&numeric).expect("serialise");
+    params.insert("repetitions".into(), Value::from(repetitions));
+    let environment_name = cfg
+        .get("environment_name")
+        .and_then(Value::as_str)
+        .unwrap_or_default()
+        .to_string();
+    let id = format!(
+        "c{}",
+        &sha256_hex(format!("{canonical}\nrepetitions={repetitions}").as_bytes())[..10]
+    );
+    Some(RunConfig {
+        id,
+        label: String::new(),
+        params,
+        environment_name,
+        environment: env,
+        algorithm,
+        policy,
+        budget,
+        repetitions,
+        canonical,
+        agent,
+        notes,
+        stage: Default::default(),
+    })
+}
+
+/// Both budgets set: when one of them is inherited, say where from and how to unset it.
+fn both_budgets(prov: &Provenance, exp_path: &Path) -> Problem {
+    let from = |k: &str| prov.map(&[Seg::Key(k.into())], exp_path);
+    let (t, e) = (from("timesteps"), from("episodes"));
+    let defaults = Path::root().key("defaults");
+    let inherited = |p: &Path| p.starts_with(&defaults);
+    let (path, message) = match (inherited(&t), inherited(&e)) {
+        (true, false) => (
+            e,
+            format!(
+                "set either `timesteps` or `episodes`, not both: this sets `episodes`, and `timesteps` comes from `{t}`; unset the inherited one here with `timesteps: null`"
+            ),
+        ),
+        (false, true) => (
+            t,
+            format!(
+                "set either `timesteps` or `episodes`, not both: this sets `timesteps`, and `episodes` comes from `{e}`; unset the inherited one here with `episodes: null`"
+            ),
+        ),
+        _ => (e, "set either `timesteps` or `episodes`, not both".into()),
+    };
+    Problem { path, message }
+}
+
+fn typed<T: serde::de::DeserializeOwned>(
+    v: Value,
+    key: &str,
+    prov: &Provenance,
+    exp_path: &Path,
+    problems: &mut Vec<Problem>,
+) -> Option<T> {
+    match serde_json::from_value(v) {
+        Ok(t) => Some(t),
+        Err(e) => {
+            problems.push(Problem {
+                path: prov.map(&[Seg::Key(key.into())], exp_path),
+                message: e.to_string(),
+            });
+            None
+        }
+    }
+}

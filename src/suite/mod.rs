@@ -10,6 +10,7 @@
 pub mod agent;
 pub mod agent_folder;
 pub mod check_form;
+pub mod checks;
 pub mod config;
 pub mod evaluate;
 pub mod expand;
@@ -573,73 +574,15 @@ pub fn load_plan_in(
         if broken.checks.contains(&i) {
             continue;
         }
-        let cp = at("checks").index(i);
-        for (field, message) in crate::suite::check_form::form_problems(c) {
-            let p = if field.is_empty() {
-                cp.clone()
-            } else {
-                cp.key(&field)
-            };
-            problems.push(Problem { path: p, message });
-        }
         // Under `--set` overrides a selector may legitimately match nothing (say after
         // `repetitions=2`); such a check then fails at evaluation, saying why.
         // A check of an experiment that failed to expand is not evaluated: its problem is
         // the experiment's.
-        let Some(e) = experiments
+        let e = experiments
             .iter()
             .find(|e| e.id == c.experiment)
-            .filter(|_| opts.overrides.is_empty() && !failed.contains(&c.experiment))
-        else {
-            continue;
-        };
-        let mut selectors = vec![("config", &c.config)];
-        if let Some(b) = &c.beats {
-            selectors.push(("beats", b));
-        }
-        for (field, sel) in selectors {
-            let picked = crate::suite::check_form::select(&e.configs, |c| &c.params, sel);
-            if let ([one], Some(m)) = (&picked[..], &c.metric) {
-                let dp = !one.algorithm.learns();
-                let dp_metric = crate::suite::check_form::DP_METRICS.contains(&m.as_str());
-                if dp != dp_metric && crate::suite::check_form::METRICS.contains(&m.as_str()) {
-                    problems.push(Problem {
-                        path: cp.key("metric"),
-                        message: if dp {
-                            format!("`{m}` is a learning metric, but `{}` is a Q-value iteration; expected one of {}", one.label, crate::suite::check_form::DP_METRICS.join(", "))
-                        } else {
-                            format!("`{m}` is a Q-value iteration metric, but `{}` learns; expected one of {}", one.label, crate::suite::check_form::LEARNING_METRICS.join(", "))
-                        },
-                    });
-                }
-            }
-            let n = picked.len();
-            let per_agent = crate::suite::check_form::per_agent(&e.configs, |c| &c.params, sel);
-            let graded = !per_agent.is_empty()
-                && per_agent.iter().all(|(_, s)| {
-                    crate::suite::check_form::select(&e.configs, |c| &c.params, s).len() == 1
-                });
-            // A check graded once per agent selects one configuration per agent.
-            if graded || (field == "beats" && n > 1) {
-                continue;
-            }
-            for (key, message) in selector::diagnose(&e.configs, &e.swept, &e.id, sel) {
-                // A check without `config` is located at the check itself.
-                let base = if sel.is_empty() && field == "config" {
-                    cp.clone()
-                } else {
-                    cp.key(field)
-                };
-                problems.push(Problem {
-                    path: key.map_or(base.clone(), |k| base.key(&k)),
-                    message: if sel.is_empty() {
-                        format!("no `{field}` given: {message}")
-                    } else {
-                        message
-                    },
-                });
-            }
-        }
+            .filter(|_| opts.overrides.is_empty() && !failed.contains(&c.experiment));
+        checks::check(i, c, e, &mut problems);
     }
 
     for (p, ids) in set_problems {

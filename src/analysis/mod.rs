@@ -77,7 +77,10 @@ struct CurveAcc {
     applied: AppliedSmoothing,
     smoother: Smoother,
     sum: Vec<f64>,
+    /// Per index, the repetitions shorter than the axis that reach it ...
     count: Vec<u32>,
+    /// ... plus the repetitions covering the whole axis, counted here once.
+    full: u32,
     smoothed: Vec<Welford>,
     /// The range of every value pushed: smoothed values and bands are clamped to it.
     lo: f64,
@@ -95,6 +98,7 @@ impl CurveAcc {
             len,
             sum: vec![0.0; len],
             count: vec![0; len],
+            full: 0,
             smoothed: vec![Welford::new(); indices.len()],
             lo: f64::INFINITY,
             hi: f64::NEG_INFINITY,
@@ -110,24 +114,68 @@ impl CurveAcc {
         for (s, &v) in self.sum.iter_mut().zip(&x[..n]) {
             *s += v;
         }
-        for c in &mut self.count[..n] {
-            *c += 1;
-        }
-        // A filter with negative weights (Savitzky-Golay at the edges) can leave the range
-        // of the values it averages; the metric cannot, so each smoothed value is clamped
-        // to the repetition's own range.
         let (lo, hi) = x[..n]
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
                 (a.min(v), b.max(v))
             });
+        self.cover(n);
+        self.smooth(&x[..n], lo, hi);
+    }
+
+    /// As [`Self::push`] for a curve given by its runs `(value, count)`, decoded into `buf`
+    /// in the same pass that adds it to the sums (the same additions, in the same order).
+    /// The range is taken over the runs: a run repeats one value, so folding `min` and
+    /// `max` over runs or over timesteps gives the same bits.
+    fn push_runs(&mut self, runs: &[(f64, u64)], buf: &mut Vec<f64>) {
+        let total = runs.iter().map(|r| r.1).sum::<u64>();
+        let n = usize::try_from(total).unwrap_or(usize::MAX).min(self.len);
+        buf.resize(n, 0.0);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut t = 0usize;
+        for &(r, c) in runs {
+            if t == n {
+                break;
+            }
+            let take = usize::try_from(c).unwrap_or(usize::MAX).min(n - t);
+            for (s, b) in self.sum[t..t + take].iter_mut().zip(&mut buf[t..t + take]) {
+                *s += r;
+                *b = r;
+            }
+            if take > 0 {
+                (lo, hi) = (lo.min(r), hi.max(r));
+            }
+            t += take;
+        }
+        self.cover(n);
+        self.smooth(&buf[..n], lo, hi);
+    }
+
+    /// Count a repetition reaching the first `n` indices: a repetition covering the whole
+    /// axis (the usual case) is counted once, not at every index.
+    fn cover(&mut self, n: usize) {
+        if n == self.len {
+            self.full += 1;
+        } else {
+            for c in &mut self.count[..n] {
+                *c += 1;
+            }
+        }
+    }
+
+    /// Push the smoothed values of one repetition's (cut) curve `x`, whose values lie in
+    /// `[lo, hi]`.
+    fn smooth(&mut self, x: &[f64], lo: f64, hi: f64) {
+        let n = x.len();
         self.lo = self.lo.min(lo);
         self.hi = self.hi.max(hi);
+        // A filter with negative weights (Savitzky-Golay at the edges) can leave the range
+        // of the values it averages; the metric cannot, so each smoothed value is clamped
+        // to the repetition's own range.
         let clamp = |v: f64| v.clamp(lo, hi);
         if n == self.len {
             let sm = &mut self.smoothed;
-            self.smoother
-                .apply_with(&x[..n], |k, v| sm[k].push(clamp(v)));
+            self.smoother.apply_with(x, |k, v| sm[k].push(clamp(v)));
         } else if n > 0 {
             // A shorter repetition: smooth its own curve, points it reaches only.
             let reach: Vec<usize> = self.indices.iter().copied().filter(|&i| i < n).collect();
@@ -141,7 +189,7 @@ impl CurveAcc {
             );
             let s = Smoother::new(&applied, n, &reach);
             let sm = &mut self.smoothed;
-            s.apply_with(&x[..n], |k, v| sm[k].push(clamp(v)));
+            s.apply_with(x, |k, v| sm[k].push(clamp(v)));
         }
     }
 
@@ -150,12 +198,16 @@ impl CurveAcc {
             .sum
             .iter()
             .zip(&self.count)
-            .map(|(&s, &c)| if c > 0 { s / c as f64 } else { 0.0 })
+            .map(|(&s, &c)| {
+                let c = c + self.full;
+                if c > 0 { s / c as f64 } else { 0.0 }
+            })
             .collect();
         let raw_mean: Vec<f64> = self.indices.iter().map(|&i| means[i]).collect();
         let n: Vec<u32> = self.smoothed.iter().map(|w| w.count() as u32).collect();
         // The smoothed mean curve, evaluated from the per-timestep means when every
-        // repetition covers the whole axis (otherwise the mean of the smoothed repetitions).
+        // repetition covers the whole axis (otherwise the mean of the smoothed repetitions);
+        // `full` is added to every count, so the counts are equal when these are.
         let full = self
             .count
             .first()
@@ -426,13 +478,13 @@ impl ConfigAccumulator {
         let reward = l.reward.get_or_insert_with(|| {
             CurveAcc::new(CurveMetric::Reward, axis, self.points, &self.smoothing)
         });
-        l.buf.resize(len as usize, 0.0);
-        o.rewards.decode_into(&mut l.buf);
-        reward.push(&l.buf);
-        let x: Vec<u64> = reward.indices.iter().map(|&i| i as u64 + 1).collect();
-        let ep = l.episodes_curve.get_or_insert_with(|| EpisodesAcc {
-            points: vec![Welford::new(); x.len()],
-            x,
+        reward.push_runs(&o.rewards.0, &mut l.buf);
+        let ep = l.episodes_curve.get_or_insert_with(|| {
+            let x: Vec<u64> = reward.indices.iter().map(|&i| i as u64 + 1).collect();
+            EpisodesAcc {
+                points: vec![Welford::new(); x.len()],
+                x,
+            }
         });
         ep.push(o);
 

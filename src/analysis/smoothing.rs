@@ -152,7 +152,7 @@ pub struct Smoother {
 }
 
 /// Points evaluated together by [`Smoother::apply_with`].
-const LANES: usize = 4;
+const LANES: usize = 8;
 
 impl Smoother {
     /// The smoother `applied` for curves of length `len`, evaluated at `indices`.
@@ -233,47 +233,75 @@ impl Smoother {
     /// Call `f(k, value)` for the k-th chosen index, in order.
     ///
     /// Each value is the dot product of its row with its window, summed strictly from the
-    /// first term to the last (the order that fixes its bits). Runs of points sharing a
-    /// row (every interior point) are evaluated [`LANES`] at a time with interleaved but
+    /// first term to the last (the order that fixes its bits). Consecutive points whose
+    /// rows have the same length (every point of a Savitzky-Golay filter, the interior
+    /// of a moving average) are evaluated [`LANES`] at a time with interleaved but
     /// separate accumulators: the same additions in the same order per point, without
-    /// one long chain of dependent additions.
+    /// one long chain of dependent additions (a group short of [`LANES`] points repeats
+    /// its last point in the spare lanes, whose values are dropped).
     pub fn apply_with(&self, x: &[f64], mut f: impl FnMut(usize, f64)) {
         debug_assert_eq!(x.len(), self.len);
         let mut k = 0;
         while k < self.points.len() {
             let (start, r) = self.points[k];
-            if r != usize::MAX
-                && let Some(group) = self.points.get(k..k + LANES)
-                && group.iter().all(|p| p.1 == r)
-            {
-                let row = &self.rows[r];
-                let mut acc = [-0.0f64; LANES];
-                let w: [&[f64]; LANES] =
-                    std::array::from_fn(|l| &x[group[l].0..group[l].0 + row.len()]);
-                for (j, c) in row.iter().enumerate() {
-                    for l in 0..LANES {
-                        acc[l] += c * w[l][j];
-                    }
-                }
-                for (l, v) in acc.into_iter().enumerate() {
-                    f(k + l, v);
-                }
-                k += LANES;
+            if r == usize::MAX {
+                f(k, x[start]);
+                k += 1;
                 continue;
             }
-            let v = if r == usize::MAX {
-                x[start]
+            let n = self.rows[r].len();
+            let m = self.points[k..]
+                .iter()
+                .take(LANES)
+                .take_while(|p| p.1 != usize::MAX && self.rows[p.1].len() == n)
+                .count();
+            let group = &self.points[k..k + m];
+            let lane = |l: usize| group[l.min(m - 1)];
+            let windows: [&[f64]; LANES] = std::array::from_fn(|l| {
+                let s = lane(l).0;
+                &x[s..s + n]
+            });
+            let acc = if group.iter().all(|p| p.1 == r) {
+                dot_shared(&self.rows[r], windows)
             } else {
-                let row = &self.rows[r];
-                row.iter()
-                    .zip(&x[start..start + row.len()])
-                    .map(|(c, v)| c * v)
-                    .sum()
+                dot_lanes(std::array::from_fn(|l| &self.rows[lane(l).1][..]), windows)
             };
-            f(k, v);
-            k += 1;
+            for (l, &v) in acc[..m].iter().enumerate() {
+                f(k + l, v);
+            }
+            k += m;
         }
     }
+}
+
+/// `row . w[l]` for every lane, each summed from the first term to the last (from `-0.0`,
+/// as `Iterator::sum`); every `w[l]` has `row.len()` values.
+#[inline(always)]
+fn dot_shared(row: &[f64], w: [&[f64]; LANES]) -> [f64; LANES] {
+    let n = row.len();
+    let w: [&[f64]; LANES] = std::array::from_fn(|l| &w[l][..n]);
+    let mut acc = [-0.0f64; LANES];
+    for (j, &c) in row.iter().enumerate() {
+        for l in 0..LANES {
+            acc[l] += c * w[l][j];
+        }
+    }
+    acc
+}
+
+/// As [`dot_shared`] with a row per lane (all of one length).
+#[inline(always)]
+fn dot_lanes(rows: [&[f64]; LANES], w: [&[f64]; LANES]) -> [f64; LANES] {
+    let n = rows[0].len();
+    let rows: [&[f64]; LANES] = std::array::from_fn(|l| &rows[l][..n]);
+    let w: [&[f64]; LANES] = std::array::from_fn(|l| &w[l][..n]);
+    let mut acc = [-0.0f64; LANES];
+    for j in 0..n {
+        for l in 0..LANES {
+            acc[l] += rows[l][j] * w[l][j];
+        }
+    }
+    acc
 }
 
 /// Coefficients giving the value at window position `j` of the least-squares polynomial of

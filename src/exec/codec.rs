@@ -37,11 +37,9 @@ pub fn encode(outcome: &Outcome) -> Vec<u8> {
     match outcome {
         Outcome::Learning(l) => {
             let mut out = Vec::with_capacity(64 + l.q.len() * 7 + l.episodes.len() * 2);
-            if episode_shaped(l) {
-                out.push(b'E');
-                encode_shaped(l, &mut out);
-            } else {
-                out.push(b'G');
+            out.push(b'E');
+            if !encode_shaped(l, &mut out) {
+                out[0] = b'G';
                 encode_generic(l, &mut out);
             }
             encode_q(&l.q, &mut out);
@@ -113,47 +111,6 @@ fn decode_indicators(r: &mut Reader, max_steps: u64) -> Option<Vec<IndicatorSeri
     Some(out)
 }
 
-/// Whether the episodes tile the timesteps exactly and their returns are the in-order
-/// sums of their rewards (what a `Recorder` produces).
-fn episode_shaped(l: &LearningOutcome) -> bool {
-    // Maximal runs (what the decoder rebuilds): no empty run, no two equal neighbours.
-    if l.rewards.0.iter().any(|r| r.1 == 0)
-        || l.rewards
-            .0
-            .windows(2)
-            .any(|w| w[0].0.to_bits() == w[1].0.to_bits())
-    {
-        return false;
-    }
-    let mut rewards = l.rewards.0.iter().copied().filter(|r| r.1 > 0);
-    let mut cur: Option<(f64, u64)> = rewards.next();
-    let mut end = 0u64;
-    for e in &l.episodes {
-        if e.length == 0 || end.checked_add(e.length) != Some(e.end) {
-            return false;
-        }
-        end = e.end;
-        let mut ret = 0.0f64;
-        let mut left = e.length;
-        while left > 0 {
-            let Some((r, n)) = cur.as_mut() else {
-                return false;
-            };
-            let take = (*n).min(left);
-            ret = add_repeated(ret, *r, take);
-            *n -= take;
-            left -= take;
-            if *n == 0 {
-                cur = rewards.next();
-            }
-        }
-        if ret.to_bits() != e.ret.to_bits() {
-            return false;
-        }
-    }
-    cur.is_none()
-}
-
 /// `acc + r + r + ... + r` (`n` additions, in order), in one step when every partial sum
 /// is an integer of at most 52 bits, where each addition is exact (gridworld rewards).
 fn add_repeated(mut acc: f64, r: f64, n: u64) -> f64 {
@@ -162,13 +119,21 @@ fn add_repeated(mut acc: f64, r: f64, n: u64) -> f64 {
     if n == 0 {
         return acc;
     }
-    if r.fract() == 0.0 && acc.fract() == 0.0 && nf < EXACT && acc.abs() + nf * r.abs() < EXACT {
+    // `x == x as i64 as f64` tests "an integer" for |x| < 2^52 without a call to `trunc`
+    // (NaN casts to 0 and fails; the bound rules out infinities).
+    let integer = |x: f64| x.abs() < EXACT && x == x as i64 as f64;
+    if integer(r) && integer(acc) && nf < EXACT && acc.abs() + nf * r.abs() < EXACT {
         return acc + nf * r;
     }
     for _ in 0..n {
         acc += r;
     }
     acc
+}
+
+/// Slice equality by a plain loop: shapes are a few words, shorter than a `memcmp` call.
+fn same(a: &[u64], b: &[u64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y)
 }
 
 /// Distinct values (by bits) in first-appearance order, with a lookup from bits to index
@@ -263,47 +228,98 @@ fn get_repeats(r: &mut Reader, count: u64, bound: u64) -> Option<Vec<u64>> {
     Some(v)
 }
 
-fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) {
-    let values = Dict::new(l.rewards.0.iter().map(|r| r.0));
+/// Write the shaped form of `l` into `out`, or return `false` (with `out` unchanged) when
+/// the episodes do not tile the timesteps exactly with returns that are the in-order sums
+/// of their rewards (what a `Recorder` produces), or the reward runs are not maximal (no
+/// empty run, no two equal neighbours: what the decoder rebuilds).
+///
+/// One pass over the episodes; per episode only a reused buffer is touched, and the
+/// dictionary of shapes is consulted only when an episode's shape differs from the last.
+fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) -> bool {
+    let runs = &l.rewards.0;
+    if runs.iter().any(|r| r.1 == 0)
+        || runs
+            .windows(2)
+            .any(|w| w[0].0.to_bits() == w[1].0.to_bits())
+    {
+        return false;
+    }
+    let mark = out.len();
+    let values = Dict::new(runs.iter().map(|r| r.0));
     put_values(out, &values.list);
     varint(out, l.episodes.len() as u64);
     put_repeats(out, l.episodes.iter().map(|e| e.length));
-    // Shapes: (terminated, [(value index, count)]) per episode, split at episode ends.
+    // Shapes: [terminated, v0, v1, c1, v2, c2, ...] per episode, split at episode ends
+    // (the first run's count is implied by the episode length).
     let mut shapes: Vec<Vec<u64>> = Vec::new();
     let mut shape_index: HashMap<Vec<u64>, u64> = HashMap::new();
     let mut ids = Vec::with_capacity(l.episodes.len());
-    let mut runs = l.rewards.0.iter().copied().filter(|r| r.1 > 0);
-    let mut cur = runs.next();
-    let mut shape = Vec::new();
+    let mut next = 0usize;
+    let mut cur: Option<(f64, u64)> = runs.first().copied();
+    let mut shape: Vec<u64> = Vec::with_capacity(16);
+    let mut end = 0u64;
+    let mut last: Option<u64> = None;
+    // The dictionary indices of the last two values met (episodes alternate between few).
+    let mut seen: [Option<(u64, u64)>; 2] = [None; 2];
     for e in &l.episodes {
+        if e.length == 0 || end.checked_add(e.length) != Some(e.end) {
+            out.truncate(mark);
+            return false;
+        }
+        end = e.end;
         shape.clear();
         shape.push(u64::from(e.terminated));
+        let mut ret = 0.0f64;
         let mut left = e.length;
         while left > 0 {
-            // `episode_shaped` checked that the runs cover every episode.
-            let Some((r, n)) = cur.as_mut() else { break };
+            let Some((r, n)) = cur.as_mut() else {
+                out.truncate(mark);
+                return false;
+            };
             let take = (*n).min(left);
-            shape.push(values.of(*r));
-            shape.push(take);
+            ret = add_repeated(ret, *r, take);
+            let bits = r.to_bits();
+            let v = match seen.iter().flatten().find(|s| s.0 == bits) {
+                Some(s) => s.1,
+                None => {
+                    let v = values.of(*r);
+                    seen[1] = seen[0];
+                    seen[0] = Some((bits, v));
+                    v
+                }
+            };
+            shape.push(v);
+            if shape.len() > 2 {
+                shape.push(take);
+            }
             *n -= take;
             left -= take;
             if *n == 0 {
-                cur = runs.next();
+                next += 1;
+                cur = runs.get(next).copied();
             }
         }
-        // The first run's count is implied by the episode length.
-        if shape.len() >= 3 {
-            shape.remove(2);
+        if ret.to_bits() != e.ret.to_bits() {
+            out.truncate(mark);
+            return false;
         }
-        // Consecutive episodes mostly share a shape: try the last one before hashing.
-        let id = match ids.last() {
-            Some(&last) if shapes[last as usize] == shape => last,
-            _ => *shape_index.entry(shape.clone()).or_insert_with(|| {
-                shapes.push(shape.clone());
-                shapes.len() as u64 - 1
-            }),
+        let id = match last {
+            Some(id) if same(&shapes[id as usize], &shape) => id,
+            _ => match shape_index.get(&shape) {
+                Some(&id) => id,
+                None => {
+                    shapes.push(shape.clone());
+                    shape_index.insert(shape.clone(), shapes.len() as u64 - 1);
+                    shapes.len() as u64 - 1
+                }
+            },
         };
+        last = Some(id);
         ids.push(id);
+    }
+    if cur.is_some() {
+        out.truncate(mark);
+        return false;
     }
     varint(out, shapes.len() as u64);
     for s in &shapes {
@@ -315,6 +331,7 @@ fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) {
         }
     }
     put_repeats(out, ids.into_iter());
+    true
 }
 
 fn decode_shaped(r: &mut Reader, max_steps: u64) -> Option<LearningOutcome> {
@@ -442,12 +459,11 @@ const Q_DICT_MAX: usize = 127;
 
 fn encode_q(q: &[f64], out: &mut Vec<u8>) {
     varint(out, q.len() as u64);
-    let mut tops: Vec<u16> = Vec::new();
-    let mut index: HashMap<u16, u8> = HashMap::new();
+    // The dictionary holds a few dozen entries: a linear scan beats hashing.
+    let mut tops: Vec<u16> = Vec::with_capacity(Q_DICT_MAX);
     for v in q {
         let top = (v.to_bits() >> 48) as u16;
-        if tops.len() < Q_DICT_MAX && !index.contains_key(&top) {
-            index.insert(top, tops.len() as u8);
+        if tops.len() < Q_DICT_MAX && !tops.contains(&top) {
             tops.push(top);
         }
     }
@@ -457,10 +473,10 @@ fn encode_q(q: &[f64], out: &mut Vec<u8>) {
     }
     for v in q {
         let bits = v.to_bits();
-        match index.get(&((bits >> 48) as u16)) {
-            Some(&i) if bits & 0xFFFF_FFFF_FFFF == 0 => out.push(i | 0x80),
-            Some(&i) => {
-                out.push(i);
+        match tops.iter().position(|&t| t == (bits >> 48) as u16) {
+            Some(i) if bits & 0xFFFF_FFFF_FFFF == 0 => out.push(i as u8 | 0x80),
+            Some(i) => {
+                out.push(i as u8);
                 out.extend(&bits.to_le_bytes()[..6]);
             }
             None => {

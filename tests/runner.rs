@@ -102,15 +102,14 @@ fn a_corrupt_cache_entry_is_detected_and_recomputed() {
     let dir = tempfile::tempdir().unwrap();
     let p = plan(SUITE, &[]);
     let (first, _) = run(&p, 2, Some(dir.path()));
-    // Corrupt one entry (flip a byte in the middle) and truncate another.
-    let mut entries: Vec<_> = walk(dir.path());
-    entries.sort();
-    let mut bytes = std::fs::read(&entries[0]).unwrap();
-    let mid = bytes.len() / 2;
-    bytes[mid] ^= 0x40;
-    std::fs::write(&entries[0], &bytes).unwrap();
-    let b1 = std::fs::read(&entries[1]).unwrap();
-    std::fs::write(&entries[1], &b1[..b1.len() / 3]).unwrap();
+    // Corrupt two entries: flip a byte in the payload of two records of the pack.
+    let pack = walk(&dir.path().join("packs")).remove(0);
+    let (_, records) = rlsuite::exec::cache::open_pack(&pack).unwrap();
+    let mut bytes = std::fs::read(&pack).unwrap();
+    for r in &records[..2] {
+        bytes[(r.1 + u64::from(r.2) / 2) as usize] ^= 0x40;
+    }
+    std::fs::write(&pack, &bytes).unwrap();
     let (second, s) = run(&p, 2, Some(dir.path()));
     assert_eq!(s.invalid_cache, 2);
     assert_eq!(s.computed, 2);
@@ -119,8 +118,14 @@ fn a_corrupt_cache_entry_is_detected_and_recomputed() {
     assert_eq!(
         (s.invalid_cache, s.computed),
         (0, 0),
-        "the entries were rewritten"
+        "the recomputed copies are found"
     );
+    // A pack cut in the middle of a record: the entries from there on are missing.
+    let cut = records[records.len() / 2].1 as usize;
+    std::fs::write(&pack, &bytes[..cut]).unwrap();
+    let (third, s) = run(&p, 2, Some(dir.path()));
+    assert_eq!(first, third);
+    assert_eq!(s.invalid_cache, 0);
 }
 
 fn walk(dir: &Path) -> Vec<std::path::PathBuf> {

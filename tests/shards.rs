@@ -373,12 +373,13 @@ fn prune_removes_only_unreferenced_entries() {
     assert!(o.status.success(), "{}", stderr(&o));
     let foreign = d.path().join("c/notes.txt");
     std::fs::write(&foreign, "mine").unwrap();
+    // Entries: the records of the packs.
     let count = |dir: &Path| -> usize {
-        std::fs::read_dir(dir)
+        std::fs::read_dir(dir.join("packs"))
             .unwrap()
             .flatten()
-            .filter(|e| e.path().is_dir() && e.file_name().len() == 2)
-            .map(|e| std::fs::read_dir(e.path()).unwrap().count())
+            .filter_map(|e| rlsuite::exec::cache::open_pack(&e.path()))
+            .map(|(_, records)| records.len())
             .sum()
     };
     let before = count(&d.path().join("c"));
@@ -436,13 +437,12 @@ fn prune_removes_only_unreferenced_entries() {
 
 #[test]
 fn a_gridworld_repetition_of_the_assignment_takes_under_four_kilobytes() {
-    // The assignment's 2363 repetitions at this size stay under 10 MB.
+    // The assignment's 2363 repetitions at this size stay under 10 MB; packed, the disk
+    // holds about these bytes (not a 4 KB block per repetition).
     let plan = load(
         &std::fs::read_to_string("suites/assignment1.yaml").unwrap(),
         &[],
     );
-    let dir = tempfile::tempdir().unwrap();
-    let cache = rlsuite::exec::cache::Cache::new(dir.path());
     // Learning entries: the mean sampled size times the learning repetitions; Q-value
     // iteration entries (JSON, one per configuration) counted as they are.
     let (mut learn_bytes, mut learn_n, mut learn_runs, mut dp_bytes) = (0u64, 0u64, 0u64, 0u64);
@@ -454,11 +454,9 @@ fn a_gridworld_repetition_of_the_assignment_takes_under_four_kilobytes() {
         }
         // The first configuration of each experiment, two repetitions each.
         for rep in 0..2.min(c.repetitions) {
-            let key = rlsuite::exec::cache::key(plan.suite.seed, &e.id, &c.canonical, rep);
-            cache
-                .put(&key, &run_repetition(plan.suite.seed, &e.id, c, rep))
-                .unwrap();
-            let len = std::fs::metadata(cache.path_of(&key)).unwrap().len();
+            let o = run_repetition(plan.suite.seed, &e.id, c, rep);
+            let len =
+                (rlsuite::exec::codec::encode(&o).len() + rlsuite::exec::cache::RECORD_HEAD) as u64;
             if dp {
                 dp_bytes += len * e.configs.len() as u64;
             } else {
@@ -472,6 +470,58 @@ fn a_gridworld_repetition_of_the_assignment_takes_under_four_kilobytes() {
     assert!(
         estimate < 10_000_000,
         "about {estimate} bytes for the suite"
+    );
+}
+
+#[test]
+fn a_run_writes_one_pack_whose_disk_usage_is_its_bytes() {
+    let d = suite_dir();
+    let o = rlsuite(
+        d.path(),
+        &[
+            "run",
+            "s.yaml",
+            "--cache",
+            "c",
+            "--out",
+            "o",
+            "--quiet",
+            "--threads",
+            "2",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let packs: Vec<_> = std::fs::read_dir(d.path().join("c/packs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    assert_eq!(packs.len(), 1, "one pack per process, whatever the threads");
+    let (_, records) = rlsuite::exec::cache::open_pack(&packs[0]).unwrap();
+    let keys: std::collections::HashSet<_> = records.iter().map(|r| r.0).collect();
+    let plan = load(SUITE, &[]);
+    let distinct: std::collections::HashSet<_> =
+        shard::units(&plan).into_iter().map(|u| u.key).collect();
+    assert_eq!(keys.len(), distinct.len(), "every repetition once");
+    assert_eq!(records.len(), distinct.len());
+    // Blocks on disk: the pack's bytes rounded up, not a block per entry.
+    use std::os::unix::fs::MetadataExt;
+    let m = std::fs::metadata(&packs[0]).unwrap();
+    assert!(
+        m.blocks() * 512 <= m.len() + 65536,
+        "{} blocks for {} bytes",
+        m.blocks(),
+        m.len()
+    );
+    // A rerun computes nothing and writes no pack.
+    let o = rlsuite(
+        d.path(),
+        &["run", "s.yaml", "--cache", "c", "--out", "o", "--quiet"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_dir(d.path().join("c/packs")).unwrap().count(),
+        1
     );
 }
 

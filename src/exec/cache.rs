@@ -1,30 +1,41 @@
 //! The per-repetition, content-addressed result cache.
 //!
-//! Each finished (configuration, repetition) is one file `<dir>/<k[0..2]>/<k>.bin`, where
-//! `k` is the hex SHA-256 of everything that determines the repetition's numbers: the
-//! cache format, the crate version, a fingerprint of the code of `src/run/` and the seed
-//! derivation (made by `build.rs`), the seed derivation, the suite seed, the experiment
-//! id, the configuration's canonical parameters (the environment, algorithm, policy and
-//! budget) and the repetition index. The folder is `<out>/.cache` unless `--cache DIR`
-//! names another; since entries are files named by their key, shards on many machines
-//! can write into one folder, and separate folders merge by copying (a union).
+//! Each finished (configuration, repetition) is one *entry* keyed by `k`, the SHA-256 of
+//! everything that determines the repetition's numbers: the cache format, the crate
+//! version, a fingerprint of the code of `src/run/` and the seed derivation (made by
+//! `build.rs`), the seed derivation, the suite seed, the experiment id, the
+//! configuration's canonical parameters (the environment, algorithm, policy and budget)
+//! and the repetition index. The folder is `<out>/.cache` unless `--cache DIR` names
+//! another.
 //!
-//! An entry is [`MAGIC`] (8 bytes), the key (32 raw bytes), the SHA-256 of the payload
-//! (32 bytes) and the payload, encoded compactly by [`crate::exec::codec`] (a 50 000-step
-//! gridworld repetition takes about 3 KB), with the experiment's indicator series if it
-//! records any. The indicators are part of the key ([`crate::exec::shard::units`]): they
-//! change what is recorded, not the numbers.
+//! ## Packs
+//! Entries live in *packs*, `<dir>/packs/<32 hex>.pack`: a process appends the entries
+//! it computes to a pack of its own, created exclusively under a random name and held
+//! under an advisory lock while it is written. A pack is [`MAGIC`] followed by records:
+//! [`RECORD`] (4 bytes), the key (32 raw bytes), the payload's length (u32), the first 16
+//! bytes of the SHA-256 of key and payload, and the payload, encoded compactly by
+//! [`crate::exec::codec`] (a 50 000-step gridworld repetition takes about 3 KB). Each
+//! record is one `write`; a record cut short (a full disk, a kill) is the pack's end for
+//! every reader, and the writer truncates it away and continues in a new pack.
 //!
-//! Reading trusts nothing: the entry is opened without following symlinks and without
-//! blocking, and ignored unless it is a regular file no larger than its configuration's
-//! budget allows ([`Limits`]), checked on the open handle before anything is read; then
-//! the magic, the key, the checksum and the payload are checked, and the decoded outcome
-//! must fit the budget (the timesteps or episodes it asks for, the Q-table's size). An
-//! entry failing any of these is [`Lookup::Invalid`] and recomputed, never trusted.
+//! So shards on many machines write into one folder without contending for anything
+//! (each has its own packs), separate folders merge by copying (`cp -r`, `rsync`: packs
+//! have unique names, a merge is a union), and the disk holds the bytes of the entries
+//! rather than a file-system block and a directory slot per repetition. A key found in
+//! several packs (merged caches, an entry recomputed after it failed its checks) is
+//! served by the first copy that passes them. `rlsuite cache prune` rewrites packs
+//! without their unreferenced records ([`crate::exec::status::prune`]).
 //!
-//! Writing is atomic: the entry goes to a temporary file with an unpredictable name,
-//! created exclusively without following symlinks, then renamed into place; the cache
-//! folder gets a `CACHEDIR.TAG` so backup tools skip it.
+//! Reading trusts nothing: packs are opened without following symlinks and without
+//! blocking, and skipped unless they are regular files starting with [`MAGIC`]; a
+//! record's length must lie within the file and within what its configuration's budget
+//! allows ([`Limits`]) before anything is read; then the checksum and the payload are
+//! checked, and the decoded outcome must fit the budget (the timesteps or episodes it
+//! asks for, the Q-table's size). An entry failing any of these is [`Lookup::Invalid`]
+//! and recomputed, never trusted. Only the keys a run asks about are indexed
+//! ([`Cache::for_keys`]), so a forged pack of many records costs no memory.
+//!
+//! The cache folder gets a `CACHEDIR.TAG` so backup tools skip it.
 
 use crate::exec::codec;
 use crate::run::algo::{AlgorithmSpec, Budget};
@@ -34,15 +45,25 @@ use crate::run::outcome::Outcome;
 use crate::suite::plan::RunConfig;
 use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
-use std::io::{Read, Write};
-use std::os::unix::fs::OpenOptionsExt;
+use std::collections::{HashMap, HashSet};
+use std::fs::File;
+use std::io::{BufReader, Read, Write};
+use std::os::unix::fs::{FileExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
-/// The first bytes of every entry of this format.
-pub const MAGIC: &[u8; 8] = b"rlsc-v2\n";
-const HEAD: usize = MAGIC.len() + 32 + 32;
+/// The first bytes of every pack of this format.
+pub const MAGIC: &[u8; 8] = b"rlsp-v3\n";
+/// The first bytes of every record.
+pub const RECORD: &[u8; 4] = b"rec3";
+/// A record's bytes before its payload: marker, key, length, checksum.
+pub const RECORD_HEAD: usize = 4 + 32 + 4 + 16;
+/// The folder of the packs inside the cache folder.
+pub const PACKS: &str = "packs";
+/// A pack is closed and a new one begun past this size.
+const PACK_MAX: u64 = 1 << 28;
+/// Copies of one key indexed at most (a forged cache may repeat a key endlessly).
+const MAX_COPIES: usize = 4;
 
 /// The cache key of one repetition (64 hex digits).
 pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> String {
@@ -106,7 +127,7 @@ impl Limits {
         }
     }
 
-    /// The largest entry an honest repetition of this configuration can produce.
+    /// The largest payload an honest repetition of this configuration can produce.
     pub fn max_bytes(&self) -> u64 {
         let q = self.q_len as u64;
         let body = if self.dp {
@@ -121,7 +142,7 @@ impl Limits {
                 .saturating_add(q.saturating_mul(9))
                 .saturating_add(4096)
         };
-        (HEAD as u64).saturating_add(body).min(MAX_ENTRY_BYTES)
+        body.min(MAX_ENTRY_BYTES)
     }
 
     /// Why a decoded outcome does not fit the budget, if it does not.
@@ -194,80 +215,358 @@ fn table_len(env: &EnvSpec) -> usize {
 pub enum Lookup {
     Hit(Box<Outcome>),
     Miss,
-    /// An entry exists but cannot be trusted; it will be overwritten.
+    /// An entry exists but cannot be trusted; it will be recomputed.
     Invalid(String),
 }
 
+/// A raw cache key.
+pub type RawKey = [u8; 32];
+
+/// Where a record's payload lies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Loc {
+    pack: usize,
+    offset: u64,
+    len: u32,
+    sum: [u8; 16],
+}
+
+/// The records of the packs, by key.
+#[derive(Default)]
+struct Index {
+    packs: Vec<(PathBuf, Arc<File>)>,
+    map: HashMap<RawKey, Vec<Loc>>,
+}
+
+impl Index {
+    fn add(&mut self, key: RawKey, loc: Loc) {
+        let copies = self.map.entry(key).or_default();
+        if copies.len() < MAX_COPIES && !copies.contains(&loc) {
+            copies.push(loc);
+        }
+    }
+}
+
+/// This process's pack being appended to.
+struct Writer {
+    file: Arc<File>,
+    path: PathBuf,
+    len: u64,
+    /// Its number in the index, once the index exists.
+    pack: Option<usize>,
+}
+
 /// A cache folder.
-#[derive(Clone, Debug)]
 pub struct Cache {
     dir: PathBuf,
-    /// Folders already checked to be real folders: the 256 subfolders, then the root.
-    checked: Arc<[AtomicBool; 257]>,
+    /// The keys to index (all when `None`).
+    wanted: Option<HashSet<RawKey>>,
+    index: Mutex<Option<Index>>,
+    writer: Mutex<Option<Writer>>,
+}
+
+impl std::fmt::Debug for Cache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Cache").field("dir", &self.dir).finish()
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl Cache {
+    /// The cache in `dir`, indexing every key it holds.
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         Cache {
             dir: dir.into(),
-            checked: Arc::new(std::array::from_fn(|_| AtomicBool::new(false))),
+            wanted: None,
+            index: Mutex::new(None),
+            writer: Mutex::new(None),
         }
     }
 
-    /// Make sure `dir` (slot `i` of `checked`) is a real folder, once per process.
-    fn ensure(&self, i: usize, dir: &Path) -> std::io::Result<()> {
-        if self.checked[i].load(Ordering::Relaxed) {
-            return Ok(());
+    /// The cache in `dir`, indexing only `keys` (the keys a run will look up).
+    pub fn for_keys<'a>(dir: impl Into<PathBuf>, keys: impl IntoIterator<Item = &'a str>) -> Self {
+        Cache {
+            wanted: Some(keys.into_iter().filter_map(raw_key).collect()),
+            ..Self::new(dir)
         }
-        real_dir(dir)?;
-        if i == 256 {
-            tag(dir);
-        }
-        self.checked[i].store(true, Ordering::Relaxed);
-        Ok(())
     }
 
     pub fn dir(&self) -> &Path {
         &self.dir
     }
 
-    pub fn path_of(&self, key: &str) -> PathBuf {
-        self.dir.join(&key[..2]).join(format!("{key}.bin"))
+    /// The folder of the packs.
+    pub fn packs_dir(&self) -> PathBuf {
+        self.dir.join(PACKS)
+    }
+
+    /// The copies of `key` in the packs, building the index on first use.
+    fn locate(&self, key: &RawKey) -> (Vec<Loc>, Vec<(PathBuf, Arc<File>)>) {
+        let mut index = lock(&self.index);
+        let index = index.get_or_insert_with(|| {
+            let mut ix = Index::default();
+            scan_packs(&self.packs_dir(), &mut |path, file, records| {
+                let pack = ix.packs.len();
+                let mut any = false;
+                for (key, offset, len, sum) in records {
+                    if self.wanted.as_ref().is_none_or(|w| w.contains(&key)) {
+                        ix.add(
+                            key,
+                            Loc {
+                                pack,
+                                offset,
+                                len,
+                                sum,
+                            },
+                        );
+                        any = true;
+                    }
+                }
+                if any {
+                    ix.packs.push((path, file));
+                }
+            });
+            // This process's own pack, if it was begun before the index.
+            if let Some(w) = lock(&self.writer).as_mut() {
+                w.pack = ix.packs.iter().position(|p| p.0 == w.path);
+                if w.pack.is_none() {
+                    w.pack = Some(ix.packs.len());
+                    ix.packs.push((w.path.clone(), w.file.clone()));
+                }
+            }
+            ix
+        });
+        let locs = index.map.get(key).cloned().unwrap_or_default();
+        let files = locs.iter().map(|l| index.packs[l.pack].clone()).collect();
+        (locs, files)
     }
 
     /// Look an entry up, checking it against `limits`.
     pub fn get(&self, key: &str, limits: &Limits) -> Lookup {
-        let path = self.path_of(key);
-        let bytes = match read_bounded(&path, limits.max_bytes()) {
-            Ok(Some(b)) => b,
-            Ok(None) => return Lookup::Miss,
-            Err(why) => return Lookup::Invalid(format!("{}: {why}", path.display())),
+        let Some(raw) = raw_key(key) else {
+            return Lookup::Miss;
         };
-        match decode(&bytes, key, limits) {
-            Ok(o) => Lookup::Hit(Box::new(o)),
-            Err(why) => Lookup::Invalid(format!("{}: {why}", path.display())),
+        let (locs, files) = self.locate(&raw);
+        let mut why = None;
+        for (loc, (path, file)) in locs.iter().zip(&files) {
+            match read_entry(file, &raw, loc, limits) {
+                Ok(o) => return Lookup::Hit(Box::new(o)),
+                Err(w) => {
+                    why.get_or_insert_with(|| format!("{} (entry {key}): {w}", path.display()));
+                }
+            }
+        }
+        match why {
+            Some(w) => Lookup::Invalid(w),
+            None => Lookup::Miss,
         }
     }
 
-    /// Store an entry atomically.
+    /// Store an entry.
     pub fn put(&self, key: &str, outcome: &Outcome) -> std::io::Result<()> {
         self.put_encoded(key, &codec::encode(outcome))
     }
 
-    /// Store an already encoded payload ([`codec::encode`]) atomically.
+    /// Store an already encoded payload ([`codec::encode`]): one record appended to this
+    /// process's pack.
     pub fn put_encoded(&self, key: &str, payload: &[u8]) -> std::io::Result<()> {
         let raw = raw_key(key).ok_or_else(|| std::io::Error::other("malformed cache key"))?;
-        let mut bytes = Vec::with_capacity(payload.len() + HEAD);
-        bytes.extend_from_slice(MAGIC);
-        bytes.extend_from_slice(&raw);
-        bytes.extend_from_slice(&Sha256::digest(payload));
-        bytes.extend_from_slice(payload);
-        let path = self.path_of(key);
-        let sub = self.dir.join(&key[..2]);
-        self.ensure(256, &self.dir)?;
-        self.ensure(usize::from(raw[0]), &sub)?;
-        write_exclusive(&sub, &path, &bytes)
+        let len = u32::try_from(payload.len())
+            .ok()
+            .filter(|&l| u64::from(l) <= MAX_ENTRY_BYTES)
+            .ok_or_else(|| std::io::Error::other("cache entry too large"))?;
+        let sum = checksum(&raw, payload);
+        let record = record_bytes(&raw, &sum, payload);
+        let mut guard = lock(&self.writer);
+        if guard.as_ref().is_some_and(|w| w.len >= PACK_MAX) {
+            *guard = None;
+        }
+        if guard.is_none() {
+            *guard = Some(self.begin_pack()?);
+        }
+        let Some(w) = guard.as_mut() else {
+            return Err(std::io::Error::other("no pack"));
+        };
+        let offset = w.len + RECORD_HEAD as u64;
+        if let Err(e) = (&*w.file).write_all(&record) {
+            // Cut the partial record away (readers stop there anyway) and begin anew.
+            let _ = w.file.set_len(w.len);
+            *guard = None;
+            return Err(e);
+        }
+        w.len += record.len() as u64;
+        let (path, file, pack) = (w.path.clone(), w.file.clone(), w.pack);
+        drop(guard);
+        // Make the entry visible to this process's later lookups.
+        if let Some(ix) = lock(&self.index).as_mut() {
+            let pack = pack.unwrap_or_else(|| {
+                ix.packs.push((path, file));
+                ix.packs.len() - 1
+            });
+            if let Some(w) = lock(&self.writer).as_mut()
+                && w.pack.is_none()
+            {
+                w.pack = Some(pack);
+            }
+            if self.wanted.as_ref().is_none_or(|k| k.contains(&raw)) {
+                ix.add(
+                    raw,
+                    Loc {
+                        pack,
+                        offset,
+                        len,
+                        sum,
+                    },
+                );
+            }
+        }
+        Ok(())
     }
+
+    /// Create this process's pack (and the folders, refusing symlinked ones).
+    fn begin_pack(&self) -> std::io::Result<Writer> {
+        real_dir(&self.dir)?;
+        tag(&self.dir);
+        let dir = self.packs_dir();
+        real_dir(&dir)?;
+        let path = dir.join(format!("{}.pack", crate::atomic::random_hex()));
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(&path)?;
+        // Held while this process writes: `cache prune` leaves locked packs alone.
+        let _ = file.try_lock();
+        (&file).write_all(MAGIC)?;
+        Ok(Writer {
+            file: Arc::new(file),
+            path,
+            len: MAGIC.len() as u64,
+            pack: None,
+        })
+    }
+}
+
+/// The first 16 bytes of SHA-256 over the key and the payload.
+fn checksum(key: &RawKey, payload: &[u8]) -> [u8; 16] {
+    let mut h = Sha256::new();
+    h.update(key);
+    h.update(payload);
+    let d = h.finalize();
+    let mut out = [0u8; 16];
+    out.copy_from_slice(&d[..16]);
+    out
+}
+
+/// Read, check and decode one record's payload.
+fn read_entry(file: &File, key: &RawKey, loc: &Loc, limits: &Limits) -> Result<Outcome, String> {
+    let max = limits.max_bytes();
+    if u64::from(loc.len) > max {
+        return Err(format!(
+            "{} bytes, more than this configuration's entries can take ({max}); ignored unread",
+            loc.len
+        ));
+    }
+    let mut payload = vec![0u8; loc.len as usize];
+    file.read_exact_at(&mut payload, loc.offset)
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if checksum(key, &payload) != loc.sum {
+        return Err("checksum mismatch (corrupt)".into());
+    }
+    let o = codec::decode(&payload, limits.max_steps, limits.q_len)
+        .ok_or_else(|| "unreadable payload".to_string())?;
+    match limits.misfit(&o) {
+        Some(why) => Err(format!("{why}; recomputed")),
+        None => Ok(o),
+    }
+}
+
+/// One record of a pack: key, payload offset, payload length, checksum.
+pub type RecordInfo = (RawKey, u64, u32, [u8; 16]);
+
+/// Call `f(path, file, records)` for every pack of `dir` (in name order) that is a
+/// regular file (not followed if a symlink, not blocked on if a FIFO) starting with
+/// [`MAGIC`]; `records` are its complete records, up to the first malformed or cut one.
+pub fn scan_packs(dir: &Path, f: &mut dyn FnMut(PathBuf, Arc<File>, Vec<RecordInfo>)) {
+    // A symlinked packs folder is not read.
+    if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) {
+        return;
+    }
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut names: Vec<PathBuf> = rd
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(is_pack_name)
+        })
+        .collect();
+    names.sort();
+    for path in names {
+        if let Some((file, records)) = open_pack(&path) {
+            f(path, Arc::new(file), records);
+        }
+    }
+}
+
+/// Open a pack and list its complete records (`None`: not a pack).
+pub fn open_pack(path: &Path) -> Option<(File, Vec<RecordInfo>)> {
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+        .open(path)
+        .ok()?;
+    let meta = file.metadata().ok()?;
+    if !meta.is_file() {
+        return None;
+    }
+    let size = meta.len();
+    let mut r = BufReader::with_capacity(1 << 16, &file);
+    let mut magic = [0u8; 8];
+    r.read_exact(&mut magic).ok()?;
+    if &magic != MAGIC {
+        return None;
+    }
+    let mut records = Vec::new();
+    let mut at = MAGIC.len() as u64;
+    let mut head = [0u8; RECORD_HEAD];
+    while at + RECORD_HEAD as u64 <= size {
+        if r.read_exact(&mut head).is_err() || &head[..4] != RECORD {
+            break;
+        }
+        let mut key = [0u8; 32];
+        key.copy_from_slice(&head[4..36]);
+        let len = u32::from_le_bytes([head[36], head[37], head[38], head[39]]);
+        let mut sum = [0u8; 16];
+        sum.copy_from_slice(&head[40..56]);
+        let offset = at + RECORD_HEAD as u64;
+        if offset + u64::from(len) > size || u64::from(len) > MAX_ENTRY_BYTES {
+            break;
+        }
+        records.push((key, offset, len, sum));
+        if r.seek_relative(i64::from(len)).is_err() {
+            break;
+        }
+        at = offset + u64::from(len);
+    }
+    drop(r);
+    Some((file, records))
+}
+
+/// Whether a file name is a pack's (`<32 hex>.pack`).
+pub fn is_pack_name(name: &str) -> bool {
+    name.strip_suffix(".pack").is_some_and(|k| {
+        k.len() == 32
+            && k.bytes()
+                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    })
 }
 
 /// Create `dir` if needed and refuse it unless it is a real folder (not a symlink).
@@ -330,42 +629,8 @@ pub(crate) fn is_temporary(name: &str) -> bool {
     name.starts_with('.') && name.contains(".tmp-")
 }
 
-/// Read a regular file of at most `max` bytes without following a symlink or blocking on
-/// a FIFO; `Ok(None)` when there is none. Metadata is checked on the open handle first.
-fn read_bounded(path: &Path, max: u64) -> Result<Option<Vec<u8>>, String> {
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-        .open(path);
-    let mut file = match file {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) if e.raw_os_error() == Some(libc::ELOOP) => return Err("a symlink, ignored".into()),
-        Err(e) => return Err(e.to_string()),
-    };
-    let meta = file.metadata().map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file, ignored".into());
-    }
-    if meta.len() > max {
-        return Err(format!(
-            "{} bytes, more than this configuration's entries can take ({max}); ignored unread",
-            meta.len()
-        ));
-    }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    // Never more than `max` (the file may grow after the check).
-    Read::by_ref(&mut file)
-        .take(max + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > max {
-        return Err("grew past its limit while being read; ignored".into());
-    }
-    Ok(Some(bytes))
-}
-
-fn raw_key(key: &str) -> Option<[u8; 32]> {
+/// A key's 32 raw bytes (`None` unless 64 lowercase or uppercase hex digits).
+pub fn raw_key(key: &str) -> Option<RawKey> {
     if key.len() != 64 {
         return None;
     }
@@ -376,24 +641,20 @@ fn raw_key(key: &str) -> Option<[u8; 32]> {
     Some(raw)
 }
 
-fn decode(bytes: &[u8], key: &str, limits: &Limits) -> Result<Outcome, String> {
-    if bytes.len() < HEAD || &bytes[..MAGIC.len()] != MAGIC {
-        return Err("not an rlsuite cache entry of this format".into());
-    }
-    if raw_key(key).as_ref().map(|k| &k[..]) != Some(&bytes[MAGIC.len()..MAGIC.len() + 32]) {
-        return Err("the entry belongs to another key".into());
-    }
-    let sum = &bytes[MAGIC.len() + 32..HEAD];
-    let payload = &bytes[HEAD..];
-    if Sha256::digest(payload).as_slice() != sum {
-        return Err("checksum mismatch (corrupt or truncated)".into());
-    }
-    let o = codec::decode(payload, limits.max_steps, limits.q_len)
-        .ok_or_else(|| "unreadable payload".to_string())?;
-    match limits.misfit(&o) {
-        Some(why) => Err(format!("{why}; recomputed")),
-        None => Ok(o),
-    }
+/// The checksum a record of `key` with `payload` must carry (for `cache prune`).
+pub fn record_checksum(key: &RawKey, payload: &[u8]) -> [u8; 16] {
+    checksum(key, payload)
+}
+
+/// The record bytes of one entry (for `cache prune`'s rewritten packs).
+pub fn record_bytes(key: &RawKey, sum: &[u8; 16], payload: &[u8]) -> Vec<u8> {
+    let mut record = Vec::with_capacity(RECORD_HEAD + payload.len());
+    record.extend_from_slice(RECORD);
+    record.extend_from_slice(key);
+    record.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+    record.extend_from_slice(sum);
+    record.extend_from_slice(payload);
+    record
 }
 
 /// The default cache folder of an output folder.
@@ -429,6 +690,15 @@ mod tests {
         Outcome::Learning(rec.finish(vec![0.5; 4]))
     }
 
+    /// The packs of a cache folder, in name order.
+    fn packs(dir: &Path) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir.join(PACKS))
+            .map(|rd| rd.flatten().map(|e| e.path()).collect())
+            .unwrap_or_default();
+        v.sort();
+        v
+    }
+
     #[test]
     fn indicator_series_round_trip_and_must_fit_the_experiment() {
         let dir = tempfile::tempdir().unwrap();
@@ -460,114 +730,172 @@ mod tests {
     }
 
     #[test]
-    fn round_trips_and_rejects_corruption_and_foreign_entries() {
+    fn entries_are_appended_to_one_pack_and_read_back_by_another_process() {
         let dir = tempfile::tempdir().unwrap();
-        let cache = Cache::new(dir.path());
         let lim = limits(10, 4);
-        let k = key(1, "e", "{}", 0);
-        assert!(matches!(cache.get(&k, &lim), Lookup::Miss));
-        cache.put(&k, &outcome(10)).unwrap();
-        match cache.get(&k, &lim) {
-            Lookup::Hit(o) => assert_eq!(*o, outcome(10)),
-            other => panic!("{other:?}"),
+        let keys: Vec<String> = (0..5).map(|r| key(1, "e", "{}", r)).collect();
+        {
+            let cache = Cache::new(dir.path());
+            assert!(matches!(cache.get(&keys[0], &lim), Lookup::Miss));
+            for k in &keys {
+                cache.put(k, &outcome(10)).unwrap();
+            }
+            // Visible at once to the process that wrote them.
+            assert!(matches!(cache.get(&keys[4], &lim), Lookup::Hit(_)));
         }
         assert!(dir.path().join("CACHEDIR.TAG").is_file());
-        // Flip one payload byte: the checksum catches it.
-        let p = cache.path_of(&k);
-        let mut b = std::fs::read(&p).unwrap();
-        let last = b.len() - 2;
-        b[last] ^= 1;
+        assert_eq!(packs(dir.path()).len(), 1, "one pack per process");
+        // A later process (here: a new Cache) indexes only the keys it asks for.
+        let later = Cache::for_keys(dir.path(), keys[..2].iter().map(String::as_str));
+        assert!(matches!(later.get(&keys[1], &lim), Lookup::Hit(o) if *o == outcome(10)));
+        assert!(matches!(later.get(&keys[3], &lim), Lookup::Miss));
+        // A second writer begins its own pack: no shared file between processes.
+        Cache::new(dir.path())
+            .put(&key(1, "e", "{}", 9), &outcome(10))
+            .unwrap();
+        assert_eq!(packs(dir.path()).len(), 2);
+    }
+
+    #[test]
+    fn corrupt_records_are_invalid_a_cut_pack_ends_early_and_a_good_copy_wins() {
+        let dir = tempfile::tempdir().unwrap();
+        let lim = limits(10, 4);
+        let (k0, k1) = (key(1, "e", "{}", 0), key(1, "e", "{}", 1));
+        {
+            let cache = Cache::new(dir.path());
+            cache.put(&k0, &outcome(10)).unwrap();
+            cache.put(&k1, &outcome(10)).unwrap();
+        }
+        let p = packs(dir.path()).remove(0);
+        let good = std::fs::read(&p).unwrap();
+        // Flip a payload byte of the first record: the checksum catches it.
+        let mut b = good.clone();
+        b[MAGIC.len() + RECORD_HEAD + 3] ^= 1;
         std::fs::write(&p, &b).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("checksum")));
-        // An entry copied from another key is foreign.
-        let k2 = key(1, "e", "{}", 1);
-        cache.put(&k2, &outcome(10)).unwrap();
-        std::fs::copy(cache.path_of(&k2), &p).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("another key")));
-        // Truncated.
-        std::fs::write(&p, b"rlsuite").unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
-        // No temporary file is left behind.
-        let leftovers = std::fs::read_dir(p.parent().unwrap())
-            .unwrap()
-            .filter(|e| is_temporary(&e.as_ref().unwrap().file_name().to_string_lossy()))
-            .count();
-        assert_eq!(leftovers, 0);
+        let cache = Cache::new(dir.path());
+        assert!(matches!(cache.get(&k0, &lim), Lookup::Invalid(m) if m.contains("checksum")));
+        assert!(matches!(cache.get(&k1, &lim), Lookup::Hit(_)));
+        // Recomputed: the new copy, in this process's pack, is served from now on.
+        cache.put(&k0, &outcome(10)).unwrap();
+        assert!(matches!(cache.get(&k0, &lim), Lookup::Hit(_)));
+        drop(cache);
+        assert!(matches!(
+            Cache::new(dir.path()).get(&k0, &lim),
+            Lookup::Hit(_)
+        ));
+        // A pack cut inside its second record: the first still reads, the second is missing.
+        std::fs::write(&p, &good[..good.len() - 5]).unwrap();
+        let cache = Cache::for_keys(dir.path(), [k1.as_str()]);
+        assert!(matches!(cache.get(&k1, &lim), Lookup::Miss));
+        // A record whose key was altered belongs to another key.
+        let mut b = good.clone();
+        b[MAGIC.len() + 4] ^= 0x10;
+        std::fs::write(&p, &b).unwrap();
+        let mut raw = raw_key(&k0).unwrap();
+        raw[0] ^= 0x10;
+        let forged = hex(&raw);
+        assert!(
+            matches!(Cache::new(dir.path()).get(&forged, &lim), Lookup::Invalid(m) if m.contains("checksum"))
+        );
+        // Foreign bytes under a pack's name, and an old-format entry, are not packs.
+        std::fs::write(&p, b"rlsc-v2\ngarbage").unwrap();
+        assert!(matches!(
+            Cache::new(dir.path()).get(&k1, &lim),
+            Lookup::Miss
+        ));
     }
 
     #[test]
     fn an_entry_that_does_not_fit_its_budget_is_recomputed_though_its_checksum_matches() {
         let dir = tempfile::tempdir().unwrap();
-        let cache = Cache::new(dir.path());
         let k = key(1, "e", "{}", 0);
         // A well-formed entry with 9 timesteps where the budget asks for 10.
-        cache.put(&k, &outcome(9)).unwrap();
+        Cache::new(dir.path()).put(&k, &outcome(9)).unwrap();
+        let cache = Cache::new(dir.path());
         assert!(
             matches!(cache.get(&k, &limits(10, 4)), Lookup::Invalid(m) if m.contains("do not fit the budget"))
         );
-        // The right length but a Q-table of the wrong size.
-        cache.put(&k, &outcome(10)).unwrap();
-        assert!(
-            matches!(cache.get(&k, &limits(10, 5)), Lookup::Invalid(m) if m.contains("Q-table"))
-        );
-        // An episode budget: the number of episodes must match (outcome(10) has a
-        // terminated episode of 9 steps and a truncated one of 1).
+        // An episode budget: the number of episodes must match (outcome(9) has one
+        // terminated episode of 9 steps).
         let mut lim = limits(10, 4);
-        lim.budget = Budget::episodes(3);
-        lim.max_steps = 1000;
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
         lim.budget = Budget::episodes(1);
-        cache.put(&k, &outcome(9)).unwrap();
+        lim.max_steps = 1000;
         assert!(matches!(cache.get(&k, &lim), Lookup::Hit(_)));
+        lim.budget = Budget::episodes(3);
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
+        // The right length but a Q-table of the wrong size.
+        let k2 = key(1, "e", "{}", 1);
+        cache.put(&k2, &outcome(10)).unwrap();
+        assert!(
+            matches!(cache.get(&k2, &limits(10, 5)), Lookup::Invalid(m) if m.contains("Q-table"))
+        );
     }
 
     #[test]
-    fn non_regular_and_oversized_entries_are_ignored_unread() {
+    fn non_regular_and_oversized_records_are_ignored_unread() {
         let dir = tempfile::tempdir().unwrap();
-        let cache = Cache::new(dir.path());
         let lim = limits(10, 4);
         let k = key(1, "e", "{}", 0);
-        let p = cache.path_of(&k);
-        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-        // A symlink to a valid entry elsewhere is not followed.
-        let elsewhere = dir.path().join("elsewhere.bin");
-        cache.put(&k, &outcome(10)).unwrap();
+        Cache::new(dir.path()).put(&k, &outcome(10)).unwrap();
+        let p = packs(dir.path()).remove(0);
+        // A symlink to a valid pack elsewhere is not followed.
+        let elsewhere = dir.path().join("elsewhere");
         std::fs::rename(&p, &elsewhere).unwrap();
         std::os::unix::fs::symlink(&elsewhere, &p).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("symlink")));
+        assert!(matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Miss));
         std::fs::remove_file(&p).unwrap();
         // A FIFO neither blocks nor is read.
         let c = std::ffi::CString::new(p.as_os_str().as_encoded_bytes()).unwrap();
         assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
-        assert!(
-            matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("not a regular file"))
-        );
+        let t = std::time::Instant::now();
+        assert!(matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Miss));
         std::fs::remove_file(&p).unwrap();
         // A folder.
         std::fs::create_dir(&p).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
+        assert!(matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Miss));
         std::fs::remove_dir(&p).unwrap();
-        // A sparse file far larger than the budget allows: refused from its metadata.
-        let f = std::fs::File::create(&p).unwrap();
-        f.set_len(50 << 30).unwrap();
-        let t = std::time::Instant::now();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("ignored unread")));
-        assert!(t.elapsed() < std::time::Duration::from_secs(1));
-        // put replaces whatever is there (the sparse file) atomically.
-        cache.put(&k, &outcome(10)).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Hit(_)));
+        // A record claiming far more bytes than the budget allows, in a sparse pack that
+        // holds them: refused from its length, unread.
+        let mut head = MAGIC.to_vec();
+        let raw = raw_key(&k).unwrap();
+        head.extend_from_slice(RECORD);
+        head.extend_from_slice(&raw);
+        head.extend_from_slice(&(1u32 << 30).to_le_bytes());
+        head.extend_from_slice(&[0u8; 16]);
+        std::fs::write(&p, &head).unwrap();
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&p)
+            .unwrap()
+            .set_len(head.len() as u64 + (1 << 30))
+            .unwrap();
+        assert!(
+            matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Invalid(m) if m.contains("ignored unread"))
+        );
+        assert!(t.elapsed() < std::time::Duration::from_secs(2));
+        // A length beyond the end of the pack: the pack ends before it.
+        head.truncate(MAGIC.len() + RECORD_HEAD);
+        std::fs::write(&p, &head).unwrap();
+        assert!(matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Miss));
     }
 
     #[test]
-    fn writing_refuses_a_symlinked_subfolder() {
+    fn writing_refuses_a_symlinked_packs_folder() {
         let dir = tempfile::tempdir().unwrap();
         let outside = tempfile::tempdir().unwrap();
         let cache = Cache::new(dir.path().join("c"));
         let k = key(1, "e", "{}", 0);
         std::fs::create_dir_all(dir.path().join("c")).unwrap();
-        std::os::unix::fs::symlink(outside.path(), dir.path().join("c").join(&k[..2])).unwrap();
+        std::os::unix::fs::symlink(outside.path(), dir.path().join("c").join(PACKS)).unwrap();
         assert!(cache.put(&k, &outcome(10)).is_err());
         assert_eq!(std::fs::read_dir(outside.path()).unwrap().count(), 0);
+        // Nor is it read.
+        std::fs::write(
+            outside.path().join(format!("{}.pack", "a".repeat(32))),
+            MAGIC,
+        )
+        .unwrap();
+        assert!(matches!(cache.get(&k, &limits(10, 4)), Lookup::Miss));
     }
 
     #[test]

@@ -114,14 +114,10 @@ fn decode_indicators(r: &mut Reader, max_steps: u64) -> Option<Vec<IndicatorSeri
 /// `acc + r + r + ... + r` (`n` additions, in order), in one step when every partial sum
 /// is an integer of at most 52 bits, where each addition is exact (gridworld rewards).
 fn add_repeated(mut acc: f64, r: f64, n: u64) -> f64 {
-    const EXACT: f64 = 4_503_599_627_370_496.0; // 2^52
     let nf = n as f64;
     if n == 0 {
         return acc;
     }
-    // `x == x as i64 as f64` tests "an integer" for |x| < 2^52 without a call to `trunc`
-    // (NaN casts to 0 and fails; the bound rules out infinities).
-    let integer = |x: f64| x.abs() < EXACT && x == x as i64 as f64;
     if integer(r) && integer(acc) && nf < EXACT && acc.abs() + nf * r.abs() < EXACT {
         return acc + nf * r;
     }
@@ -129,6 +125,31 @@ fn add_repeated(mut acc: f64, r: f64, n: u64) -> f64 {
         acc += r;
     }
     acc
+}
+
+/// Above this, not every integer is a double's exact neighbour's: 2^52.
+const EXACT: f64 = 4_503_599_627_370_496.0;
+
+/// Whether `x` is an integer of magnitude below 2^52: `x == x as i64 as f64` without a
+/// call to `trunc` (NaN casts to 0 and fails; the bound rules out infinities).
+#[inline(always)]
+fn integer(x: f64) -> bool {
+    x.abs() < EXACT && x == x as i64 as f64
+}
+
+/// [`add_repeated`] with [`integer`] of `acc` and of `r` known: the same result, and
+/// whether it is an integer below 2^52 (always so after the one-step addition).
+#[inline(always)]
+fn add_repeated_known(acc: f64, acc_int: bool, r: f64, r_int: bool, n: u64) -> (f64, bool) {
+    let nf = n as f64;
+    if n == 0 {
+        return (acc, acc_int);
+    }
+    if r_int && acc_int && nf < EXACT && acc.abs() + nf * r.abs() < EXACT {
+        return (acc + nf * r, true);
+    }
+    let s = add_repeated(acc, r, n);
+    (s, integer(s))
 }
 
 /// Slice equality by a plain loop: shapes are a few words, shorter than a `memcmp` call.
@@ -149,8 +170,14 @@ impl Dict {
             list: Vec::new(),
             index: HashMap::new(),
         };
+        let mut recent = [None; 2];
         for v in values {
             let b = v.to_bits();
+            // Runs alternate between few values: the last two met are checked first.
+            if recent.contains(&Some(b)) {
+                continue;
+            }
+            recent = [Some(b), recent[0]];
             if d.find(b).is_none() {
                 if d.list.len() >= SMALL {
                     d.index.insert(b, d.list.len() as u64);
@@ -259,8 +286,9 @@ fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) -> bool {
     let mut shape: Vec<u64> = Vec::with_capacity(16);
     let mut end = 0u64;
     let mut last: Option<u64> = None;
-    // The dictionary indices of the last two values met (episodes alternate between few).
-    let mut seen: [Option<(u64, u64)>; 2] = [None; 2];
+    // The last two values met (episodes alternate between few): bits, dictionary index,
+    // whether an integer.
+    let mut seen: [Option<(u64, u64, bool)>; 2] = [None; 2];
     for e in &l.episodes {
         if e.length == 0 || end.checked_add(e.length) != Some(e.end) {
             out.truncate(mark);
@@ -269,7 +297,7 @@ fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) -> bool {
         end = e.end;
         shape.clear();
         shape.push(u64::from(e.terminated));
-        let mut ret = 0.0f64;
+        let (mut ret, mut ret_int) = (0.0f64, true);
         let mut left = e.length;
         while left > 0 {
             let Some((r, n)) = cur.as_mut() else {
@@ -277,17 +305,17 @@ fn encode_shaped(l: &LearningOutcome, out: &mut Vec<u8>) -> bool {
                 return false;
             };
             let take = (*n).min(left);
-            ret = add_repeated(ret, *r, take);
             let bits = r.to_bits();
-            let v = match seen.iter().flatten().find(|s| s.0 == bits) {
-                Some(s) => s.1,
+            let (v, r_int) = match seen.iter().flatten().find(|s| s.0 == bits) {
+                Some(s) => (s.1, s.2),
                 None => {
-                    let v = values.of(*r);
+                    let s = (bits, values.of(*r), integer(*r));
                     seen[1] = seen[0];
-                    seen[0] = Some((bits, v));
-                    v
+                    seen[0] = Some(s);
+                    (s.1, s.2)
                 }
             };
+            (ret, ret_int) = add_repeated_known(ret, ret_int, *r, r_int, take);
             shape.push(v);
             if shape.len() > 2 {
                 shape.push(take);
@@ -457,26 +485,59 @@ fn decode_generic(r: &mut Reader, max_steps: u64) -> Option<LearningOutcome> {
 const Q_ESCAPE: u8 = 0xFF;
 const Q_DICT_MAX: usize = 127;
 
-fn encode_q(q: &[f64], out: &mut Vec<u8>) {
-    varint(out, q.len() as u64);
-    // The dictionary holds a few dozen entries: a linear scan beats hashing.
-    let mut tops: Vec<u16> = Vec::with_capacity(Q_DICT_MAX);
-    for v in q {
-        let top = (v.to_bits() >> 48) as u16;
-        if tops.len() < Q_DICT_MAX && !tops.contains(&top) {
-            tops.push(top);
+/// The Q dictionary's index of a value's top 16 bits: open addressing in 256 slots
+/// (the dictionary holds at most 127), no hashing library, no allocation.
+struct Tops {
+    list: Vec<u16>,
+    slots: [(u16, u8); 256],
+}
+
+impl Tops {
+    const EMPTY: u8 = 0xFF;
+
+    fn slot(&self, top: u16) -> (usize, Option<u8>) {
+        let mut i = usize::from((top.wrapping_mul(0x9E37) >> 8) as u8);
+        loop {
+            match self.slots[i] {
+                (_, Self::EMPTY) => return (i, None),
+                (t, v) if t == top => return (i, Some(v)),
+                _ => i = (i + 1) & 0xFF,
+            }
         }
     }
-    varint(out, tops.len() as u64);
-    for t in &tops {
+
+    fn new(q: &[f64]) -> Self {
+        let mut t = Tops {
+            list: Vec::with_capacity(Q_DICT_MAX),
+            slots: [(0, Self::EMPTY); 256],
+        };
+        for v in q {
+            if t.list.len() >= Q_DICT_MAX {
+                break;
+            }
+            let top = (v.to_bits() >> 48) as u16;
+            if let (i, None) = t.slot(top) {
+                t.slots[i] = (top, t.list.len() as u8);
+                t.list.push(top);
+            }
+        }
+        t
+    }
+}
+
+fn encode_q(q: &[f64], out: &mut Vec<u8>) {
+    varint(out, q.len() as u64);
+    let tops = Tops::new(q);
+    varint(out, tops.list.len() as u64);
+    for t in &tops.list {
         out.extend(t.to_le_bytes());
     }
     for v in q {
         let bits = v.to_bits();
-        match tops.iter().position(|&t| t == (bits >> 48) as u16) {
-            Some(i) if bits & 0xFFFF_FFFF_FFFF == 0 => out.push(i as u8 | 0x80),
+        match tops.slot((bits >> 48) as u16).1 {
+            Some(i) if bits & 0xFFFF_FFFF_FFFF == 0 => out.push(i | 0x80),
             Some(i) => {
-                out.push(i as u8);
+                out.push(i);
                 out.extend(&bits.to_le_bytes()[..6]);
             }
             None => {
@@ -708,6 +769,9 @@ mod tests {
                 slow.to_bits(),
                 "{acc} {r} {n}"
             );
+            let (known, int) = add_repeated_known(acc, integer(acc), r, integer(r), n);
+            assert_eq!(known.to_bits(), slow.to_bits(), "{acc} {r} {n}");
+            assert_eq!(int, integer(slow), "{acc} {r} {n}");
         }
     }
 

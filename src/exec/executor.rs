@@ -177,7 +177,11 @@ fn run_units(
         plan,
         units,
         todo,
-        cache: opts.cache.as_ref().map(Cache::new),
+        // Only the keys of this run are indexed.
+        cache: opts
+            .cache
+            .as_ref()
+            .map(|d| Cache::for_keys(d, todo.iter().map(|&i| units[i].key.as_str()))),
         fresh: opts.fresh,
         sink,
         limits,
@@ -375,8 +379,9 @@ impl Pipeline<'_> {
             let mut w = lock(&self.warnings);
             if w.is_empty() {
                 w.push(format!(
-                    "cannot write the cache entry {}: {err}",
-                    cache.path_of(&u.key).display()
+                    "cannot write the cache entry {} into {}: {err}",
+                    u.key,
+                    cache.packs_dir().display()
                 ));
             }
         }

@@ -896,6 +896,21 @@ fn hostile_paths_and_templates() -> Vec<Case> {
             "out/.cache/ab/abcd.bin",
             b"garbage",
         ),
+        (
+            "a garbage cache pack",
+            "out/.cache/packs/0123456789abcdef0123456789abcdef.pack",
+            b"garbage",
+        ),
+        (
+            "a cache pack whose record claims 4 GB",
+            "out/.cache/packs/00000000000000000000000000000000.pack",
+            b"rlsp-v3\nrec3\x01\x02\x03\x04\x05\x06\x07\x08\x09\x0a\x0b\x0c\x0d\x0e\x0f\x10\x11\x12\x13\x14\x15\x16\x17\x18\x19\x1a\x1b\x1c\x1d\x1e\x1f\x20\xff\xff\xff\xff0123456789abcdef",
+        ),
+        (
+            "a cache packs folder that is a file",
+            "out/.cache/packs",
+            b"x",
+        ),
     ];
     for (n, rel, bytes) in files {
         let mut c = run(&format!("plant: {n}"), BASE);

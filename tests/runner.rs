@@ -104,7 +104,7 @@ fn a_corrupt_cache_entry_is_detected_and_recomputed() {
     let (first, _) = run(&p, 2, Some(dir.path()));
     // Corrupt two entries: flip a byte in the payload of two records of the pack.
     let pack = walk(&dir.path().join("packs")).remove(0);
-    let (_, records) = rlsuite::exec::cache::open_pack(&pack).unwrap();
+    let (_, records) = rlsuite::exec::pack::open_pack(&pack).unwrap();
     let mut bytes = std::fs::read(&pack).unwrap();
     for r in &records[..2] {
         bytes[(r.1 + u64::from(r.2) / 2) as usize] ^= 0x40;

@@ -93,12 +93,17 @@ fn interrupt_a_long_run(sig: i32, code: i32) {
         assert!(!n.contains(".tmp-") && !n.starts_with(".generation"), "{n}");
     }
     let cache = dir.path().join(".cache");
-    let mut entries = 0;
     for e in std::fs::read_dir(&cache).unwrap() {
         let n = e.unwrap().file_name().to_string_lossy().into_owned();
         assert!(!n.contains(".tmp-"), "a temporary cache file: {n}");
-        entries += 1;
     }
+    // The repetitions finished before the signal are in the cache's packs.
+    let entries: usize = std::fs::read_dir(cache.join("packs"))
+        .unwrap()
+        .flatten()
+        .filter_map(|e| rlsuite::exec::pack::open_pack(&e.path()))
+        .map(|(_, records)| records.len())
+        .sum();
     assert!(entries > 0);
 }
 

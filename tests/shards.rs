@@ -378,7 +378,7 @@ fn prune_removes_only_unreferenced_entries() {
         std::fs::read_dir(dir.join("packs"))
             .unwrap()
             .flatten()
-            .filter_map(|e| rlsuite::exec::cache::open_pack(&e.path()))
+            .filter_map(|e| rlsuite::exec::pack::open_pack(&e.path()))
             .map(|(_, records)| records.len())
             .sum()
     };
@@ -456,7 +456,7 @@ fn a_gridworld_repetition_of_the_assignment_takes_under_four_kilobytes() {
         for rep in 0..2.min(c.repetitions) {
             let o = run_repetition(plan.suite.seed, &e.id, c, rep);
             let len =
-                (rlsuite::exec::codec::encode(&o).len() + rlsuite::exec::cache::RECORD_HEAD) as u64;
+                (rlsuite::exec::codec::encode(&o).len() + rlsuite::exec::pack::RECORD_HEAD) as u64;
             if dp {
                 dp_bytes += len * e.configs.len() as u64;
             } else {
@@ -497,7 +497,7 @@ fn a_run_writes_one_pack_whose_disk_usage_is_its_bytes() {
         .map(|e| e.path())
         .collect();
     assert_eq!(packs.len(), 1, "one pack per process, whatever the threads");
-    let (_, records) = rlsuite::exec::cache::open_pack(&packs[0]).unwrap();
+    let (_, records) = rlsuite::exec::pack::open_pack(&packs[0]).unwrap();
     let keys: std::collections::HashSet<_> = records.iter().map(|r| r.0).collect();
     let plan = load(SUITE, &[]);
     let distinct: std::collections::HashSet<_> =

@@ -9,14 +9,12 @@
 //! another.
 //!
 //! ## Packs
-//! Entries live in *packs*, `<dir>/packs/<32 hex>.pack`: a process appends the entries
-//! it computes to a pack of its own, created exclusively under a random name and held
-//! under an advisory lock while it is written. A pack is [`MAGIC`] followed by records:
-//! [`RECORD`] (4 bytes), the key (32 raw bytes), the payload's length (u32), the first 16
-//! bytes of the SHA-256 of key and payload, and the payload, encoded compactly by
-//! [`crate::exec::codec`] (a 50 000-step gridworld repetition takes about 3 KB). Each
-//! record is one `write`; a record cut short (a full disk, a kill) is the pack's end for
-//! every reader, and the writer truncates it away and continues in a new pack.
+//! Entries live in *packs* ([`crate::exec::pack`]), `<dir>/packs/<32 hex>.pack`: a
+//! process appends the entries it computes to a pack of its own, created exclusively
+//! under a random name and held under an advisory lock while it is written; each entry
+//! is one record of one `write`, checksummed, and a record cut short (a full disk, a
+//! kill) is the pack's end for every reader (the writer truncates it away and continues
+//! in a new pack).
 //!
 //! So shards on many machines write into one folder without contending for anything
 //! (each has its own packs), separate folders merge by copying (`cp -r`, `rsync`: packs
@@ -24,7 +22,7 @@
 //! rather than a file-system block and a directory slot per repetition. A key found in
 //! several packs (merged caches, an entry recomputed after it failed its checks) is
 //! served by the first copy that passes them. `rlsuite cache prune` rewrites packs
-//! without their unreferenced records ([`crate::exec::status::prune`]).
+//! without their unreferenced records ([`crate::exec::prune`]).
 //!
 //! Reading trusts nothing: packs are opened without following symlinks and without
 //! blocking, and skipped unless they are regular files starting with [`MAGIC`]; a
@@ -38,28 +36,18 @@
 //! The cache folder gets a `CACHEDIR.TAG` so backup tools skip it.
 
 use crate::exec::codec;
-use crate::run::algo::{AlgorithmSpec, Budget};
-use crate::run::env::{EnvSpec, EnvVisitor, Environment};
-use crate::run::indicator::{IndicatorSpec, Per};
+pub use crate::exec::limits::Limits;
+use crate::exec::pack::{self, MAGIC, MAX_ENTRY_BYTES, PACKS, RECORD_HEAD, RawKey, checksum};
 use crate::run::outcome::Outcome;
-use crate::suite::plan::RunConfig;
 use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
 use std::collections::{HashMap, HashSet};
 use std::fs::File;
-use std::io::{BufReader, Read, Write};
+use std::io::Write;
 use std::os::unix::fs::{FileExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-/// The first bytes of every pack of this format.
-pub const MAGIC: &[u8; 8] = b"rlsp-v3\n";
-/// The first bytes of every record.
-pub const RECORD: &[u8; 4] = b"rec3";
-/// A record's bytes before its payload: marker, key, length, checksum.
-pub const RECORD_HEAD: usize = 4 + 32 + 4 + 16;
-/// The folder of the packs inside the cache folder.
-pub const PACKS: &str = "packs";
 /// A pack is closed and a new one begun past this size.
 const PACK_MAX: u64 = 1 << 28;
 /// Copies of one key indexed at most (a forged cache may repeat a key endlessly).
@@ -84,132 +72,6 @@ pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> S
     hex(&h.finalize())
 }
 
-/// What a configuration's entries may hold, from its budget and environment.
-#[derive(Clone, Debug)]
-pub struct Limits {
-    budget: Budget,
-    dp: bool,
-    /// The most timesteps a repetition can take.
-    max_steps: u64,
-    /// The Q-table's exact length (states x actions).
-    q_len: usize,
-    /// Whether the Q-table may be empty (an external agent need not report one).
-    q_optional: bool,
-    /// The experiment's indicators: how each series is counted.
-    indicators: Vec<Per>,
-}
-
-/// Entries are never larger than this, whatever the budget says.
-const MAX_ENTRY_BYTES: u64 = 1 << 30;
-
-impl Limits {
-    pub fn for_config(c: &RunConfig) -> Self {
-        let b = &c.budget;
-        let by_episodes = match (b.episodes, b.max_episode_length) {
-            (Some(e), Some(l)) => e.saturating_mul(l),
-            _ => u64::MAX,
-        };
-        Limits {
-            budget: *b,
-            dp: matches!(c.algorithm, AlgorithmSpec::QValueIteration(_)),
-            max_steps: b.timesteps.unwrap_or(u64::MAX).min(by_episodes),
-            q_len: table_len(&c.environment),
-            q_optional: c.algorithm.external().is_some(),
-            indicators: Vec::new(),
-        }
-    }
-
-    /// The limits of a configuration of an experiment recording `indicators`.
-    pub fn for_unit(c: &RunConfig, indicators: &[IndicatorSpec]) -> Self {
-        Limits {
-            indicators: indicators.iter().map(|i| i.per).collect(),
-            ..Self::for_config(c)
-        }
-    }
-
-    /// The largest payload an honest repetition of this configuration can produce.
-    pub fn max_bytes(&self) -> u64 {
-        let q = self.q_len as u64;
-        let body = if self.dp {
-            // JSON of a few Q-tables, greedy actions and scalars.
-            (1u64 << 20).saturating_add(q.saturating_mul(1024))
-        } else {
-            // At most a run and an episode per step (about 60 bytes in the worst form),
-            // and a run per step of each indicator (a varint each).
-            let per_step = 60u64.saturating_add(10u64.saturating_mul(self.indicators.len() as u64));
-            self.max_steps
-                .saturating_mul(per_step)
-                .saturating_add(q.saturating_mul(9))
-                .saturating_add(4096)
-        };
-        body.min(MAX_ENTRY_BYTES)
-    }
-
-    /// Why a decoded outcome does not fit the budget, if it does not.
-    fn misfit(&self, o: &Outcome) -> Option<String> {
-        match o {
-            Outcome::Dp(d) if self.dp => (d.q.len() != self.q_len)
-                .then(|| format!("a Q-table of {} values, expected {}", d.q.len(), self.q_len)),
-            Outcome::Learning(l) if !self.dp => {
-                let (t, e) = (l.rewards.len(), l.episodes.len() as u64);
-                let b = &self.budget;
-                let ok = match (b.timesteps, b.episodes) {
-                    (Some(bt), None) => t == bt,
-                    (None, Some(be)) => e == be && t <= self.max_steps,
-                    (Some(bt), Some(be)) => t <= bt && e <= be && (t == bt || e == be),
-                    (None, None) => false,
-                };
-                if !ok {
-                    Some(format!(
-                        "{t} timesteps and {e} episodes do not fit the budget"
-                    ))
-                } else if l.q.len() != self.q_len && !(self.q_optional && l.q.is_empty()) {
-                    Some(format!(
-                        "a Q-table of {} values, expected {}",
-                        l.q.len(),
-                        self.q_len
-                    ))
-                } else if l.indicators.len() != self.indicators.len() {
-                    Some(format!(
-                        "{} indicator series, expected {}",
-                        l.indicators.len(),
-                        self.indicators.len()
-                    ))
-                } else if let Some((i, s)) = l
-                    .indicators
-                    .iter()
-                    .zip(&self.indicators)
-                    .map(|(s, per)| (s.len(), if *per == Per::Step { t } else { e }))
-                    .enumerate()
-                    .find(|(_, (n, want))| n != want)
-                {
-                    Some(format!(
-                        "indicator series {} has {} values, expected {}",
-                        i + 1,
-                        s.0,
-                        s.1
-                    ))
-                } else {
-                    None
-                }
-            }
-            _ => Some("the entry is of another kind of algorithm".into()),
-        }
-    }
-}
-
-/// States x actions of an environment.
-fn table_len(env: &EnvSpec) -> usize {
-    struct Size;
-    impl EnvVisitor for Size {
-        type Output = usize;
-        fn visit<E: Environment>(self, env: &E) -> usize {
-            env.n_states().saturating_mul(env.n_actions())
-        }
-    }
-    env.visit(Size)
-}
-
 /// The result of looking a key up.
 #[derive(Debug)]
 pub enum Lookup {
@@ -218,9 +80,6 @@ pub enum Lookup {
     /// An entry exists but cannot be trusted; it will be recomputed.
     Invalid(String),
 }
-
-/// A raw cache key.
-pub type RawKey = [u8; 32];
 
 /// Where a record's payload lies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -263,6 +122,9 @@ pub struct Cache {
     wanted: Option<HashSet<RawKey>>,
     index: Mutex<Option<Index>>,
     writer: Mutex<Option<Writer>>,
+    /// The keys this process has written (units sharing a key, computed at the same time
+    /// by two workers, are written once).
+    written: Mutex<HashSet<RawKey>>,
 }
 
 impl std::fmt::Debug for Cache {
@@ -283,6 +145,7 @@ impl Cache {
             wanted: None,
             index: Mutex::new(None),
             writer: Mutex::new(None),
+            written: Mutex::new(HashSet::new()),
         }
     }
 
@@ -308,7 +171,7 @@ impl Cache {
         let mut index = lock(&self.index);
         let index = index.get_or_insert_with(|| {
             let mut ix = Index::default();
-            scan_packs(&self.packs_dir(), &mut |path, file, records| {
+            pack::scan_packs(&self.packs_dir(), &mut |path, file, records| {
                 let pack = ix.packs.len();
                 let mut any = false;
                 for (key, offset, len, sum) in records {
@@ -379,8 +242,11 @@ impl Cache {
             .filter(|&l| u64::from(l) <= MAX_ENTRY_BYTES)
             .ok_or_else(|| std::io::Error::other("cache entry too large"))?;
         let sum = checksum(&raw, payload);
-        let record = record_bytes(&raw, &sum, payload);
+        let record = pack::record_bytes(&raw, &sum, payload);
         let mut guard = lock(&self.writer);
+        if lock(&self.written).contains(&raw) {
+            return Ok(());
+        }
         if guard.as_ref().is_some_and(|w| w.len >= PACK_MAX) {
             *guard = None;
         }
@@ -398,6 +264,7 @@ impl Cache {
             return Err(e);
         }
         w.len += record.len() as u64;
+        lock(&self.written).insert(raw);
         let (path, file, pack) = (w.path.clone(), w.file.clone(), w.pack);
         drop(guard);
         // Make the entry visible to this process's later lookups.
@@ -451,17 +318,6 @@ impl Cache {
     }
 }
 
-/// The first 16 bytes of SHA-256 over the key and the payload.
-fn checksum(key: &RawKey, payload: &[u8]) -> [u8; 16] {
-    let mut h = Sha256::new();
-    h.update(key);
-    h.update(payload);
-    let d = h.finalize();
-    let mut out = [0u8; 16];
-    out.copy_from_slice(&d[..16]);
-    out
-}
-
 /// Read, check and decode one record's payload.
 fn read_entry(file: &File, key: &RawKey, loc: &Loc, limits: &Limits) -> Result<Outcome, String> {
     let max = limits.max_bytes();
@@ -483,90 +339,6 @@ fn read_entry(file: &File, key: &RawKey, loc: &Loc, limits: &Limits) -> Result<O
         Some(why) => Err(format!("{why}; recomputed")),
         None => Ok(o),
     }
-}
-
-/// One record of a pack: key, payload offset, payload length, checksum.
-pub type RecordInfo = (RawKey, u64, u32, [u8; 16]);
-
-/// Call `f(path, file, records)` for every pack of `dir` (in name order) that is a
-/// regular file (not followed if a symlink, not blocked on if a FIFO) starting with
-/// [`MAGIC`]; `records` are its complete records, up to the first malformed or cut one.
-pub fn scan_packs(dir: &Path, f: &mut dyn FnMut(PathBuf, Arc<File>, Vec<RecordInfo>)) {
-    // A symlinked packs folder is not read.
-    if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) {
-        return;
-    }
-    let Ok(rd) = std::fs::read_dir(dir) else {
-        return;
-    };
-    let mut names: Vec<PathBuf> = rd
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(is_pack_name)
-        })
-        .collect();
-    names.sort();
-    for path in names {
-        if let Some((file, records)) = open_pack(&path) {
-            f(path, Arc::new(file), records);
-        }
-    }
-}
-
-/// Open a pack and list its complete records (`None`: not a pack).
-pub fn open_pack(path: &Path) -> Option<(File, Vec<RecordInfo>)> {
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-        .open(path)
-        .ok()?;
-    let meta = file.metadata().ok()?;
-    if !meta.is_file() {
-        return None;
-    }
-    let size = meta.len();
-    let mut r = BufReader::with_capacity(1 << 16, &file);
-    let mut magic = [0u8; 8];
-    r.read_exact(&mut magic).ok()?;
-    if &magic != MAGIC {
-        return None;
-    }
-    let mut records = Vec::new();
-    let mut at = MAGIC.len() as u64;
-    let mut head = [0u8; RECORD_HEAD];
-    while at + RECORD_HEAD as u64 <= size {
-        if r.read_exact(&mut head).is_err() || &head[..4] != RECORD {
-            break;
-        }
-        let mut key = [0u8; 32];
-        key.copy_from_slice(&head[4..36]);
-        let len = u32::from_le_bytes([head[36], head[37], head[38], head[39]]);
-        let mut sum = [0u8; 16];
-        sum.copy_from_slice(&head[40..56]);
-        let offset = at + RECORD_HEAD as u64;
-        if offset + u64::from(len) > size || u64::from(len) > MAX_ENTRY_BYTES {
-            break;
-        }
-        records.push((key, offset, len, sum));
-        if r.seek_relative(i64::from(len)).is_err() {
-            break;
-        }
-        at = offset + u64::from(len);
-    }
-    drop(r);
-    Some((file, records))
-}
-
-/// Whether a file name is a pack's (`<32 hex>.pack`).
-pub fn is_pack_name(name: &str) -> bool {
-    name.strip_suffix(".pack").is_some_and(|k| {
-        k.len() == 32
-            && k.bytes()
-                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
-    })
 }
 
 /// Create `dir` if needed and refuse it unless it is a real folder (not a symlink).
@@ -641,22 +413,6 @@ pub fn raw_key(key: &str) -> Option<RawKey> {
     Some(raw)
 }
 
-/// The checksum a record of `key` with `payload` must carry (for `cache prune`).
-pub fn record_checksum(key: &RawKey, payload: &[u8]) -> [u8; 16] {
-    checksum(key, payload)
-}
-
-/// The record bytes of one entry (for `cache prune`'s rewritten packs).
-pub fn record_bytes(key: &RawKey, sum: &[u8; 16], payload: &[u8]) -> Vec<u8> {
-    let mut record = Vec::with_capacity(RECORD_HEAD + payload.len());
-    record.extend_from_slice(RECORD);
-    record.extend_from_slice(key);
-    record.extend_from_slice(&(payload.len() as u32).to_le_bytes());
-    record.extend_from_slice(sum);
-    record.extend_from_slice(payload);
-    record
-}
-
 /// The default cache folder of an output folder.
 pub fn dir_for(out: &Path) -> PathBuf {
     out.join(".cache")
@@ -665,7 +421,10 @@ pub fn dir_for(out: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::exec::pack::RECORD;
+    use crate::run::algo::Budget;
     use crate::run::indicator::IndicatorSeries;
+    use crate::run::indicator::Per;
     use crate::run::outcome::Recorder;
 
     fn limits(timesteps: u64, q_len: usize) -> Limits {
@@ -742,7 +501,11 @@ mod tests {
             }
             // Visible at once to the process that wrote them.
             assert!(matches!(cache.get(&keys[4], &lim), Lookup::Hit(_)));
+            // A key written again by the same process (units sharing it) is written once.
+            cache.put(&keys[0], &outcome(10)).unwrap();
         }
+        let p = packs(dir.path()).remove(0);
+        assert_eq!(pack::open_pack(&p).unwrap().1.len(), 5);
         assert!(dir.path().join("CACHEDIR.TAG").is_file());
         assert_eq!(packs(dir.path()).len(), 1, "one pack per process");
         // A later process (here: a new Cache) indexes only the keys it asks for.

@@ -7,10 +7,11 @@
 //! * [`executor`] — runs a plan on worker threads, deterministically, in bounded memory,
 //!   with progress on stderr (`progress.rs`); or one shard of it into the cache.
 //! * [`shard`] — the plan as work units and their balanced division into shards.
-//! * [`cache`] — the per-repetition, content-addressed cache; [`codec`] its compact
-//!   encoding.
+//! * [`cache`] — the per-repetition, content-addressed cache; [`pack`] the files its
+//!   entries live in, [`codec`] their compact encoding.
 //! * [`agent`] — external agents: their processes and the line protocol.
-//! * [`status`] — what a cache holds of a plan (done, missing shards) and pruning.
+//! * [`status`] — what a cache holds of a plan (done, missing shards); [`prune`] removes
+//!   what no suite refers to.
 //! * [`emit`] — Slurm job-array scripts and GNU parallel command lines.
 //!
 //! Imports run one way: `exec` uses `suite`, `run` and `analysis`; `run` uses none of them.
@@ -20,6 +21,9 @@ pub mod cache;
 pub mod codec;
 pub mod emit;
 pub mod executor;
+pub mod limits;
+pub mod pack;
 mod progress;
+pub mod prune;
 pub mod shard;
 pub mod status;

@@ -171,10 +171,10 @@ impl Cache {
         let mut index = lock(&self.index);
         let index = index.get_or_insert_with(|| {
             let mut ix = Index::default();
-            pack::scan_packs(&self.packs_dir(), &mut |path, file, records| {
+            for path in pack::pack_paths(&self.packs_dir()) {
                 let pack = ix.packs.len();
                 let mut any = false;
-                for (key, offset, len, sum) in records {
+                let read = pack::read_pack(&path, &mut |(key, offset, len, sum)| {
                     if self.wanted.as_ref().is_none_or(|w| w.contains(&key)) {
                         ix.add(
                             key,
@@ -187,11 +187,13 @@ impl Cache {
                         );
                         any = true;
                     }
+                });
+                if let Some((file, _)) = read
+                    && any
+                {
+                    ix.packs.push((path, Arc::new(file)));
                 }
-                if any {
-                    ix.packs.push((path, file));
-                }
-            });
+            }
             // This process's own pack, if it was begun before the index.
             if let Some(w) = lock(&self.writer).as_mut() {
                 w.pack = ix.packs.iter().position(|p| p.0 == w.path);

@@ -17,7 +17,6 @@ use std::fs::File;
 use std::io::{BufReader, Read};
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 /// The first bytes of every pack of this format.
 pub const MAGIC: &[u8; 8] = b"rlsp-v3\n";
@@ -47,18 +46,17 @@ pub fn checksum(key: &RawKey, payload: &[u8]) -> [u8; 16] {
 /// One record of a pack: key, payload offset, payload length, checksum.
 pub type RecordInfo = (RawKey, u64, u32, [u8; 16]);
 
-/// Call `f(path, file, records)` for every pack of `dir` (in name order) that is a
-/// regular file (not followed if a symlink, not blocked on if a FIFO) starting with
-/// [`MAGIC`]; `records` are its complete records, up to the first malformed or cut one.
-pub fn scan_packs(dir: &Path, f: &mut dyn FnMut(PathBuf, Arc<File>, Vec<RecordInfo>)) {
+/// The packs of `dir` in name order: files named like packs (nothing when `dir` is a
+/// symlink or not a folder). Whether each is a pack is for [`read_pack`] to find out.
+pub fn pack_paths(dir: &Path) -> Vec<PathBuf> {
     // A symlinked packs folder is not read.
     if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) {
-        return;
+        return Vec::new();
     }
     let Ok(rd) = std::fs::read_dir(dir) else {
-        return;
+        return Vec::new();
     };
-    let mut names: Vec<PathBuf> = rd
+    let mut paths: Vec<PathBuf> = rd
         .flatten()
         .map(|e| e.path())
         .filter(|p| {
@@ -67,16 +65,26 @@ pub fn scan_packs(dir: &Path, f: &mut dyn FnMut(PathBuf, Arc<File>, Vec<RecordIn
                 .is_some_and(is_pack_name)
         })
         .collect();
-    names.sort();
-    for path in names {
-        if let Some((file, records)) = open_pack(&path) {
-            f(path, Arc::new(file), records);
-        }
-    }
+    paths.sort();
+    paths
 }
 
-/// Open a pack and list its complete records (`None`: not a pack).
-pub fn open_pack(path: &Path) -> Option<(File, Vec<RecordInfo>)> {
+/// How a pack's records end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PackEnd {
+    /// Complete records.
+    pub records: u64,
+    /// The offset after the last complete record (the file's size when nothing is cut).
+    pub end: u64,
+    /// The file's size.
+    pub size: u64,
+}
+
+/// Open a pack and call `each` with its complete records in order, up to the first
+/// malformed or cut one (`None`: not a pack: a symlink, not a regular file, or not
+/// starting with [`MAGIC`]). Records are handed over one at a time, so a forged pack of
+/// many records costs no memory here.
+pub fn read_pack(path: &Path, each: &mut dyn FnMut(RecordInfo)) -> Option<(File, PackEnd)> {
     let file = std::fs::OpenOptions::new()
         .read(true)
         .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
@@ -93,7 +101,7 @@ pub fn open_pack(path: &Path) -> Option<(File, Vec<RecordInfo>)> {
     if &magic != MAGIC {
         return None;
     }
-    let mut records = Vec::new();
+    let mut records = 0u64;
     let mut at = MAGIC.len() as u64;
     let mut head = [0u8; RECORD_HEAD];
     while at + RECORD_HEAD as u64 <= size {
@@ -109,14 +117,30 @@ pub fn open_pack(path: &Path) -> Option<(File, Vec<RecordInfo>)> {
         if offset + u64::from(len) > size || u64::from(len) > MAX_ENTRY_BYTES {
             break;
         }
-        records.push((key, offset, len, sum));
+        each((key, offset, len, sum));
+        records += 1;
+        at = offset + u64::from(len);
         if r.seek_relative(i64::from(len)).is_err() {
             break;
         }
-        at = offset + u64::from(len);
     }
     drop(r);
-    Some((file, records))
+    Some((
+        file,
+        PackEnd {
+            records,
+            end: at,
+            size,
+        },
+    ))
+}
+
+/// Every complete record of a pack (for tests and tools; the cache and `cache prune`
+/// use [`read_pack`], which keeps none of them).
+pub fn open_pack(path: &Path) -> Option<(File, Vec<RecordInfo>)> {
+    let mut v = Vec::new();
+    let (file, _) = read_pack(path, &mut |r| v.push(r))?;
+    Some((file, v))
 }
 
 /// Whether a file name is a pack's (`<32 hex>.pack`).

@@ -12,10 +12,13 @@ use crate::exec::pack::{self, RawKey};
 use crate::exec::shard;
 use crate::exec::status::{MARKS, plan_id};
 use crate::suite::plan::Plan;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
+
+/// Copies of one key read from a pack at most (a forged pack may repeat a key endlessly).
+const MAX_COPIES: usize = 4;
 
 /// What pruning did.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -133,23 +136,33 @@ fn prune_packs(
         if !pack::is_pack_name(&name) || meta.is_dir() {
             continue;
         }
-        let Some((file, records)) = pack::open_pack(&path) else {
+        // The records of referenced keys, a few copies of each at most.
+        let mut copies: HashMap<RawKey, usize> = HashMap::new();
+        let mut records = Vec::new();
+        let read = pack::read_pack(&path, &mut |r| {
+            if keep.contains(&r.0) {
+                let c = copies.entry(r.0).or_default();
+                if *c < MAX_COPIES {
+                    *c += 1;
+                    records.push(r);
+                }
+            }
+        });
+        let Some((file, end)) = read else {
             // Named like a pack but not one (a symlink, a FIFO, foreign bytes).
             remove(&path, 0, meta.len(), dry_run, out);
             continue;
         };
         // A pack its process is still writing is left alone.
         if matches!(file.try_lock(), Err(std::fs::TryLockError::WouldBlock)) {
-            for r in &records {
-                kept_keys.insert(r.0);
-            }
-            out.kept += records.len() as u64;
+            kept_keys.extend(records.iter().map(|r| r.0));
+            out.kept += end.records;
             out.kept_bytes += meta.len();
             continue;
         }
         let mut kept = Vec::new();
         for &(key, offset, len, sum) in &records {
-            if !keep.contains(&key) || kept_keys.contains(&key) {
+            if kept_keys.contains(&key) {
                 continue;
             }
             let mut payload = vec![0u8; len as usize];
@@ -161,11 +174,8 @@ fn prune_packs(
             kept_keys.insert(key);
             kept.push(pack::record_bytes(&key, &sum, &payload));
         }
-        let end = records
-            .last()
-            .map_or(pack::MAGIC.len() as u64, |r| r.1 + u64::from(r.2));
-        let n = records.len() as u64;
-        if kept.len() == records.len() && end == meta.len() {
+        let n = end.records;
+        if kept.len() as u64 == n && end.end == end.size {
             out.kept += n;
             out.kept_bytes += meta.len();
         } else if kept.is_empty() {

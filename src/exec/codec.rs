@@ -141,12 +141,16 @@ fn integer(x: f64) -> bool {
 /// whether it is an integer below 2^52 (always so after the one-step addition).
 #[inline(always)]
 fn add_repeated_known(acc: f64, acc_int: bool, r: f64, r_int: bool, n: u64) -> (f64, bool) {
-    let nf = n as f64;
     if n == 0 {
         return (acc, acc_int);
     }
-    if r_int && acc_int && nf < EXACT && acc.abs() + nf * r.abs() < EXACT {
-        return (acc + nf * r, true);
+    // `n < 2^52` is `n as f64 < EXACT`; below it the signed conversion (one instruction,
+    // where an unsigned one takes several) is exact.
+    if r_int && acc_int && n < 1 << 52 {
+        let nf = n as i64 as f64;
+        if acc.abs() + nf * r.abs() < EXACT {
+            return (acc + nf * r, true);
+        }
     }
     let s = add_repeated(acc, r, n);
     (s, integer(s))

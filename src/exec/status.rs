@@ -3,7 +3,7 @@
 //!
 //! A shard run leaves a mark `shards/<plan>-of-<N>` in the cache (`<plan>`: a digest of
 //! the plan's cache keys), so `rlsuite status` can name the shards of an `N`-way run
-//! without being told `N`. Marks are files like entries: copying caches together keeps
+//! without being told `N`. Marks are files, like packs: copying caches together keeps
 //! them.
 
 use crate::exec::cache::{self, Cache, Limits, Lookup};

@@ -46,7 +46,7 @@ use std::fs::File;
 use std::io::Write;
 use std::os::unix::fs::{FileExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 /// A pack is closed and a new one begun past this size.
 const PACK_MAX: u64 = 1 << 28;
@@ -93,7 +93,9 @@ struct Loc {
 /// The records of the packs, by key.
 #[derive(Default)]
 struct Index {
-    packs: Vec<(PathBuf, Arc<File>)>,
+    /// Pack paths, opened for each lookup (a cache of many packs would otherwise hold a
+    /// descriptor per pack).
+    packs: Vec<PathBuf>,
     map: HashMap<RawKey, Vec<Loc>>,
 }
 
@@ -108,7 +110,7 @@ impl Index {
 
 /// This process's pack being appended to.
 struct Writer {
-    file: Arc<File>,
+    file: File,
     path: PathBuf,
     len: u64,
     /// Its number in the index, once the index exists.
@@ -167,7 +169,7 @@ impl Cache {
     }
 
     /// The copies of `key` in the packs, building the index on first use.
-    fn locate(&self, key: &RawKey) -> (Vec<Loc>, Vec<(PathBuf, Arc<File>)>) {
+    fn locate(&self, key: &RawKey) -> (Vec<Loc>, Vec<PathBuf>) {
         let mut index = lock(&self.index);
         let index = index.get_or_insert_with(|| {
             let mut ix = Index::default();
@@ -188,18 +190,16 @@ impl Cache {
                         any = true;
                     }
                 });
-                if let Some((file, _)) = read
-                    && any
-                {
-                    ix.packs.push((path, Arc::new(file)));
+                if read.is_some() && any {
+                    ix.packs.push(path);
                 }
             }
             // This process's own pack, if it was begun before the index.
             if let Some(w) = lock(&self.writer).as_mut() {
-                w.pack = ix.packs.iter().position(|p| p.0 == w.path);
+                w.pack = ix.packs.iter().position(|p| *p == w.path);
                 if w.pack.is_none() {
                     w.pack = Some(ix.packs.len());
-                    ix.packs.push((w.path.clone(), w.file.clone()));
+                    ix.packs.push(w.path.clone());
                 }
             }
             ix
@@ -216,8 +216,8 @@ impl Cache {
         };
         let (locs, files) = self.locate(&raw);
         let mut why = None;
-        for (loc, (path, file)) in locs.iter().zip(&files) {
-            match read_entry(file, &raw, loc, limits) {
+        for (loc, path) in locs.iter().zip(&files) {
+            match read_entry(path, &raw, loc, limits) {
                 Ok(o) => return Lookup::Hit(Box::new(o)),
                 Err(w) => {
                     why.get_or_insert_with(|| format!("{} (entry {key}): {w}", path.display()));
@@ -259,7 +259,7 @@ impl Cache {
             return Err(std::io::Error::other("no pack"));
         };
         let offset = w.len + RECORD_HEAD as u64;
-        if let Err(e) = (&*w.file).write_all(&record) {
+        if let Err(e) = w.file.write_all(&record) {
             // Cut the partial record away (readers stop there anyway) and begin anew.
             let _ = w.file.set_len(w.len);
             *guard = None;
@@ -267,12 +267,12 @@ impl Cache {
         }
         w.len += record.len() as u64;
         lock(&self.written).insert(raw);
-        let (path, file, pack) = (w.path.clone(), w.file.clone(), w.pack);
+        let (path, pack) = (w.path.clone(), w.pack);
         drop(guard);
         // Make the entry visible to this process's later lookups.
         if let Some(ix) = lock(&self.index).as_mut() {
             let pack = pack.unwrap_or_else(|| {
-                ix.packs.push((path, file));
+                ix.packs.push(path);
                 ix.packs.len() - 1
             });
             if let Some(w) = lock(&self.writer).as_mut()
@@ -312,7 +312,7 @@ impl Cache {
         let _ = file.try_lock();
         (&file).write_all(MAGIC)?;
         Ok(Writer {
-            file: Arc::new(file),
+            file,
             path,
             len: MAGIC.len() as u64,
             pack: None,
@@ -321,13 +321,22 @@ impl Cache {
 }
 
 /// Read, check and decode one record's payload.
-fn read_entry(file: &File, key: &RawKey, loc: &Loc, limits: &Limits) -> Result<Outcome, String> {
+fn read_entry(path: &Path, key: &RawKey, loc: &Loc, limits: &Limits) -> Result<Outcome, String> {
     let max = limits.max_bytes();
     if u64::from(loc.len) > max {
         return Err(format!(
             "{} bytes, more than this configuration's entries can take ({max}); ignored unread",
             loc.len
         ));
+    }
+    // Opened again, as when it was indexed: no symlink followed, no FIFO blocked on.
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+        .open(path)
+        .map_err(|e| format!("cannot open: {e}"))?;
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return Err("not a regular file".into());
     }
     let mut payload = vec![0u8; loc.len as usize];
     file.read_exact_at(&mut payload, loc.offset)
@@ -661,6 +670,24 @@ mod tests {
         )
         .unwrap();
         assert!(matches!(cache.get(&k, &limits(10, 4)), Lookup::Miss));
+    }
+
+    #[test]
+    fn a_cache_of_more_packs_than_open_files_allowed_is_read_whole() {
+        // Packs are opened per lookup, not held open: 1100 packs (the usual soft limit
+        // of open files is 1024) all serve their entries.
+        let dir = tempfile::tempdir().unwrap();
+        let keys: Vec<String> = (0..1100).map(|r| key(1, "e", "{}", r)).collect();
+        for k in &keys {
+            Cache::new(dir.path()).put(k, &outcome(10)).unwrap();
+        }
+        assert_eq!(packs(dir.path()).len(), keys.len());
+        let cache = Cache::for_keys(dir.path(), keys.iter().map(String::as_str));
+        let lim = limits(10, 4);
+        assert!(
+            keys.iter()
+                .all(|k| matches!(cache.get(k, &lim), Lookup::Hit(_)))
+        );
     }
 
     #[test]

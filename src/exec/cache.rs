@@ -1,48 +1,57 @@
 //! The per-repetition, content-addressed result cache.
 //!
-//! Each finished (configuration, repetition) is one file `<dir>/<k[0..2]>/<k>.bin`, where
-//! `k` is the hex SHA-256 of everything that determines the repetition's numbers: the
-//! cache format, the crate version, a fingerprint of the code of `src/run/` and the seed
-//! derivation (made by `build.rs`), the seed derivation, the suite seed, the experiment
-//! id, the configuration's canonical parameters (the environment, algorithm, policy and
-//! budget) and the repetition index. The folder is `<out>/.cache` unless `--cache DIR`
-//! names another; since entries are files named by their key, shards on many machines
-//! can write into one folder, and separate folders merge by copying (a union).
+//! Each finished (configuration, repetition) is one *entry* keyed by `k`, the SHA-256 of
+//! everything that determines the repetition's numbers: the cache format, the crate
+//! version, a fingerprint of the code of `src/run/` and the seed derivation (made by
+//! `build.rs`), the seed derivation, the suite seed, the experiment id, the
+//! configuration's canonical parameters (the environment, algorithm, policy and budget)
+//! and the repetition index. The folder is `<out>/.cache` unless `--cache DIR` names
+//! another.
 //!
-//! An entry is [`MAGIC`] (8 bytes), the key (32 raw bytes), the SHA-256 of the payload
-//! (32 bytes) and the payload, encoded compactly by [`crate::exec::codec`] (a 50 000-step
-//! gridworld repetition takes about 3 KB), with the experiment's indicator series if it
-//! records any. The indicators are part of the key ([`crate::exec::shard::units`]): they
-//! change what is recorded, not the numbers.
+//! ## Packs
+//! Entries live in *packs* ([`crate::exec::pack`]), `<dir>/packs/<32 hex>.pack`: a
+//! process appends the entries it computes to a pack of its own, created exclusively
+//! under a random name and held under an advisory lock while it is written; each entry
+//! is one record of one `write`, checksummed, and a record cut short (a full disk, a
+//! kill) is the pack's end for every reader (the writer truncates it away and continues
+//! in a new pack).
 //!
-//! Reading trusts nothing: the entry is opened without following symlinks and without
-//! blocking, and ignored unless it is a regular file no larger than its configuration's
-//! budget allows ([`Limits`]), checked on the open handle before anything is read; then
-//! the magic, the key, the checksum and the payload are checked, and the decoded outcome
-//! must fit the budget (the timesteps or episodes it asks for, the Q-table's size). An
-//! entry failing any of these is [`Lookup::Invalid`] and recomputed, never trusted.
+//! So shards on many machines write into one folder without contending for anything
+//! (each has its own packs), separate folders merge by copying (`cp -r`, `rsync`: packs
+//! have unique names, a merge is a union), and the disk holds the bytes of the entries
+//! rather than a file-system block and a directory slot per repetition. A key found in
+//! several packs (merged caches, an entry recomputed after it failed its checks) is
+//! served by the first copy that passes them. `rlsuite cache prune` rewrites packs
+//! without their unreferenced records ([`crate::exec::prune`]).
 //!
-//! Writing is atomic: the entry goes to a temporary file with an unpredictable name,
-//! created exclusively without following symlinks, then renamed into place; the cache
-//! folder gets a `CACHEDIR.TAG` so backup tools skip it.
+//! Reading trusts nothing: packs are opened without following symlinks and without
+//! blocking, and skipped unless they are regular files starting with [`MAGIC`]; a
+//! record's length must lie within the file and within what its configuration's budget
+//! allows ([`Limits`]) before anything is read; then the checksum and the payload are
+//! checked, and the decoded outcome must fit the budget (the timesteps or episodes it
+//! asks for, the Q-table's size). An entry failing any of these is [`Lookup::Invalid`]
+//! and recomputed, never trusted. Only the keys a run asks about are indexed
+//! ([`Cache::for_keys`]), so a forged pack of many records costs no memory.
+//!
+//! The cache folder gets a `CACHEDIR.TAG` so backup tools skip it.
 
 use crate::exec::codec;
-use crate::run::algo::{AlgorithmSpec, Budget};
-use crate::run::env::{EnvSpec, EnvVisitor, Environment};
-use crate::run::indicator::{IndicatorSpec, Per};
+pub use crate::exec::limits::Limits;
+use crate::exec::pack::{self, MAGIC, MAX_ENTRY_BYTES, PACKS, RECORD_HEAD, RawKey, checksum};
 use crate::run::outcome::Outcome;
-use crate::suite::plan::RunConfig;
 use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
-use std::io::{Read, Write};
-use std::os::unix::fs::OpenOptionsExt;
+use std::collections::{HashMap, HashSet};
+use std::fs::File;
+use std::io::Write;
+use std::os::unix::fs::{FileExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 
-/// The first bytes of every entry of this format.
-pub const MAGIC: &[u8; 8] = b"rlsc-v2\n";
-const HEAD: usize = MAGIC.len() + 32 + 32;
+/// A pack is closed and a new one begun past this size.
+const PACK_MAX: u64 = 1 << 28;
+/// Copies of one key indexed at most (a forged cache may repeat a key endlessly).
+const MAX_COPIES: usize = 4;
 
 /// The cache key of one repetition (64 hex digits).
 pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> String {
@@ -63,210 +72,283 @@ pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> S
     hex(&h.finalize())
 }
 
-/// What a configuration's entries may hold, from its budget and environment.
-#[derive(Clone, Debug)]
-pub struct Limits {
-    budget: Budget,
-    dp: bool,
-    /// The most timesteps a repetition can take.
-    max_steps: u64,
-    /// The Q-table's exact length (states x actions).
-    q_len: usize,
-    /// Whether the Q-table may be empty (an external agent need not report one).
-    q_optional: bool,
-    /// The experiment's indicators: how each series is counted.
-    indicators: Vec<Per>,
-}
-
-/// Entries are never larger than this, whatever the budget says.
-const MAX_ENTRY_BYTES: u64 = 1 << 30;
-
-impl Limits {
-    pub fn for_config(c: &RunConfig) -> Self {
-        let b = &c.budget;
-        let by_episodes = match (b.episodes, b.max_episode_length) {
-            (Some(e), Some(l)) => e.saturating_mul(l),
-            _ => u64::MAX,
-        };
-        Limits {
-            budget: *b,
-            dp: matches!(c.algorithm, AlgorithmSpec::QValueIteration(_)),
-            max_steps: b.timesteps.unwrap_or(u64::MAX).min(by_episodes),
-            q_len: table_len(&c.environment),
-            q_optional: c.algorithm.external().is_some(),
-            indicators: Vec::new(),
-        }
-    }
-
-    /// The limits of a configuration of an experiment recording `indicators`.
-    pub fn for_unit(c: &RunConfig, indicators: &[IndicatorSpec]) -> Self {
-        Limits {
-            indicators: indicators.iter().map(|i| i.per).collect(),
-            ..Self::for_config(c)
-        }
-    }
-
-    /// The largest entry an honest repetition of this configuration can produce.
-    pub fn max_bytes(&self) -> u64 {
-        let q = self.q_len as u64;
-        let body = if self.dp {
-            // JSON of a few Q-tables, greedy actions and scalars.
-            (1u64 << 20).saturating_add(q.saturating_mul(1024))
-        } else {
-            // At most a run and an episode per step (about 60 bytes in the worst form),
-            // and a run per step of each indicator (a varint each).
-            let per_step = 60u64.saturating_add(10u64.saturating_mul(self.indicators.len() as u64));
-            self.max_steps
-                .saturating_mul(per_step)
-                .saturating_add(q.saturating_mul(9))
-                .saturating_add(4096)
-        };
-        (HEAD as u64).saturating_add(body).min(MAX_ENTRY_BYTES)
-    }
-
-    /// Why a decoded outcome does not fit the budget, if it does not.
-    fn misfit(&self, o: &Outcome) -> Option<String> {
-        match o {
-            Outcome::Dp(d) if self.dp => (d.q.len() != self.q_len)
-                .then(|| format!("a Q-table of {} values, expected {}", d.q.len(), self.q_len)),
-            Outcome::Learning(l) if !self.dp => {
-                let (t, e) = (l.rewards.len(), l.episodes.len() as u64);
-                let b = &self.budget;
-                let ok = match (b.timesteps, b.episodes) {
-                    (Some(bt), None) => t == bt,
-                    (None, Some(be)) => e == be && t <= self.max_steps,
-                    (Some(bt), Some(be)) => t <= bt && e <= be && (t == bt || e == be),
-                    (None, None) => false,
-                };
-                if !ok {
-                    Some(format!(
-                        "{t} timesteps and {e} episodes do not fit the budget"
-                    ))
-                } else if l.q.len() != self.q_len && !(self.q_optional && l.q.is_empty()) {
-                    Some(format!(
-                        "a Q-table of {} values, expected {}",
-                        l.q.len(),
-                        self.q_len
-                    ))
-                } else if l.indicators.len() != self.indicators.len() {
-                    Some(format!(
-                        "{} indicator series, expected {}",
-                        l.indicators.len(),
-                        self.indicators.len()
-                    ))
-                } else if let Some((i, s)) = l
-                    .indicators
-                    .iter()
-                    .zip(&self.indicators)
-                    .map(|(s, per)| (s.len(), if *per == Per::Step { t } else { e }))
-                    .enumerate()
-                    .find(|(_, (n, want))| n != want)
-                {
-                    Some(format!(
-                        "indicator series {} has {} values, expected {}",
-                        i + 1,
-                        s.0,
-                        s.1
-                    ))
-                } else {
-                    None
-                }
-            }
-            _ => Some("the entry is of another kind of algorithm".into()),
-        }
-    }
-}
-
-/// States x actions of an environment.
-fn table_len(env: &EnvSpec) -> usize {
-    struct Size;
-    impl EnvVisitor for Size {
-        type Output = usize;
-        fn visit<E: Environment>(self, env: &E) -> usize {
-            env.n_states().saturating_mul(env.n_actions())
-        }
-    }
-    env.visit(Size)
-}
-
 /// The result of looking a key up.
 #[derive(Debug)]
 pub enum Lookup {
     Hit(Box<Outcome>),
     Miss,
-    /// An entry exists but cannot be trusted; it will be overwritten.
+    /// An entry exists but cannot be trusted; it will be recomputed.
     Invalid(String),
 }
 
+/// Where a record's payload lies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Loc {
+    pack: usize,
+    offset: u64,
+    len: u32,
+    sum: [u8; 16],
+}
+
+/// The records of the packs, by key.
+#[derive(Default)]
+struct Index {
+    /// Pack paths, opened for each lookup (a cache of many packs would otherwise hold a
+    /// descriptor per pack).
+    packs: Vec<PathBuf>,
+    map: HashMap<RawKey, Vec<Loc>>,
+}
+
+impl Index {
+    fn add(&mut self, key: RawKey, loc: Loc) {
+        let copies = self.map.entry(key).or_default();
+        if copies.len() < MAX_COPIES && !copies.contains(&loc) {
+            copies.push(loc);
+        }
+    }
+}
+
+/// This process's pack being appended to.
+struct Writer {
+    file: File,
+    path: PathBuf,
+    len: u64,
+    /// Its number in the index, once the index exists.
+    pack: Option<usize>,
+}
+
 /// A cache folder.
-#[derive(Clone, Debug)]
 pub struct Cache {
     dir: PathBuf,
-    /// Folders already checked to be real folders: the 256 subfolders, then the root.
-    checked: Arc<[AtomicBool; 257]>,
+    /// The keys to index (all when `None`).
+    wanted: Option<HashSet<RawKey>>,
+    index: Mutex<Option<Index>>,
+    writer: Mutex<Option<Writer>>,
+    /// The keys this process has written (units sharing a key, computed at the same time
+    /// by two workers, are written once).
+    written: Mutex<HashSet<RawKey>>,
+}
+
+impl std::fmt::Debug for Cache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Cache").field("dir", &self.dir).finish()
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl Cache {
+    /// The cache in `dir`, indexing every key it holds.
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         Cache {
             dir: dir.into(),
-            checked: Arc::new(std::array::from_fn(|_| AtomicBool::new(false))),
+            wanted: None,
+            index: Mutex::new(None),
+            writer: Mutex::new(None),
+            written: Mutex::new(HashSet::new()),
         }
     }
 
-    /// Make sure `dir` (slot `i` of `checked`) is a real folder, once per process.
-    fn ensure(&self, i: usize, dir: &Path) -> std::io::Result<()> {
-        if self.checked[i].load(Ordering::Relaxed) {
-            return Ok(());
+    /// The cache in `dir`, indexing only `keys` (the keys a run will look up).
+    pub fn for_keys<'a>(dir: impl Into<PathBuf>, keys: impl IntoIterator<Item = &'a str>) -> Self {
+        Cache {
+            wanted: Some(keys.into_iter().filter_map(raw_key).collect()),
+            ..Self::new(dir)
         }
-        real_dir(dir)?;
-        if i == 256 {
-            tag(dir);
-        }
-        self.checked[i].store(true, Ordering::Relaxed);
-        Ok(())
     }
 
     pub fn dir(&self) -> &Path {
         &self.dir
     }
 
-    pub fn path_of(&self, key: &str) -> PathBuf {
-        self.dir.join(&key[..2]).join(format!("{key}.bin"))
+    /// The folder of the packs.
+    pub fn packs_dir(&self) -> PathBuf {
+        self.dir.join(PACKS)
+    }
+
+    /// The copies of `key` in the packs, building the index on first use.
+    fn locate(&self, key: &RawKey) -> (Vec<Loc>, Vec<PathBuf>) {
+        let mut index = lock(&self.index);
+        let index = index.get_or_insert_with(|| {
+            let mut ix = Index::default();
+            for path in pack::pack_paths(&self.packs_dir()) {
+                let pack = ix.packs.len();
+                let mut any = false;
+                let read = pack::read_pack(&path, &mut |(key, offset, len, sum)| {
+                    if self.wanted.as_ref().is_none_or(|w| w.contains(&key)) {
+                        ix.add(
+                            key,
+                            Loc {
+                                pack,
+                                offset,
+                                len,
+                                sum,
+                            },
+                        );
+                        any = true;
+                    }
+                });
+                if read.is_some() && any {
+                    ix.packs.push(path);
+                }
+            }
+            // This process's own pack, if it was begun before the index.
+            if let Some(w) = lock(&self.writer).as_mut() {
+                w.pack = ix.packs.iter().position(|p| *p == w.path);
+                if w.pack.is_none() {
+                    w.pack = Some(ix.packs.len());
+                    ix.packs.push(w.path.clone());
+                }
+            }
+            ix
+        });
+        let locs = index.map.get(key).cloned().unwrap_or_default();
+        let files = locs.iter().map(|l| index.packs[l.pack].clone()).collect();
+        (locs, files)
     }
 
     /// Look an entry up, checking it against `limits`.
     pub fn get(&self, key: &str, limits: &Limits) -> Lookup {
-        let path = self.path_of(key);
-        let bytes = match read_bounded(&path, limits.max_bytes()) {
-            Ok(Some(b)) => b,
-            Ok(None) => return Lookup::Miss,
-            Err(why) => return Lookup::Invalid(format!("{}: {why}", path.display())),
+        let Some(raw) = raw_key(key) else {
+            return Lookup::Miss;
         };
-        match decode(&bytes, key, limits) {
-            Ok(o) => Lookup::Hit(Box::new(o)),
-            Err(why) => Lookup::Invalid(format!("{}: {why}", path.display())),
+        let (locs, files) = self.locate(&raw);
+        let mut why = None;
+        for (loc, path) in locs.iter().zip(&files) {
+            match read_entry(path, &raw, loc, limits) {
+                Ok(o) => return Lookup::Hit(Box::new(o)),
+                Err(w) => {
+                    why.get_or_insert_with(|| format!("{} (entry {key}): {w}", path.display()));
+                }
+            }
+        }
+        match why {
+            Some(w) => Lookup::Invalid(w),
+            None => Lookup::Miss,
         }
     }
 
-    /// Store an entry atomically.
+    /// Store an entry.
     pub fn put(&self, key: &str, outcome: &Outcome) -> std::io::Result<()> {
         self.put_encoded(key, &codec::encode(outcome))
     }
 
-    /// Store an already encoded payload ([`codec::encode`]) atomically.
+    /// Store an already encoded payload ([`codec::encode`]): one record appended to this
+    /// process's pack.
     pub fn put_encoded(&self, key: &str, payload: &[u8]) -> std::io::Result<()> {
         let raw = raw_key(key).ok_or_else(|| std::io::Error::other("malformed cache key"))?;
-        let mut bytes = Vec::with_capacity(payload.len() + HEAD);
-        bytes.extend_from_slice(MAGIC);
-        bytes.extend_from_slice(&raw);
-        bytes.extend_from_slice(&Sha256::digest(payload));
-        bytes.extend_from_slice(payload);
-        let path = self.path_of(key);
-        let sub = self.dir.join(&key[..2]);
-        self.ensure(256, &self.dir)?;
-        self.ensure(usize::from(raw[0]), &sub)?;
-        write_exclusive(&sub, &path, &bytes)
+        let len = u32::try_from(payload.len())
+            .ok()
+            .filter(|&l| u64::from(l) <= MAX_ENTRY_BYTES)
+            .ok_or_else(|| std::io::Error::other("cache entry too large"))?;
+        let sum = checksum(&raw, payload);
+        let record = pack::record_bytes(&raw, &sum, payload);
+        let mut guard = lock(&self.writer);
+        if lock(&self.written).contains(&raw) {
+            return Ok(());
+        }
+        if guard.as_ref().is_some_and(|w| w.len >= PACK_MAX) {
+            *guard = None;
+        }
+        if guard.is_none() {
+            *guard = Some(self.begin_pack()?);
+        }
+        let Some(w) = guard.as_mut() else {
+            return Err(std::io::Error::other("no pack"));
+        };
+        let offset = w.len + RECORD_HEAD as u64;
+        if let Err(e) = w.file.write_all(&record) {
+            // Cut the partial record away (readers stop there anyway) and begin anew.
+            let _ = w.file.set_len(w.len);
+            *guard = None;
+            return Err(e);
+        }
+        w.len += record.len() as u64;
+        lock(&self.written).insert(raw);
+        let (path, pack) = (w.path.clone(), w.pack);
+        drop(guard);
+        // Make the entry visible to this process's later lookups.
+        if let Some(ix) = lock(&self.index).as_mut() {
+            let pack = pack.unwrap_or_else(|| {
+                ix.packs.push(path);
+                ix.packs.len() - 1
+            });
+            if let Some(w) = lock(&self.writer).as_mut()
+                && w.pack.is_none()
+            {
+                w.pack = Some(pack);
+            }
+            if self.wanted.as_ref().is_none_or(|k| k.contains(&raw)) {
+                ix.add(
+                    raw,
+                    Loc {
+                        pack,
+                        offset,
+                        len,
+                        sum,
+                    },
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Create this process's pack (and the folders, refusing symlinked ones).
+    fn begin_pack(&self) -> std::io::Result<Writer> {
+        real_dir(&self.dir)?;
+        tag(&self.dir);
+        let dir = self.packs_dir();
+        real_dir(&dir)?;
+        let path = dir.join(format!("{}.pack", crate::atomic::random_hex()));
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(&path)?;
+        // Held while this process writes: `cache prune` leaves locked packs alone.
+        let _ = file.try_lock();
+        (&file).write_all(MAGIC)?;
+        Ok(Writer {
+            file,
+            path,
+            len: MAGIC.len() as u64,
+            pack: None,
+        })
+    }
+}
+
+/// Read, check and decode one record's payload.
+fn read_entry(path: &Path, key: &RawKey, loc: &Loc, limits: &Limits) -> Result<Outcome, String> {
+    let max = limits.max_bytes();
+    if u64::from(loc.len) > max {
+        return Err(format!(
+            "{} bytes, more than this configuration's entries can take ({max}); ignored unread",
+            loc.len
+        ));
+    }
+    // Opened again, as when it was indexed: no symlink followed, no FIFO blocked on.
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+        .open(path)
+        .map_err(|e| format!("cannot open: {e}"))?;
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return Err("not a regular file".into());
+    }
+    let mut payload = vec![0u8; loc.len as usize];
+    file.read_exact_at(&mut payload, loc.offset)
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if checksum(key, &payload) != loc.sum {
+        return Err("checksum mismatch (corrupt)".into());
+    }
+    let o = codec::decode(&payload, limits.max_steps, limits.q_len)
+        .ok_or_else(|| "unreadable payload".to_string())?;
+    match limits.misfit(&o) {
+        Some(why) => Err(format!("{why}; recomputed")),
+        None => Ok(o),
     }
 }
 
@@ -330,42 +412,8 @@ pub(crate) fn is_temporary(name: &str) -> bool {
     name.starts_with('.') && name.contains(".tmp-")
 }
 
-/// Read a regular file of at most `max` bytes without following a symlink or blocking on
-/// a FIFO; `Ok(None)` when there is none. Metadata is checked on the open handle first.
-fn read_bounded(path: &Path, max: u64) -> Result<Option<Vec<u8>>, String> {
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-        .open(path);
-    let mut file = match file {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) if e.raw_os_error() == Some(libc::ELOOP) => return Err("a symlink, ignored".into()),
-        Err(e) => return Err(e.to_string()),
-    };
-    let meta = file.metadata().map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file, ignored".into());
-    }
-    if meta.len() > max {
-        return Err(format!(
-            "{} bytes, more than this configuration's entries can take ({max}); ignored unread",
-            meta.len()
-        ));
-    }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    // Never more than `max` (the file may grow after the check).
-    Read::by_ref(&mut file)
-        .take(max + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > max {
-        return Err("grew past its limit while being read; ignored".into());
-    }
-    Ok(Some(bytes))
-}
-
-fn raw_key(key: &str) -> Option<[u8; 32]> {
+/// A key's 32 raw bytes (`None` unless 64 lowercase or uppercase hex digits).
+pub fn raw_key(key: &str) -> Option<RawKey> {
     if key.len() != 64 {
         return None;
     }
@@ -376,26 +424,6 @@ fn raw_key(key: &str) -> Option<[u8; 32]> {
     Some(raw)
 }
 
-fn decode(bytes: &[u8], key: &str, limits: &Limits) -> Result<Outcome, String> {
-    if bytes.len() < HEAD || &bytes[..MAGIC.len()] != MAGIC {
-        return Err("not an rlsuite cache entry of this format".into());
-    }
-    if raw_key(key).as_ref().map(|k| &k[..]) != Some(&bytes[MAGIC.len()..MAGIC.len() + 32]) {
-        return Err("the entry belongs to another key".into());
-    }
-    let sum = &bytes[MAGIC.len() + 32..HEAD];
-    let payload = &bytes[HEAD..];
-    if Sha256::digest(payload).as_slice() != sum {
-        return Err("checksum mismatch (corrupt or truncated)".into());
-    }
-    let o = codec::decode(payload, limits.max_steps, limits.q_len)
-        .ok_or_else(|| "unreadable payload".to_string())?;
-    match limits.misfit(&o) {
-        Some(why) => Err(format!("{why}; recomputed")),
-        None => Ok(o),
-    }
-}
-
 /// The default cache folder of an output folder.
 pub fn dir_for(out: &Path) -> PathBuf {
     out.join(".cache")
@@ -404,7 +432,10 @@ pub fn dir_for(out: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::exec::pack::RECORD;
+    use crate::run::algo::Budget;
     use crate::run::indicator::IndicatorSeries;
+    use crate::run::indicator::Per;
     use crate::run::outcome::Recorder;
 
     fn limits(timesteps: u64, q_len: usize) -> Limits {
@@ -427,6 +458,15 @@ mod tests {
             }
         }
         Outcome::Learning(rec.finish(vec![0.5; 4]))
+    }
+
+    /// The packs of a cache folder, in name order.
+    fn packs(dir: &Path) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir.join(PACKS))
+            .map(|rd| rd.flatten().map(|e| e.path()).collect())
+            .unwrap_or_default();
+        v.sort();
+        v
     }
 
     #[test]
@@ -460,114 +500,194 @@ mod tests {
     }
 
     #[test]
-    fn round_trips_and_rejects_corruption_and_foreign_entries() {
+    fn entries_are_appended_to_one_pack_and_read_back_by_another_process() {
         let dir = tempfile::tempdir().unwrap();
-        let cache = Cache::new(dir.path());
         let lim = limits(10, 4);
-        let k = key(1, "e", "{}", 0);
-        assert!(matches!(cache.get(&k, &lim), Lookup::Miss));
-        cache.put(&k, &outcome(10)).unwrap();
-        match cache.get(&k, &lim) {
-            Lookup::Hit(o) => assert_eq!(*o, outcome(10)),
-            other => panic!("{other:?}"),
+        let keys: Vec<String> = (0..5).map(|r| key(1, "e", "{}", r)).collect();
+        {
+            let cache = Cache::new(dir.path());
+            assert!(matches!(cache.get(&keys[0], &lim), Lookup::Miss));
+            for k in &keys {
+                cache.put(k, &outcome(10)).unwrap();
+            }
+            // Visible at once to the process that wrote them.
+            assert!(matches!(cache.get(&keys[4], &lim), Lookup::Hit(_)));
+            // A key written again by the same process (units sharing it) is written once.
+            cache.put(&keys[0], &outcome(10)).unwrap();
         }
+        let p = packs(dir.path()).remove(0);
+        assert_eq!(pack::open_pack(&p).unwrap().1.len(), 5);
         assert!(dir.path().join("CACHEDIR.TAG").is_file());
-        // Flip one payload byte: the checksum catches it.
-        let p = cache.path_of(&k);
-        let mut b = std::fs::read(&p).unwrap();
-        let last = b.len() - 2;
-        b[last] ^= 1;
+        assert_eq!(packs(dir.path()).len(), 1, "one pack per process");
+        // A later process (here: a new Cache) indexes only the keys it asks for.
+        let later = Cache::for_keys(dir.path(), keys[..2].iter().map(String::as_str));
+        assert!(matches!(later.get(&keys[1], &lim), Lookup::Hit(o) if *o == outcome(10)));
+        assert!(matches!(later.get(&keys[3], &lim), Lookup::Miss));
+        // A second writer begins its own pack: no shared file between processes.
+        Cache::new(dir.path())
+            .put(&key(1, "e", "{}", 9), &outcome(10))
+            .unwrap();
+        assert_eq!(packs(dir.path()).len(), 2);
+    }
+
+    #[test]
+    fn corrupt_records_are_invalid_a_cut_pack_ends_early_and_a_good_copy_wins() {
+        let dir = tempfile::tempdir().unwrap();
+        let lim = limits(10, 4);
+        let (k0, k1) = (key(1, "e", "{}", 0), key(1, "e", "{}", 1));
+        {
+            let cache = Cache::new(dir.path());
+            cache.put(&k0, &outcome(10)).unwrap();
+            cache.put(&k1, &outcome(10)).unwrap();
+        }
+        let p = packs(dir.path()).remove(0);
+        let good = std::fs::read(&p).unwrap();
+        // Flip a payload byte of the first record: the checksum catches it.
+        let mut b = good.clone();
+        b[MAGIC.len() + RECORD_HEAD + 3] ^= 1;
         std::fs::write(&p, &b).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("checksum")));
-        // An entry copied from another key is foreign.
-        let k2 = key(1, "e", "{}", 1);
-        cache.put(&k2, &outcome(10)).unwrap();
-        std::fs::copy(cache.path_of(&k2), &p).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("another key")));
-        // Truncated.
-        std::fs::write(&p, b"rlsuite").unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
-        // No temporary file is left behind.
-        let leftovers = std::fs::read_dir(p.parent().unwrap())
-            .unwrap()
-            .filter(|e| is_temporary(&e.as_ref().unwrap().file_name().to_string_lossy()))
-            .count();
-        assert_eq!(leftovers, 0);
+        let cache = Cache::new(dir.path());
+        assert!(matches!(cache.get(&k0, &lim), Lookup::Invalid(m) if m.contains("checksum")));
+        assert!(matches!(cache.get(&k1, &lim), Lookup::Hit(_)));
+        // Recomputed: the new copy, in this process's pack, is served from now on.
+        cache.put(&k0, &outcome(10)).unwrap();
+        assert!(matches!(cache.get(&k0, &lim), Lookup::Hit(_)));
+        drop(cache);
+        assert!(matches!(
+            Cache::new(dir.path()).get(&k0, &lim),
+            Lookup::Hit(_)
+        ));
+        // A pack cut inside its second record: the first still reads, the second is missing.
+        std::fs::write(&p, &good[..good.len() - 5]).unwrap();
+        let cache = Cache::for_keys(dir.path(), [k1.as_str()]);
+        assert!(matches!(cache.get(&k1, &lim), Lookup::Miss));
+        // A record whose key was altered belongs to another key.
+        let mut b = good.clone();
+        b[MAGIC.len() + 4] ^= 0x10;
+        std::fs::write(&p, &b).unwrap();
+        let mut raw = raw_key(&k0).unwrap();
+        raw[0] ^= 0x10;
+        let forged = hex(&raw);
+        assert!(
+            matches!(Cache::new(dir.path()).get(&forged, &lim), Lookup::Invalid(m) if m.contains("checksum"))
+        );
+        // Foreign bytes under a pack's name, and an old-format entry, are not packs.
+        std::fs::write(&p, b"rlsc-v2\ngarbage").unwrap();
+        assert!(matches!(
+            Cache::new(dir.path()).get(&k1, &lim),
+            Lookup::Miss
+        ));
     }
 
     #[test]
     fn an_entry_that_does_not_fit_its_budget_is_recomputed_though_its_checksum_matches() {
         let dir = tempfile::tempdir().unwrap();
-        let cache = Cache::new(dir.path());
         let k = key(1, "e", "{}", 0);
         // A well-formed entry with 9 timesteps where the budget asks for 10.
-        cache.put(&k, &outcome(9)).unwrap();
+        Cache::new(dir.path()).put(&k, &outcome(9)).unwrap();
+        let cache = Cache::new(dir.path());
         assert!(
             matches!(cache.get(&k, &limits(10, 4)), Lookup::Invalid(m) if m.contains("do not fit the budget"))
         );
-        // The right length but a Q-table of the wrong size.
-        cache.put(&k, &outcome(10)).unwrap();
-        assert!(
-            matches!(cache.get(&k, &limits(10, 5)), Lookup::Invalid(m) if m.contains("Q-table"))
-        );
-        // An episode budget: the number of episodes must match (outcome(10) has a
-        // terminated episode of 9 steps and a truncated one of 1).
+        // An episode budget: the number of episodes must match (outcome(9) has one
+        // terminated episode of 9 steps).
         let mut lim = limits(10, 4);
-        lim.budget = Budget::episodes(3);
-        lim.max_steps = 1000;
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
         lim.budget = Budget::episodes(1);
-        cache.put(&k, &outcome(9)).unwrap();
+        lim.max_steps = 1000;
         assert!(matches!(cache.get(&k, &lim), Lookup::Hit(_)));
+        lim.budget = Budget::episodes(3);
+        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
+        // The right length but a Q-table of the wrong size.
+        let k2 = key(1, "e", "{}", 1);
+        cache.put(&k2, &outcome(10)).unwrap();
+        assert!(
+            matches!(cache.get(&k2, &limits(10, 5)), Lookup::Invalid(m) if m.contains("Q-table"))
+        );
     }
 
     #[test]
-    fn non_regular_and_oversized_entries_are_ignored_unread() {
+    fn non_regular_and_oversized_records_are_ignored_unread() {
         let dir = tempfile::tempdir().unwrap();
-        let cache = Cache::new(dir.path());
         let lim = limits(10, 4);
         let k = key(1, "e", "{}", 0);
-        let p = cache.path_of(&k);
-        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-        // A symlink to a valid entry elsewhere is not followed.
-        let elsewhere = dir.path().join("elsewhere.bin");
-        cache.put(&k, &outcome(10)).unwrap();
+        Cache::new(dir.path()).put(&k, &outcome(10)).unwrap();
+        let p = packs(dir.path()).remove(0);
+        // A symlink to a valid pack elsewhere is not followed.
+        let elsewhere = dir.path().join("elsewhere");
         std::fs::rename(&p, &elsewhere).unwrap();
         std::os::unix::fs::symlink(&elsewhere, &p).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("symlink")));
+        assert!(matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Miss));
         std::fs::remove_file(&p).unwrap();
         // A FIFO neither blocks nor is read.
         let c = std::ffi::CString::new(p.as_os_str().as_encoded_bytes()).unwrap();
         assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
-        assert!(
-            matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("not a regular file"))
-        );
+        let t = std::time::Instant::now();
+        assert!(matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Miss));
         std::fs::remove_file(&p).unwrap();
         // A folder.
         std::fs::create_dir(&p).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(_)));
+        assert!(matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Miss));
         std::fs::remove_dir(&p).unwrap();
-        // A sparse file far larger than the budget allows: refused from its metadata.
-        let f = std::fs::File::create(&p).unwrap();
-        f.set_len(50 << 30).unwrap();
-        let t = std::time::Instant::now();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Invalid(m) if m.contains("ignored unread")));
-        assert!(t.elapsed() < std::time::Duration::from_secs(1));
-        // put replaces whatever is there (the sparse file) atomically.
-        cache.put(&k, &outcome(10)).unwrap();
-        assert!(matches!(cache.get(&k, &lim), Lookup::Hit(_)));
+        // A record claiming far more bytes than the budget allows, in a sparse pack that
+        // holds them: refused from its length, unread.
+        let mut head = MAGIC.to_vec();
+        let raw = raw_key(&k).unwrap();
+        head.extend_from_slice(RECORD);
+        head.extend_from_slice(&raw);
+        head.extend_from_slice(&(1u32 << 30).to_le_bytes());
+        head.extend_from_slice(&[0u8; 16]);
+        std::fs::write(&p, &head).unwrap();
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&p)
+            .unwrap()
+            .set_len(head.len() as u64 + (1 << 30))
+            .unwrap();
+        assert!(
+            matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Invalid(m) if m.contains("ignored unread"))
+        );
+        assert!(t.elapsed() < std::time::Duration::from_secs(2));
+        // A length beyond the end of the pack: the pack ends before it.
+        head.truncate(MAGIC.len() + RECORD_HEAD);
+        std::fs::write(&p, &head).unwrap();
+        assert!(matches!(Cache::new(dir.path()).get(&k, &lim), Lookup::Miss));
     }
 
     #[test]
-    fn writing_refuses_a_symlinked_subfolder() {
+    fn writing_refuses_a_symlinked_packs_folder() {
         let dir = tempfile::tempdir().unwrap();
         let outside = tempfile::tempdir().unwrap();
         let cache = Cache::new(dir.path().join("c"));
         let k = key(1, "e", "{}", 0);
         std::fs::create_dir_all(dir.path().join("c")).unwrap();
-        std::os::unix::fs::symlink(outside.path(), dir.path().join("c").join(&k[..2])).unwrap();
+        std::os::unix::fs::symlink(outside.path(), dir.path().join("c").join(PACKS)).unwrap();
         assert!(cache.put(&k, &outcome(10)).is_err());
         assert_eq!(std::fs::read_dir(outside.path()).unwrap().count(), 0);
+        // Nor is it read.
+        std::fs::write(
+            outside.path().join(format!("{}.pack", "a".repeat(32))),
+            MAGIC,
+        )
+        .unwrap();
+        assert!(matches!(cache.get(&k, &limits(10, 4)), Lookup::Miss));
+    }
+
+    #[test]
+    fn a_cache_of_more_packs_than_open_files_allowed_is_read_whole() {
+        // Packs are opened per lookup, not held open: 1100 packs (the usual soft limit
+        // of open files is 1024) all serve their entries.
+        let dir = tempfile::tempdir().unwrap();
+        let keys: Vec<String> = (0..1100).map(|r| key(1, "e", "{}", r)).collect();
+        for k in &keys {
+            Cache::new(dir.path()).put(k, &outcome(10)).unwrap();
+        }
+        assert_eq!(packs(dir.path()).len(), keys.len());
+        let cache = Cache::for_keys(dir.path(), keys.iter().map(String::as_str));
+        let lim = limits(10, 4);
+        assert!(
+            keys.iter()
+                .all(|k| matches!(cache.get(k, &lim), Lookup::Hit(_)))
+        );
     }
 
     #[test]

@@ -9,10 +9,11 @@
 //! * [`shard`] — the plan as work units and their balanced division into shards.
 //! * [`evaluate`] — the evaluation stage of tune-then-evaluate experiments, planned from
 //!   the tuning results and run after them (also in shards, `status` and `--merge`).
-//! * [`cache`] — the per-repetition, content-addressed cache; [`codec`] its compact
-//!   encoding.
+//! * [`cache`] — the per-repetition, content-addressed cache; [`pack`] the files its
+//!   entries live in, [`codec`] their compact encoding.
 //! * [`agent`] — external agents: their processes and the line protocol.
-//! * [`status`] — what a cache holds of a plan (done, missing shards) and pruning.
+//! * [`status`] — what a cache holds of a plan (done, missing shards); [`prune`] removes
+//!   what no suite refers to.
 //! * [`emit`] — Slurm job-array scripts and GNU parallel command lines.
 //!
 //! Imports run one way: `exec` uses `suite`, `run` and `analysis`; `run` uses none of them.
@@ -23,6 +24,9 @@ pub mod codec;
 pub mod emit;
 pub mod evaluate;
 pub mod executor;
+pub mod limits;
+pub mod pack;
 mod progress;
+pub mod prune;
 pub mod shard;
 pub mod status;

@@ -1,12 +1,13 @@
 //! What a cache holds of a plan: repetitions done per experiment, shards with missing
-//! repetitions (by name), and pruning the entries no suite refers to.
+//! repetitions (by name); pruning is [`crate::exec::prune`].
 //!
 //! A shard run leaves a mark `shards/<plan>-of-<N>` in the cache (`<plan>`: a digest of
 //! the plan's cache keys), so `rlsuite status` can name the shards of an `N`-way run
-//! without being told `N`. Marks are files like entries: copying caches together keeps
+//! without being told `N`. Marks are files, like packs: copying caches together keeps
 //! them.
 
 use crate::exec::cache::{self, Cache, Limits, Lookup};
+pub use crate::exec::prune::{Pruned, prune};
 use crate::exec::shard::{self, Shard};
 use crate::suite::plan::Plan;
 use crate::suite::seed::hex;
@@ -14,7 +15,6 @@ use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeSet, HashSet};
 use std::path::Path;
-use std::time::{Duration, SystemTime};
 
 /// The cache's name for a plan: a digest of its keys in order (16 hex digits).
 pub fn plan_id(plan: &Plan) -> String {
@@ -25,7 +25,8 @@ pub fn plan_id(plan: &Plan) -> String {
     hex(&h.finalize())[..16].to_string()
 }
 
-const MARKS: &str = "shards";
+/// The folder of the shard marks inside the cache folder.
+pub(crate) const MARKS: &str = "shards";
 
 /// Record that the plan is being computed in `count` shards.
 pub fn mark_shards(cache: &Cache, plan: &Plan, count: u32) -> std::io::Result<()> {
@@ -145,6 +146,8 @@ impl Status {
 /// as a run would), and report the shards of each of `counts` that miss some.
 pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Status {
     let units = shard::units(plan);
+    // Only the plan's keys are indexed.
+    let cache = &Cache::for_keys(cache.dir(), units.iter().map(|u| u.key.as_str()));
     let limits: Vec<Limits> = plan
         .experiments
         .iter()
@@ -198,113 +201,6 @@ pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Status {
         experiments,
         shards,
     }
-}
-
-/// What pruning did.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct Pruned {
-    pub removed: u64,
-    pub removed_bytes: u64,
-    pub kept: u64,
-    pub kept_bytes: u64,
-}
-
-/// Temporary files younger than this may belong to a running shard and are kept.
-const STALE_TEMPORARY: Duration = Duration::from_secs(3600);
-
-/// Remove every entry and shard mark of `dir` that none of `plans` refers to, and stale
-/// temporary files. Only files named like the cache's own are touched; symlinks are
-/// removed, never followed; anything else is left alone.
-pub fn prune(dir: &Path, plans: &[&Plan], dry_run: bool) -> std::io::Result<Pruned> {
-    let mut keep: HashSet<String> = HashSet::new();
-    let mut marks: HashSet<String> = HashSet::new();
-    for p in plans {
-        for u in shard::units(p) {
-            keep.insert(format!("{}.bin", u.key));
-        }
-        // Evaluation stages' entries, whatever they select.
-        for k in crate::exec::evaluate::possible_keys(p) {
-            keep.insert(format!("{k}.bin"));
-        }
-        marks.insert(plan_id(p));
-    }
-    let mut out = Pruned::default();
-    let remove = |path: &Path, len: u64, out: &mut Pruned| {
-        if dry_run || std::fs::remove_file(path).is_ok() {
-            out.removed += 1;
-            out.removed_bytes += len;
-        }
-    };
-    let rd = match std::fs::read_dir(dir) {
-        Ok(rd) => rd,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(out),
-        Err(e) => return Err(e),
-    };
-    for top in rd.flatten() {
-        let name = top.file_name().to_string_lossy().into_owned();
-        let Ok(meta) = std::fs::symlink_metadata(top.path()) else {
-            continue;
-        };
-        if !meta.is_dir() {
-            if cache::is_temporary(&name) && stale(&meta) {
-                remove(&top.path(), meta.len(), &mut out);
-            }
-            continue;
-        }
-        let is_sub = name.len() == 2 && name.bytes().all(|b| b.is_ascii_hexdigit());
-        if !is_sub && name != MARKS {
-            continue;
-        }
-        let Ok(inner) = std::fs::read_dir(top.path()) else {
-            continue;
-        };
-        for f in inner.flatten() {
-            let fname = f.file_name().to_string_lossy().into_owned();
-            let Ok(m) = std::fs::symlink_metadata(f.path()) else {
-                continue;
-            };
-            if m.is_dir() {
-                continue;
-            }
-            if cache::is_temporary(&fname) {
-                if stale(&m) {
-                    remove(&f.path(), m.len(), &mut out);
-                }
-            } else if is_sub && is_entry_name(&fname) {
-                if keep.contains(&fname) && m.is_file() {
-                    out.kept += 1;
-                    out.kept_bytes += m.len();
-                } else {
-                    remove(&f.path(), m.len(), &mut out);
-                }
-            } else if !is_sub
-                && let Some((id, _)) = fname.split_once("-of-")
-                && (!marks.contains(id) || !m.is_file())
-            {
-                remove(&f.path(), m.len(), &mut out);
-            }
-        }
-        if !dry_run {
-            // Only succeeds when empty.
-            let _ = std::fs::remove_dir(top.path());
-        }
-    }
-    Ok(out)
-}
-
-fn stale(meta: &std::fs::Metadata) -> bool {
-    meta.modified()
-        .ok()
-        .and_then(|t| SystemTime::now().duration_since(t).ok())
-        .is_some_and(|age| age >= STALE_TEMPORARY)
-}
-
-fn is_entry_name(name: &str) -> bool {
-    name.strip_suffix(".bin").is_some_and(|k| {
-        k.len() == 64
-            && k.bytes()
-                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
-    })
 }
 
 /// Total bytes of the regular files of a cache folder (entries, marks), not following

@@ -149,6 +149,17 @@ pub struct Smoother {
     /// Per output point: `(start, row)`: value = `rows[row] . x[start .. start + row.len()]`,
     /// or `row == usize::MAX` for the identity (`x[start]`).
     points: Vec<(usize, usize)>,
+    /// Per row: all its coefficients are `1 / n` (a moving average's, and the interior
+    /// row of a Savitzky-Golay filter of order 0 or 1): such a point is a window sum
+    /// divided by `n`, taken from the sums between consecutive window edges.
+    uniform: Vec<bool>,
+    /// The sorted, distinct window edges of the uniform points.
+    edges: Vec<usize>,
+    /// Per point with a uniform row: its window's first and last edge, as indices into
+    /// `edges` (unused for the others).
+    spans: Vec<(usize, usize)>,
+    /// The running sums at the edges of the curve being smoothed (reused between calls).
+    at_edges: std::cell::RefCell<Vec<f64>>,
 }
 
 /// Points evaluated together by [`Smoother::apply_with`].
@@ -162,11 +173,11 @@ impl Smoother {
                 Self::savgol(applied.window, applied.order, len, indices)
             }
             SmoothingMethod::MovingAverage => Self::moving_average(applied.window, len, indices),
-            SmoothingMethod::None => Smoother {
+            SmoothingMethod::None => Smoother::with_rows(
                 len,
-                rows: Vec::new(),
-                points: indices.iter().map(|&i| (i, usize::MAX)).collect(),
-            },
+                Vec::new(),
+                indices.iter().map(|&i| (i, usize::MAX)).collect(),
+            ),
         }
     }
 
@@ -192,7 +203,7 @@ impl Smoother {
             });
             points.push((start, r));
         }
-        Smoother { len, rows, points }
+        Smoother::with_rows(len, rows, points)
     }
 
     fn moving_average(window: usize, len: usize, indices: &[usize]) -> Self {
@@ -211,7 +222,46 @@ impl Smoother {
             });
             points.push((start, r));
         }
-        Smoother { len, rows, points }
+        Smoother::with_rows(len, rows, points)
+    }
+
+    fn with_rows(len: usize, rows: Vec<Vec<f64>>, points: Vec<(usize, usize)>) -> Self {
+        let uniform = rows
+            .iter()
+            .map(|row| {
+                let w = 1.0 / row.len() as f64;
+                row.len() > 1 && row.iter().all(|&c| (c - w).abs() <= 1e-12 * w)
+            })
+            .collect();
+        let uniform: Vec<bool> = uniform;
+        let is_uniform = |&(_, r): &(usize, usize)| r != usize::MAX && uniform[r];
+        let mut edges: Vec<usize> = points
+            .iter()
+            .filter(|p| is_uniform(p))
+            .flat_map(|&(start, r)| [start, start + rows[r].len()])
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        let spans = points
+            .iter()
+            .map(|p| {
+                if !is_uniform(p) {
+                    return (0, 0);
+                }
+                let (start, n) = (p.0, rows[p.1].len());
+                let at = |e: usize| edges.binary_search(&e).unwrap_or(0);
+                (at(start), at(start + n))
+            })
+            .collect();
+        Smoother {
+            len,
+            rows,
+            points,
+            uniform,
+            edges,
+            spans,
+            at_edges: std::cell::RefCell::new(Vec::new()),
+        }
     }
 
     /// The curve length this smoother is for.
@@ -233,7 +283,10 @@ impl Smoother {
     /// Call `f(k, value)` for the k-th chosen index, in order.
     ///
     /// Each value is the dot product of its row with its window, summed strictly from the
-    /// first term to the last (the order that fixes its bits). Consecutive points whose
+    /// first term to the last (the order that fixes its bits); a point whose row is uniform
+    /// (all `1 / n`) is the difference of two running sums at its window's edges divided
+    /// by `n` (the stretches between edges summed in lanes, then in order): the same
+    /// average, with each value of `x` added once for all the points. Consecutive points whose
     /// rows have the same length (every point of a Savitzky-Golay filter, the interior
     /// of a moving average) are evaluated [`LANES`] at a time with interleaved but
     /// separate accumulators: the same additions in the same order per point, without
@@ -241,6 +294,18 @@ impl Smoother {
     /// its last point in the spare lanes, whose values are dropped).
     pub fn apply_with(&self, x: &[f64], mut f: impl FnMut(usize, f64)) {
         debug_assert_eq!(x.len(), self.len);
+        // Running sums at the window edges: each stretch between consecutive edges summed
+        // in lanes (a fixed order), the stretches added in order.
+        let mut at_edges = self.at_edges.borrow_mut();
+        at_edges.clear();
+        if !self.edges.is_empty() {
+            at_edges.push(0.0);
+            let mut acc = 0.0;
+            for w in self.edges.windows(2) {
+                acc += lane_sum(&x[w[0]..w[1]]);
+                at_edges.push(acc);
+            }
+        }
         let mut k = 0;
         while k < self.points.len() {
             let (start, r) = self.points[k];
@@ -250,10 +315,18 @@ impl Smoother {
                 continue;
             }
             let n = self.rows[r].len();
+            if self.uniform[r] {
+                let (a, b) = self.spans[k];
+                f(k, (at_edges[b] - at_edges[a]) / n as f64);
+                k += 1;
+                continue;
+            }
             let m = self.points[k..]
                 .iter()
                 .take(LANES)
-                .take_while(|p| p.1 != usize::MAX && self.rows[p.1].len() == n)
+                .take_while(|p| {
+                    p.1 != usize::MAX && !self.uniform[p.1] && self.rows[p.1].len() == n
+                })
                 .count();
             let group = &self.points[k..k + m];
             let lane = |l: usize| group[l.min(m - 1)];
@@ -272,6 +345,23 @@ impl Smoother {
             k += m;
         }
     }
+}
+
+/// The sum of `x` in [`LANES`] interleaved partial sums, added together in lane order.
+#[inline(always)]
+fn lane_sum(x: &[f64]) -> f64 {
+    let mut acc = [0.0f64; LANES];
+    let chunks = x.chunks_exact(LANES);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for l in 0..LANES {
+            acc[l] += c[l];
+        }
+    }
+    for (l, &v) in rest.iter().enumerate() {
+        acc[l] += v;
+    }
+    acc.iter().sum()
 }
 
 /// `row . w[l]` for every lane, each summed from the first term to the last (from `-0.0`,
@@ -494,7 +584,7 @@ mod tests {
     }
 
     #[test]
-    fn grouped_evaluation_matches_the_plain_dot_product_bit_for_bit() {
+    fn grouped_and_prefix_sum_evaluation_match_the_plain_dot_product() {
         let len = 3000;
         let x: Vec<f64> = (0..len)
             .map(|i| match i % 7 {
@@ -518,21 +608,29 @@ mod tests {
                 len,
                 &indices,
             );
-            let plain: Vec<u64> = s
-                .points
-                .iter()
-                .map(|&(start, r)| {
-                    let row = &s.rows[r];
-                    let v: f64 = row
-                        .iter()
-                        .zip(&x[start..start + row.len()])
-                        .map(|(c, v)| c * v)
-                        .sum();
-                    v.to_bits()
-                })
-                .collect();
-            let grouped: Vec<u64> = s.apply(&x).iter().map(|v| v.to_bits()).collect();
-            assert_eq!(grouped, plain);
+            let got = s.apply(&x);
+            let mut uniform = 0;
+            for (k, &(start, r)) in s.points.iter().enumerate() {
+                let row = &s.rows[r];
+                let v: f64 = row
+                    .iter()
+                    .zip(&x[start..start + row.len()])
+                    .map(|(c, v)| c * v)
+                    .sum();
+                if s.uniform[r] {
+                    // the prefix-sum average agrees with the dot product to rounding
+                    uniform += 1;
+                    assert!(
+                        (got[k] - v).abs() <= 1e-12 * (1.0 + v.abs()),
+                        "{k}: {} vs {v}",
+                        got[k]
+                    );
+                } else {
+                    assert_eq!(got[k].to_bits(), v.to_bits(), "point {k}");
+                }
+            }
+            // the interior of a moving average and of an order-1 filter are uniform rows
+            assert_eq!(uniform > 0, order <= 1, "{method:?} {window} {order}");
         }
     }
 

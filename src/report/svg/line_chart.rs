@@ -7,7 +7,7 @@
 
 use super::axes::{YRange, nice_ticks, tick_label, y_range};
 use super::curves::{Frame, dash_attr, draw_curves};
-use super::text::{bold_text_width, fit, text_width, wrap};
+use super::text::{fit, text_width, wrap};
 use super::{MAX_WIDTH, Svg, num};
 
 /// How a curve is drawn: its colour and dash pattern (`None`: solid).
@@ -247,19 +247,7 @@ pub fn line_chart(c: &Chart) -> String {
     let height =
         TITLE_H + rows as f64 * cell_h + xlabel_h + legend_h + note_lines.len() as f64 * 16.0 + 8.0;
     let mut s = Svg::new(width, height);
-    let tsize = if bold_text_width(&c.title, 15.0) <= width - 30.0 {
-        15.0
-    } else {
-        13.0
-    };
-    s.text(
-        width / 2.0,
-        22.0,
-        tsize,
-        "middle",
-        &fit(&c.title, tsize * 1.12, width - 30.0),
-        r#"font-weight="bold""#,
-    );
+    s.title(22.0, 15.0, 30.0, &c.title);
 
     let sx = |x: f64| (x - xmin) / (xmax - xmin) * plot_w;
     let sy = |y: f64| plot_h - (y - yr.lo) / (yr.hi - yr.lo) * plot_h;

@@ -183,6 +183,26 @@ impl Svg {
         );
     }
 
+    /// A figure's bold title centred at height `y`: at `size` px when it fits in the
+    /// document's width less `margin`, else 2 px smaller and cut to fit.
+    pub fn title(&mut self, y: f64, size: f64, margin: f64, title: &str) {
+        let avail = self.w - margin;
+        let size = if text::bold_text_width(title, size) <= avail {
+            size
+        } else {
+            size - 2.0
+        };
+        let shown = text::fit(title, size * 1.12, avail);
+        self.text(
+            self.w / 2.0,
+            y,
+            size,
+            "middle",
+            &shown,
+            r#"font-weight="bold""#,
+        );
+    }
+
     pub fn raw(&mut self, s: &str) {
         self.body.push_str(s);
     }

@@ -3,7 +3,7 @@
 //! cliffs marked. The legend names only what the map contains.
 
 use super::q_grid::{arrows, cell_marks};
-use super::text::{bold_text_width, fit, wrap};
+use super::text::wrap;
 use super::{MAX_WIDTH, Svg};
 use crate::analysis::GridLayout;
 
@@ -70,19 +70,7 @@ pub fn policy_map(p: &PolicyMap) -> String {
     let (ml, mt) = ((width - gw) / 2.0, 40.0);
     let height = mt + gh + 22.0 + legend.len() as f64 * 16.0 + 6.0;
     let mut s = Svg::new(width, height);
-    let ts = if bold_text_width(&p.title, 14.0) <= width - 20.0 {
-        14.0
-    } else {
-        12.0
-    };
-    s.text(
-        width / 2.0,
-        24.0,
-        ts,
-        "middle",
-        &fit(&p.title, ts * 1.12, width - 20.0),
-        r#"font-weight="bold""#,
-    );
+    s.title(24.0, 14.0, 20.0, &p.title);
     let cx = |x: usize| ml + x as f64 * cell;
     let cy = |y: usize| mt + (h - 1 - y.min(h - 1)) as f64 * cell;
     s.rect(ml, mt, gw, gh, r##"fill="#ffffff" stroke="#999999""##);

@@ -3,7 +3,6 @@
 //! heatmap of the state value with the greedy value; greedy arrows, start, goals, walls,
 //! cliffs and wind marked. The legend names only what the figure contains.
 
-use super::text::{bold_text_width, fit};
 use super::{MAX_WIDTH, Svg};
 use crate::analysis::GridLayout;
 
@@ -117,19 +116,7 @@ pub fn q_grid(g: &QGrid) -> String {
     let below = 22.0 + if has_wind { 16.0 } else { 0.0 };
     let height = mt + gh + below + legend_lines.len() as f64 * 16.0 + 8.0;
     let mut s = Svg::new(width, height);
-    let tsize = if bold_text_width(&g.title, 14.0) <= width - 20.0 {
-        14.0
-    } else {
-        12.0
-    };
-    s.text(
-        width / 2.0,
-        24.0,
-        tsize,
-        "middle",
-        &fit(&g.title, tsize * 1.12, width - 20.0),
-        r#"font-weight="bold""#,
-    );
+    s.title(24.0, 14.0, 20.0, &g.title);
     let cx = |x: usize| ml + x as f64 * cell;
     let cy = |y: usize| mt + (h - 1 - y.min(h - 1)) as f64 * cell;
     let max_w = l
@@ -473,7 +460,7 @@ mod tests {
             .collect();
         assert_eq!(lines.join(" "), legend);
         assert!(!svg.contains("wind") && !svg.contains("cliff"));
-        assert!(svg_width(&svg) >= bold_text_width(&g.title, 14.0) + 20.0);
+        assert!(svg_width(&svg) >= super::super::bold_text_width(&g.title, 14.0) + 20.0);
         // No Q-values are drawn in the wall: one tie square (the start), none in the wall.
         assert_eq!(
             svg.matches(r##"width="5" height="5" fill="#D55E00""##)

@@ -8,27 +8,10 @@
 
 use crate::analysis::evaluation::Evaluation;
 use crate::analysis::{ConfigResult, ExperimentResult};
+use crate::report::stats_view::{LABEL_END, LABEL_START, unmark};
 use crate::report::view::f3;
 use crate::report::view::markdown::{inline_md_html, md_text};
 use serde_json::{Value, json};
-
-const LABEL_START: char = '\u{1}';
-const LABEL_END: char = '\u{2}';
-
-/// `s` with the marked label replaced by `f(label)`.
-fn unmark(s: &str, f: impl Fn(&str) -> String) -> String {
-    let mut out = String::with_capacity(s.len());
-    let mut rest = s;
-    while let Some(i) = rest.find(LABEL_START) {
-        out.push_str(&rest[..i]);
-        let after = &rest[i + LABEL_START.len_utf8()..];
-        let j = after.find(LABEL_END).unwrap_or(after.len());
-        out.push_str(&f(&after[..j]));
-        rest = after.get(j + LABEL_END.len_utf8()..).unwrap_or("");
-    }
-    out.push_str(rest);
-    out
-}
 
 /// A metric in words.
 fn words(metric: &str) -> &'static str {

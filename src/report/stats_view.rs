@@ -67,12 +67,13 @@ fn metric_words(metric: &str) -> &'static str {
     }
 }
 
-/// The `e.stats` context of one experiment.
-const LABEL_START: char = '\u{1}';
-const LABEL_END: char = '\u{2}';
+/// Marks around a configuration label inside a generated sentence, so each output
+/// format can escape or style the label (and only it) afterwards with [`unmark`].
+pub(crate) const LABEL_START: char = '\u{1}';
+pub(crate) const LABEL_END: char = '\u{2}';
 
 /// `s` with every marked label replaced by `f(label)`.
-fn unmark(s: &str, f: impl Fn(&str) -> String) -> String {
+pub(crate) fn unmark(s: &str, f: impl Fn(&str) -> String) -> String {
     let mut out = String::with_capacity(s.len());
     let mut rest = s;
     while let Some(i) = rest.find(LABEL_START) {
@@ -86,6 +87,7 @@ fn unmark(s: &str, f: impl Fn(&str) -> String) -> String {
     out
 }
 
+/// The `e.stats` context of one experiment.
 pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
     let by_id = |id: &str| e.configs.iter().find(|c| c.id == id);
     let label = |id: &str| by_id(id).map(|c| c.label.clone()).unwrap_or_default();
@@ -244,14 +246,21 @@ fn legend_entry(label: String, i: usize) -> LegendEntry {
     }
 }
 
-fn ranking_criterion_note(e: &ExperimentResult) -> String {
+/// The most repetitions of any learning configuration of `e`, and whether some learning
+/// configuration has fewer (the rankings compare only those with the most).
+pub(crate) fn repetition_spread(e: &ExperimentResult) -> (u32, bool) {
     let reps = e
         .configs
         .iter()
         .filter(|c| c.metrics.is_some())
         .map(|c| c.repetitions);
     let most = reps.clone().max().unwrap_or(0);
-    if reps.clone().any(|n| n < most) {
+    (most, reps.clone().any(|n| n < most))
+}
+
+fn ranking_criterion_note(e: &ExperimentResult) -> String {
+    let (most, fewer) = repetition_spread(e);
+    if fewer {
         format!(
             "among the configurations with {most} repetitions; those with fewer are ranked after them and not compared, their means being too uncertain"
         )

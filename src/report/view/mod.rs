@@ -75,13 +75,8 @@ fn ranking_text(
         bold(&label_of(&r.best)),
         best.map(|m| f3(m.final_mean)).unwrap_or_default()
     );
-    let reps = e
-        .configs
-        .iter()
-        .filter(|c| c.metrics.is_some())
-        .map(|c| c.repetitions);
-    let most = reps.clone().max().unwrap_or(0);
-    if reps.clone().any(|n| n < most) {
+    let (most, fewer) = crate::report::stats_view::repetition_spread(e);
+    if fewer {
         t.push_str(&format!(
             " Configurations are ranked among those with {most} repetitions first; those with fewer follow, as their means are too uncertain to be called best."
         ));

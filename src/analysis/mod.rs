@@ -482,17 +482,9 @@ impl ConfigAccumulator {
             dp: None,
             learned: (!matches!(config.algorithm, AlgorithmSpec::QValueIteration(_))).then(|| {
                 // Repetition 1's table is kept for the configurations a learned-policy
-                // figure draws (its filter: numbers compare as numbers).
-                let same =
-                    |a: &serde_json::Value, b: &serde_json::Value| match (a.as_f64(), b.as_f64()) {
-                        (Some(x), Some(y)) => x == y,
-                        _ => a == b,
-                    };
+                // figure draws.
                 let keep = experiment.figures.iter().any(|f| {
-                    f.learned_policy
-                        && f.filter
-                            .iter()
-                            .all(|(k, v)| config.params.get(k).is_some_and(|x| same(x, v)))
+                    f.learned_policy && crate::suite::check_form::matches(&config.params, &f.filter)
                 });
                 learned::LearnedAcc::new(&config.environment, keep)
             }),

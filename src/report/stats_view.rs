@@ -12,6 +12,7 @@ use crate::report::svg::{self, Chart, Panel, Series};
 use crate::report::svg::{LegendEntry, LineStyle, palette};
 use crate::report::view::labels::{fmt_value, short_param};
 use crate::report::view::{Figure, FigureKind, f3};
+use crate::suite::check_form;
 use crate::suite::model::{BootstrapMethod, FigureSpec, IntervalMethod, StatisticsOptions};
 use serde_json::{Value, json};
 
@@ -290,13 +291,6 @@ fn experiment_metric(e: &ExperimentResult) -> String {
     ranked_metric(&ms).to_string()
 }
 
-fn same(a: &Value, b: &Value) -> bool {
-    match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => x == y,
-        _ => a == b,
-    }
-}
-
 /// The statistics figure of spec `f` (number `k` in the experiment): a performance
 /// profile or a sensitivity figure.
 pub fn stats_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figure> {
@@ -324,11 +318,7 @@ fn profile_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figu
         .configs
         .iter()
         .filter(|c| c.metrics.is_some())
-        .filter(|c| {
-            f.filter
-                .iter()
-                .all(|(k, v)| c.params.get(k).is_some_and(|x| same(x, v)))
-        })
+        .filter(|c| check_form::matches(&c.params, &f.filter))
         .collect();
     let most = chosen.iter().map(|c| c.repetitions).max()?;
     let chosen: Vec<&ConfigResult> = chosen
@@ -403,11 +393,7 @@ fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<
     let selected: Vec<(&ConfigResult, f64, f64, Option<[f64; 2]>)> = e
         .configs
         .iter()
-        .filter(|c| {
-            f.filter
-                .iter()
-                .all(|(k, v)| c.params.get(k).is_some_and(|x| same(x, v)))
-        })
+        .filter(|c| check_form::matches(&c.params, &f.filter))
         .filter_map(|c| {
             let x = c.params.get(param)?.as_f64()?;
             let (y, yci) = ranked(c.metrics.as_ref()?, &metric);

@@ -138,15 +138,23 @@ pub fn select<'a, T>(
 ) -> Vec<&'a T> {
     configs
         .iter()
-        .filter(|c| {
-            selector
-                .iter()
-                .all(|(k, v)| params(c).get(k).is_some_and(|p| same(p, v)))
-        })
+        .filter(|c| matches(params(c), selector))
         .collect()
 }
 
-fn same(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+/// Whether `params` has every value of `selector` (a check's selector, a figure's
+/// filter), compared by [`same_value`].
+pub fn matches(
+    params: &BTreeMap<String, serde_json::Value>,
+    selector: &BTreeMap<String, serde_json::Value>,
+) -> bool {
+    selector
+        .iter()
+        .all(|(k, v)| params.get(k).is_some_and(|p| same_value(p, v)))
+}
+
+/// Equal parameter values: numbers as numbers (`1` is `1.0`), anything else exactly.
+pub fn same_value(a: &serde_json::Value, b: &serde_json::Value) -> bool {
     match (a.as_f64(), b.as_f64()) {
         (Some(x), Some(y)) => x == y,
         _ => a == b,

@@ -3,6 +3,7 @@
 //! not have (or a value of the wrong type), a combination no configuration has, or too
 //! few parameters to tell the configurations apart.
 
+use crate::suite::check_form;
 use crate::suite::plan::RunConfig;
 use crate::suite::schema::did_you_mean;
 use serde_json::Value;
@@ -41,11 +42,11 @@ pub fn diagnose(
         }
         let mut values: Vec<&Value> = Vec::new();
         for p in configs.iter().filter_map(|c| c.params.get(k)) {
-            if !values.iter().any(|x| same(x, p)) {
+            if !values.iter().any(|x| check_form::same_value(x, p)) {
                 values.push(p);
             }
         }
-        if values.iter().any(|x| same(x, v)) {
+        if values.iter().any(|x| check_form::same_value(x, v)) {
             continue;
         }
         let shown: Vec<String> = values.iter().map(|x| show(x)).collect();
@@ -77,11 +78,7 @@ pub fn diagnose(
     }
     let picked: Vec<&RunConfig> = configs
         .iter()
-        .filter(|c| {
-            selector
-                .iter()
-                .all(|(k, v)| c.params.get(k).is_some_and(|p| same(p, v)))
-        })
+        .filter(|c| check_form::matches(&c.params, selector))
         .collect();
     match picked.len() {
         1 => {}
@@ -130,13 +127,6 @@ fn list_or_none(v: &[String]) -> String {
         "no parameters".into()
     } else {
         v.join(", ")
-    }
-}
-
-fn same(a: &Value, b: &Value) -> bool {
-    match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => x == y,
-        _ => a == b,
     }
 }
 

@@ -7,6 +7,7 @@ use crate::analysis::{ConfigResult, Curve, ExperimentResult, Results};
 use crate::report::svg::{
     self, Chart, LegendEntry, LineStyle, Panel, PolicyMap, QGrid, Series, palette,
 };
+use crate::suite::check_form;
 use crate::suite::model::{CurveMetric, FigureSpec};
 use serde_json::Value;
 
@@ -41,13 +42,6 @@ pub struct Figure {
     pub dp_line: bool,
     /// Whether the figure has wide bands drawn as outlines (few repetitions).
     pub few_reps: bool,
-}
-
-pub(crate) fn values_equal(a: &Value, b: &Value) -> bool {
-    match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => x == y,
-        _ => a == b,
-    }
 }
 
 /// The curve a figure plots: by metric, and for indicators by name.
@@ -152,11 +146,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
     let selected: Vec<&ConfigResult> = e
         .configs
         .iter()
-        .filter(|c| {
-            f.filter
-                .iter()
-                .all(|(k, v)| c.params.get(k).is_some_and(|x| values_equal(x, v)))
-        })
+        .filter(|c| check_form::matches(&c.params, &f.filter))
         .filter(|c| curve_of(c, f).is_some())
         .collect();
     if selected.is_empty() {
@@ -174,7 +164,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
             .as_ref()
             .map(|k| c.params.get(k).cloned().unwrap_or(Value::Null));
         match panels.iter_mut().find(|(k, _)| match (k, &key) {
-            (Some(a), Some(b)) => values_equal(a, b),
+            (Some(a), Some(b)) => check_form::same_value(a, b),
             (None, None) => true,
             _ => false,
         }) {

@@ -3,11 +3,12 @@
 //! map and the Q-value grid of repetition 1's final table) and the table of the greedy
 //! policies' exact values (`analysis::learned`).
 
-use super::figures::{Figure, FigureKind, POLICY_MAX_SIDE, Q_GRID_MAX_SIDE, values_equal};
+use super::figures::{Figure, FigureKind, POLICY_MAX_SIDE, Q_GRID_MAX_SIDE};
 use super::labels::display_label;
 use super::markdown::md_text;
 use crate::analysis::ExperimentResult;
 use crate::report::svg::{self, PolicyMap, QGrid};
+use crate::suite::check_form;
 use crate::suite::model::FigureSpec;
 use serde_json::{Value, json};
 
@@ -15,11 +16,7 @@ use serde_json::{Value, json};
 pub fn learned_figures(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Vec<Figure> {
     let mut figs = Vec::new();
     for (ci, c) in e.configs.iter().enumerate() {
-        if !f
-            .filter
-            .iter()
-            .all(|(p, v)| c.params.get(p).is_some_and(|x| values_equal(x, v)))
-        {
+        if !check_form::matches(&c.params, &f.filter) {
             continue;
         }
         let Some(t) = c.learned.as_ref().and_then(|l| l.table.as_ref()) else {

@@ -1,11 +1,11 @@
 //! Tables for the templates: hyperparameters, the ranked summary, and the pivot table
 //! of the final mean over two swept parameters.
 
-use super::figures::values_equal;
 use super::labels::{display_label, fmt_value, short_param};
 use super::markdown::{md_code, md_text};
 use super::{ci, f3};
 use crate::analysis::{ConfigResult, ExperimentResult};
+use crate::suite::check_form::same_value;
 use crate::suite::model::SmoothingMethod;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
@@ -177,7 +177,7 @@ pub fn pivot(e: &ExperimentResult) -> Option<Value> {
         let (Some(v), Some(m)) = (c.params.get(&col), &c.metrics) else {
             continue;
         };
-        let ci_ = match cols.iter().position(|x| values_equal(x, v)) {
+        let ci_ = match cols.iter().position(|x| same_value(x, v)) {
             Some(i) => i,
             None => {
                 cols.push(v.clone());

@@ -226,14 +226,13 @@ impl Smoother {
     }
 
     fn with_rows(len: usize, rows: Vec<Vec<f64>>, points: Vec<(usize, usize)>) -> Self {
-        let uniform = rows
+        let uniform: Vec<bool> = rows
             .iter()
             .map(|row| {
                 let w = 1.0 / row.len() as f64;
                 row.len() > 1 && row.iter().all(|&c| (c - w).abs() <= 1e-12 * w)
             })
             .collect();
-        let uniform: Vec<bool> = uniform;
         let is_uniform = |&(_, r): &(usize, usize)| r != usize::MAX && uniform[r];
         let mut edges: Vec<usize> = points
             .iter()

@@ -373,16 +373,7 @@ fn profile_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figu
         note: format!("{most} repetitions per configuration"),
         ..Chart::default()
     };
-    Some(Figure {
-        path: format!("figures/{}-{}.svg", e.id, k + 1),
-        title,
-        svg: svg::line_chart(&chart),
-        dp_config: None,
-        metric: None,
-        dp_line: false,
-        few_reps: false,
-        kind: FigureKind::Curves,
-    })
+    Some(chart_figure(e, k, title, &chart))
 }
 
 /// The sensitivity figure of spec `f` (number `k` in the experiment), or `None` when no
@@ -497,14 +488,19 @@ fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<
         x_ticks,
         markers: true,
     };
-    Some(Figure {
+    Some(chart_figure(e, k, title, &chart))
+}
+
+/// The `k`-th figure of experiment `e`: a statistics chart, listed with the curves.
+fn chart_figure(e: &ExperimentResult, k: usize, title: String, chart: &Chart) -> Figure {
+    Figure {
         path: format!("figures/{}-{}.svg", e.id, k + 1),
         title,
-        svg: svg::line_chart(&chart),
+        svg: svg::line_chart(chart),
         dp_config: None,
         metric: None,
         dp_line: false,
         few_reps: false,
         kind: FigureKind::Curves,
-    })
+    }
 }

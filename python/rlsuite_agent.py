@@ -17,7 +17,8 @@ implement `select_action` and `update`, and end your file with `run(MyAgent)`:
 
 rlsuite owns the environment, the budget and the recording of rewards; your agent only
 sees state indices, rewards and episode ends. `run` speaks the protocol of
-docs/agent-protocol.md (version 1) on stdin/stdout: for every repetition it builds a
+docs/agent-protocol.md (version 1) on stdin/stdout (and, where rlsuite offers it, its
+shared-memory transport for the per-step messages): for every repetition it builds a
 fresh agent with `AgentClass(n_states, n_actions, **params)` (the suite's
 `algorithm.params`, plus `gamma` when the suite sets it) after seeding `random` (and
 numpy, if imported) from the repetition's seed, so a deterministic agent gives
@@ -32,8 +33,14 @@ bootstrap as usual.
 """
 
 import json
+import mmap
+import os
+import platform
 import random
+import select
+import struct
 import sys
+import time
 import traceback
 
 PROTOCOL_VERSION = 1
@@ -93,69 +100,162 @@ def _flatten(q):
     return out
 
 
+class _Session:
+    """The protocol's state between messages: the current agent and its last state and
+    action. `handle` answers one message line (bytes) with the answer's bytes, or None."""
+
+    def __init__(self, agent_class):
+        self.agent_class = agent_class
+        self.agent = None
+        self.s = self.a = 0
+
+    def handle(self, line):
+        parts = line.split()
+        tag = parts[0] if parts else b""
+        if tag == b"step":
+            r = float(parts[1])
+            s2 = int(parts[2])
+            if self.on_policy:
+                a2 = self.select(s2)
+                self.update(self.s, self.a, r, s2, a2, False)
+            else:
+                self.update(self.s, self.a, r, s2, False)
+                a2 = self.select(s2)
+            self.s, self.a = s2, a2
+            return b"%d\n" % a2
+        if tag == b"start":
+            s = self.s = int(parts[1])
+            self.agent.start_episode(s)
+            self.a = self.select(s)
+            return b"%d\n" % self.a
+        if tag == b"end":
+            r = float(parts[1])
+            s2 = int(parts[2])
+            terminal = parts[3] == b"terminal"
+            if self.on_policy:
+                a2 = None if terminal else self.select(s2)
+                self.update(self.s, self.a, r, s2, a2, terminal)
+            else:
+                self.update(self.s, self.a, r, s2, terminal)
+            self.agent.end_episode(s2, terminal)
+            return None
+        if tag == b"init":
+            version = int(parts[1])
+            if version != PROTOCOL_VERSION:
+                raise ValueError(f"protocol version {version}, expected {PROTOCOL_VERSION}")
+            n_states, n_actions, seed = int(parts[2]), int(parts[3]), int(parts[4])
+            gamma = parts[6]
+            params = json.loads(line.split(None, 7)[7]) if len(parts) > 7 else {}
+            if gamma != b"-" and "gamma" not in params:
+                params["gamma"] = float(gamma)
+            _seed(seed)
+            agent = self.agent = self.agent_class(n_states, n_actions, **params)
+            self.on_policy = bool(getattr(agent, "on_policy", False))
+            self.select, self.update = agent.select_action, agent.update
+            return b"ready\n"
+        if tag == b"close":
+            q = self.agent.q_table() if self.agent is not None else None
+            if q is None:
+                return b"none\n"
+            return ("q " + " ".join(repr(float(x)) for x in _flatten(q)) + "\n").encode()
+        raise ValueError(f"unknown message {line[:80]!r}")
+
+
+class _SharedMemory:
+    """The protocol's shared-memory transport (docs/agent-protocol.md, "Shared memory"):
+    the messages from `start` to `close` arrive in a slot of a region rlsuite maps, and
+    the actions go back in another, with no system call per step. Taken only on x86-64,
+    whose memory ordering makes plain stores in order visible in order (Python has no
+    memory fences)."""
+
+    SIZE, CAP, TO_AGENT, FROM_AGENT = 8192, 4024, 64, 4160
+
+    def __init__(self, fd):
+        self.m = mmap.mmap(fd, self.SIZE)
+        self.u32 = struct.Struct("<I")
+        if self.m[0:4] != b"RLSM" or self.u32.unpack_from(self.m, 4)[0] != 1:
+            raise ValueError("not an rlsuite region")
+        self.poll = select.poll()
+        self.poll.register(sys.stdin.fileno(), select.POLLIN)
+
+    @classmethod
+    def offered(cls):
+        fd = os.environ.get("RLSUITE_AGENT_SHM_FD")
+        if fd is None or platform.machine().lower() not in ("x86_64", "amd64"):
+            return None
+        try:
+            return cls(int(fd))
+        except (OSError, ValueError):
+            return None
+
+    def last(self):
+        """The number of rlsuite's last message (read it before answering `ready shm`)."""
+        return self.u32.unpack_from(self.m, self.TO_AGENT)[0]
+
+    def wait(self, want):
+        """Wait for message `want`; its bytes, or None when rlsuite is gone."""
+        m, unpack, at = self.m, self.u32.unpack_from, self.TO_AGENT
+        if unpack(m, at)[0] != want:
+            now = time.perf_counter
+            t = now()
+            if unpack(m, 8)[0] == 1:  # a CPU each: busy-wait for 50 us
+                while unpack(m, at)[0] != want and now() - t < 50e-6:
+                    pass
+            while unpack(m, at)[0] != want and now() - t < 2e-3:
+                os.sched_yield()
+            while unpack(m, at)[0] != want:
+                if self.poll.poll(1) and unpack(m, at)[0] != want:
+                    return None  # stdin closed: rlsuite ended
+        n = min(unpack(m, at + 4)[0], self.CAP)
+        return m[at + 8 : at + 8 + n]
+
+    def answer(self, seq, data):
+        m, at = self.m, self.FROM_AGENT
+        m[at + 8 : at + 8 + len(data)] = data
+        self.u32.pack_into(m, at + 4, len(data))
+        self.u32.pack_into(m, at, seq)
+
+
+def _serve_shm(shm, session, last, write, flush):
+    """One repetition's messages through shared memory, up to `close` (answered on
+    stdout). False when rlsuite is gone."""
+    while True:
+        want = (last + 1) & 0xFFFFFFFF
+        msg = shm.wait(want)
+        if msg is None:
+            return False
+        last = want
+        reply = None
+        for line in msg.splitlines():
+            reply = session.handle(line)
+            if line == b"close":
+                write(reply)
+                flush()
+                return True
+        if reply is not None:
+            shm.answer(want, reply)
+
+
 def run(agent_class, stdin=None, stdout=None):
-    """Serve rlsuite on stdin/stdout until it closes stdin."""
+    """Serve rlsuite on stdin/stdout until it closes stdin. Takes the shared-memory
+    transport when rlsuite offers it (and stdin/stdout are the process's own)."""
     inp = stdin or sys.stdin.buffer
     out = stdout or sys.stdout.buffer
     write, flush = out.write, out.flush
-    agent = None
-    s = a = 0
+    shm = _SharedMemory.offered() if stdin is None and stdout is None else None
+    session = _Session(agent_class)
     try:
         for line in inp:
-            parts = line.split()
-            tag = parts[0] if parts else b""
-            if tag == b"step":
-                r = float(parts[1])
-                s2 = int(parts[2])
-                if on_policy:
-                    a2 = select(s2)
-                    update(s, a, r, s2, a2, False)
-                else:
-                    update(s, a, r, s2, False)
-                    a2 = select(s2)
-                s, a = s2, a2
-                write(b"%d\n" % a)
+            reply = session.handle(line)
+            if shm is not None and reply == b"ready\n":
+                last = shm.last()  # before answering: the first message may follow at once
+                write(b"ready shm\n")
                 flush()
-            elif tag == b"start":
-                s = int(parts[1])
-                agent.start_episode(s)
-                a = select(s)
-                write(b"%d\n" % a)
+                if not _serve_shm(shm, session, last, write, flush):
+                    return
+            elif reply is not None:
+                write(reply)
                 flush()
-            elif tag == b"end":
-                r = float(parts[1])
-                s2 = int(parts[2])
-                terminal = parts[3] == b"terminal"
-                if on_policy:
-                    a2 = None if terminal else select(s2)
-                    update(s, a, r, s2, a2, terminal)
-                else:
-                    update(s, a, r, s2, terminal)
-                agent.end_episode(s2, terminal)
-            elif tag == b"init":
-                version = int(parts[1])
-                if version != PROTOCOL_VERSION:
-                    raise ValueError(f"protocol version {version}, expected {PROTOCOL_VERSION}")
-                n_states, n_actions, seed = int(parts[2]), int(parts[3]), int(parts[4])
-                gamma = parts[6]
-                params = json.loads(line.split(None, 7)[7]) if len(parts) > 7 else {}
-                if gamma != b"-" and "gamma" not in params:
-                    params["gamma"] = float(gamma)
-                _seed(seed)
-                agent = agent_class(n_states, n_actions, **params)
-                on_policy = bool(getattr(agent, "on_policy", False))
-                select, update = agent.select_action, agent.update
-                write(b"ready\n")
-                flush()
-            elif tag == b"close":
-                q = agent.q_table() if agent is not None else None
-                if q is None:
-                    write(b"none\n")
-                else:
-                    write(("q " + " ".join(repr(float(x)) for x in _flatten(q)) + "\n").encode())
-                flush()
-            else:
-                raise ValueError(f"unknown message {line[:80]!r}")
     except BrokenPipeError:
         return
     except Exception as e:  # report, then exit non-zero: rlsuite shows both

@@ -70,8 +70,8 @@ fn agents() -> Vec<(String, AgentPlan)> {
     ]
 }
 
-/// One scripted repetition; returns the actions answered.
-fn script(p: &mut Process, seed: u64) -> Vec<usize> {
+/// One scripted repetition; returns the actions answered and the Q-table handed back.
+fn script(p: &mut Process, seed: u64) -> (Vec<usize>, Vec<f64>) {
     let init = AgentInit {
         n_states: 70,
         n_actions: 4,
@@ -94,7 +94,7 @@ fn script(p: &mut Process, seed: u64) -> Vec<usize> {
         .expect("the example agents hand back their Q-table");
     assert_eq!(q.len(), 280);
     assert!(q.iter().any(|&v| v != 0.0), "the agent learned nothing");
-    actions
+    (actions, q)
 }
 
 #[test]
@@ -103,13 +103,47 @@ fn example_agents_conform() {
         let mut p = Process::spawn(&plan).unwrap();
         p.set_params(r#"{"epsilon":0.5,"learning_rate":0.5}"#.into());
         let a = script(&mut p, 1);
-        assert!(a.iter().all(|&x| x < 4), "{name}: {a:?}");
+        assert!(a.0.iter().all(|&x| x < 4), "{name}: {a:?}");
         // `init` resets: the same seed replays the same actions in the same process.
         let b = script(&mut p, 1);
         assert_eq!(a, b, "{name}");
         let c = script(&mut p, 2);
         assert_ne!(a, c, "{name}: the seed is ignored");
         assert!(p.healthy, "{name}");
+    }
+}
+
+#[test]
+fn both_transports_carry_the_same_repetition() {
+    // Python agents take shared memory on x86-64 only (memory ordering), the native one
+    // wherever rlsuite offers it (Linux).
+    let linux = cfg!(target_os = "linux");
+    let x86 = cfg!(target_arch = "x86_64");
+    for (name, plan) in agents() {
+        let mut actions = Vec::new();
+        for offer in [false, true] {
+            let mut p = Process::spawn_with(&plan, offer).unwrap();
+            p.set_params(r#"{"epsilon":0.5,"learning_rate":0.5}"#.into());
+            let a = script(&mut p, 7);
+            // Still on the agreed transport for the next repetition, and after it.
+            let b = script(&mut p, 7);
+            assert_eq!(a, b, "{name}");
+            let expected = offer && linux && (x86 || name == "native");
+            p.init(&AgentInit {
+                n_states: 70,
+                n_actions: 4,
+                seed: 7,
+                repetition: 1,
+                gamma: None,
+            })
+            .unwrap();
+            assert_eq!(p.uses_shm(), expected, "{name}, offered: {offer}");
+            actions.push(a);
+        }
+        assert_eq!(
+            actions[0], actions[1],
+            "{name}: pipes and shared memory differ"
+        );
     }
 }
 

@@ -176,6 +176,137 @@ fn every_failure_is_located_and_the_others_complete() {
     assert_eq!(g.passed.iter().sum::<usize>(), 1);
 }
 
+/// An agent that takes the shared-memory transport (through the helper's own region
+/// reader) and misbehaves there as `argv[1]` says.
+const FAULTY_SHM: &str = r#"
+import sys, time
+sys.path.insert(0, sys.argv[2])
+from rlsuite_agent import _SharedMemory
+mode = sys.argv[1]
+shm = _SharedMemory.offered()
+def say(x):
+    sys.stdout.write(str(x) + "\n"); sys.stdout.flush()
+n = 0
+for line in sys.stdin:
+    if not line.startswith("init"):
+        say("error unexpected " + line.split()[0]); sys.exit(1)
+    last = shm.last()
+    say("ready shm")
+    while True:
+        want = (last + 1) & 0xFFFFFFFF
+        msg = shm.wait(want)
+        if msg is None:
+            sys.exit(0)
+        last = want
+        tag = msg.splitlines()[-1].split()[0]
+        if tag == b"close":
+            if mode == "noclose":
+                time.sleep(3600)
+            say("none")
+            break
+        n += 1
+        if n == 5:
+            if mode == "crash":
+                print("Traceback: broke in shared memory", file=sys.stderr); sys.stderr.flush()
+                sys.exit(3)
+            if mode == "hang":
+                time.sleep(3600)
+            if mode == "garbage":
+                shm.answer(want, b"hello world\n"); continue
+            if mode == "range":
+                shm.answer(want, b"7\n"); continue
+            if mode == "stdout":
+                say("error the state is cursed"); time.sleep(3600)
+            if mode == "pipe":
+                say(1); time.sleep(3600)
+        shm.answer(want, b"%d\n" % (n % 4))
+"#;
+
+#[test]
+fn failures_over_shared_memory_are_located_like_those_on_the_pipes() {
+    if !cfg!(all(target_os = "linux", target_arch = "x86_64")) {
+        return; // the Python helper takes shared memory on x86-64 Linux only
+    }
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "agents/faulty_shm.py", FAULTY_SHM);
+    let helper = repo().join("python");
+    let modes = [
+        "good", "crash", "hang", "garbage", "range", "stdout", "pipe", "noclose",
+    ];
+    let commands: Vec<String> = modes
+        .iter()
+        .map(|m| {
+            format!(
+                "        - [python3, agents/faulty_shm.py, {m}, '{}']",
+                helper.display()
+            )
+        })
+        .collect();
+    let file = write(
+        dir.path(),
+        "suite.yaml",
+        &format!(
+            "\
+name: faulty_shm
+seed: 3
+environments:
+  windy: {{kind: windy_gridworld}}
+defaults:
+  environment: windy
+  timesteps: 300
+  repetitions: 2
+experiments:
+  - id: agents
+    algorithm: {{kind: external, command: [python3, agents/faulty_shm.py, good], timeout: 1.0}}
+    grid:
+      algorithm.command:
+{}
+",
+            commands.join("\n")
+        ),
+    );
+    let plan = load(&file, &[]).unwrap();
+    let (results, _) = run(&plan, 2, None);
+    let configs = &results.experiments[0].configs;
+    assert_eq!(configs.len(), modes.len());
+    for (c, mode) in configs.iter().zip(modes) {
+        if mode == "good" {
+            assert!(c.failure.is_none(), "{:?}", c.failure);
+            assert_eq!(
+                c.metrics.as_ref().unwrap().per_repetition.timesteps,
+                vec![300; 2]
+            );
+            continue;
+        }
+        let f = c
+            .failure
+            .as_ref()
+            .unwrap_or_else(|| panic!("{mode} did not fail"));
+        let (phase, step, message, line) = match mode {
+            "crash" => ("step", 4, "closed its output", None),
+            "hang" => ("step", 4, "timeout of 1 s", None),
+            "garbage" => ("step", 4, "expected an action", Some("hello world")),
+            "range" => ("step", 4, "out of range", Some("7")),
+            "stdout" => (
+                "step",
+                4,
+                "reported an error: the state is cursed",
+                Some("error the state is cursed"),
+            ),
+            "pipe" => ("step", 4, "expected the action in shared memory", Some("1")),
+            "noclose" => ("close", 300, "timeout of 1 s", None),
+            _ => unreachable!(),
+        };
+        assert_eq!((f.phase.as_str(), f.step), (phase, step), "{mode}: {f:?}");
+        assert!(f.message.contains(message), "{mode}: {f:?}");
+        assert_eq!(f.line.as_deref(), line, "{mode}: {f:?}");
+        if mode == "crash" {
+            assert!(f.message.contains("exit status: 3"), "{f:?}");
+            assert!(f.stderr.contains("broke in shared memory"), "{f:?}");
+        }
+    }
+}
+
 #[test]
 fn the_cli_exits_1_and_the_report_shows_the_failure() {
     let dir = tempfile::tempdir().unwrap();

@@ -3,10 +3,15 @@
 //! protocol's own cost (a Python agent adds its interpreter's) and is a reference for
 //! agents written in compiled languages.
 //!
+//! It takes the shared-memory transport when rlsuite offers it (`ready shm`; the
+//! protocol's "Shared memory" section), so a step costs no system call; with
+//! `--pipes` as its argument it stays on the pipes.
+//!
 //! Parameters (`algorithm.params`): `epsilon` (0.1), `learning_rate` (0.1), `gamma`
 //! (1.0). Usage in a suite:
 //! `algorithm: {kind: external, command: [../target/release/native_agent]}`.
 
+use rlsuite::exec::agent::shm::{Region, Slot, Wake};
 use rlsuite::run::rng::RunRng;
 use std::io::{BufRead, Write};
 
@@ -132,9 +137,48 @@ fn answer(line: &str, agent: &mut Option<QLearning>) -> Result<Option<String>, S
     }
 }
 
+/// One repetition's messages through shared memory, from the first `start` to `close`
+/// (whose answer goes to stdout). `Ok(false)`: rlsuite went away.
+/// `last` is the number of rlsuite's last message, read before answering `ready shm`.
+fn over_shm(
+    region: &Region,
+    mut last: u32,
+    agent: &mut Option<QLearning>,
+    out: &mut impl Write,
+) -> Result<bool, String> {
+    let mut msg = Vec::with_capacity(128);
+    loop {
+        let want = last.wrapping_add(1);
+        if region.wait(Slot::ToAgent, want, 0, &mut || {}) == Wake::Pipe {
+            return Ok(false);
+        }
+        last = want;
+        region.read(Slot::ToAgent, &mut msg);
+        let text = std::str::from_utf8(&msg).map_err(|_| "a message that is not UTF-8")?;
+        let mut reply = None;
+        for line in text.lines() {
+            reply = answer(line, agent)?;
+            if line == "close" {
+                let q = reply.unwrap_or_default();
+                return Ok(writeln!(out, "{q}").and_then(|_| out.flush()).is_ok());
+            }
+        }
+        if let Some(a) = reply {
+            region
+                .send(Slot::FromAgent, want, a.as_bytes())
+                .map_err(|_| "an answer longer than the shared memory")?;
+        }
+    }
+}
+
 fn main() {
     let mut input = std::io::stdin().lock();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    let shm = if std::env::args().any(|a| a == "--pipes") {
+        None
+    } else {
+        Region::from_env()
+    };
     let mut agent = None;
     let mut line = String::new();
     loop {
@@ -143,13 +187,24 @@ fn main() {
             Ok(0) | Err(_) => return,
             Ok(_) => {}
         }
-        match answer(line.trim_end(), &mut agent) {
-            Ok(None) => {}
-            Ok(Some(r)) => {
-                if writeln!(out, "{r}").and_then(|_| out.flush()).is_err() {
-                    return;
+        let r = answer(line.trim_end(), &mut agent).and_then(|a| match (&shm, a) {
+            (Some(region), Some(ready)) if ready == "ready" => {
+                // Before answering: the first message may follow at once.
+                let last = region.seq(Slot::ToAgent);
+                if writeln!(out, "ready shm")
+                    .and_then(|_| out.flush())
+                    .is_err()
+                {
+                    return Ok(false);
                 }
+                over_shm(region, last, &mut agent, &mut out)
             }
+            (_, None) => Ok(true),
+            (_, Some(r)) => Ok(writeln!(out, "{r}").and_then(|_| out.flush()).is_ok()),
+        });
+        match r {
+            Ok(true) => {}
+            Ok(false) => return,
             Err(e) => {
                 let _ = writeln!(out, "error {e}").and_then(|_| out.flush());
                 std::process::exit(1);

@@ -218,7 +218,10 @@ pub(crate) fn run_units(
     };
     std::thread::scope(|s| {
         for _ in 0..threads {
-            s.spawn(|| p.worker());
+            s.spawn(|| {
+                crate::exec::agent::pin::enter_pool(threads);
+                p.worker()
+            });
         }
     });
     p.progress.finish();

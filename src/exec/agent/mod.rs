@@ -6,7 +6,9 @@
 //!   stderr tail, kill on drop.
 //! * [`watch`] — the per-answer timeout (a watchdog thread per process).
 //! * [`limits`] — CPU and memory limits, and the parent-death signal.
-//! * [`pin`] — a worker thread and its agent process share one CPU.
+//! * [`pin`] — a worker thread and its agent process share one CPU (or, over shared
+//!   memory, take one each).
+//! * [`shm`] — the shared-memory transport of the per-step messages.
 //!
 //! Process reuse: each worker thread keeps at most one agent process, and reuses it for
 //! the next repetition of the same agent (the `init` message resets it), so there are
@@ -22,6 +24,7 @@ pub mod limits;
 pub mod pin;
 pub mod process;
 pub mod protocol;
+pub mod shm;
 pub mod watch;
 
 use crate::run::agent::AgentFailure;

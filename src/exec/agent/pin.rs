@@ -10,11 +10,40 @@
 //! agent, it pins itself to one CPU of the process's allowed set (workers take the CPUs
 //! in turn), and the agent inherits that CPU when it is forked from the worker.
 //!
+//! An agent that takes the shared-memory transport ([`super::shm`]) wants the opposite:
+//! with no system call per step, the pair is fastest when each busy-waits on a CPU of its
+//! own. So when it says `ready shm` and the pool's workers leave a CPU free for each agent
+//! (`2 x workers <= CPUs`), [`give_agent_a_cpu`] moves the agent to a CPU of its own; on a
+//! fuller machine the pair stays on one CPU and hands it over by yielding.
+//!
 //! Results never depend on it. `RLSUITE_AGENT_PIN=off` in the environment turns it off
 //! (for a machine where other work competes for the CPUs).
 
+use std::cell::Cell;
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+thread_local! {
+    /// Worker threads of the pool this thread belongs to.
+    static POOL: Cell<usize> = const { Cell::new(0) };
+    /// The position in the allowed CPUs this worker pinned itself to.
+    static SLOT: Cell<Option<usize>> = const { Cell::new(None) };
+}
+
+/// Called by each worker thread as it starts: the size of its pool.
+pub fn enter_pool(workers: usize) {
+    POOL.with(|p| p.set(workers));
+}
+
+/// Move agent process `pid` to a CPU of its own, away from its pinned worker and the
+/// other workers, if the pool leaves one free per agent. Returns whether it did (then
+/// both sides may busy-wait).
+pub fn give_agent_a_cpu(pid: i32) -> bool {
+    let (Some(slot), workers) = (SLOT.with(Cell::get), POOL.with(Cell::get)) else {
+        return false;
+    };
+    imp::move_to(pid, slot, workers)
+}
 
 /// The environment variable that turns pinning off (`off`, `0`, `no` or `false`).
 pub const ENV: &str = "RLSUITE_AGENT_PIN";
@@ -71,22 +100,44 @@ mod imp {
         if cpus.len() < 2 {
             return None;
         }
-        let cpu = cpus[NEXT.fetch_add(1, Ordering::Relaxed) % cpus.len()];
-        // SAFETY: as above; pins only the calling thread.
-        let ok = unsafe {
+        let slot = NEXT.fetch_add(1, Ordering::Relaxed) % cpus.len();
+        let ok = set(0, cpus[slot]);
+        if ok {
+            super::SLOT.with(|s| s.set(Some(slot)));
+        }
+        ok.then_some(cpus[slot])
+    }
+
+    /// The agent of the worker at `slot` goes `workers` CPUs further on, which no worker
+    /// of the pool takes when `2 x workers <= CPUs`.
+    pub fn move_to(pid: i32, slot: usize, workers: usize) -> bool {
+        let cpus = allowed();
+        if workers == 0 || 2 * workers > cpus.len() {
+            return false;
+        }
+        set(pid, cpus[(slot + workers) % cpus.len()])
+    }
+
+    /// Pin thread or process `pid` (0: the calling thread) to `cpu`.
+    fn set(pid: i32, cpu: usize) -> bool {
+        // SAFETY: as above; changes only the affinity of `pid`.
+        unsafe {
             let mut set: libc::cpu_set_t = std::mem::zeroed();
             libc::CPU_SET(cpu, &mut set);
-            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0
-        };
-        ok.then_some(cpu)
+            libc::sched_setaffinity(pid, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0
+        }
     }
 }
 
 #[cfg(not(target_os = "linux"))]
 mod imp {
     pub fn pin() -> Option<usize> {
-        let _ = &super::NEXT;
+        let _ = (&super::NEXT, &super::SLOT);
         None
+    }
+
+    pub fn move_to(_pid: i32, _slot: usize, _workers: usize) -> bool {
+        false
     }
 }
 

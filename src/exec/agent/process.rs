@@ -8,10 +8,17 @@
 //! has no extra thread hop. Stderr is drained by a small thread into a
 //! ring of the last [`STDERR_TAIL`] bytes, so an agent printing much to stderr neither
 //! blocks nor grows memory, and nothing reaches rlsuite's own stderr or progress bar.
+//!
+//! Each process is offered a shared-memory region ([`shm`], its descriptor in
+//! `RLSUITE_AGENT_SHM_FD`); an agent that answers `init` with `ready shm` gets that
+//! repetition's `start`, `step`, `end` and `close` messages through it and answers the
+//! actions there, with no system call per step. A line on its stdout meanwhile (an
+//! `error`, or the end of its output) ends the wait as on the pipe.
 
 use crate::exec::agent::limits::limits;
-use crate::exec::agent::protocol;
+use crate::exec::agent::shm::{self, Region, Slot, Wake};
 use crate::exec::agent::watch::{Watch, watchdog};
+use crate::exec::agent::{pin, protocol};
 use crate::run::agent::{Agent, AgentError, AgentInit};
 use crate::suite::plan::AgentPlan;
 use std::io::{Read, Write};
@@ -65,11 +72,26 @@ pub struct Process {
     pub healthy: bool,
     /// No answer read yet (the first gets [`STARTUP_GRACE`] more).
     fresh: bool,
+    /// The shared-memory region offered to the agent.
+    shm: Option<Region>,
+    /// This repetition's messages go through `shm` (the agent said `ready shm`).
+    shm_on: bool,
+    /// The number of the last message sent through `shm`.
+    seq: u32,
+    /// The agent has been given a CPU of its own (both sides busy-wait).
+    moved: bool,
+    /// The last answer read from `shm`.
+    answer: Vec<u8>,
 }
 
 impl Process {
-    /// Start the agent of `plan`.
+    /// Start the agent of `plan`, offering it shared memory unless `RLSUITE_AGENT_SHM=off`.
     pub fn spawn(plan: &AgentPlan) -> Result<Process, AgentError> {
+        Process::spawn_with(plan, shm::offered())
+    }
+
+    /// Start the agent of `plan`; `offer_shm`: whether to offer it shared memory.
+    pub fn spawn_with(plan: &AgentPlan, offer_shm: bool) -> Result<Process, AgentError> {
         let mut cmd = Command::new(&plan.program);
         cmd.args(&plan.args)
             .current_dir(&plan.cwd)
@@ -77,6 +99,26 @@ impl Process {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
         limits(&mut cmd, plan);
+        let region = if offer_shm {
+            Region::create().ok()
+        } else {
+            None
+        };
+        if let Some(r) = &region {
+            use std::os::unix::process::CommandExt;
+            let fd = r.fd();
+            cmd.env(shm::ENV_FD, fd.to_string());
+            // SAFETY: fcntl is async-signal-safe; it makes the region's descriptor (the
+            // same number in the child) survive `exec` in this child only.
+            unsafe {
+                cmd.pre_exec(move || {
+                    if libc::fcntl(fd, libc::F_SETFD, 0) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
+        }
         {
             use std::os::unix::process::CommandExt;
             // Its own process group, so a timeout or the end kills what it started too.
@@ -155,7 +197,17 @@ impl Process {
             entries: 0,
             healthy: true,
             fresh: true,
+            shm: region,
+            shm_on: false,
+            seq: 0,
+            moved: false,
+            answer: Vec::with_capacity(64),
         })
+    }
+
+    /// Whether the current repetition's messages go through shared memory.
+    pub fn uses_shm(&self) -> bool {
+        self.shm_on
     }
 
     /// Set the params sent with the next `init` (compact JSON).
@@ -186,7 +238,7 @@ impl Process {
     pub fn raw_exchange(&mut self, line: &str) -> Result<(), AgentError> {
         self.out.extend_from_slice(line.as_bytes());
         self.send()?;
-        let r = protocol::parse_ready(self.line()?);
+        let r = protocol::parse_ready(self.line()?).map(|_| ());
         self.checked(r)
     }
 
@@ -295,6 +347,63 @@ impl Process {
         r
     }
 
+    /// Send the pending message through shared memory (as message `seq + 1`).
+    fn shm_send(&mut self) -> Result<(), AgentError> {
+        self.seq = self.seq.wrapping_add(1);
+        let sent = match &self.shm {
+            Some(r) => r.send(Slot::ToAgent, self.seq, &self.out),
+            None => Err(0),
+        };
+        self.out.clear();
+        sent.map_err(|n| {
+            self.healthy = false;
+            AgentError::new(format!(
+                "a message of {n} bytes does not fit the shared memory (internal error)"
+            ))
+        })
+    }
+
+    /// Send the pending message through shared memory and wait for the action there.
+    fn shm_action(&mut self) -> Result<usize, AgentError> {
+        self.shm_send()?;
+        let (Some(r), watch) = (&self.shm, &self.watch) else {
+            return Err(AgentError::new("no shared memory (internal error)"));
+        };
+        let timeout_ns = self.timeout.as_nanos().min(u64::MAX as u128 / 2) as u64;
+        let mut armed = false;
+        let mut arm = || {
+            let d = watch.now().saturating_add(timeout_ns).max(1);
+            watch.deadline.store(d, Ordering::Release);
+            armed = true;
+        };
+        use std::os::fd::AsRawFd;
+        let wake = r.wait(Slot::FromAgent, self.seq, self.stdout.as_raw_fd(), &mut arm);
+        if armed {
+            self.watch.deadline.store(0, Ordering::Release);
+        }
+        let r = match wake {
+            Wake::Message => {
+                r.read(Slot::FromAgent, &mut self.answer);
+                let a = self.answer.strip_suffix(b"\n").unwrap_or(&self.answer);
+                protocol::parse_action(a)
+            }
+            // The agent wrote on its stdout instead, or its output ended.
+            Wake::Pipe => {
+                let line = self.line()?;
+                match protocol::parse_action(line) {
+                    Ok(_) => Err(AgentError {
+                        message: "expected the action in shared memory (the agent said \
+                                  `ready shm`), found it on stdout"
+                            .into(),
+                        line: Some(protocol::excerpt(line)),
+                    }),
+                    Err(e) => Err(e),
+                }
+            }
+        };
+        self.checked(r)
+    }
+
     fn checked<T>(&mut self, r: Result<T, AgentError>) -> Result<T, AgentError> {
         if r.is_err() {
             self.healthy = false;
@@ -312,12 +421,31 @@ impl Agent for Process {
         protocol::init(&mut self.out, i, &self.params_json);
         self.send()?;
         let r = protocol::parse_ready(self.line()?);
-        self.checked(r)
+        self.shm_on = self.checked(r)?;
+        if self.shm_on {
+            let Some(region) = &self.shm else {
+                self.healthy = false;
+                return Err(AgentError {
+                    message: "the agent answered `ready shm`, but no shared memory was \
+                              offered (RLSUITE_AGENT_SHM=off, or not on Linux)"
+                        .into(),
+                    line: Some("ready shm".into()),
+                });
+            };
+            if !self.moved {
+                self.moved = true;
+                region.set_spin(pin::give_agent_a_cpu(self.child.id() as i32));
+            }
+        }
+        Ok(())
     }
 
     #[inline]
     fn start(&mut self, s: usize) -> Result<usize, AgentError> {
         protocol::start(&mut self.out, s);
+        if self.shm_on {
+            return self.shm_action();
+        }
         self.send()?;
         self.action()
     }
@@ -325,6 +453,9 @@ impl Agent for Process {
     #[inline]
     fn step(&mut self, r: f64, s: usize) -> Result<usize, AgentError> {
         protocol::step(&mut self.out, r, s);
+        if self.shm_on {
+            return self.shm_action();
+        }
         self.send()?;
         self.action()
     }
@@ -338,7 +469,13 @@ impl Agent for Process {
 
     fn close(&mut self) -> Result<Option<Vec<f64>>, AgentError> {
         protocol::close(&mut self.out);
-        self.send()?;
+        if self.shm_on {
+            // The answer to `close` (maybe a long Q-table) comes on stdout as always.
+            self.shm_on = false;
+            self.shm_send()?;
+        } else {
+            self.send()?;
+        }
         let n = self.entries;
         let r = protocol::parse_close(self.line()?, n);
         self.checked(r)

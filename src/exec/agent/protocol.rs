@@ -101,11 +101,13 @@ pub fn parse_action(line: &[u8]) -> Result<usize, AgentError> {
     Ok(t.iter().fold(0usize, |n, d| n * 10 + (d - b'0') as usize))
 }
 
-/// The answer to `init`: `ready`.
-pub fn parse_ready(line: &[u8]) -> Result<(), AgentError> {
+/// The answer to `init`: `ready`, or `ready shm` to take the shared-memory transport for
+/// this repetition (returns whether it did).
+pub fn parse_ready(line: &[u8]) -> Result<bool, AgentError> {
     match line.strip_suffix(b"\r").unwrap_or(line) {
-        b"ready" => Ok(()),
-        _ => Err(bad("`ready` (the answer to init)", line)),
+        b"ready" => Ok(false),
+        b"ready shm" => Ok(true),
+        _ => Err(bad("`ready` or `ready shm` (the answer to init)", line)),
     }
 }
 
@@ -191,7 +193,9 @@ mod tests {
         }
         let e = parse_action(b"error division by zero").unwrap_err();
         assert!(e.message.contains("division by zero"), "{e:?}");
-        assert!(parse_ready(b"ready").is_ok());
+        assert!(!parse_ready(b"ready").unwrap());
+        assert!(parse_ready(b"ready shm\r").unwrap());
+        assert!(parse_ready(b"ready pipe").is_err());
         assert!(parse_ready(b"3").is_err());
         assert_eq!(parse_close(b"none", 2).unwrap(), None);
         assert_eq!(

@@ -1,0 +1,348 @@
+//! The shared-memory transport of the agent protocol (`docs/agent-protocol.md`,
+//! "Shared memory"): the same lines as on the pipes, carried between `ready shm` and the
+//! answer to `close` through two message slots in a sealed memory file, so a step costs
+//! no system call when the worker and its agent each have a CPU to wait on.
+//!
+//! The region ([`SIZE`] bytes, a `memfd` sealed against shrinking and growing, so an agent
+//! can never make rlsuite's mapping fault): a header, then one slot per direction. A slot
+//! is a sequence number, a length and up to [`CAP`] bytes. The writer fills the bytes and
+//! the length, then stores the next sequence number (release); the reader waits for it
+//! (acquire) and copies the bytes out before looking at them. rlsuite numbers its
+//! messages 1, 2, ...; the agent answers message `k` by storing `k` in its slot.
+//!
+//! Both sides wait the same way ([`Region::wait`]): busy-wait for a while when the header
+//! says the pair has a CPU each, then yield the CPU, then sleep in `poll` on a pipe (the
+//! agent's stdout for rlsuite, stdin for the agent), which also notices the other side
+//! going away or writing on the pipe instead.
+//!
+//! The agent side is in this module too (`Region::from_env`), for agents written in Rust
+//! (`src/bin/native_agent.rs`).
+
+use std::io;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+/// Bytes of the region.
+pub const SIZE: usize = 8192;
+/// Bytes a message or an answer may hold.
+pub const CAP: usize = 4024;
+/// `RLSM`, little-endian, at offset 0.
+pub const MAGIC: u32 = u32::from_le_bytes(*b"RLSM");
+/// The layout's version, at offset 4.
+pub const LAYOUT: u32 = 1;
+/// The environment variable that gives the agent the region's file descriptor.
+pub const ENV_FD: &str = "RLSUITE_AGENT_SHM_FD";
+/// rlsuite's own switch: `RLSUITE_AGENT_SHM=off` offers no shared memory.
+pub const SWITCH: &str = "RLSUITE_AGENT_SHM";
+
+/// Offset of the spin flag (1: both sides have a CPU each and may busy-wait).
+const SPIN: usize = 8;
+/// Offset of the slot capacity (informative, [`CAP`]).
+const CAPACITY: usize = 12;
+
+/// The two slots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slot {
+    /// rlsuite's messages (offset 64).
+    ToAgent,
+    /// The agent's answers (offset 4160).
+    FromAgent,
+}
+
+impl Slot {
+    fn offset(self) -> usize {
+        match self {
+            Slot::ToAgent => 64,
+            Slot::FromAgent => 4096 + 64,
+        }
+    }
+}
+
+/// What ended a [`Region::wait`].
+#[derive(Debug, PartialEq, Eq)]
+pub enum Wake {
+    /// The awaited sequence number arrived.
+    Message,
+    /// The pipe has something to read or was closed (the other side wrote there, died,
+    /// or was killed).
+    Pipe,
+}
+
+/// How long to busy-wait before yielding, and to yield before sleeping in `poll`.
+const SPIN_FOR: Duration = Duration::from_micros(50);
+const YIELD_FOR: Duration = Duration::from_millis(2);
+/// Each sleep in `poll`, milliseconds.
+const SLEEP_MS: i32 = 1;
+
+/// A mapping of the region.
+pub struct Region {
+    base: *mut u8,
+    fd: i32,
+}
+
+// SAFETY: the mapping is plain shared memory, accessed through atomics and byte copies.
+unsafe impl Send for Region {}
+
+impl Region {
+    /// A new region (rlsuite's side): a sealed memory file with the header written.
+    #[cfg(target_os = "linux")]
+    pub fn create() -> io::Result<Region> {
+        // SAFETY: plain system calls on a descriptor this function owns; the mapping is
+        // exactly SIZE bytes of a file sealed at SIZE bytes.
+        unsafe {
+            let fd = libc::memfd_create(
+                c"rlsuite-agent".as_ptr(),
+                libc::MFD_CLOEXEC | libc::MFD_ALLOW_SEALING,
+            );
+            if fd < 0 {
+                return Err(io::Error::last_os_error());
+            }
+            let seals = libc::F_SEAL_SHRINK | libc::F_SEAL_GROW | libc::F_SEAL_SEAL;
+            if libc::ftruncate(fd, SIZE as libc::off_t) != 0
+                || libc::fcntl(fd, libc::F_ADD_SEALS, seals) != 0
+            {
+                let e = io::Error::last_os_error();
+                libc::close(fd);
+                return Err(e);
+            }
+            let r = Region::map(fd)?;
+            r.word(CAPACITY).store(CAP as u32, Ordering::Relaxed);
+            r.word(4).store(LAYOUT, Ordering::Relaxed);
+            r.word(0).store(MAGIC, Ordering::Release);
+            Ok(r)
+        }
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn create() -> io::Result<Region> {
+        Err(io::Error::new(
+            io::ErrorKind::Unsupported,
+            "shared memory is offered on Linux only",
+        ))
+    }
+
+    /// The agent's side: the region named by [`ENV_FD`], if rlsuite offered one and it
+    /// is what it should be (size, magic, layout).
+    pub fn from_env() -> Option<Region> {
+        let fd: i32 = std::env::var(ENV_FD).ok()?.trim().parse().ok()?;
+        // SAFETY: fstat on a descriptor number only reads its status.
+        let size = unsafe {
+            let mut st: libc::stat = std::mem::zeroed();
+            if libc::fstat(fd, &mut st) != 0 {
+                return None;
+            }
+            st.st_size
+        };
+        if size != SIZE as libc::off_t {
+            return None;
+        }
+        let r = Region::map(fd).ok()?;
+        (r.word(0).load(Ordering::Acquire) == MAGIC && r.word(4).load(Ordering::Relaxed) == LAYOUT)
+            .then_some(r)
+    }
+
+    fn map(fd: i32) -> io::Result<Region> {
+        // SAFETY: a fresh shared mapping of SIZE bytes; failure is checked.
+        let p = unsafe {
+            libc::mmap(
+                std::ptr::null_mut(),
+                SIZE,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_SHARED,
+                fd,
+                0,
+            )
+        };
+        if p == libc::MAP_FAILED {
+            return Err(io::Error::last_os_error());
+        }
+        Ok(Region { base: p.cast(), fd })
+    }
+
+    /// The region's file descriptor (to hand to the agent).
+    pub fn fd(&self) -> i32 {
+        self.fd
+    }
+
+    fn word(&self, offset: usize) -> &AtomicU32 {
+        debug_assert!(offset.is_multiple_of(4) && offset + 4 <= SIZE);
+        // SAFETY: in bounds and aligned (the mapping is page-aligned); shared memory is
+        // only ever accessed as atomics at these offsets.
+        unsafe { &*self.base.add(offset).cast::<AtomicU32>() }
+    }
+
+    /// Tell both sides whether to busy-wait.
+    pub fn set_spin(&self, spin: bool) {
+        self.word(SPIN).store(spin as u32, Ordering::Relaxed);
+    }
+
+    /// Whether the pair may busy-wait.
+    pub fn spin(&self) -> bool {
+        self.word(SPIN).load(Ordering::Relaxed) == 1
+    }
+
+    /// The slot's sequence number.
+    #[inline]
+    pub fn seq(&self, slot: Slot) -> u32 {
+        self.word(slot.offset()).load(Ordering::Acquire)
+    }
+
+    /// Put `bytes` into `slot` as message `seq`. Err if longer than [`CAP`].
+    #[inline]
+    pub fn send(&self, slot: Slot, seq: u32, bytes: &[u8]) -> Result<(), usize> {
+        if bytes.len() > CAP {
+            return Err(bytes.len());
+        }
+        let o = slot.offset();
+        // SAFETY: `bytes.len() <= CAP` bytes at the slot's data, inside the mapping.
+        unsafe {
+            std::ptr::copy_nonoverlapping(bytes.as_ptr(), self.base.add(o + 8), bytes.len());
+        }
+        self.word(o + 4)
+            .store(bytes.len() as u32, Ordering::Relaxed);
+        self.word(o).store(seq, Ordering::Release);
+        Ok(())
+    }
+
+    /// Copy the slot's bytes into `out` (replacing its contents). The other side may be
+    /// hostile: the length is clamped to [`CAP`] and the bytes are copied before anything
+    /// looks at them.
+    #[inline]
+    pub fn read(&self, slot: Slot, out: &mut Vec<u8>) {
+        let o = slot.offset();
+        let n = (self.word(o + 4).load(Ordering::Relaxed) as usize).min(CAP);
+        out.clear();
+        out.reserve(n);
+        // SAFETY: n <= CAP bytes inside the mapping into `out`'s reserved capacity; any
+        // byte value is a valid u8.
+        unsafe {
+            std::ptr::copy_nonoverlapping(self.base.add(o + 8), out.as_mut_ptr(), n);
+            out.set_len(n);
+        }
+    }
+
+    /// Wait until `slot` holds message `seq`, or `pipe` (a file descriptor) becomes
+    /// readable or closed. `sleeping` is called once, when the wait starts sleeping
+    /// (rlsuite arms its timeout there: the fast phases are bounded anyway).
+    pub fn wait(&self, slot: Slot, seq: u32, pipe: i32, sleeping: &mut dyn FnMut()) -> Wake {
+        if self.seq(slot) == seq {
+            return Wake::Message;
+        }
+        let start = Instant::now();
+        if self.spin() {
+            loop {
+                for _ in 0..256 {
+                    std::hint::spin_loop();
+                    if self.seq(slot) == seq {
+                        return Wake::Message;
+                    }
+                }
+                if start.elapsed() >= SPIN_FOR {
+                    break;
+                }
+            }
+        }
+        while start.elapsed() < YIELD_FOR {
+            std::thread::yield_now();
+            if self.seq(slot) == seq {
+                return Wake::Message;
+            }
+        }
+        sleeping();
+        loop {
+            let mut p = libc::pollfd {
+                fd: pipe,
+                events: libc::POLLIN,
+                revents: 0,
+            };
+            // SAFETY: one pollfd, as passed.
+            let n = unsafe { libc::poll(&mut p, 1, SLEEP_MS) };
+            if self.seq(slot) == seq {
+                return Wake::Message;
+            }
+            if n > 0 && p.revents != 0 {
+                return Wake::Pipe;
+            }
+        }
+    }
+}
+
+impl Drop for Region {
+    fn drop(&mut self) {
+        // SAFETY: unmapping this mapping once; the descriptor is this region's.
+        unsafe {
+            libc::munmap(self.base.cast(), SIZE);
+            libc::close(self.fd);
+        }
+    }
+}
+
+/// Whether rlsuite offers shared memory (not `RLSUITE_AGENT_SHM=off`).
+pub fn offered() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        cfg!(target_os = "linux")
+            && std::env::var(SWITCH).map_or(true, |v| {
+                !matches!(
+                    v.trim().to_ascii_lowercase().as_str(),
+                    "off" | "0" | "no" | "false"
+                )
+            })
+    })
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_message_and_its_answer_cross_the_region_and_overlong_ones_are_refused() {
+        let r = Region::create().unwrap();
+        // A second mapping of the same file, as the agent has it.
+        let fd = unsafe { libc::dup(r.fd()) };
+        let agent = Region::map(fd).unwrap();
+        assert_eq!(agent.word(0).load(Ordering::Acquire), MAGIC);
+        r.send(Slot::ToAgent, 1, b"step -1 31\n").unwrap();
+        let mut b = Vec::new();
+        let mut never = || panic!("no sleep expected");
+        assert_eq!(agent.wait(Slot::ToAgent, 1, 0, &mut never), Wake::Message);
+        agent.read(Slot::ToAgent, &mut b);
+        assert_eq!(b, b"step -1 31\n");
+        agent.send(Slot::FromAgent, 1, b"3\n").unwrap();
+        assert_eq!(r.wait(Slot::FromAgent, 1, 0, &mut never), Wake::Message);
+        r.read(Slot::FromAgent, &mut b);
+        assert_eq!(b, b"3\n");
+        assert_eq!(r.send(Slot::ToAgent, 2, &[b'x'; CAP + 1]), Err(CAP + 1));
+        // A hostile length is clamped to the slot.
+        agent
+            .word(Slot::FromAgent.offset() + 4)
+            .store(u32::MAX, Ordering::Relaxed);
+        r.read(Slot::FromAgent, &mut b);
+        assert_eq!(b.len(), CAP);
+    }
+
+    #[test]
+    fn the_region_cannot_be_shrunk_by_the_agent() {
+        let r = Region::create().unwrap();
+        assert_ne!(unsafe { libc::ftruncate(r.fd(), 0) }, 0);
+        assert_ne!(
+            unsafe { libc::ftruncate(r.fd(), 2 * SIZE as libc::off_t) },
+            0
+        );
+    }
+
+    #[test]
+    fn a_closed_pipe_ends_the_wait() {
+        let r = Region::create().unwrap();
+        let mut fds = [0i32; 2];
+        assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0);
+        unsafe { libc::close(fds[1]) };
+        let mut slept = false;
+        assert_eq!(
+            r.wait(Slot::FromAgent, 7, fds[0], &mut || slept = true),
+            Wake::Pipe
+        );
+        assert!(slept);
+        unsafe { libc::close(fds[0]) };
+    }
+}

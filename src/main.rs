@@ -23,7 +23,9 @@ Exit codes:
 Environment:
   RLSUITE_AGENT_PIN=off  do not pin each worker thread and its external agent process to
                          one CPU (pinning makes the agent protocol several times faster on
-                         many machines; results never depend on it)";
+                         many machines; results never depend on it)
+  RLSUITE_AGENT_SHM=off  do not offer external agents the shared-memory transport (they
+                         then speak over the pipes only; results never depend on it)";
 
 /// The most worker threads `--threads` accepts.
 const MAX_THREADS: i64 = 1024;

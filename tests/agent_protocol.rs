@@ -170,3 +170,32 @@ fn example_agents_refuse_an_unknown_version() {
         assert!(e.message.contains("version"), "{name}: {e:?}");
     }
 }
+
+#[test]
+fn taking_shared_memory_that_was_not_offered_is_refused() {
+    let plan = AgentPlan {
+        program: PathBuf::from("python3"),
+        args: vec![
+            "-c".into(),
+            "import sys\nfor l in sys.stdin: print('ready shm', flush=True)".into(),
+        ],
+        cwd: repo(),
+        digest: String::new(),
+        timeout_ms: 10_000,
+        cpu_seconds: None,
+        memory_mb: None,
+    };
+    let mut p = Process::spawn_with(&plan, false).unwrap();
+    p.set_params("{}".into());
+    let e = p
+        .init(&AgentInit {
+            n_states: 70,
+            n_actions: 4,
+            seed: 1,
+            repetition: 0,
+            gamma: None,
+        })
+        .unwrap_err();
+    assert!(e.message.contains("no shared memory was offered"), "{e:?}");
+    assert!(!p.healthy);
+}

@@ -198,9 +198,9 @@ class _SharedMemory:
         if unpack(m, at)[0] != want:
             now = time.perf_counter
             t = now()
-            if unpack(m, 8)[0] == 1:  # a CPU each: busy-wait for 50 us
-                while unpack(m, at)[0] != want and now() - t < 50e-6:
-                    pass
+            spin = min(unpack(m, 8)[0], 1000) * 1e-6  # busy-wait this long first
+            while unpack(m, at)[0] != want and now() - t < spin:
+                pass
             while unpack(m, at)[0] != want and now() - t < 2e-3:
                 os.sched_yield()
             while unpack(m, at)[0] != want:

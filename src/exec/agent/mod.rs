@@ -45,8 +45,6 @@ thread_local! {
 #[derive(Default)]
 struct Worker {
     process: Option<Process>,
-    /// Whether this worker has pinned itself (and so its agents) to a CPU.
-    pinned: bool,
     /// `(suite seed, experiment id, configuration id)` that failed on this worker, with
     /// the repetition that failed first here.
     failed: BTreeMap<(u64, String, String), u32>,
@@ -94,10 +92,7 @@ pub fn run_repetition(
             w.process = None;
         }
         if w.process.is_none() {
-            if !w.pinned {
-                pin::pin_this_worker();
-                w.pinned = true;
-            }
+            pin::pin_this_worker();
             match Process::spawn(agent) {
                 Ok(p) => w.process = Some(p),
                 Err(e) => {

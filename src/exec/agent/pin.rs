@@ -12,9 +12,13 @@
 //!
 //! An agent that takes the shared-memory transport ([`super::shm`]) wants the opposite:
 //! with no system call per step, the pair is fastest when each busy-waits on a CPU of its
-//! own. So when it says `ready shm` and the pool's workers leave a CPU free for each agent
-//! (`2 x workers <= CPUs`), [`give_agent_a_cpu`] moves the agent to a CPU of its own; on a
-//! fuller machine the pair stays on one CPU and hands it over by yielding.
+//! own. So when it says `ready shm`, [`place_shm_agent`] moves it to a CPU of its own if
+//! the pool's workers leave one free per agent (`2 x workers <= CPUs`), and both sides
+//! busy-wait for up to [`SPIN_OWN_US`] before yielding. On a fuller machine the pair
+//! stays on its one CPU and hands it over by yielding at once: on 2 cores with 2
+//! workers, the native agent made 450 000 to 490 000 steps per second in all so, and
+//! 440 000 to 480 000 unpinned, while unpinned pairs that busy-waited a few microseconds
+//! first ran anywhere between 110 000 and 1 200 000 from one run to the next.
 //!
 //! Results never depend on it. `RLSUITE_AGENT_PIN=off` in the environment turns it off
 //! (for a machine where other work competes for the CPUs).
@@ -35,14 +39,17 @@ pub fn enter_pool(workers: usize) {
     POOL.with(|p| p.set(workers));
 }
 
-/// Move agent process `pid` to a CPU of its own, away from its pinned worker and the
-/// other workers, if the pool leaves one free per agent. Returns whether it did (then
-/// both sides may busy-wait).
-pub fn give_agent_a_cpu(pid: i32) -> bool {
-    let (Some(slot), workers) = (SLOT.with(Cell::get), POOL.with(Cell::get)) else {
-        return false;
-    };
-    imp::move_to(pid, slot, workers)
+/// Busy-wait budget (microseconds) when the agent has a CPU of its own.
+pub const SPIN_OWN_US: u32 = 50;
+
+/// Place agent process `pid`, which has taken shared memory; returns how long both sides
+/// should busy-wait before yielding (microseconds): [`SPIN_OWN_US`] when it got a CPU of
+/// its own, else 0 (the pair shares one CPU, or the scheduler places it).
+pub fn place_shm_agent(pid: i32) -> u32 {
+    match SLOT.with(Cell::get) {
+        Some(slot) if imp::move_to(pid, slot, POOL.with(Cell::get)) => SPIN_OWN_US,
+        _ => 0,
+    }
 }
 
 /// The environment variable that turns pinning off (`off`, `0`, `no` or `false`).
@@ -100,7 +107,10 @@ mod imp {
         if cpus.len() < 2 {
             return None;
         }
-        let slot = NEXT.fetch_add(1, Ordering::Relaxed) % cpus.len();
+        // A worker keeps its CPU for every agent it starts.
+        let slot = super::SLOT
+            .with(|s| s.get())
+            .unwrap_or_else(|| NEXT.fetch_add(1, Ordering::Relaxed) % cpus.len());
         let ok = set(0, cpus[slot]);
         if ok {
             super::SLOT.with(|s| s.set(Some(slot)));

@@ -434,7 +434,7 @@ impl Agent for Process {
             };
             if !self.moved {
                 self.moved = true;
-                region.set_spin(pin::give_agent_a_cpu(self.child.id() as i32));
+                region.set_spin_us(pin::place_shm_agent(self.child.id() as i32));
             }
         }
         Ok(())

@@ -10,8 +10,9 @@
 //! (acquire) and copies the bytes out before looking at them. rlsuite numbers its
 //! messages 1, 2, ...; the agent answers message `k` by storing `k` in its slot.
 //!
-//! Both sides wait the same way ([`Region::wait`]): busy-wait for a while when the header
-//! says the pair has a CPU each, then yield the CPU, then sleep in `poll` on a pipe (the
+//! Both sides wait the same way ([`Region::wait`]): busy-wait for as long as the header
+//! says (long when the pair has a CPU each, short when it shares CPUs with other
+//! pairs), then yield the CPU, then sleep in `poll` on a pipe (the
 //! agent's stdout for rlsuite, stdin for the agent), which also notices the other side
 //! going away or writing on the pipe instead.
 //!
@@ -35,8 +36,10 @@ pub const ENV_FD: &str = "RLSUITE_AGENT_SHM_FD";
 /// rlsuite's own switch: `RLSUITE_AGENT_SHM=off` offers no shared memory.
 pub const SWITCH: &str = "RLSUITE_AGENT_SHM";
 
-/// Offset of the spin flag (1: both sides have a CPU each and may busy-wait).
+/// Offset of the busy-wait budget, microseconds (before yielding the CPU).
 const SPIN: usize = 8;
+/// The longest busy-wait budget either side honours, microseconds.
+pub const MAX_SPIN_US: u32 = 1000;
 /// Offset of the slot capacity (informative, [`CAP`]).
 const CAPACITY: usize = 12;
 
@@ -68,8 +71,7 @@ pub enum Wake {
     Pipe,
 }
 
-/// How long to busy-wait before yielding, and to yield before sleeping in `poll`.
-const SPIN_FOR: Duration = Duration::from_micros(50);
+/// How long to yield before sleeping in `poll`.
 const YIELD_FOR: Duration = Duration::from_millis(2);
 /// Each sleep in `poll`, milliseconds.
 const SLEEP_MS: i32 = 1;
@@ -171,14 +173,15 @@ impl Region {
         unsafe { &*self.base.add(offset).cast::<AtomicU32>() }
     }
 
-    /// Tell both sides whether to busy-wait.
-    pub fn set_spin(&self, spin: bool) {
-        self.word(SPIN).store(spin as u32, Ordering::Relaxed);
+    /// Tell both sides how long to busy-wait before yielding, microseconds.
+    pub fn set_spin_us(&self, us: u32) {
+        self.word(SPIN)
+            .store(us.min(MAX_SPIN_US), Ordering::Relaxed);
     }
 
-    /// Whether the pair may busy-wait.
-    pub fn spin(&self) -> bool {
-        self.word(SPIN).load(Ordering::Relaxed) == 1
+    /// How long to busy-wait before yielding (clamped: the agent may have written it).
+    pub fn spin(&self) -> Duration {
+        Duration::from_micros(self.word(SPIN).load(Ordering::Relaxed).min(MAX_SPIN_US) as u64)
     }
 
     /// The slot's sequence number.
@@ -229,17 +232,16 @@ impl Region {
             return Wake::Message;
         }
         let start = Instant::now();
-        if self.spin() {
-            loop {
-                for _ in 0..256 {
-                    std::hint::spin_loop();
-                    if self.seq(slot) == seq {
-                        return Wake::Message;
-                    }
+        let spin = self.spin();
+        while !spin.is_zero() {
+            for _ in 0..64 {
+                std::hint::spin_loop();
+                if self.seq(slot) == seq {
+                    return Wake::Message;
                 }
-                if start.elapsed() >= SPIN_FOR {
-                    break;
-                }
+            }
+            if start.elapsed() >= spin {
+                break;
             }
         }
         while start.elapsed() < YIELD_FOR {

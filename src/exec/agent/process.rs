@@ -16,9 +16,9 @@
 //! `error`, or the end of its output) ends the wait as on the pipe.
 
 use crate::exec::agent::limits::limits;
-use crate::exec::agent::shm::{self, Region, Slot, Wake};
+use crate::exec::agent::protocol;
+use crate::exec::agent::shm::{self, Region};
 use crate::exec::agent::watch::{Watch, watchdog};
-use crate::exec::agent::{pin, protocol};
 use crate::run::agent::{Agent, AgentError, AgentInit};
 use crate::suite::plan::AgentPlan;
 use std::io::{Read, Write};
@@ -26,6 +26,8 @@ use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+
+mod over_shm;
 
 /// Extra time a new process has for its first answer (an interpreter's start-up, imports).
 pub const STARTUP_GRACE: Duration = Duration::from_secs(10);
@@ -277,7 +279,6 @@ impl Process {
         if self.fresh {
             timeout += STARTUP_GRACE;
         }
-        let timeout_ns = timeout.as_nanos().min(u64::MAX as u128 / 2) as u64;
         let mut armed = false;
         loop {
             if let Some(pos) = self.buf[self.start..self.end]
@@ -285,7 +286,7 @@ impl Process {
                 .position(|&b| b == b'\n')
             {
                 if armed {
-                    self.watch.deadline.store(0, Ordering::Release);
+                    self.watch.disarm();
                 }
                 self.fresh = false;
                 let line = self.start..self.start + pos;
@@ -309,13 +310,12 @@ impl Process {
                 self.buf.resize(n, 0);
             }
             if !armed {
-                let d = self.watch.now().saturating_add(timeout_ns).max(1);
-                self.watch.deadline.store(d, Ordering::Release);
+                self.watch.arm(timeout);
                 armed = true;
             }
             match self.stdout.read(&mut self.buf[self.end..]) {
                 Ok(0) => {
-                    self.watch.deadline.store(0, Ordering::Release);
+                    self.watch.disarm();
                     let partial = (self.end > 0).then(|| protocol::excerpt(&self.buf[..self.end]));
                     let mut e = if self.watch.fired.load(Ordering::Acquire) {
                         self.healthy = false;
@@ -332,7 +332,7 @@ impl Process {
                 Ok(n) => self.end += n,
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(e) => {
-                    self.watch.deadline.store(0, Ordering::Release);
+                    self.watch.disarm();
                     return Err(self.died(format!("cannot read from the agent: {e}")));
                 }
             }
@@ -345,63 +345,6 @@ impl Process {
             self.healthy = false;
         }
         r
-    }
-
-    /// Send the pending message through shared memory (as message `seq + 1`).
-    fn shm_send(&mut self) -> Result<(), AgentError> {
-        self.seq = self.seq.wrapping_add(1);
-        let sent = match &self.shm {
-            Some(r) => r.send(Slot::ToAgent, self.seq, &self.out),
-            None => Err(0),
-        };
-        self.out.clear();
-        sent.map_err(|n| {
-            self.healthy = false;
-            AgentError::new(format!(
-                "a message of {n} bytes does not fit the shared memory (internal error)"
-            ))
-        })
-    }
-
-    /// Send the pending message through shared memory and wait for the action there.
-    fn shm_action(&mut self) -> Result<usize, AgentError> {
-        self.shm_send()?;
-        let (Some(r), watch) = (&self.shm, &self.watch) else {
-            return Err(AgentError::new("no shared memory (internal error)"));
-        };
-        let timeout_ns = self.timeout.as_nanos().min(u64::MAX as u128 / 2) as u64;
-        let mut armed = false;
-        let mut arm = || {
-            let d = watch.now().saturating_add(timeout_ns).max(1);
-            watch.deadline.store(d, Ordering::Release);
-            armed = true;
-        };
-        use std::os::fd::AsRawFd;
-        let wake = r.wait(Slot::FromAgent, self.seq, self.stdout.as_raw_fd(), &mut arm);
-        if armed {
-            self.watch.deadline.store(0, Ordering::Release);
-        }
-        let r = match wake {
-            Wake::Message => {
-                r.read(Slot::FromAgent, &mut self.answer);
-                let a = self.answer.strip_suffix(b"\n").unwrap_or(&self.answer);
-                protocol::parse_action(a)
-            }
-            // The agent wrote on its stdout instead, or its output ended.
-            Wake::Pipe => {
-                let line = self.line()?;
-                match protocol::parse_action(line) {
-                    Ok(_) => Err(AgentError {
-                        message: "expected the action in shared memory (the agent said \
-                                  `ready shm`), found it on stdout"
-                            .into(),
-                        line: Some(protocol::excerpt(line)),
-                    }),
-                    Err(e) => Err(e),
-                }
-            }
-        };
-        self.checked(r)
     }
 
     fn checked<T>(&mut self, r: Result<T, AgentError>) -> Result<T, AgentError> {
@@ -423,19 +366,7 @@ impl Agent for Process {
         let r = protocol::parse_ready(self.line()?);
         self.shm_on = self.checked(r)?;
         if self.shm_on {
-            let Some(region) = &self.shm else {
-                self.healthy = false;
-                return Err(AgentError {
-                    message: "the agent answered `ready shm`, but no shared memory was \
-                              offered (RLSUITE_AGENT_SHM=off, or not on Linux)"
-                        .into(),
-                    line: Some("ready shm".into()),
-                });
-            };
-            if !self.moved {
-                self.moved = true;
-                region.set_spin_us(pin::place_shm_agent(self.child.id() as i32));
-            }
+            self.take_shm()?;
         }
         Ok(())
     }

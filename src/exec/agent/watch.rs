@@ -20,6 +20,18 @@ impl Watch {
     pub fn now(&self) -> u64 {
         self.base.elapsed().as_nanos() as u64
     }
+
+    /// An answer is pending: overdue `timeout` from now.
+    pub fn arm(&self, timeout: Duration) {
+        let ns = timeout.as_nanos().min(u64::MAX as u128 / 2) as u64;
+        let d = self.now().saturating_add(ns).max(1);
+        self.deadline.store(d, Ordering::Release);
+    }
+
+    /// No answer pending.
+    pub fn disarm(&self) {
+        self.deadline.store(0, Ordering::Release);
+    }
 }
 
 /// Watch `pid`'s process group until told to stop; kill it when an answer is overdue.

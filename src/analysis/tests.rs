@@ -2,8 +2,9 @@
 
 use super::*;
 use crate::run::algo::Budget;
+use crate::run::outcome::{DpOutcome, LearningOutcome, Outcome, QSnapshot};
 use crate::run::outcome::{EpisodeRecord, Recorder, RewardRuns, RolloutEstimate};
-use crate::suite::model::{CheckSpec, ReportOptions, SmoothingMethod};
+use crate::suite::model::{CheckSpec, CurveMetric, ReportOptions, Smoothing, SmoothingMethod};
 use crate::suite::plan::SuiteMeta;
 use serde_json::json;
 

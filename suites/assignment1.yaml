@@ -130,6 +130,11 @@ checks:
     metric: auc_mean
     beats: { algorithm.kind: sarsa, algorithm.learning_rate: 0.05 }
     significance: 0.05
+  - name: "The on/off-policy configuration selected by tuning ends above 0.5 reward per step on its fresh repetitions (95% CI's lower end)"
+    experiment: on_off_policy
+    stage: evaluation
+    metric: final_ci95_low
+    above: 0.5
   - name: "1-step targets beat Monte Carlo at T = 1000 (p < 0.05)"
     experiment: depth
     config: { algorithm.kind: n_step_q_learning, algorithm.n: 1, max_episode_length: 1000 }

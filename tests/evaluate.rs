@@ -437,6 +437,28 @@ fn evaluation_section_snapshot() {
     let html = std::fs::read_to_string(d.path().join("r/report.html")).unwrap();
     assert_eq!(html.matches("<h3>Evaluation</h3>").count(), 3);
     assert!(html.contains("optimistically biased"));
+    // Each Evaluation section draws the selected configuration on both sets of
+    // repetitions; with a single candidate nothing was "selected on" the tuning ones.
+    for (id, tuning, fresh, selected) in [
+        ("tune", 4, 6, true),
+        ("episodic", 4, 5, true),
+        ("single", 4, 3, false),
+    ] {
+        let svg = std::fs::read_to_string(d.path().join(format!("r/figures/{id}-evaluation.svg")))
+            .unwrap();
+        let t = format!("tuning: {tuning} repetitions");
+        assert!(svg.contains(&t), "{id}");
+        assert_eq!(svg.contains("(selected on these)"), selected, "{id}");
+        assert!(
+            svg.contains(&format!("evaluation: {fresh} fresh repetitions")),
+            "{id}"
+        );
+        assert!(
+            html.contains(&t),
+            "the figure is inlined in report.html: {id}"
+        );
+    }
+    assert!(md.contains("(figures/episodic-evaluation.svg)"));
     // results.json: the evaluation of each experiment, curves left out of the snapshot.
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.path().join("r/results.json")).unwrap())
@@ -452,4 +474,78 @@ fn evaluation_section_snapshot() {
         assert!(!curves.as_array().unwrap().is_empty());
     }
     insta::assert_json_snapshot!("evaluation_json", evs);
+}
+
+#[test]
+fn a_check_of_the_evaluation_stage_reads_the_fresh_repetitions() {
+    let plan = plan();
+    let results = execute(&plan, 2);
+    let e = &results.experiments[0];
+    let ev = e.evaluation.as_ref().unwrap();
+    let fresh = ev.result.as_ref().unwrap();
+    let v = rlsuite::analysis::checks::metric(fresh, "final_mean").unwrap();
+    // The tuning figure of the same configuration is another number (optimistic here).
+    assert_ne!(ev.tuning_value, Some(v));
+    let check = |above: f64| -> rlsuite::suite::model::CheckSpec {
+        serde_json::from_value(serde_json::json!({
+            "name": "the tuned learning rate holds up",
+            "experiment": "tune",
+            "stage": "evaluation",
+            "metric": "final_mean",
+            "above": above,
+        }))
+        .unwrap()
+    };
+    let r = rlsuite::analysis::checks::evaluate(
+        &[check(v - 1e-9), check(v + 1e-9)],
+        &results.experiments,
+        false,
+    );
+    assert!(r[0].passed && !r[1].passed, "{r:?}");
+    for c in &r {
+        assert!(
+            c.detail.starts_with(&format!(
+                "evaluation of {} (selected by final_mean) on 6 fresh repetitions; final_mean = ",
+                ev.label
+            )),
+            "{c:?}"
+        );
+        assert!(c.agent.is_none());
+    }
+}
+
+#[test]
+fn a_check_of_the_evaluation_stage_needs_one_and_takes_no_selector() {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(SUITE))
+        .unwrap()
+        .replace(
+            "  - id: single\n",
+            "  - id: plain\n    title: \"No evaluation\"\n  - id: single\n",
+        )
+        + "checks:
+  - name: on a stage that does not exist
+    experiment: plain
+    stage: evaluation
+    metric: final_mean
+    above: 0
+  - name: with a selector
+    experiment: tune
+    stage: evaluation
+    config: { algorithm.learning_rate: 0.2 }
+    metric: sweeps
+    above: 0
+";
+    let e = suite::load_plan_from_str("s.yaml", &text, &LoadOptions::default())
+        .unwrap_err()
+        .to_string();
+    for want in [
+        "checks[0].stage",
+        "experiment `plain` has no `evaluate` stage",
+        "checks[1].config",
+        "`config` does not apply to a check of the evaluation stage",
+        "checks[1].metric",
+        "`sweeps` is a Q-value iteration metric, but the evaluation stage learns",
+    ] {
+        assert!(e.contains(want), "missing {want:?} in:\n{e}");
+    }
 }

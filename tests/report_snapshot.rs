@@ -180,6 +180,7 @@ fn plan() -> Plan {
                 ])),
                 rollouts_agree: None,
                 significance: None,
+                stage: Default::default(),
             },
             CheckSpec {
                 name: "DP optimum agrees with the rollouts".into(),
@@ -191,6 +192,7 @@ fn plan() -> Plan {
                 beats: None,
                 rollouts_agree: Some(true),
                 significance: None,
+                stage: Default::default(),
             },
         ],
     }

@@ -11,9 +11,12 @@
 //! `beats` then also needs Welch's two-sided test on the per-repetition values to give
 //! `p <` the level, and `above`/`below` the one-sided one-sample t-test against the bound.
 //! Every check's detail states its evidence: the values, their intervals and p-values.
+//!
+//! A check with `stage: evaluation` reads, instead of a configuration it selects, the
+//! configuration the experiment's `evaluate` stage selected, on its fresh repetitions.
 
 use crate::analysis::results::{ConfigResult, ExperimentResult};
-use crate::suite::model::CheckSpec;
+use crate::suite::model::{CheckSpec, CheckStage};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -202,6 +205,7 @@ pub fn evaluate(
         let agents = experiments
             .iter()
             .find(|e| e.id == c.experiment)
+            .filter(|_| c.stage == CheckStage::Tuning)
             .map(|e| per_agent(&e.configs, |c| &c.params, &c.config))
             .unwrap_or_default();
         if agents.is_empty() {
@@ -252,14 +256,36 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
             )),
         }
     };
-    let cfg = match pick(&c.config) {
-        Ok(x) => x,
-        Err(why) if select(&e.configs, |c| &c.params, &c.config).is_empty() && overridden => {
-            let mut r = result(false, format!("skipped under the --set overrides: {why}"));
-            r.skipped = true;
-            return r;
+    let mut parts = Vec::new();
+    let cfg = if c.stage == CheckStage::Evaluation {
+        let Some(ev) = &e.evaluation else {
+            return result(
+                false,
+                format!("experiment `{}` has no evaluation stage", e.id),
+            );
+        };
+        let Some(r) = &ev.result else {
+            let why = ev
+                .note
+                .as_deref()
+                .unwrap_or("no configuration was selected");
+            return result(false, format!("no evaluation result: {why}"));
+        };
+        parts.push(format!(
+            "evaluation of {} (selected by {}) on {} fresh repetitions",
+            ev.label, ev.select_by, r.repetitions
+        ));
+        r
+    } else {
+        match pick(&c.config) {
+            Ok(x) => x,
+            Err(why) if select(&e.configs, |c| &c.params, &c.config).is_empty() && overridden => {
+                let mut r = result(false, format!("skipped under the --set overrides: {why}"));
+                r.skipped = true;
+                return r;
+            }
+            Err(why) => return result(false, why),
         }
-        Err(why) => return result(false, why),
     };
     let other = c.beats.as_ref().and_then(|b| pick(b).ok());
     for x in std::iter::once(cfg).chain(other) {
@@ -273,7 +299,6 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
             );
         }
     }
-    let mut parts = Vec::new();
     let mut passed = true;
     if let Some(name) = &c.metric {
         let Some(v) = metric(cfg, name) else {

@@ -633,6 +633,7 @@ fn check(metric: &str) -> CheckSpec {
         beats: None,
         rollouts_agree: None,
         significance: None,
+        stage: Default::default(),
     }
 }
 

@@ -9,9 +9,104 @@
 use crate::analysis::evaluation::Evaluation;
 use crate::analysis::{ConfigResult, ExperimentResult};
 use crate::report::stats_view::{LABEL_END, LABEL_START, unmark};
+use crate::report::svg::{self, Chart, LegendEntry, LineStyle, Panel, palette};
 use crate::report::view::f3;
+use crate::report::view::figures::{Figure, FigureKind, series_of, wide_bands};
 use crate::report::view::markdown::{inline_md_html, md_text};
+use crate::suite::model::CurveMetric;
 use serde_json::{Value, json};
+
+/// The selected configuration on its tuning repetitions and its fresh ones, when both
+/// have results.
+fn selected_pair(e: &ExperimentResult) -> Option<(&ConfigResult, &ConfigResult)> {
+    let ev = e.evaluation.as_ref()?;
+    let id = ev.selected.as_ref()?;
+    let tuning = e.configs.iter().find(|c| c.id == *id)?;
+    Some((tuning, ev.result.as_ref()?))
+}
+
+/// The Evaluation section's figure: the selected configuration's learning curve (return
+/// per episode for episode budgets) on the tuning repetitions and on the fresh ones,
+/// each with its band, so the selection's optimism can be seen as well as read.
+pub fn evaluation_figure(e: &ExperimentResult) -> Option<Figure> {
+    let (tuning, fresh) = selected_pair(e)?;
+    // With one candidate nothing was selected: the fresh repetitions are more of the same.
+    let selected = e.evaluation.as_ref().is_some_and(|ev| ev.candidates > 1);
+    let metric = if fresh.curves.iter().any(|c| c.metric == CurveMetric::Return) {
+        CurveMetric::Return
+    } else {
+        CurveMetric::Reward
+    };
+    let curve = |c: &'_ ConfigResult| c.curves.iter().find(|k| k.metric == metric).cloned();
+    let (t, f) = (curve(tuning)?, curve(fresh)?);
+    let entry = |i: usize, label: String, direct: &str| LegendEntry {
+        label,
+        style: LineStyle {
+            colour: palette::categorical(i).to_string(),
+            dash: palette::dash(i),
+        },
+        direct: direct.into(),
+    };
+    let id = format!("{}-evaluation", e.id);
+    let label = super::view::labels::display_label(e, tuning, &[]);
+    let mut panel = Panel {
+        series: vec![series_of(&t, 0), series_of(&f, 1)],
+        ..Default::default()
+    };
+    if metric == CurveMetric::Reward
+        && let Some(d) = &tuning.dp_reference
+    {
+        let v = d.avg_reward_per_step;
+        panel.hlines.push((v, format!("DP optimum {}", f3(v))));
+    }
+    let chart = Chart {
+        id: id.clone(),
+        title: format!("{label}: tuning against fresh repetitions"),
+        x_label: if metric == CurveMetric::Return {
+            "episode"
+        } else {
+            "timestep"
+        }
+        .into(),
+        y_label: if metric == CurveMetric::Return {
+            "return per episode"
+        } else {
+            "reward per timestep"
+        }
+        .into(),
+        legend: vec![
+            entry(
+                0,
+                if selected {
+                    format!(
+                        "tuning: {} repetitions (selected on these)",
+                        tuning.repetitions
+                    )
+                } else {
+                    format!("tuning: {} repetitions", tuning.repetitions)
+                },
+                "tuning",
+            ),
+            entry(
+                1,
+                format!("evaluation: {} fresh repetitions", fresh.repetitions),
+                "evaluation",
+            ),
+        ],
+        panels: vec![panel],
+        ..Chart::default()
+    };
+    Some(Figure {
+        path: format!("figures/{id}.svg"),
+        title: chart.title.clone(),
+        svg: svg::line_chart(&chart),
+        kind: FigureKind::Evaluation,
+        dp_config: None,
+        metric: Some(metric),
+        dp_line: chart.panels.iter().any(|p| !p.hlines.is_empty()),
+        few_reps: wide_bands(&chart),
+    })
+}
 
 /// A metric in words.
 fn words(metric: &str) -> &'static str {
@@ -100,8 +195,9 @@ fn rows(
         .collect()
 }
 
-/// The `e.evaluation` context of one experiment (`null` without an evaluation stage).
-pub fn experiment(e: &ExperimentResult) -> Value {
+/// The `e.evaluation` context of one experiment (`null` without an evaluation stage);
+/// `figs` are the experiment's figures (its Evaluation figure among them).
+pub fn experiment(e: &ExperimentResult, figs: &[Figure]) -> Value {
     let Some(ev) = &e.evaluation else {
         return Value::Null;
     };
@@ -166,5 +262,11 @@ pub fn experiment(e: &ExperimentResult) -> Value {
         "tuning_repetitions": tuning_reps,
         "evaluation_repetitions": fresh_reps,
         "rows": if fresh.is_some() && ev.selected.is_some() { rows(ev, tuning, fresh) } else { Vec::new() },
+        "figure": figs.iter().find(|f| f.kind == FigureKind::Evaluation).map(|f| json!({
+            "path": f.path,
+            "title": f.title,
+            "title_md": md_text(&f.title),
+            "svg": f.svg,
+        })),
     })
 }

@@ -101,6 +101,30 @@ pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {
         )),
         _ => {}
     }
+    if c.stage == crate::suite::model::CheckStage::Evaluation {
+        let why = "does not apply to a check of the evaluation stage, which reads the configuration the stage selected";
+        if !c.config.is_empty() {
+            out.push(("config".into(), format!("`config` {why}")));
+        }
+        if c.beats.is_some() {
+            out.push(("beats".into(), format!("`beats` {why}")));
+        }
+        if c.rollouts_agree.is_some() {
+            out.push(("rollouts_agree".into(), format!("`rollouts_agree` {why}")));
+        }
+        if let Some(m) = &c.metric
+            && DP_METRICS.contains(&m.as_str())
+            && !LEARNING_METRICS.contains(&m.as_str())
+        {
+            out.push((
+                "metric".into(),
+                format!(
+                    "`{m}` is a Q-value iteration metric, but the evaluation stage learns; expected one of {}",
+                    LEARNING_METRICS.join(", ")
+                ),
+            ));
+        }
+    }
     if let Some(level) = c.significance {
         if !(level > 0.0 && level <= 0.5) {
             out.push((

@@ -25,6 +25,18 @@ pub fn check(i: usize, c: &CheckSpec, e: Option<&PlannedExperiment>, problems: &
     let Some(e) = e else {
         return;
     };
+    if c.stage == crate::suite::model::CheckStage::Evaluation {
+        if e.evaluate.is_none() {
+            problems.push(Problem {
+                path: cp.key("stage"),
+                message: format!(
+                    "experiment `{}` has no `evaluate` stage; add `evaluate: {{select_by: final_mean, repetitions: 20}}` to it, or check the tuning stage",
+                    e.id
+                ),
+            });
+        }
+        return;
+    }
     let mut selectors = vec![("config", &c.config)];
     if let Some(b) = &c.beats {
         selectors.push(("beats", b));

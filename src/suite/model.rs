@@ -408,4 +408,28 @@ pub struct CheckSpec {
     /// `return_final_mean`, `return_mean`, `episode_length_mean`).
     #[serde(default)]
     pub significance: Option<f64>,
+    /// Which results the check reads: `tuning` (the default: the configurations of the
+    /// experiment's grid) or `evaluation` (the configuration the experiment's `evaluate`
+    /// stage selected, on its fresh repetitions, whose numbers the selection has not
+    /// biased). With `evaluation` the stage picks the configuration, so `config`, `beats`
+    /// and `rollouts_agree` do not apply.
+    #[serde(default, skip_serializing_if = "CheckStage::is_tuning")]
+    pub stage: CheckStage,
+}
+
+/// The results a check reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CheckStage {
+    /// The configurations of the experiment's grid (their tuning repetitions).
+    #[default]
+    Tuning,
+    /// The configuration the `evaluate` stage selected, on its fresh repetitions.
+    Evaluation,
+}
+
+impl CheckStage {
+    pub fn is_tuning(&self) -> bool {
+        *self == CheckStage::Tuning
+    }
 }

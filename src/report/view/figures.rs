@@ -24,6 +24,9 @@ pub enum FigureKind {
     QGrid,
     /// A learned policy or Q-table (shown with the experiment's curves).
     Learned,
+    /// The selected configuration on its tuning and fresh repetitions (shown in the
+    /// Evaluation section).
+    Evaluation,
 }
 
 /// A figure: its file (relative to the report) and SVG text.
@@ -141,6 +144,25 @@ fn legend_of(
         .collect()
 }
 
+/// A curve's mean line and band as a series of legend entry `key`.
+pub(crate) fn series_of(cv: &Curve, key: usize) -> Series {
+    Series {
+        key,
+        points: cv
+            .x
+            .iter()
+            .zip(&cv.mean)
+            .map(|(&x, &y)| (x as f64, y))
+            .collect(),
+        band: cv
+            .x
+            .iter()
+            .zip(cv.ci_low.iter().zip(&cv.ci_high))
+            .filter_map(|(&x, (lo, hi))| Some((x as f64, (*lo)?, (*hi)?)))
+            .collect(),
+    }
+}
+
 /// The learning-curve chart of one figure spec, and whether its bands are wide.
 fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> {
     let selected: Vec<&ConfigResult> = e
@@ -192,21 +214,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
             let Some(cv) = curve_of(c, f) else {
                 continue;
             };
-            let points =
-                cv.x.iter()
-                    .zip(&cv.mean)
-                    .map(|(&x, &y)| (x as f64, y))
-                    .collect();
-            let band =
-                cv.x.iter()
-                    .zip(cv.ci_low.iter().zip(&cv.ci_high))
-                    .filter_map(|(&x, (lo, hi))| Some((x as f64, (*lo)?, (*hi)?)))
-                    .collect();
-            p.series.push(Series {
-                key: k,
-                points,
-                band,
-            });
+            p.series.push(series_of(cv, k));
             if f.metric == CurveMetric::Reward
                 && let Some(d) = &c.dp_reference
                 && !opt.contains(&d.avg_reward_per_step)
@@ -257,7 +265,7 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
 }
 
 /// Whether a chart has bands wider than a fifth of its y-range (as drawn: outlines).
-fn wide_bands(c: &Chart) -> bool {
+pub(crate) fn wide_bands(c: &Chart) -> bool {
     let r = svg::line_chart::chart_y_range(c);
     let span = (r.hi - r.lo).max(1e-12);
     c.panels.iter().flat_map(|p| &p.series).any(|se| {
@@ -300,6 +308,7 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
                     });
                 }
             }
+            figs.extend(crate::report::evaluation_view::evaluation_figure(e));
             for (ci, c) in e.configs.iter().enumerate() {
                 let Some(dp) = &c.dp else { continue };
                 let Some(layout) = &dp.layout else { continue };

@@ -252,7 +252,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "smoothing": tables::smoothing_words(&e.smoothing),
             "figures_note": note,
             "stats": crate::report::stats_view::experiment(results, e),
-            "evaluation": crate::report::evaluation_view::experiment(e),
+            "evaluation": crate::report::evaluation_view::experiment(e, figs),
             "aggregates": crate::report::aggregate_view::experiment(e, results.statistics.resamples),
             "figures_note_md": md_text(&note),
         }));

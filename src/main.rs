@@ -1,9 +1,10 @@
 //! The `rlsuite` command line: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
+use rlsuite::cli::guard;
 use rlsuite::error::{EXIT_CHECK_FAILED, EXIT_INVALID, EXIT_OK, Error};
 use rlsuite::exec::cache::Cache;
-use rlsuite::exec::emit::{Emit, quote};
+use rlsuite::exec::emit::Emit;
 use rlsuite::exec::executor::{self, Progress, RunOptions};
 use rlsuite::exec::shard::Shard;
 use rlsuite::exec::status;
@@ -350,13 +351,13 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let plan = suite::load_plan(&s, &args.load(&s)?)?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let cache = Cache::new(cache.unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out)));
-            check_cache_dir(cache.dir())?;
+            guard::check_cache_dir(cache.dir())?;
             let mut counts = status::marked_counts(&cache, &plan);
             counts.extend(shards);
             counts.sort_unstable();
             counts.dedup();
             let st = status::scan(&plan, &cache, &counts);
-            let rerun = rerun_prefix(&s, &args, cache.dir());
+            let rerun = guard::rerun_prefix(&s, &args.set, args.allow_large, cache.dir());
             print!("{}", st.text(cache.dir(), &rerun));
             let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &counts)?;
             print!("{}", stages.text(&rerun));
@@ -384,7 +385,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let dir = cache.unwrap_or_else(|| {
                 rlsuite::exec::cache::dir_for(&PathBuf::from("reports").join(&plans[0].suite.name))
             });
-            check_cache_dir(&dir)?;
+            guard::check_cache_dir(&dir)?;
             let refs: Vec<_> = plans.iter().collect();
             let p = status::prune(&dir, &refs, dry_run).map_err(|e| Error::io(&dir, e))?;
             println!(
@@ -416,7 +417,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 .cache
                 .clone()
                 .unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out));
-            check_cache_dir(&cache_dir)?;
+            guard::check_cache_dir(&cache_dir)?;
             let opts = RunOptions {
                 threads: threads.map(|t| t as usize),
                 cache: Some(cache_dir.clone()),
@@ -440,42 +441,23 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             }
             let templates = match templates {
                 Some(t) => Some(t),
-                None => suite_templates(&plan, &s)?,
+                None => guard::suite_templates(&plan, &s)?,
             };
             // Everything that can fail without computing is checked before computing.
             rlsuite::report::check_templates(templates.as_deref())?;
             let _lock = rlsuite::outdir::lock(&out)?;
             rlsuite::signals::install(Some(out.clone()));
             if !force {
-                check_same_origin(&plan, &out)?;
+                guard::check_same_origin(&plan, &out)?;
             }
             if let Some(n) = scale.merge {
-                let cache = Cache::new(&cache_dir);
-                let st = status::scan(&plan, &cache, &[n]);
-                if !st.complete() {
-                    eprint!(
-                        "{}",
-                        st.text(cache.dir(), &rerun_prefix(&s, &args, cache.dir()))
-                    );
-                    let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &[n])?;
-                    eprint!("{}", stages.text(&rerun_prefix(&s, &args, cache.dir())));
-                    eprintln!(
-                        "error: cannot merge: {} of {} repetitions are missing from {}; no report written",
-                        st.total() - st.done(),
-                        st.total(),
-                        cache_dir.display()
-                    );
-                    return Ok(EXIT_CHECK_FAILED);
-                }
-                // Tune, then evaluate: the evaluation repetitions too.
-                let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &[n])?;
-                if !stages.complete() {
-                    eprint!("{}", stages.text(&rerun_prefix(&s, &args, cache.dir())));
-                    eprintln!(
-                        "error: cannot merge: {} evaluation repetitions are missing from {} (every tuning repetition is there: run the shards again to compute them); no report written",
-                        stages.missing(),
-                        cache_dir.display()
-                    );
+                let rerun = guard::rerun_prefix(&s, &args.set, args.allow_large, &cache_dir);
+                if !rlsuite::cli::outcome::merge_complete(
+                    &plan,
+                    &Cache::new(&cache_dir),
+                    n,
+                    &rerun,
+                )? {
                     return Ok(EXIT_CHECK_FAILED);
                 }
             }
@@ -483,29 +465,10 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             eprintln!("{}", stats.summary());
             rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
             eprintln!("report: {}", out.join("report.html").display());
-            let failed: Vec<_> = results
-                .checks
-                .iter()
-                .filter(|c| !c.passed && !c.skipped)
-                .collect();
-            for c in results.checks.iter().filter(|c| c.skipped) {
-                eprintln!("check skipped: {} ({})", c.name, c.detail);
-            }
-            if !results.checks.is_empty() {
-                let passed = results.checks.iter().filter(|c| c.passed).count();
-                eprintln!("checks: {passed} of {} passed", results.checks.len());
-            }
-            for c in &failed {
-                eprintln!("check failed: {} ({}: {})", c.name, c.experiment, c.detail);
-            }
-            Ok(if failed.is_empty() {
-                EXIT_OK
-            } else {
-                EXIT_CHECK_FAILED
-            })
+            Ok(rlsuite::cli::outcome::checks_outcome(&results))
         }
         Command::Report { dir, templates } => {
-            let dir = results_folder(dir)?;
+            let dir = guard::results_folder(dir)?;
             rlsuite::signals::install(Some(dir.clone()));
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;
             eprintln!("report: {}", dir.join("report.html").display());
@@ -555,134 +518,4 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             }
         }
     }
-}
-
-/// A cache folder must be a folder (or not exist yet), not a file or a symlink.
-fn check_cache_dir(dir: &std::path::Path) -> Result<(), Error> {
-    match std::fs::symlink_metadata(dir) {
-        Ok(m) if !m.is_dir() => Err(Error::Usage(format!(
-            "cannot use {} as the cache folder: it exists and is not a folder{}",
-            dir.display(),
-            if m.file_type().is_symlink() {
-                " (a symlink)"
-            } else {
-                ""
-            }
-        ))),
-        _ => Ok(()),
-    }
-}
-
-/// `rlsuite run SUITE [--set ...] --cache DIR`, to show how to compute a missing shard.
-fn rerun_prefix(suite: &str, args: &SuiteArgs, cache: &std::path::Path) -> String {
-    let mut s = format!("rlsuite run {}", quote(suite));
-    for o in &args.set {
-        s.push_str(" --set ");
-        s.push_str(&quote(o));
-    }
-    if args.allow_large {
-        s.push_str(" --allow-large");
-    }
-    s.push_str(" --cache ");
-    s.push_str(&quote(&cache.to_string_lossy()));
-    s
-}
-
-/// The suite's own template folder (`report.templates`), relative to the suite file and
-/// inside its folder tree.
-fn suite_templates(
-    plan: &rlsuite::suite::plan::Plan,
-    suite_file: &str,
-) -> Result<Option<PathBuf>, Error> {
-    let Some(t) = plan.report.templates.as_ref() else {
-        return Ok(None);
-    };
-    rlsuite::report::sandbox::suite_templates_dir(std::path::Path::new(suite_file), t)
-        .map(Some)
-        .map_err(|m| Error::Usage(format!("{}: {m}", plan.suite.file)))
-}
-
-/// `rlsuite report` takes an output folder; its `results.json` named instead is accepted.
-fn results_folder(dir: PathBuf) -> Result<PathBuf, Error> {
-    if !dir.is_file() {
-        return Ok(dir);
-    }
-    if dir.file_name().is_some_and(|n| n == "results.json") {
-        let parent = dir.parent().unwrap_or(std::path::Path::new(""));
-        return Ok(if parent.as_os_str().is_empty() {
-            PathBuf::from(".")
-        } else {
-            parent.to_path_buf()
-        });
-    }
-    Err(Error::Usage(format!(
-        "{} is a file; `rlsuite report` takes the output folder of a run, the one holding results.json (e.g. `cargo run -- report reports/assignment1`)",
-        dir.display()
-    )))
-}
-
-/// Refuse to replace results that came from another suite file or other `--set`
-/// overrides (a copy of a suite that kept its `name`, or `--set repetitions=2` without
-/// `--out`, would otherwise overwrite a committed report); `--force` skips this.
-fn check_same_origin(
-    plan: &rlsuite::suite::plan::Plan,
-    out: &std::path::Path,
-) -> Result<(), Error> {
-    if std::fs::symlink_metadata(out.join("results.json")).is_err() {
-        return Ok(());
-    }
-    // Read as `verify` does: a FIFO, a device or a huge file is not read (its origin is
-    // then unknown, and replacing it needs `--force`).
-    let theirs = rlsuite::verify::read_results(out).unwrap_or_default();
-    let file = theirs.get("file").and_then(|v| v.as_str());
-    let overrides: Option<Vec<String>> = theirs
-        .get("overrides")
-        .and_then(|v| serde_json::from_value(v.clone()).ok());
-    let ours = &plan.suite;
-    if file == Some(ours.file.as_str()) && overrides.as_ref() == Some(&ours.overrides) {
-        return Ok(());
-    }
-    let describe = |file: Option<&str>, overrides: Option<&Vec<String>>| {
-        let sets = match overrides {
-            Some(o) if !o.is_empty() => o
-                .iter()
-                .map(|x| format!("--set {x}"))
-                .collect::<Vec<_>>()
-                .join(" "),
-            Some(_) => "no overrides".to_string(),
-            None => "unknown overrides".to_string(),
-        };
-        format!("{} ({sets})", file.unwrap_or("an unknown suite file"))
-    };
-    // Where to write instead: a folder named after the suite file, or after the overrides.
-    let slug = |s: &str| {
-        let mut x: String = s
-            .chars()
-            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
-            .collect();
-        while x.contains("--") {
-            x = x.replace("--", "-");
-        }
-        x.trim_matches('-').chars().take(40).collect::<String>()
-    };
-    let stem = std::path::Path::new(&ours.file)
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| ours.name.clone());
-    let mut name = if file != Some(ours.file.as_str()) {
-        slug(&stem)
-    } else {
-        format!("{}-{}", ours.name, slug(&ours.overrides.join("-")))
-    };
-    let parent = out.parent().unwrap_or(std::path::Path::new("reports"));
-    if parent.join(&name) == out {
-        name.push_str("-2");
-    }
-    Err(Error::Usage(format!(
-        "{} holds the results of {}; this run is of {} and would replace them. Write elsewhere with `--out {}`, or pass `--force` to replace them",
-        out.display(),
-        describe(file, overrides.as_ref()),
-        describe(Some(&ours.file), Some(&ours.overrides)),
-        parent.join(name).display()
-    )))
 }

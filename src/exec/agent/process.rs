@@ -106,6 +106,10 @@ impl Process {
         } else {
             None
         };
+        if region.is_none() {
+            // Not offered: no stale offer inherited from rlsuite's own environment either.
+            cmd.env_remove(shm::ENV_FD);
+        }
         if let Some(r) = &region {
             use std::os::unix::process::CommandExt;
             let fd = r.fd();

@@ -1,4 +1,9 @@
-//! Human-readable listings for the CLI: `rlsuite plan` and `rlsuite list`.
+//! The commands' library side: human-readable listings (`rlsuite plan`, `rlsuite list`),
+//! the checks the commands make before any work ([`guard`]), and what `run` says after
+//! it ([`outcome`]).
+
+pub mod guard;
+pub mod outcome;
 
 use crate::suite::plan::Plan;
 use crate::suite::schema::{definition, suite_schema};

@@ -1,0 +1,133 @@
+//! The checks the commands make on their folders before any work: a cache folder that is
+//! a folder, an output folder holding another suite's results (`--force`), the folder
+//! `rlsuite report` is given, the suite's own template folder; and the command line that
+//! computes what is missing (shown by `status` and `--merge`).
+
+use crate::error::Error;
+use crate::exec::emit::quote;
+use crate::suite::plan::Plan;
+use std::path::{Path, PathBuf};
+
+/// A cache folder must be a folder (or not exist yet), not a file or a symlink.
+pub fn check_cache_dir(dir: &Path) -> Result<(), Error> {
+    match std::fs::symlink_metadata(dir) {
+        Ok(m) if !m.is_dir() => Err(Error::Usage(format!(
+            "cannot use {} as the cache folder: it exists and is not a folder{}",
+            dir.display(),
+            if m.file_type().is_symlink() {
+                " (a symlink)"
+            } else {
+                ""
+            }
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// `rlsuite run SUITE [--set ...] --cache DIR`, to show how to compute a missing shard.
+pub fn rerun_prefix(suite: &str, set: &[String], allow_large: bool, cache: &Path) -> String {
+    let mut s = format!("rlsuite run {}", quote(suite));
+    for o in set {
+        s.push_str(" --set ");
+        s.push_str(&quote(o));
+    }
+    if allow_large {
+        s.push_str(" --allow-large");
+    }
+    s.push_str(" --cache ");
+    s.push_str(&quote(&cache.to_string_lossy()));
+    s
+}
+
+/// The suite's own template folder (`report.templates`), relative to the suite file and
+/// inside its folder tree.
+pub fn suite_templates(plan: &Plan, suite_file: &str) -> Result<Option<PathBuf>, Error> {
+    let Some(t) = plan.report.templates.as_ref() else {
+        return Ok(None);
+    };
+    crate::report::sandbox::suite_templates_dir(Path::new(suite_file), t)
+        .map(Some)
+        .map_err(|m| Error::Usage(format!("{}: {m}", plan.suite.file)))
+}
+
+/// `rlsuite report` takes an output folder; its `results.json` named instead is accepted.
+pub fn results_folder(dir: PathBuf) -> Result<PathBuf, Error> {
+    if !dir.is_file() {
+        return Ok(dir);
+    }
+    if dir.file_name().is_some_and(|n| n == "results.json") {
+        let parent = dir.parent().unwrap_or(Path::new(""));
+        return Ok(if parent.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            parent.to_path_buf()
+        });
+    }
+    Err(Error::Usage(format!(
+        "{} is a file; `rlsuite report` takes the output folder of a run, the one holding results.json (e.g. `cargo run -- report reports/assignment1`)",
+        dir.display()
+    )))
+}
+
+/// Refuse to replace results that came from another suite file or other `--set`
+/// overrides (a copy of a suite that kept its `name`, or `--set repetitions=2` without
+/// `--out`, would otherwise overwrite a committed report); `--force` skips this.
+pub fn check_same_origin(plan: &Plan, out: &Path) -> Result<(), Error> {
+    if std::fs::symlink_metadata(out.join("results.json")).is_err() {
+        return Ok(());
+    }
+    // Read as `verify` does: a FIFO, a device or a huge file is not read (its origin is
+    // then unknown, and replacing it needs `--force`).
+    let theirs = crate::verify::read_results(out).unwrap_or_default();
+    let file = theirs.get("file").and_then(|v| v.as_str());
+    let overrides: Option<Vec<String>> = theirs
+        .get("overrides")
+        .and_then(|v| serde_json::from_value(v.clone()).ok());
+    let ours = &plan.suite;
+    if file == Some(ours.file.as_str()) && overrides.as_ref() == Some(&ours.overrides) {
+        return Ok(());
+    }
+    let describe = |file: Option<&str>, overrides: Option<&Vec<String>>| {
+        let sets = match overrides {
+            Some(o) if !o.is_empty() => o
+                .iter()
+                .map(|x| format!("--set {x}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+            Some(_) => "no overrides".to_string(),
+            None => "unknown overrides".to_string(),
+        };
+        format!("{} ({sets})", file.unwrap_or("an unknown suite file"))
+    };
+    // Where to write instead: a folder named after the suite file, or after the overrides.
+    let slug = |s: &str| {
+        let mut x: String = s
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+            .collect();
+        while x.contains("--") {
+            x = x.replace("--", "-");
+        }
+        x.trim_matches('-').chars().take(40).collect::<String>()
+    };
+    let stem = Path::new(&ours.file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| ours.name.clone());
+    let mut name = if file != Some(ours.file.as_str()) {
+        slug(&stem)
+    } else {
+        format!("{}-{}", ours.name, slug(&ours.overrides.join("-")))
+    };
+    let parent = out.parent().unwrap_or(Path::new("reports"));
+    if parent.join(&name) == out {
+        name.push_str("-2");
+    }
+    Err(Error::Usage(format!(
+        "{} holds the results of {}; this run is of {} and would replace them. Write elsewhere with `--out {}`, or pass `--force` to replace them",
+        out.display(),
+        describe(file, overrides.as_ref()),
+        describe(Some(&ours.file), Some(&ours.overrides)),
+        parent.join(name).display()
+    )))
+}

@@ -1,0 +1,63 @@
+//! What `rlsuite run` says after its work, and the exit code that follows: whether a
+//! `--merge` finds every repetition in the cache, and how the grading checks went.
+
+use crate::analysis::Results;
+use crate::error::{EXIT_CHECK_FAILED, EXIT_OK, Result};
+use crate::exec::cache::Cache;
+use crate::exec::status;
+use crate::suite::plan::Plan;
+
+/// `--merge N`: whether every tuning and evaluation repetition of `plan` is in `cache`.
+/// If not, says on stderr which shards miss which (with `rerun`, the command line that
+/// computes them) and that no report is written.
+pub fn merge_complete(plan: &Plan, cache: &Cache, n: u32, rerun: &str) -> Result<bool> {
+    let st = status::scan(plan, cache, &[n]);
+    let stages = crate::exec::evaluate::scan(plan, cache, &[n])?;
+    if !st.complete() {
+        eprint!("{}", st.text(cache.dir(), rerun));
+        eprint!("{}", stages.text(rerun));
+        eprintln!(
+            "error: cannot merge: {} of {} repetitions are missing from {}; no report written",
+            st.total() - st.done(),
+            st.total(),
+            cache.dir().display()
+        );
+        return Ok(false);
+    }
+    // Tune, then evaluate: the evaluation repetitions too.
+    if !stages.complete() {
+        eprint!("{}", stages.text(rerun));
+        eprintln!(
+            "error: cannot merge: {} evaluation repetitions are missing from {} (every tuning repetition is there: run the shards again to compute them); no report written",
+            stages.missing(),
+            cache.dir().display()
+        );
+        return Ok(false);
+    }
+    Ok(true)
+}
+
+/// Say on stderr how the checks went (skipped ones, the count passed, every failed one
+/// with its evidence); the exit code: [`EXIT_CHECK_FAILED`] when one failed.
+pub fn checks_outcome(results: &Results) -> i32 {
+    let failed: Vec<_> = results
+        .checks
+        .iter()
+        .filter(|c| !c.passed && !c.skipped)
+        .collect();
+    for c in results.checks.iter().filter(|c| c.skipped) {
+        eprintln!("check skipped: {} ({})", c.name, c.detail);
+    }
+    if !results.checks.is_empty() {
+        let passed = results.checks.iter().filter(|c| c.passed).count();
+        eprintln!("checks: {passed} of {} passed", results.checks.len());
+    }
+    for c in &failed {
+        eprintln!("check failed: {} ({}: {})", c.name, c.experiment, c.detail);
+    }
+    if failed.is_empty() {
+        EXIT_OK
+    } else {
+        EXIT_CHECK_FAILED
+    }
+}

@@ -16,6 +16,7 @@ pub mod evaluate;
 pub mod expand;
 pub mod figures;
 pub mod label;
+pub mod limits;
 pub mod model;
 pub mod overrides;
 pub mod path;
@@ -24,6 +25,7 @@ pub mod recover;
 pub mod schema;
 pub mod seed;
 pub mod selector;
+pub mod top;
 pub mod yaml;
 
 use crate::error::{Diagnostic, Error, Result};
@@ -34,26 +36,10 @@ use crate::suite::plan::{Plan, PlannedExperiment, SuiteMeta};
 use serde_json::{Map, Value};
 use std::collections::BTreeSet;
 
-/// Limits above which a suite needs `--allow-large` to run.
-pub const MAX_RUNS: u64 = 20_000;
-/// Environment steps above which a suite needs `--allow-large` to run.
-pub const MAX_STEPS: u64 = 5_000_000_000;
-
-/// The largest suite file read (bytes).
-pub const MAX_FILE_BYTES: u64 = 16 << 20;
-/// The most configurations a suite may expand to, even with `--allow-large` (counted
-/// from the grids before anything is expanded).
-pub const HARD_MAX_CONFIGS: u64 = 1_000_000;
-/// The most runs, even with `--allow-large` (memory grows with them).
-pub const HARD_MAX_RUNS: u64 = 10_000_000;
-/// The most repetitions of one configuration, even with `--allow-large` (a
-/// configuration's repetitions are aggregated together).
-pub const HARD_MAX_REPETITIONS: u32 = 100_000;
-/// The most bootstrap resamples of a curve's band (each costs a pass over the
-/// repetitions' plotted points).
-pub const MAX_BAND_RESAMPLES: u32 = 100_000;
-/// The longest experiment id and suite name (they name files and folders).
-pub const MAX_ID_LEN: usize = 100;
+pub use limits::{
+    HARD_MAX_CONFIGS, HARD_MAX_REPETITIONS, HARD_MAX_RUNS, MAX_BAND_RESAMPLES, MAX_FILE_BYTES,
+    MAX_ID_LEN, MAX_MAGNITUDE, MAX_RUNS, MAX_STEPS, config_step_bound,
+};
 
 /// Options of loading.
 #[derive(Clone, Debug, Default)]
@@ -117,24 +103,6 @@ fn read_suite_file(file: &str) -> Result<Vec<u8>> {
         return Err(too_big(bytes.len() as u64));
     }
     Ok(bytes)
-}
-
-/// The number of configurations the grids of experiment `e` expand to, computed from the
-/// list lengths without expanding anything (saturating).
-fn grid_size(e: &Value) -> u64 {
-    let product = |m: &Map<String, Value>| {
-        m.values().fold(1u64, |acc, v| {
-            acc.saturating_mul(v.as_array().map_or(1, |a| a.len().max(1) as u64))
-        })
-    };
-    match e.get("grid") {
-        Some(Value::Object(m)) => product(m),
-        Some(Value::Array(list)) => list
-            .iter()
-            .filter_map(Value::as_object)
-            .fold(0u64, |acc, m| acc.saturating_add(product(m))),
-        _ => 1,
-    }
 }
 
 /// How a suite file is named in diagnostics and outputs: relative to the current folder
@@ -227,7 +195,7 @@ pub fn load_plan_in(
     // 0. Numbers of extreme magnitude, wherever they are (rewards of 1e308 overflow a
     // return; a temperature of 1e300 overflows an exponential).
     let mut extreme = Vec::new();
-    extreme_numbers(&doc, &Path::root(), &mut extreme);
+    limits::extreme_numbers(&doc, &Path::root(), &mut extreme);
     if !extreme.is_empty() {
         return Err(Error::Invalid(
             extreme.into_iter().map(|(p, m)| diag(&p, m)).collect(),
@@ -269,149 +237,12 @@ pub fn load_plan_in(
     };
 
     // 2. Suite-level semantics.
-    let mut problems: Vec<Problem> = Vec::new();
+    let mut problems = top::problems(&suite, &broken);
     let at = |s: &str| Path::root().key(s);
-    if !is_slug(&suite.name) {
-        problems.push(Problem {
-            path: at("name"),
-            message: format!(
-                "expected letters, digits, `_` or `-` (it names the output folder), found `{}`",
-                suite.name
-            ),
-        });
-    }
-    if suite.experiments.is_empty() {
-        problems.push(Problem {
-            path: at("experiments"),
-            message: "expected at least one experiment, found none".into(),
-        });
-    }
-    let mut ids = BTreeSet::new();
-    for (i, e) in suite.experiments.iter().enumerate() {
-        let p = at("experiments").index(i).key("id");
-        if broken.experiments.contains(&i) {
-            ids.insert(e.id.clone());
-            continue;
-        }
-        if !is_slug(&e.id) {
-            problems.push(Problem {
-                path: p.clone(),
-                message: format!("expected letters, digits, `_` or `-`, found `{}`", e.id),
-            });
-        }
-        if !ids.insert(e.id.clone()) {
-            problems.push(Problem {
-                path: p,
-                message: format!("duplicate experiment id `{}`", e.id),
-            });
-        }
-    }
-    for (name, env) in &suite.environments {
-        for (rel, message) in env.problems() {
-            let p = Path::parse(&rel).unwrap_or_default();
-            problems.push(Problem {
-                path: at("environments").key(name).join(&p),
-                message,
-            });
-        }
-    }
     let r = &suite.report;
-    if !(r.final_fraction > 0.0 && r.final_fraction <= 1.0) {
-        problems.push(Problem {
-            path: at("report").key("final_fraction"),
-            message: format!("expected a fraction in (0, 1], found {}", r.final_fraction),
-        });
-    }
-    if r.points < 2 {
-        problems.push(Problem {
-            path: at("report").key("points"),
-            message: format!("expected at least 2 points per curve, found {}", r.points),
-        });
-    }
-    check_smoothing(&r.smoothing, &at("report").key("smoothing"), &mut problems);
-    let band_resamples = r.statistics.band_resamples;
-    if r.statistics.bands == model::BandMethod::Bootstrap
-        && !(1..=MAX_BAND_RESAMPLES).contains(&band_resamples)
-    {
-        problems.push(Problem {
-            path: at("report").key("statistics").key("band_resamples"),
-            message: format!(
-                "expected between 1 and {MAX_BAND_RESAMPLES} resamples per band, found {band_resamples}"
-            ),
-        });
-    }
-    for (i, c) in suite.checks.iter().enumerate() {
-        if !broken.checks.contains(&i) && !ids.contains(&c.experiment) {
-            let mut message = format!("unknown experiment `{}`", c.experiment);
-            if let Some(m) = schema::did_you_mean(&c.experiment, ids.iter().map(String::as_str)) {
-                message.push_str(&format!(" (did you mean `{m}`?)"));
-            }
-            problems.push(Problem {
-                path: at("checks").index(i).key("experiment"),
-                message,
-            });
-        }
-    }
 
     // Sizes, from the document before anything is expanded.
-    let mut total_configs = 0u64;
-    for (i, e) in doc
-        .get("experiments")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .enumerate()
-    {
-        let n = grid_size(e);
-        total_configs = total_configs.saturating_add(n);
-        let limit = if opts.allow_large {
-            HARD_MAX_CONFIGS
-        } else {
-            MAX_RUNS
-        };
-        if n > limit {
-            return Err(Error::Invalid(vec![diag(
-                &at("experiments").index(i).key("grid"),
-                format!(
-                    "the grid expands to {n} configurations, more than {limit}{}",
-                    if opts.allow_large {
-                        " (the limit even with --allow-large)"
-                    } else {
-                        "; pass --allow-large to confirm a large suite"
-                    }
-                ),
-            )]));
-        }
-    }
-    if total_configs > HARD_MAX_CONFIGS {
-        return Err(Error::Invalid(vec![diag(
-            &at("experiments"),
-            format!(
-                "the grids expand to {total_configs} configurations in all, more than {HARD_MAX_CONFIGS} (the limit even with --allow-large)"
-            ),
-        )]));
-    }
-    for (i, e) in suite.experiments.iter().enumerate() {
-        if e.id.len() > MAX_ID_LEN {
-            problems.push(Problem {
-                path: at("experiments").index(i).key("id"),
-                message: format!(
-                    "expected at most {MAX_ID_LEN} characters (it names figure files), found {}",
-                    e.id.len()
-                ),
-            });
-        }
-    }
-    if suite.name.len() > MAX_ID_LEN {
-        problems.push(Problem {
-            path: at("name"),
-            message: format!(
-                "expected at most {MAX_ID_LEN} characters (it names the output folder), found {}",
-                suite.name.len()
-            ),
-        });
-    }
-
+    limits::check_grid_sizes(&doc, opts.allow_large, &diag)?;
     // 3. Expansion.
     let empty = Map::new();
     let doc_obj = doc.as_object().expect("validated: a mapping");
@@ -484,7 +315,7 @@ pub fn load_plan_in(
             at("report").key("smoothing")
         };
         if def.smoothing.is_some() {
-            check_smoothing(&smoothing, &spath, &mut problems);
+            top::check_smoothing(&smoothing, &spath, &mut problems);
         }
         let mut smoothing = smoothing;
         let window_given = doc
@@ -641,153 +472,6 @@ pub fn load_plan_in(
         experiments,
         checks: suite.checks.clone(),
     };
-    let (runs, steps) = plan.size();
-    let steps = steps.saturating_add(plan.episode_step_bound());
-    for (i, e) in plan.experiments.iter().enumerate() {
-        if let Some(c) = e
-            .configs
-            .iter()
-            .find(|c| c.repetitions > HARD_MAX_REPETITIONS)
-        {
-            return Err(Error::Invalid(vec![diag(
-                &at("experiments").index(i),
-                format!(
-                    "`{}` has {} repetitions, more than {HARD_MAX_REPETITIONS} (the limit even with --allow-large)",
-                    c.label, c.repetitions
-                ),
-            )]));
-        }
-    }
-    if runs > HARD_MAX_RUNS {
-        return Err(Error::Invalid(vec![Diagnostic {
-            file: file.into(),
-            line: None,
-            path: "experiments".into(),
-            message: format!(
-                "the suite expands to {runs} runs, more than {HARD_MAX_RUNS} (the limit even with --allow-large)"
-            ),
-        }]));
-    }
-    if !opts.allow_large && (runs > MAX_RUNS || steps > MAX_STEPS) {
-        return Err(Error::Invalid(vec![Diagnostic {
-            file: file.into(),
-            line: None,
-            path: "experiments".into(),
-            message: format!(
-                "the suite expands to {runs} runs and {steps} environment steps (limits: {MAX_RUNS} runs, {MAX_STEPS} steps); pass --allow-large to confirm"
-            ),
-        }]));
-    }
+    limits::check_plan_size(&plan, file, opts.allow_large, &diag)?;
     Ok(plan)
-}
-
-/// The largest magnitude of a fractional number in a suite: beyond it sums over a budget
-/// overflow or lose all precision.
-pub const MAX_MAGNITUDE: f64 = 1e12;
-
-/// Collect fractional numbers of magnitude above [`MAX_MAGNITUDE`] (integers are bounded
-/// by their types and the step limits).
-fn extreme_numbers(v: &Value, at: &Path, out: &mut Vec<(Path, String)>) {
-    match v {
-        Value::Number(n) if n.is_f64() => {
-            let x = n.as_f64().unwrap_or(0.0);
-            if x.abs() > MAX_MAGNITUDE {
-                out.push((
-                    at.clone(),
-                    format!(
-                        "expected a number of magnitude at most {MAX_MAGNITUDE:e}, found {x:e}"
-                    ),
-                ));
-            }
-        }
-        Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                extreme_numbers(x, &at.index(i), out);
-            }
-        }
-        Value::Object(m) => {
-            for (k, x) in m {
-                extreme_numbers(x, &at.key(k), out);
-            }
-        }
-        _ => {}
-    }
-}
-
-fn check_smoothing(s: &model::Smoothing, at: &Path, problems: &mut Vec<Problem>) {
-    if s.method == model::SmoothingMethod::None {
-        return;
-    }
-    if s.window.is_multiple_of(2) {
-        problems.push(Problem {
-            path: at.key("window"),
-            message: format!("expected an odd window, found {}", s.window),
-        });
-    }
-    if s.method == model::SmoothingMethod::SavitzkyGolay && s.order >= s.window {
-        problems.push(Problem {
-            path: at.key("order"),
-            message: format!(
-                "expected a polynomial order below the window ({}), found {}",
-                s.window, s.order
-            ),
-        });
-    }
-}
-
-fn is_slug(s: &str) -> bool {
-    !s.is_empty()
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-}
-
-impl Plan {
-    /// Total (runs, environment steps) of the plan; a Q-value iteration counts as one run
-    /// and no steps; an evaluation stage counts as its most expensive possible selection.
-    pub fn size(&self) -> (u64, u64) {
-        let mut runs = 0u64;
-        let mut steps = 0u64;
-        for e in &self.experiments {
-            for c in &e.configs {
-                runs = runs.saturating_add(c.repetitions as u64);
-                let per = c.budget.timesteps.unwrap_or(0);
-                steps = steps.saturating_add(per.saturating_mul(c.repetitions as u64));
-            }
-            // An evaluation stage: its most expensive possible selection.
-            let (r, s, _) = evaluate::bound(e);
-            runs = runs.saturating_add(r);
-            steps = steps.saturating_add(s);
-        }
-        (runs, steps)
-    }
-
-    /// An upper bound of the environment steps of episode budgets (episodes times the
-    /// maximum episode length) and of Q-value iteration's greedy rollouts
-    /// (`rollout_episodes` times `rollout_max_length`), over every repetition.
-    pub fn episode_step_bound(&self) -> u64 {
-        self.experiments.iter().fold(0u64, |b, e| {
-            e.configs
-                .iter()
-                .fold(b, |b, c| b.saturating_add(config_step_bound(c)))
-                .saturating_add(evaluate::bound(e).2)
-        })
-    }
-}
-
-/// The bound [`Plan::episode_step_bound`] counts for one configuration (all repetitions).
-pub fn config_step_bound(c: &plan::RunConfig) -> u64 {
-    let reps = c.repetitions as u64;
-    let per = match (
-        c.budget.timesteps,
-        c.budget.episodes,
-        c.budget.max_episode_length,
-        &c.algorithm,
-    ) {
-        (_, _, _, crate::run::algo::AlgorithmSpec::QValueIteration(p)) => {
-            p.rollout_episodes.saturating_mul(p.rollout_max_length)
-        }
-        (None, Some(n), Some(t), _) => n.saturating_mul(t),
-        _ => 0,
-    };
-    per.saturating_mul(reps)
 }

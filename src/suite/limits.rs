@@ -1,0 +1,229 @@
+//! The suite's size limits, checked before the work they limit: the file's size and the
+//! magnitude of its numbers, the configurations its grids expand to (from the list
+//! lengths, before anything is expanded), and the runs, repetitions and environment
+//! steps of the expanded plan (`--allow-large` raises the soft limits, never the hard
+//! ones).
+
+use crate::error::{Diagnostic, Error, Result};
+use crate::suite::evaluate;
+use crate::suite::path::Path;
+use crate::suite::plan::{self, Plan};
+use serde_json::{Map, Value};
+
+/// Limits above which a suite needs `--allow-large` to run.
+pub const MAX_RUNS: u64 = 20_000;
+/// Environment steps above which a suite needs `--allow-large` to run.
+pub const MAX_STEPS: u64 = 5_000_000_000;
+
+/// The largest suite file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+/// The most configurations a suite may expand to, even with `--allow-large` (counted
+/// from the grids before anything is expanded).
+pub const HARD_MAX_CONFIGS: u64 = 1_000_000;
+/// The most runs, even with `--allow-large` (memory grows with them).
+pub const HARD_MAX_RUNS: u64 = 10_000_000;
+/// The most repetitions of one configuration, even with `--allow-large` (a
+/// configuration's repetitions are aggregated together).
+pub const HARD_MAX_REPETITIONS: u32 = 100_000;
+/// The most bootstrap resamples of a curve's band (each costs a pass over the
+/// repetitions' plotted points).
+pub const MAX_BAND_RESAMPLES: u32 = 100_000;
+/// The longest experiment id and suite name (they name files and folders).
+pub const MAX_ID_LEN: usize = 100;
+
+/// The largest magnitude of a fractional number in a suite: beyond it sums over a budget
+/// overflow or lose all precision.
+pub const MAX_MAGNITUDE: f64 = 1e12;
+
+/// Collect fractional numbers of magnitude above [`MAX_MAGNITUDE`] (integers are bounded
+/// by their types and the step limits).
+pub fn extreme_numbers(v: &Value, at: &Path, out: &mut Vec<(Path, String)>) {
+    match v {
+        Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(0.0);
+            if x.abs() > MAX_MAGNITUDE {
+                out.push((
+                    at.clone(),
+                    format!(
+                        "expected a number of magnitude at most {MAX_MAGNITUDE:e}, found {x:e}"
+                    ),
+                ));
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                extreme_numbers(x, &at.index(i), out);
+            }
+        }
+        Value::Object(m) => {
+            for (k, x) in m {
+                extreme_numbers(x, &at.key(k), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The number of configurations the grids of experiment `e` expand to, computed from the
+/// list lengths without expanding anything (saturating).
+fn grid_size(e: &Value) -> u64 {
+    let product = |m: &Map<String, Value>| {
+        m.values().fold(1u64, |acc, v| {
+            acc.saturating_mul(v.as_array().map_or(1, |a| a.len().max(1) as u64))
+        })
+    };
+    match e.get("grid") {
+        Some(Value::Object(m)) => product(m),
+        Some(Value::Array(list)) => list
+            .iter()
+            .filter_map(Value::as_object)
+            .fold(0u64, |acc, m| acc.saturating_add(product(m))),
+        _ => 1,
+    }
+}
+
+/// The grids' sizes against the limits, from the document `doc` (not yet expanded).
+pub fn check_grid_sizes(
+    doc: &Value,
+    allow_large: bool,
+    diag: &dyn Fn(&Path, String) -> Diagnostic,
+) -> Result<()> {
+    let at = |s: &str| Path::root().key(s);
+    let mut total_configs = 0u64;
+    for (i, e) in doc
+        .get("experiments")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let n = grid_size(e);
+        total_configs = total_configs.saturating_add(n);
+        let limit = if allow_large {
+            HARD_MAX_CONFIGS
+        } else {
+            MAX_RUNS
+        };
+        if n > limit {
+            return Err(Error::Invalid(vec![diag(
+                &at("experiments").index(i).key("grid"),
+                format!(
+                    "the grid expands to {n} configurations, more than {limit}{}",
+                    if allow_large {
+                        " (the limit even with --allow-large)"
+                    } else {
+                        "; pass --allow-large to confirm a large suite"
+                    }
+                ),
+            )]));
+        }
+    }
+    if total_configs > HARD_MAX_CONFIGS {
+        return Err(Error::Invalid(vec![diag(
+            &at("experiments"),
+            format!(
+                "the grids expand to {total_configs} configurations in all, more than {HARD_MAX_CONFIGS} (the limit even with --allow-large)"
+            ),
+        )]));
+    }
+    Ok(())
+}
+
+/// The expanded plan's runs, repetitions and steps against the limits.
+pub fn check_plan_size(
+    plan: &Plan,
+    file: &str,
+    allow_large: bool,
+    diag: &dyn Fn(&Path, String) -> Diagnostic,
+) -> Result<()> {
+    let at = |s: &str| Path::root().key(s);
+    let (runs, steps) = plan.size();
+    let steps = steps.saturating_add(plan.episode_step_bound());
+    for (i, e) in plan.experiments.iter().enumerate() {
+        if let Some(c) = e
+            .configs
+            .iter()
+            .find(|c| c.repetitions > HARD_MAX_REPETITIONS)
+        {
+            return Err(Error::Invalid(vec![diag(
+                &at("experiments").index(i),
+                format!(
+                    "`{}` has {} repetitions, more than {HARD_MAX_REPETITIONS} (the limit even with --allow-large)",
+                    c.label, c.repetitions
+                ),
+            )]));
+        }
+    }
+    if runs > HARD_MAX_RUNS {
+        return Err(Error::Invalid(vec![Diagnostic {
+            file: file.into(),
+            line: None,
+            path: "experiments".into(),
+            message: format!(
+                "the suite expands to {runs} runs, more than {HARD_MAX_RUNS} (the limit even with --allow-large)"
+            ),
+        }]));
+    }
+    if !allow_large && (runs > MAX_RUNS || steps > MAX_STEPS) {
+        return Err(Error::Invalid(vec![Diagnostic {
+            file: file.into(),
+            line: None,
+            path: "experiments".into(),
+            message: format!(
+                "the suite expands to {runs} runs and {steps} environment steps (limits: {MAX_RUNS} runs, {MAX_STEPS} steps); pass --allow-large to confirm"
+            ),
+        }]));
+    }
+    Ok(())
+}
+
+impl Plan {
+    /// Total (runs, environment steps) of the plan; a Q-value iteration counts as one run
+    /// and no steps; an evaluation stage counts as its most expensive possible selection.
+    pub fn size(&self) -> (u64, u64) {
+        let mut runs = 0u64;
+        let mut steps = 0u64;
+        for e in &self.experiments {
+            for c in &e.configs {
+                runs = runs.saturating_add(c.repetitions as u64);
+                let per = c.budget.timesteps.unwrap_or(0);
+                steps = steps.saturating_add(per.saturating_mul(c.repetitions as u64));
+            }
+            // An evaluation stage: its most expensive possible selection.
+            let (r, s, _) = evaluate::bound(e);
+            runs = runs.saturating_add(r);
+            steps = steps.saturating_add(s);
+        }
+        (runs, steps)
+    }
+
+    /// An upper bound of the environment steps of episode budgets (episodes times the
+    /// maximum episode length) and of Q-value iteration's greedy rollouts
+    /// (`rollout_episodes` times `rollout_max_length`), over every repetition.
+    pub fn episode_step_bound(&self) -> u64 {
+        self.experiments.iter().fold(0u64, |b, e| {
+            e.configs
+                .iter()
+                .fold(b, |b, c| b.saturating_add(config_step_bound(c)))
+                .saturating_add(evaluate::bound(e).2)
+        })
+    }
+}
+
+/// The bound [`Plan::episode_step_bound`] counts for one configuration (all repetitions).
+pub fn config_step_bound(c: &plan::RunConfig) -> u64 {
+    let reps = c.repetitions as u64;
+    let per = match (
+        c.budget.timesteps,
+        c.budget.episodes,
+        c.budget.max_episode_length,
+        &c.algorithm,
+    ) {
+        (_, _, _, crate::run::algo::AlgorithmSpec::QValueIteration(p)) => {
+            p.rollout_episodes.saturating_mul(p.rollout_max_length)
+        }
+        (None, Some(n), Some(t), _) => n.saturating_mul(t),
+        _ => 0,
+    };
+    per.saturating_mul(reps)
+}

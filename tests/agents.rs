@@ -113,6 +113,37 @@ checks:
     )
 }
 
+/// What a failed configuration must say: `(phase, step, part of the message, the
+/// offending line)`.
+type Expected<'a> = (&'a str, u64, &'a str, Option<&'a str>);
+
+/// Configuration `c` (agent `mode`) against what it must show: with `None` it completed
+/// `reps` repetitions of 300 steps; otherwise it failed where and how `expected` says
+/// (returned for further checks).
+fn located<'c>(
+    c: &'c rlsuite::analysis::ConfigResult,
+    mode: &str,
+    reps: usize,
+    expected: Option<Expected>,
+) -> Option<&'c rlsuite::run::agent::AgentFailure> {
+    let Some((phase, step, message, line)) = expected else {
+        assert!(c.failure.is_none(), "{mode}: {:?}", c.failure);
+        assert_eq!(
+            c.metrics.as_ref().unwrap().per_repetition.timesteps,
+            vec![300; reps]
+        );
+        return None;
+    };
+    let f = c
+        .failure
+        .as_ref()
+        .unwrap_or_else(|| panic!("{mode} did not fail"));
+    assert_eq!((f.phase.as_str(), f.step), (phase, step), "{mode}: {f:?}");
+    assert!(f.message.contains(message), "{mode}: {f:?}");
+    assert_eq!(f.line.as_deref(), line, "{mode}: {f:?}");
+    Some(f)
+}
+
 #[test]
 fn every_failure_is_located_and_the_others_complete() {
     let dir = tempfile::tempdir().unwrap();
@@ -130,32 +161,21 @@ fn every_failure_is_located_and_the_others_complete() {
     for (c, mode) in configs.iter().zip(modes) {
         let cmd = c.params["algorithm.command"].to_string();
         assert!(cmd.contains(mode), "{cmd}");
-        if mode == "good" {
-            assert!(c.failure.is_none(), "{:?}", c.failure);
-            assert_eq!(
-                c.metrics.as_ref().unwrap().per_repetition.timesteps,
-                vec![300; 3]
-            );
-            continue;
-        }
-        let f = c
-            .failure
-            .as_ref()
-            .unwrap_or_else(|| panic!("{mode} did not fail"));
-        assert!(c.metrics.is_none() && c.curves.is_empty(), "{mode}");
-        assert_eq!(f.repetition, 0, "{mode}: {f:?}");
-        let (phase, step, message, line) = match mode {
-            "crash" => ("step", 4, "closed its output", None),
-            "exit" => ("start", 0, "closed its output", None),
-            "hang" => ("step", 4, "timeout of 1 s", None),
-            "garbage" => ("step", 4, "expected an action", Some("hello world")),
-            "range" => ("step", 4, "out of range", Some("7")),
-            "noclose" => ("close", 300, "timeout of 1 s", None),
+        let expected = match mode {
+            "good" => None,
+            "crash" => Some(("step", 4, "closed its output", None)),
+            "exit" => Some(("start", 0, "closed its output", None)),
+            "hang" => Some(("step", 4, "timeout of 1 s", None)),
+            "garbage" => Some(("step", 4, "expected an action", Some("hello world"))),
+            "range" => Some(("step", 4, "out of range", Some("7"))),
+            "noclose" => Some(("close", 300, "timeout of 1 s", None)),
             _ => unreachable!(),
         };
-        assert_eq!((f.phase.as_str(), f.step), (phase, step), "{mode}: {f:?}");
-        assert!(f.message.contains(message), "{mode}: {f:?}");
-        assert_eq!(f.line.as_deref(), line, "{mode}: {f:?}");
+        let Some(f) = located(c, mode, 3, expected) else {
+            continue;
+        };
+        assert!(c.metrics.is_none() && c.curves.is_empty(), "{mode}");
+        assert_eq!(f.repetition, 0, "{mode}: {f:?}");
         if mode == "crash" {
             assert!(f.message.contains("exit status: 3"), "{f:?}");
             assert!(f.stderr.contains("something broke at step five"), "{f:?}");
@@ -270,36 +290,25 @@ experiments:
     let configs = &results.experiments[0].configs;
     assert_eq!(configs.len(), modes.len());
     for (c, mode) in configs.iter().zip(modes) {
-        if mode == "good" {
-            assert!(c.failure.is_none(), "{:?}", c.failure);
-            assert_eq!(
-                c.metrics.as_ref().unwrap().per_repetition.timesteps,
-                vec![300; 2]
-            );
-            continue;
-        }
-        let f = c
-            .failure
-            .as_ref()
-            .unwrap_or_else(|| panic!("{mode} did not fail"));
-        let (phase, step, message, line) = match mode {
-            "crash" => ("step", 4, "closed its output", None),
-            "hang" => ("step", 4, "timeout of 1 s", None),
-            "garbage" => ("step", 4, "expected an action", Some("hello world")),
-            "range" => ("step", 4, "out of range", Some("7")),
-            "stdout" => (
+        let expected = match mode {
+            "good" => None,
+            "crash" => Some(("step", 4, "closed its output", None)),
+            "hang" => Some(("step", 4, "timeout of 1 s", None)),
+            "garbage" => Some(("step", 4, "expected an action", Some("hello world"))),
+            "range" => Some(("step", 4, "out of range", Some("7"))),
+            "stdout" => Some((
                 "step",
                 4,
                 "reported an error: the state is cursed",
                 Some("error the state is cursed"),
-            ),
-            "pipe" => ("step", 4, "expected the action in shared memory", Some("1")),
-            "noclose" => ("close", 300, "timeout of 1 s", None),
+            )),
+            "pipe" => Some(("step", 4, "expected the action in shared memory", Some("1"))),
+            "noclose" => Some(("close", 300, "timeout of 1 s", None)),
             _ => unreachable!(),
         };
-        assert_eq!((f.phase.as_str(), f.step), (phase, step), "{mode}: {f:?}");
-        assert!(f.message.contains(message), "{mode}: {f:?}");
-        assert_eq!(f.line.as_deref(), line, "{mode}: {f:?}");
+        let Some(f) = located(c, mode, 2, expected) else {
+            continue;
+        };
         if mode == "crash" {
             assert!(f.message.contains("exit status: 3"), "{f:?}");
             assert!(f.stderr.contains("broke in shared memory"), "{f:?}");

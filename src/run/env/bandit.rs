@@ -9,7 +9,7 @@
 //! [`crate::run::env::instance_seed`]`(seed, repetition)`: the chapter's testbed of
 //! 2000 bandits is 2000 repetitions.
 
-use crate::run::env::tabular_mdp::{RewardDist, Tables};
+use crate::run::env::tables::{RewardDist, Tables};
 use crate::run::env::{Environment, Layout, Model, Names, Step};
 use crate::run::rng::RunRng;
 use schemars::JsonSchema;

@@ -12,6 +12,7 @@
 pub mod bandit;
 pub mod grid_map;
 pub mod random_mdp;
+pub mod tables;
 pub mod tabular_mdp;
 pub mod windy;
 

@@ -13,7 +13,7 @@
 //! terminal (0: a continuing task, which needs `max_episode_length` or a timestep budget).
 //! Episodes start in state 0.
 
-use crate::run::env::tabular_mdp::{RewardDist, Tables};
+use crate::run::env::tables::{RewardDist, Tables};
 use crate::run::env::{Environment, Layout, Model, Step};
 use crate::run::rng::RunRng;
 use schemars::JsonSchema;

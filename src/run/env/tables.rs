@@ -1,0 +1,183 @@
+//! The compiled table form of the table-based environments (the declared MDP, the
+//! random MDPs, the bandit): per state and action the list of outcomes with cumulative
+//! probabilities, sampled with one `uniform()` when an action has more than one outcome,
+//! rewards fixed, normal or discrete; the exact model; the start distribution.
+
+use crate::run::env::{Model, Step, Transition};
+use crate::run::rng::RunRng;
+
+/// A sampled reward.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum RewardDist {
+    Fixed(f64),
+    Normal(f64, f64),
+    /// `values[from..to]` with cumulative probabilities.
+    Discrete(u32, u32),
+}
+
+/// One outcome with its cumulative probability within its action.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Out {
+    pub next: usize,
+    pub prob: f64,
+    pub cum: f64,
+    pub reward: RewardDist,
+}
+
+/// The compiled tables of a finite MDP with per-state action counts, shared by the
+/// declared, random and bandit environments.
+#[derive(Clone, Debug)]
+pub(crate) struct Tables {
+    pub n_actions: usize,
+    /// Actions per state (1 for a terminal state).
+    pub actions: Vec<usize>,
+    pub terminal: Vec<bool>,
+    /// `offsets[s * n_actions + a] .. offsets[s * n_actions + a + 1]` indexes `outs`.
+    pub offsets: Vec<usize>,
+    pub outs: Vec<Out>,
+    /// `(value, probability, cumulative probability)` of discrete rewards.
+    pub values: Vec<(f64, f64, f64)>,
+    /// `(state, cumulative probability)` of the start distribution.
+    pub start: Vec<(usize, f64)>,
+}
+
+impl Tables {
+    /// Empty tables for `actions.len()` states.
+    pub fn new(actions: Vec<usize>, terminal: Vec<bool>) -> Self {
+        let n_actions = actions.iter().copied().max().unwrap_or(1).max(1);
+        Tables {
+            n_actions,
+            offsets: vec![0],
+            actions,
+            terminal,
+            outs: Vec::new(),
+            values: Vec::new(),
+            start: Vec::new(),
+        }
+    }
+
+    /// Add the outcomes `(next, probability, reward)` of the next `(s, a)` in row-major
+    /// order (call once per dense entry, with no outcomes for the padding).
+    pub fn push(&mut self, outcomes: impl IntoIterator<Item = (usize, f64, RewardDist)>) {
+        let mut cum = 0.0;
+        for (next, prob, reward) in outcomes {
+            cum += prob;
+            self.outs.push(Out {
+                next,
+                prob,
+                cum,
+                reward,
+            });
+        }
+        self.offsets.push(self.outs.len());
+    }
+
+    /// Add a discrete reward's values; returns its distribution.
+    pub fn discrete(&mut self, values: impl IntoIterator<Item = (f64, f64)>) -> RewardDist {
+        let from = self.values.len() as u32;
+        let mut cum = 0.0;
+        for (v, p) in values {
+            cum += p;
+            self.values.push((v, p, cum));
+        }
+        RewardDist::Discrete(from, self.values.len() as u32)
+    }
+
+    /// The start distribution as `(state, probability)`.
+    pub fn starts(&self) -> Vec<(usize, f64)> {
+        let mut prev = 0.0;
+        self.start
+            .iter()
+            .map(|&(s, c)| {
+                let p = c - prev;
+                prev = c;
+                (s, p)
+            })
+            .collect()
+    }
+
+    #[inline]
+    pub fn reset(&self, rng: &mut RunRng) -> usize {
+        if self.start.len() == 1 {
+            return self.start[0].0;
+        }
+        let u = rng.uniform();
+        self.start
+            .iter()
+            .find(|&&(_, c)| u < c)
+            .or(self.start.last())
+            .map_or(0, |&(s, _)| s)
+    }
+
+    #[inline]
+    pub fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
+        let i = s * self.n_actions + a;
+        let outs = &self.outs[self.offsets[i]..self.offsets[i + 1]];
+        let o = match outs {
+            [] => {
+                return Step {
+                    next: s,
+                    reward: 0.0,
+                    terminal: true,
+                };
+            }
+            [o] => o,
+            _ => {
+                let u = rng.uniform();
+                outs.iter()
+                    .find(|o| u < o.cum && o.prob > 0.0)
+                    .unwrap_or_else(|| outs.iter().rev().find(|o| o.prob > 0.0).unwrap_or(&outs[0]))
+            }
+        };
+        let reward = match o.reward {
+            RewardDist::Fixed(r) => r,
+            RewardDist::Normal(m, sd) if sd > 0.0 => m + sd * rng.normal(),
+            RewardDist::Normal(m, _) => m,
+            RewardDist::Discrete(from, to) => {
+                let vals = &self.values[from as usize..to as usize];
+                let u = rng.uniform();
+                vals.iter()
+                    .find(|v| u < v.2 && v.1 > 0.0)
+                    .or_else(|| vals.iter().rev().find(|v| v.1 > 0.0))
+                    .map_or(0.0, |v| v.0)
+            }
+        };
+        Step {
+            next: o.next,
+            reward,
+            terminal: self.terminal[o.next],
+        }
+    }
+
+    pub fn model(&self) -> Model {
+        let na = self.n_actions;
+        Model::with_actions(
+            self.actions.len(),
+            na,
+            self.actions.clone(),
+            self.terminal.clone(),
+            |s, a, buf| {
+                let i = s * na + a;
+                for o in &self.outs[self.offsets[i]..self.offsets[i + 1]] {
+                    match o.reward {
+                        RewardDist::Fixed(r) | RewardDist::Normal(r, _) => buf.push(Transition {
+                            next: o.next,
+                            prob: o.prob,
+                            reward: r,
+                        }),
+                        RewardDist::Discrete(from, to) => {
+                            for &(v, p, _) in &self.values[from as usize..to as usize] {
+                                buf.push(Transition {
+                                    next: o.next,
+                                    prob: o.prob * p,
+                                    reward: v,
+                                });
+                            }
+                        }
+                    }
+                }
+            },
+        )
+    }
+}
+

@@ -81,33 +81,43 @@ fn faulty_suite(dir: &Path, modes: &[&str]) -> PathBuf {
     write(dir, "agents/faulty.py", FAULTY);
     let commands: Vec<String> = modes
         .iter()
-        .map(|m| format!("        - [python3, agents/faulty.py, {m}]"))
+        .map(|m| format!("[python3, agents/faulty.py, {m}]"))
         .collect();
+    let checks = "\
+checks:
+  - name: reaches some reward
+    experiment: agents
+    metric: final_mean
+    above: -1000
+";
+    agents_suite(dir, "faulty", &commands, 3, checks)
+}
+
+/// A suite of one experiment sweeping `commands` (YAML flow lists) on the course's
+/// gridworld, 300 steps per repetition and a 1 s answer timeout, then `more`.
+fn agents_suite(dir: &Path, name: &str, commands: &[String], reps: u32, more: &str) -> PathBuf {
+    let commands: Vec<String> = commands.iter().map(|c| format!("        - {c}")).collect();
     write(
         dir,
         "suite.yaml",
         &format!(
             "\
-name: faulty
+name: {name}
 seed: 3
 environments:
   windy: {{kind: windy_gridworld}}
 defaults:
   environment: windy
   timesteps: 300
-  repetitions: 3
+  repetitions: {reps}
 experiments:
   - id: agents
-    algorithm: {{kind: external, command: [python3, agents/faulty.py, good], timeout: 1.0}}
+    algorithm: {{kind: external, command: {}, timeout: 1.0}}
     grid:
       algorithm.command:
 {}
-checks:
-  - name: reaches some reward
-    experiment: agents
-    metric: final_mean
-    above: -1000
-",
+{more}",
+            commands[0].trim_start().trim_start_matches("- "),
             commands.join("\n")
         ),
     )
@@ -257,34 +267,12 @@ fn failures_over_shared_memory_are_located_like_those_on_the_pipes() {
         .iter()
         .map(|m| {
             format!(
-                "        - [python3, agents/faulty_shm.py, {m}, '{}']",
+                "[python3, agents/faulty_shm.py, {m}, '{}']",
                 helper.display()
             )
         })
         .collect();
-    let file = write(
-        dir.path(),
-        "suite.yaml",
-        &format!(
-            "\
-name: faulty_shm
-seed: 3
-environments:
-  windy: {{kind: windy_gridworld}}
-defaults:
-  environment: windy
-  timesteps: 300
-  repetitions: 2
-experiments:
-  - id: agents
-    algorithm: {{kind: external, command: [python3, agents/faulty_shm.py, good], timeout: 1.0}}
-    grid:
-      algorithm.command:
-{}
-",
-            commands.join("\n")
-        ),
-    );
+    let file = agents_suite(dir.path(), "faulty_shm", &commands, 2, "");
     let plan = load(&file, &[]).unwrap();
     let (results, _) = run(&plan, 2, None);
     let configs = &results.experiments[0].configs;

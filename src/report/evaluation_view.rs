@@ -8,8 +8,9 @@
 
 use crate::analysis::evaluation::Evaluation;
 use crate::analysis::{ConfigResult, ExperimentResult};
+use crate::report::stats_figures::legend_entry;
 use crate::report::stats_view::{LABEL_END, LABEL_START, unmark};
-use crate::report::svg::{self, Chart, LegendEntry, LineStyle, Panel, palette};
+use crate::report::svg::{self, Chart, LegendEntry, Panel};
 use crate::report::view::f3;
 use crate::report::view::figures::{Figure, FigureKind, series_of, wide_bands};
 use crate::report::view::markdown::{inline_md_html, md_text};
@@ -40,12 +41,8 @@ pub fn evaluation_figure(e: &ExperimentResult) -> Option<Figure> {
     let curve = |c: &'_ ConfigResult| c.curves.iter().find(|k| k.metric == metric).cloned();
     let (t, f) = (curve(tuning)?, curve(fresh)?);
     let entry = |i: usize, label: String, direct: &str| LegendEntry {
-        label,
-        style: LineStyle {
-            colour: palette::categorical(i).to_string(),
-            dash: palette::dash(i),
-        },
         direct: direct.into(),
+        ..legend_entry(label, i)
     };
     let id = format!("{}-evaluation", e.id);
     let label = super::view::labels::display_label(e, tuning, &[]);

@@ -17,6 +17,7 @@
 mod aggregate_view;
 mod evaluation_view;
 pub mod sandbox;
+mod stats_figures;
 mod stats_view;
 pub mod svg;
 mod view;

@@ -291,7 +291,7 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
                     continue;
                 }
                 if f.sensitivity.is_some() || f.performance_profile {
-                    figs.extend(crate::report::stats_view::stats_figure(e, f, k));
+                    figs.extend(crate::report::stats_figures::stats_figure(e, f, k));
                     continue;
                 }
                 let id = format!("{}-{}", e.id, k + 1);

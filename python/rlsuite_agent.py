@@ -170,6 +170,9 @@ class _SharedMemory:
 
     SIZE, CAP, TO_AGENT, FROM_AGENT = 8192, 4024, 64, 4160
 
+    RLSUITE_SLEEPS, AGENT_SLEEPS = 16, 20
+    SYS_FUTEX, FUTEX_WAIT, FUTEX_WAKE = 202, 0, 1  # x86-64 Linux
+
     def __init__(self, fd):
         self.m = mmap.mmap(fd, self.SIZE)
         self.u32 = struct.Struct("<I")
@@ -177,6 +180,18 @@ class _SharedMemory:
             raise ValueError("not an rlsuite region")
         self.poll = select.poll()
         self.poll.register(sys.stdin.fileno(), select.POLLIN)
+        self.syscall = None
+        try:  # sleeping in FUTEX_WAIT, woken by rlsuite; without it, polling stdin
+            import ctypes
+
+            self.syscall = ctypes.CDLL(None, use_errno=True).syscall
+            base = ctypes.addressof(ctypes.c_char.from_buffer(self.m))
+            self.to_agent_addr = ctypes.c_void_p(base + self.TO_AGENT)
+            self.from_agent_addr = ctypes.c_void_p(base + self.FROM_AGENT)
+            self.timeout = (ctypes.c_long * 2)(0, 1_000_000)  # 1 ms
+            self.c_long = ctypes.c_long
+        except (ImportError, OSError, AttributeError, TypeError, ValueError):
+            self.syscall = None
 
     @classmethod
     def offered(cls):
@@ -201,10 +216,28 @@ class _SharedMemory:
             spin = min(unpack(m, 8)[0], 1000) * 1e-6  # busy-wait this long first
             while unpack(m, at)[0] != want and now() - t < spin:
                 pass
-            while unpack(m, at)[0] != want and now() - t < 2e-3:
-                os.sched_yield()
-            while unpack(m, at)[0] != want:
-                if self.poll.poll(1) and unpack(m, at)[0] != want:
+            pack, flag = self.u32.pack_into, self.AGENT_SLEEPS
+            while True:
+                cur = unpack(m, at)[0]
+                if cur == want:
+                    break
+                if self.syscall is None:
+                    if self.poll.poll(1) and unpack(m, at)[0] != want:
+                        return None  # stdin closed: rlsuite ended
+                    continue
+                pack(m, flag, 1)  # then look again, then sleep while it is `cur`
+                if unpack(m, at)[0] == cur:
+                    self.syscall(
+                        self.c_long(self.SYS_FUTEX),
+                        self.to_agent_addr,
+                        self.c_long(self.FUTEX_WAIT),
+                        self.c_long(cur),
+                        self.timeout,
+                        None,
+                        self.c_long(0),
+                    )
+                pack(m, flag, 0)
+                if unpack(m, at)[0] != want and self.poll.poll(0):
                     return None  # stdin closed: rlsuite ended
         n = min(unpack(m, at + 4)[0], self.CAP)
         return m[at + 8 : at + 8 + n]
@@ -214,6 +247,13 @@ class _SharedMemory:
         m[at + 8 : at + 8 + len(data)] = data
         self.u32.pack_into(m, at + 4, len(data))
         self.u32.pack_into(m, at, seq)
+        if self.syscall is not None and self.u32.unpack_from(m, self.RLSUITE_SLEEPS)[0]:
+            self.syscall(
+                self.c_long(self.SYS_FUTEX),
+                self.from_agent_addr,
+                self.c_long(self.FUTEX_WAKE),
+                self.c_long(1),
+            )
 
 
 def _serve_shm(shm, session, last, write, flush):

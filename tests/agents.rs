@@ -257,6 +257,9 @@ fn failures_over_shared_memory_are_located_like_those_on_the_pipes() {
     if !cfg!(all(target_os = "linux", target_arch = "x86_64")) {
         return; // the Python helper takes shared memory on x86-64 Linux only
     }
+    if std::thread::available_parallelism().map_or(1, |n| n.get()) < 2 {
+        return; // offered only when the agent can have a CPU of its own
+    }
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "agents/faulty_shm.py", FAULTY_SHM);
     let helper = repo().join("python");
@@ -274,7 +277,8 @@ fn failures_over_shared_memory_are_located_like_those_on_the_pipes() {
         .collect();
     let file = agents_suite(dir.path(), "faulty_shm", &commands, 2, "");
     let plan = load(&file, &[]).unwrap();
-    let (results, _) = run(&plan, 2, None);
+    // One worker: the pool leaves a CPU for its agent, so shared memory is offered.
+    let (results, _) = run(&plan, 1, None);
     let configs = &results.experiments[0].configs;
     assert_eq!(configs.len(), modes.len());
     for (c, mode) in configs.iter().zip(modes) {

@@ -93,7 +93,7 @@ pub fn run_repetition(
         }
         if w.process.is_none() {
             pin::pin_this_worker();
-            match Process::spawn(agent) {
+            match Process::spawn_with(agent, shm::offered() && pin::room_for_agents()) {
                 Ok(p) => w.process = Some(p),
                 Err(e) => {
                     note_failure(&mut w.failed, id, rep);

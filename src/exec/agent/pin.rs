@@ -12,13 +12,14 @@
 //!
 //! An agent that takes the shared-memory transport ([`super::shm`]) wants the opposite:
 //! with no system call per step, the pair is fastest when each busy-waits on a CPU of its
-//! own. So when it says `ready shm`, [`place_shm_agent`] moves it to a CPU of its own if
-//! the pool's workers leave one free per agent (`2 x workers <= CPUs`), and both sides
-//! busy-wait for up to [`SPIN_OWN_US`] before yielding. On a fuller machine the pair
-//! stays on its one CPU and hands it over by yielding at once: on 2 cores with 2
-//! workers, the native agent made 450 000 to 490 000 steps per second in all so, and
-//! 440 000 to 480 000 unpinned, while unpinned pairs that busy-waited a few microseconds
-//! first ran anywhere between 110 000 and 1 200 000 from one run to the next.
+//! own. So shared memory is offered only when the pool's workers leave a CPU for each
+//! agent (`2 x workers <= CPUs`, [`room_for_agents`]), and an agent that takes it is
+//! moved to a CPU no worker uses ([`place_shm_agent`]); both sides busy-wait up to
+//! [`SPIN_OWN_US`] before sleeping. On a fuller machine the agents speak over the pipes:
+//! measured on 2 cores with 2 workers, a pair sharing one CPU by yielding made 512 000
+//! steps per second in all for the native agent when idle but fell to 103 000 beside two
+//! busy processes, where the pipes (whose wake-ups hand the CPU straight over) made
+//! 160 000.
 //!
 //! Results never depend on it. `RLSUITE_AGENT_PIN=off` in the environment turns it off
 //! (for a machine where other work competes for the CPUs).
@@ -39,17 +40,23 @@ pub fn enter_pool(workers: usize) {
     POOL.with(|p| p.set(workers));
 }
 
-/// Busy-wait budget (microseconds) when the agent has a CPU of its own.
+/// Busy-wait budget (microseconds) of a shared-memory agent and its worker.
 pub const SPIN_OWN_US: u32 = 50;
 
-/// Place agent process `pid`, which has taken shared memory; returns how long both sides
-/// should busy-wait before yielding (microseconds): [`SPIN_OWN_US`] when it got a CPU of
-/// its own, else 0 (the pair shares one CPU, or the scheduler places it).
+/// Whether the calling worker's pool leaves a CPU for each agent (`2 x workers <=
+/// CPUs`): only then is an agent offered shared memory.
+pub fn room_for_agents() -> bool {
+    let workers = POOL.with(Cell::get);
+    workers > 0 && imp::room(workers)
+}
+
+/// Place agent process `pid`, which has taken shared memory, on a CPU of its own (when
+/// pinning is on); returns how long both sides busy-wait before sleeping (microseconds).
 pub fn place_shm_agent(pid: i32) -> u32 {
-    match SLOT.with(Cell::get) {
-        Some(slot) if imp::move_to(pid, slot, POOL.with(Cell::get)) => SPIN_OWN_US,
-        _ => 0,
+    if let Some(slot) = SLOT.with(Cell::get) {
+        imp::move_to(pid, slot, POOL.with(Cell::get));
     }
+    SPIN_OWN_US
 }
 
 /// The environment variable that turns pinning off (`off`, `0`, `no` or `false`).
@@ -118,11 +125,16 @@ mod imp {
         ok.then_some(cpus[slot])
     }
 
+    /// Whether `2 x workers <= CPUs`.
+    pub fn room(workers: usize) -> bool {
+        2 * workers <= allowed().len()
+    }
+
     /// The agent of the worker at `slot` goes `workers` CPUs further on, which no worker
     /// of the pool takes when `2 x workers <= CPUs`.
     pub fn move_to(pid: i32, slot: usize, workers: usize) -> bool {
         let cpus = allowed();
-        if workers == 0 || 2 * workers > cpus.len() {
+        if workers == 0 || !room(workers) {
             return false;
         }
         set(pid, cpus[(slot + workers) % cpus.len()])
@@ -148,6 +160,10 @@ mod imp {
 
     pub fn move_to(_pid: i32, _slot: usize, _workers: usize) -> bool {
         false
+    }
+
+    pub fn room(workers: usize) -> bool {
+        std::thread::available_parallelism().map_or(1, |n| n.get()) >= 2 * workers
     }
 }
 

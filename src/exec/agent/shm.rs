@@ -11,10 +11,12 @@
 //! messages 1, 2, ...; the agent answers message `k` by storing `k` in its slot.
 //!
 //! Both sides wait the same way ([`Region::wait`]): busy-wait for as long as the header
-//! says (long when the pair has a CPU each, short when it shares CPUs with other
-//! pairs), then yield the CPU, then sleep in `poll` on a pipe (the
-//! agent's stdout for rlsuite, stdin for the agent), which also notices the other side
-//! going away or writing on the pipe instead.
+//! says, then sleep in `FUTEX_WAIT` on the slot's sequence number with a flag raised, so
+//! the writer wakes it (a system call only then), looking every millisecond at a pipe
+//! (the agent's stdout for rlsuite, stdin for the agent) for the other side going away
+//! or writing there instead. rlsuite offers the region only when the worker pool leaves
+//! a CPU for each agent (`pin::room_for_agents`): a pair sharing one CPU does better on
+//! the pipes, whose wake-ups hand the CPU over directly.
 //!
 //! The agent side is in this module too (`Region::from_env`), for agents written in Rust
 //! (`src/bin/native_agent.rs`).
@@ -36,12 +38,16 @@ pub const ENV_FD: &str = "RLSUITE_AGENT_SHM_FD";
 /// rlsuite's own switch: `RLSUITE_AGENT_SHM=off` offers no shared memory.
 pub const SWITCH: &str = "RLSUITE_AGENT_SHM";
 
-/// Offset of the busy-wait budget, microseconds (before yielding the CPU).
+/// Offset of the busy-wait budget, microseconds (before sleeping).
 const SPIN: usize = 8;
 /// The longest busy-wait budget either side honours, microseconds.
 pub const MAX_SPIN_US: u32 = 1000;
 /// Offset of the slot capacity (informative, [`CAP`]).
 const CAPACITY: usize = 12;
+/// Offsets of the sleeping flags: 1 while rlsuite sleeps waiting for an answer (16), or
+/// the agent waiting for a message (20), in `FUTEX_WAIT` on that slot's sequence number.
+const RLSUITE_SLEEPS: usize = 16;
+const AGENT_SLEEPS: usize = 20;
 
 /// The two slots.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,6 +65,14 @@ impl Slot {
             Slot::FromAgent => 4096 + 64,
         }
     }
+
+    /// The flag of the side that waits on this slot.
+    fn sleeper(self) -> usize {
+        match self {
+            Slot::ToAgent => AGENT_SLEEPS,
+            Slot::FromAgent => RLSUITE_SLEEPS,
+        }
+    }
 }
 
 /// What ended a [`Region::wait`].
@@ -71,9 +85,7 @@ pub enum Wake {
     Pipe,
 }
 
-/// How long to yield before sleeping in `poll`.
-const YIELD_FOR: Duration = Duration::from_millis(2);
-/// Each sleep in `poll`, milliseconds.
+/// The longest sleep in `FUTEX_WAIT` before looking at the pipe, milliseconds.
 const SLEEP_MS: i32 = 1;
 
 /// A mapping of the region.
@@ -173,13 +185,13 @@ impl Region {
         unsafe { &*self.base.add(offset).cast::<AtomicU32>() }
     }
 
-    /// Tell both sides how long to busy-wait before yielding, microseconds.
+    /// Tell both sides how long to busy-wait before sleeping, microseconds.
     pub fn set_spin_us(&self, us: u32) {
         self.word(SPIN)
             .store(us.min(MAX_SPIN_US), Ordering::Relaxed);
     }
 
-    /// How long to busy-wait before yielding (clamped: the agent may have written it).
+    /// How long to busy-wait before sleeping (clamped: the agent may have written it).
     pub fn spin(&self) -> Duration {
         Duration::from_micros(self.word(SPIN).load(Ordering::Relaxed).min(MAX_SPIN_US) as u64)
     }
@@ -204,6 +216,12 @@ impl Region {
         self.word(o + 4)
             .store(bytes.len() as u32, Ordering::Relaxed);
         self.word(o).store(seq, Ordering::Release);
+        // The store before the load of the flag (the sleeper stores its flag, then loads
+        // the sequence number): one of the two sees the other's, so no wake-up is lost.
+        std::sync::atomic::fence(Ordering::SeqCst);
+        if self.word(slot.sleeper()).load(Ordering::Relaxed) == 1 {
+            futex::wake(self.word(o));
+        }
         Ok(())
     }
 
@@ -225,8 +243,10 @@ impl Region {
     }
 
     /// Wait until `slot` holds message `seq`, or `pipe` (a file descriptor) becomes
-    /// readable or closed. `sleeping` is called once, when the wait starts sleeping
-    /// (rlsuite arms its timeout there: the fast phases are bounded anyway).
+    /// readable or closed: busy-wait for the budget, then sleep in `FUTEX_WAIT` (woken by
+    /// the writer, or after a millisecond to look at the pipe). `sleeping` is called once, when
+    /// the wait starts sleeping (rlsuite arms its timeout there: the fast phases are
+    /// bounded anyway).
     pub fn wait(&self, slot: Slot, seq: u32, pipe: i32, sleeping: &mut dyn FnMut()) -> Wake {
         if self.seq(slot) == seq {
             return Wake::Message;
@@ -244,29 +264,76 @@ impl Region {
                 break;
             }
         }
-        while start.elapsed() < YIELD_FOR {
-            std::thread::yield_now();
+        sleeping();
+        let (flag, word) = (self.word(slot.sleeper()), self.word(slot.offset()));
+        loop {
+            flag.store(1, Ordering::Relaxed);
+            std::sync::atomic::fence(Ordering::SeqCst);
+            let now = word.load(Ordering::Acquire);
+            if now != seq {
+                futex::wait(word, now, SLEEP_MS);
+            }
+            flag.store(0, Ordering::Relaxed);
             if self.seq(slot) == seq {
                 return Wake::Message;
             }
-        }
-        sleeping();
-        loop {
             let mut p = libc::pollfd {
                 fd: pipe,
                 events: libc::POLLIN,
                 revents: 0,
             };
-            // SAFETY: one pollfd, as passed.
-            let n = unsafe { libc::poll(&mut p, 1, SLEEP_MS) };
-            if self.seq(slot) == seq {
-                return Wake::Message;
-            }
+            // SAFETY: one pollfd, as passed; no waiting.
+            let n = unsafe { libc::poll(&mut p, 1, 0) };
             if n > 0 && p.revents != 0 {
                 return Wake::Pipe;
             }
         }
     }
+}
+
+/// Sleeping on a word of the shared region until it changes (`FUTEX_WAIT`, shared
+/// between processes), and waking its sleeper; elsewhere a plain sleep.
+mod futex {
+    use std::sync::atomic::AtomicU32;
+
+    /// Sleep while `word` holds `value`, at most `ms` milliseconds.
+    #[cfg(target_os = "linux")]
+    pub fn wait(word: &AtomicU32, value: u32, ms: i32) {
+        let t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: ms as libc::c_long * 1_000_000,
+        };
+        // SAFETY: FUTEX_WAIT on a valid, aligned word of a shared mapping, with a
+        // timeout; the kernel only reads the word and the timespec.
+        unsafe {
+            libc::syscall(
+                libc::SYS_futex,
+                word.as_ptr(),
+                libc::FUTEX_WAIT,
+                value,
+                &t as *const libc::timespec,
+                std::ptr::null::<u32>(),
+                0u32,
+            );
+        }
+    }
+
+    /// Wake the sleeper on `word`.
+    #[cfg(target_os = "linux")]
+    pub fn wake(word: &AtomicU32) {
+        // SAFETY: FUTEX_WAKE on a valid word; wakes at most one waiter.
+        unsafe {
+            libc::syscall(libc::SYS_futex, word.as_ptr(), libc::FUTEX_WAKE, 1i32);
+        }
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn wait(_word: &AtomicU32, _value: u32, ms: i32) {
+        std::thread::sleep(std::time::Duration::from_millis(ms as u64));
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn wake(_word: &AtomicU32) {}
 }
 
 impl Drop for Region {

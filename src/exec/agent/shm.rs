@@ -391,6 +391,33 @@ mod tests {
     }
 
     #[test]
+    fn a_sleeping_waiter_raises_its_flag_and_the_message_ends_the_sleep() {
+        let r = Region::create().unwrap();
+        r.set_spin_us(0);
+        let agent = Region::map(unsafe { libc::dup(r.fd()) }).unwrap();
+        let mut fds = [0i32; 2];
+        assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0);
+        // rlsuite's side sends once the agent's side sleeps (its flag raised).
+        let sender = std::thread::spawn(move || {
+            while r.word(AGENT_SLEEPS).load(Ordering::SeqCst) != 1 {
+                std::hint::spin_loop();
+            }
+            r.send(Slot::ToAgent, 1, b"start 3\n").unwrap();
+            r
+        });
+        let mut slept = false;
+        let woke = agent.wait(Slot::ToAgent, 1, fds[0], &mut || slept = true);
+        assert_eq!(woke, Wake::Message);
+        assert!(slept);
+        assert_eq!(agent.word(AGENT_SLEEPS).load(Ordering::SeqCst), 0);
+        drop(sender.join().unwrap());
+        unsafe {
+            libc::close(fds[0]);
+            libc::close(fds[1]);
+        }
+    }
+
+    #[test]
     fn the_region_cannot_be_shrunk_by_the_agent() {
         let r = Region::create().unwrap();
         assert_ne!(unsafe { libc::ftruncate(r.fd(), 0) }, 0);

@@ -1,4 +1,5 @@
-//! Pairing each worker thread with its agent process on one CPU.
+//! Where a worker thread and its agent process run: both on one CPU over the pipes, a
+//! CPU each over shared memory.
 //!
 //! The protocol is strictly alternating: while the agent thinks, its worker waits, and
 //! the other way round, so the pair never needs two CPUs at once. Left to the scheduler,
@@ -6,9 +7,10 @@
 //! (on a virtual machine a costly exit and an inter-processor interrupt each way). On the
 //! project's 2-core machine a pipe round trip costs about 5 µs with both ends on one CPU
 //! and about 40 µs across two, which is the whole difference between ~160 000 and
-//! ~25 000 steps per second for the native agent. So the first time a worker starts an
-//! agent, it pins itself to one CPU of the process's allowed set (workers take the CPUs
-//! in turn), and the agent inherits that CPU when it is forked from the worker.
+//! ~25 000 steps per second for the native agent. So when a worker starts an agent, it
+//! pins itself to one CPU of the process's allowed set (workers take the CPUs in turn; a
+//! worker keeps its CPU), and the agent inherits that CPU when it is forked from the
+//! worker.
 //!
 //! An agent that takes the shared-memory transport ([`super::shm`]) wants the opposite:
 //! with no system call per step, the pair is fastest when each busy-waits on a CPU of its

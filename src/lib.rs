@@ -8,7 +8,7 @@
 //! ```
 //!
 //! * [`suite`] reads a YAML suite file, checks it against the JSON schema generated from
-//!   its Rust types, validates it semantically and expands its grids into [`suite::Plan`]s.
+//!   its Rust types, validates it semantically and expands its grids into [`suite::plan::Plan`]s.
 //! * [`run`] owns environments, policies and algorithms: the pure simulation of one
 //!   repetition from its seed. It knows nothing of plans, caches, analysis or reports.
 //! * [`exec`] executes a plan in parallel, deterministically, with a per-repetition cache,

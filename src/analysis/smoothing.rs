@@ -287,9 +287,9 @@ impl Smoother {
     /// by `n` (the stretches between edges summed in lanes, then in order): the same
     /// average, with each value of `x` added once for all the points. Consecutive points whose
     /// rows have the same length (every point of a Savitzky-Golay filter, the interior
-    /// of a moving average) are evaluated [`LANES`] at a time with interleaved but
+    /// of a moving average) are evaluated `LANES` at a time with interleaved but
     /// separate accumulators: the same additions in the same order per point, without
-    /// one long chain of dependent additions (a group short of [`LANES`] points repeats
+    /// one long chain of dependent additions (a group short of `LANES` points repeats
     /// its last point in the spare lanes, whose values are dropped).
     pub fn apply_with(&self, x: &[f64], mut f: impl FnMut(usize, f64)) {
         debug_assert_eq!(x.len(), self.len);

@@ -1,4 +1,4 @@
-//! Execution: turning a [`crate::suite::Plan`] into [`crate::analysis::Results`].
+//! Execution: turning a [`crate::suite::plan::Plan`] into [`crate::analysis::Results`].
 //!
 //! This stage sits above the pure simulation of [`crate::run`] (environments, policies,
 //! algorithms, the generator, outcomes) and hands outcomes to [`crate::analysis`] in a

@@ -2,7 +2,7 @@
 //! yields. Pure: nothing here knows of suites, plans, the cache, analysis or reports
 //! (execution lives in [`crate::exec`]).
 //!
-//! * [`env`] — the environment interface ([`env::Environment`]) and its exact model.
+//! * [`env`](mod@env) — the environment interface ([`env::Environment`]) and its exact model.
 //! * [`policy`] — behaviour policies (epsilon-greedy, softmax, greedy, UCB).
 //! * [`agent`] — the episode loop for agents that choose their own actions (external programs).
 //! * [`algo`] — the algorithms; one file each, registered in [`algo::AlgorithmSpec`].

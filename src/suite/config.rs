@@ -1,6 +1,6 @@
 //! One expanded configuration checked and typed: its environment, algorithm, policy and
 //! budget read from the merged JSON tree, each problem reported where its value came from
-//! ([`Provenance`]).
+//! (`Provenance`).
 
 use crate::run::algo::{AlgorithmSpec, Budget};
 use crate::run::env::EnvSpec;

@@ -34,7 +34,7 @@ pub fn derive(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -
 }
 
 /// The 16 seed bytes of evaluation repetition `rep` of a configuration selected by its
-/// experiment's `evaluate` stage: as [`derive`] under the tag [`EVALUATION_DERIVATION`].
+/// experiment's `evaluate` stage: as [`derive()`] under the tag [`EVALUATION_DERIVATION`].
 pub fn derive_evaluation(
     suite_seed: u64,
     experiment_id: &str,

@@ -9,8 +9,9 @@
 //! ring of the last [`STDERR_TAIL`] bytes, so an agent printing much to stderr neither
 //! blocks nor grows memory, and nothing reaches rlsuite's own stderr or progress bar.
 //!
-//! Each process is offered a shared-memory region ([`shm`], its descriptor in
-//! `RLSUITE_AGENT_SHM_FD`); an agent that answers `init` with `ready shm` gets that
+//! A process may be offered a shared-memory region ([`shm`], its descriptor in
+//! `RLSUITE_AGENT_SHM_FD`; rlsuite offers it when the worker pool leaves a CPU for each
+//! agent, [`Process::spawn_with`]); an agent that answers `init` with `ready shm` gets that
 //! repetition's `start`, `step`, `end` and `close` messages through it and answers the
 //! actions there, with no system call per step. A line on its stdout meanwhile (an
 //! `error`, or the end of its output) ends the wait as on the pipe.

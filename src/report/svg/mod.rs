@@ -6,10 +6,10 @@
 //! per-character advances, [`text`]), and palettes are fixed ([`palette`]).
 //!
 //! - [`axes`]: nice ticks, tick labels, the robust y-range of a chart;
-//! - [`line_chart`]: learning curves in a grid of panels with a legend (the bands and
+//! - [`line_chart()`]: learning curves in a grid of panels with a legend (the bands and
 //!   lines of a panel are drawn by `curves`);
-//! - [`q_grid`]: the Q-value grid of a gridworld;
-//! - [`policy_map`]: the greedy policy as a grid of arrows.
+//! - [`q_grid()`]: the Q-value grid of a gridworld;
+//! - [`policy_map()`]: the greedy policy as a grid of arrows.
 
 pub mod axes;
 mod curves;

@@ -22,7 +22,7 @@ use crate::error::Result;
 use crate::exec::cache::{Cache, Limits, Lookup};
 use crate::exec::executor::{self, Progress, RunOptions, RunStats, Sink};
 use crate::exec::shard::{self, Shard};
-use crate::exec::status::MissingShard;
+use crate::exec::status::{MissingShard, missing_shards};
 use crate::suite::evaluate::evaluation_config;
 use crate::suite::plan::Plan;
 use std::collections::{BTreeMap, HashSet};
@@ -319,21 +319,8 @@ pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Result<StagesStatus> 
         let mut shards = Vec::new();
         for &count in counts {
             let of = assign(&units, count);
-            let mut t = vec![0u64; count as usize];
-            let mut m = vec![0u64; count as usize];
-            for i in (0..units.len()).filter(|&i| mine(i)) {
-                t[of[i] as usize] += 1;
-                m[of[i] as usize] += u64::from(!present[i]);
-            }
-            let list = (0..count)
-                .filter(|&s| m[s as usize] > 0)
-                .map(|s| MissingShard {
-                    shard: Shard { index: s, count },
-                    missing: m[s as usize],
-                    total: t[s as usize],
-                })
-                .collect();
-            shards.push((count, list));
+            let counted = (0..units.len()).filter(|&i| mine(i));
+            shards.push((count, missing_shards(count, &of, counted, &present)));
         }
         stages.push((
             e.id.clone(),

@@ -86,6 +86,30 @@ pub struct MissingShard {
     pub total: u64,
 }
 
+/// The shards of a `count`-way division (`of[i]`: unit `i`'s shard) that miss some of
+/// the units `counted` (`present[i]`: unit `i` is in the cache), with their totals.
+pub(crate) fn missing_shards(
+    count: u32,
+    of: &[u32],
+    counted: impl Iterator<Item = usize>,
+    present: &[bool],
+) -> Vec<MissingShard> {
+    let mut total = vec![0u64; count as usize];
+    let mut missing = vec![0u64; count as usize];
+    for i in counted {
+        total[of[i] as usize] += 1;
+        missing[of[i] as usize] += u64::from(!present[i]);
+    }
+    (0..count)
+        .filter(|&s| missing[s as usize] > 0)
+        .map(|s| MissingShard {
+            shard: Shard { index: s, count },
+            missing: missing[s as usize],
+            total: total[s as usize],
+        })
+        .collect()
+}
+
 /// What the cache holds of a plan.
 #[derive(Clone, Debug)]
 pub struct Status {
@@ -178,24 +202,10 @@ pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Status {
     let mut shards = Vec::new();
     for &count in counts {
         let of = shard::assign(&units, count);
-        let mut total = vec![0u64; count as usize];
-        let mut missing = vec![0u64; count as usize];
+        // Each distinct key once: a shared repetition is computed by one shard.
         let mut seen = HashSet::new();
-        for (i, u) in units.iter().enumerate() {
-            if seen.insert(u.key.as_str()) {
-                total[of[i] as usize] += 1;
-                missing[of[i] as usize] += u64::from(!present[i]);
-            }
-        }
-        let list = (0..count)
-            .filter(|&s| missing[s as usize] > 0)
-            .map(|s| MissingShard {
-                shard: Shard { index: s, count },
-                missing: missing[s as usize],
-                total: total[s as usize],
-            })
-            .collect();
-        shards.push((count, list));
+        let distinct = (0..units.len()).filter(|&i| seen.insert(units[i].key.as_str()));
+        shards.push((count, missing_shards(count, &of, distinct, &present)));
     }
     Status {
         experiments,

@@ -3,18 +3,13 @@
 //! computed offline); an experiment run in several environments gets one aggregate per
 //! setting, whose values are those of its configurations, deterministic and in the report.
 
+mod common;
+
+use common::floats;
 use rlsuite::analysis::aggregate::{self, mean_of_means, pooled_iqm};
 use rlsuite::analysis::bootstrap;
 use rlsuite::exec::executor::{self, Progress, RunOptions};
 use rlsuite::suite::{self, LoadOptions};
-
-fn floats(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 #[test]
 fn stratified_bootstrap_matches_scipy() {

@@ -3,6 +3,9 @@
 //! runs give bootstrap bands on every curve, byte-identical on 1 and 2 threads, named in
 //! the report; past the memory bound a configuration's bands are Student-t, and say so.
 
+mod common;
+
+use common::floats;
 use rlsuite::analysis::Results;
 use rlsuite::analysis::band::{BandBootstrap, BandKind, BandSamples, MAX_BAND_VALUES};
 use rlsuite::exec::executor::{self, Progress, RunOptions};
@@ -15,14 +18,6 @@ fn fixtures() -> serde_json::Value {
     )
     .unwrap();
     serde_json::from_str(&text).unwrap()
-}
-
-fn floats(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 #[test]

@@ -6,6 +6,9 @@
 //! say what is missing, and the merge gives the single run's bytes; the report's
 //! Evaluation section is snapshotted.
 
+mod common;
+
+use common::outputs;
 use rlsuite::analysis::Results;
 use rlsuite::analysis::evaluation;
 use rlsuite::exec::executor::{self, Progress, RunOptions, run_repetition};
@@ -49,28 +52,6 @@ fn suite_dir() -> tempfile::TempDir {
         .replace("../../suites/schema.json", "schema.json");
     std::fs::write(d.path().join("s.yaml"), text).unwrap();
     d
-}
-
-/// Every output file of a report folder (not the cache or the lock), with its bytes.
-fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    fn walk(base: &Path, dir: &Path, out: &mut Vec<(String, Vec<u8>)>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            let rel = p.strip_prefix(base).unwrap().to_string_lossy().into_owned();
-            if rel.starts_with(".cache") || rel.starts_with(".lock") {
-                continue;
-            }
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                out.push((rel, std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    let mut v = Vec::new();
-    walk(dir, dir, &mut v);
-    v.sort();
-    v
 }
 
 fn stderr(o: &Output) -> String {

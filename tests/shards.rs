@@ -2,6 +2,9 @@
 //! merged give the bytes of a single run; missing shards are named; the shard assignment
 //! is balanced; status, prune and the emitted scripts; the cache's entry size.
 
+mod common;
+
+use common::outputs;
 use rlsuite::exec::executor::run_repetition;
 use rlsuite::exec::shard::{self, Shard};
 use rlsuite::suite::{self, LoadOptions};
@@ -53,28 +56,6 @@ fn suite_dir() -> tempfile::TempDir {
     let d = tempfile::tempdir().unwrap();
     std::fs::write(d.path().join("s.yaml"), SUITE).unwrap();
     d
-}
-
-/// Every file of a report folder except the cache and the lock, with its bytes.
-fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    fn walk(base: &Path, dir: &Path, out: &mut Vec<(String, Vec<u8>)>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            let rel = p.strip_prefix(base).unwrap().to_string_lossy().into_owned();
-            if rel.starts_with(".cache") || rel.starts_with(".lock") {
-                continue;
-            }
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                out.push((rel, std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    let mut v = Vec::new();
-    walk(dir, dir, &mut v);
-    v.sort();
-    v
 }
 
 fn single_run(d: &Path) -> Vec<(String, Vec<u8>)> {

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::floats;
+use common::{float_rows, floats};
 use rlsuite::analysis::aggregate::{self, mean_of_means, pooled_iqm};
 use rlsuite::analysis::bootstrap;
 use rlsuite::exec::executor::{self, Progress, RunOptions};
@@ -20,12 +20,7 @@ fn stratified_bootstrap_matches_scipy() {
     let f: serde_json::Value = serde_json::from_str(&text).unwrap();
     for case in f["cases"].as_array().unwrap() {
         let name = case["name"].as_str().unwrap();
-        let groups: Vec<Vec<f64>> = case["groups"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(floats)
-            .collect();
+        let groups: Vec<Vec<f64>> = float_rows(&case["groups"]);
         let refs: Vec<&[f64]> = groups.iter().map(Vec::as_slice).collect();
         for (stat, which) in [
             (mean_of_means as fn(&[Vec<f64>]) -> f64, "mean"),

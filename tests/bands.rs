@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::floats;
+use common::{float_rows, floats};
 use rlsuite::analysis::Results;
 use rlsuite::analysis::band::{BandBootstrap, BandKind, BandSamples, MAX_BAND_VALUES};
 use rlsuite::exec::executor::{self, Progress, RunOptions};
@@ -25,12 +25,7 @@ fn pointwise_bands_match_scipy_percentile_bootstrap() {
     let f = fixtures();
     for case in f["curves"].as_array().unwrap() {
         let name = case["name"].as_str().unwrap();
-        let rows: Vec<Vec<f64>> = case["rows"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(floats)
-            .collect();
+        let rows: Vec<Vec<f64>> = float_rows(&case["rows"]);
         let width = rows[0].len();
         let mut s = BandSamples::new(
             BandBootstrap {

@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::outputs;
+use common::{outputs, rlsuite};
 use rlsuite::analysis::Results;
 use rlsuite::analysis::evaluation;
 use rlsuite::exec::executor::{self, Progress, RunOptions, run_repetition};
@@ -35,14 +35,6 @@ fn execute(plan: &Plan, threads: usize) -> Results {
         progress: Progress::Quiet,
     };
     executor::execute(plan, &opts).unwrap().0
-}
-
-fn rlsuite(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rlsuite"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("rlsuite runs")
 }
 
 fn suite_dir() -> tempfile::TempDir {

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::outputs;
+use common::{outputs, rlsuite};
 use rlsuite::exec::executor::run_repetition;
 use rlsuite::exec::shard::{self, Shard};
 use rlsuite::suite::{self, LoadOptions};
@@ -42,14 +42,6 @@ experiments:
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_rlsuite")
-}
-
-fn rlsuite(dir: &Path, args: &[&str]) -> Output {
-    Command::new(bin())
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("rlsuite runs")
 }
 
 fn suite_dir() -> tempfile::TempDir {

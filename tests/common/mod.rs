@@ -2,6 +2,17 @@
 //! only some of them).
 
 use std::path::Path;
+use std::process::{Command, Output};
+
+/// Run the `rlsuite` binary in `dir`.
+#[allow(dead_code)]
+pub fn rlsuite(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("rlsuite runs")
+}
 
 /// Every output file of a report folder (not the cache or the lock), with its bytes.
 #[allow(dead_code)]
@@ -34,4 +45,10 @@ pub fn floats(v: &serde_json::Value) -> Vec<f64> {
         .iter()
         .map(|x| x.as_f64().unwrap())
         .collect()
+}
+
+/// A JSON array of arrays of numbers (a fixture's rows or groups).
+#[allow(dead_code)]
+pub fn float_rows(v: &serde_json::Value) -> Vec<Vec<f64>> {
+    v.as_array().unwrap().iter().map(floats).collect()
 }

@@ -26,7 +26,11 @@ Environment:
                          one CPU (pinning makes the agent protocol several times faster on
                          many machines; results never depend on it)
   RLSUITE_AGENT_SHM=off  do not offer external agents the shared-memory transport (they
-                         then speak over the pipes only; results never depend on it)";
+                         then speak over the pipes only; results never depend on it)
+
+External agents run sandboxed (Landlock and seccomp, on Linux): they read only their own
+files and the system's, write only a scratch folder of their own, have no network and
+start no processes; `sandbox:` of an agent loosens it, --require-sandbox insists on it.";
 
 /// The most worker threads `--threads` accepts.
 const MAX_THREADS: i64 = 1024;
@@ -58,6 +62,10 @@ struct SuiteArgs {
     /// overrides of `grid.algorithm.command`.
     #[arg(long, value_name = "DIR")]
     agents: Option<PathBuf>,
+    /// Fail before any work unless every external agent is confined in full by the
+    /// sandbox on this kernel (Landlock ABI 6 and seccomp), and none has `sandbox: off`.
+    #[arg(long)]
+    require_sandbox: bool,
 }
 
 impl SuiteArgs {
@@ -239,6 +247,8 @@ enum EmitKind {
 }
 
 fn main() -> ExitCode {
+    // Orphans of agent processes come to rlsuite, which kills them (exec::agent::reap).
+    rlsuite::exec::agent::reap::become_subreaper();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -290,7 +300,12 @@ fn dispatch(command: Command) -> Result<i32, Error> {
         Command::Validate { suites, args } => {
             let mut failed = false;
             for s in &suites {
-                match args.load(s).and_then(|o| suite::load_plan(s, &o)) {
+                match args
+                    .load(s)
+                    .and_then(|o| suite::load_plan(s, &o))
+                    .and_then(|p| {
+                        rlsuite::exec::agent::sandbox::require(&p, args.require_sandbox).map(|_| p)
+                    }) {
                     Ok(plan) => {
                         let (runs, steps) = plan.size();
                         println!(
@@ -349,6 +364,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load(&s)?)?;
+            rlsuite::exec::agent::sandbox::require(&plan, args.require_sandbox)?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let cache = Cache::new(cache.unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out)));
             guard::check_cache_dir(cache.dir())?;
@@ -412,6 +428,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load(&s)?)?;
+            rlsuite::exec::agent::sandbox::require(&plan, args.require_sandbox)?;
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             let cache_dir = scale
                 .cache
@@ -482,6 +499,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load(&s)?)?;
+            rlsuite::exec::agent::sandbox::require(&plan, args.require_sandbox)?;
             let dir = against.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
             // Fail before computing when there is nothing to compare with.
             rlsuite::verify::read_results(&dir)?;

@@ -45,7 +45,13 @@ fn the_documented_example_is_what_rlsuite_writes() {
 }
 
 fn agents() -> Vec<(String, AgentPlan)> {
+    // Sandboxed as a suite's agents are: they may read the files they are given.
     let plan = |program: PathBuf, args: Vec<String>| AgentPlan {
+        files: args
+            .iter()
+            .map(PathBuf::from)
+            .chain(program.is_absolute().then(|| program.clone()))
+            .collect(),
         program,
         args,
         cwd: repo(),
@@ -53,6 +59,7 @@ fn agents() -> Vec<(String, AgentPlan)> {
         timeout_ms: 10_000,
         cpu_seconds: None,
         memory_mb: None,
+        sandbox: Some(Default::default()),
     };
     let py = |f: &str| {
         plan(
@@ -184,6 +191,8 @@ fn taking_shared_memory_that_was_not_offered_is_refused() {
         timeout_ms: 10_000,
         cpu_seconds: None,
         memory_mb: None,
+        files: vec![],
+        sandbox: Some(Default::default()),
     };
     let mut p = Process::spawn_with(&plan, false).unwrap();
     p.set_params("{}".into());

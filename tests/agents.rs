@@ -347,7 +347,7 @@ fn killing_rlsuite_leaves_no_agent_behind() {
         &format!(
             "name: k\nseed: 1\nenvironments: {{windy: {{kind: windy_gridworld}}}}\n\
              experiments:\n  - id: a\n    environment: windy\n    timesteps: 100\n    \
-             algorithm: {{kind: external, command: [python3, agents/faulty.py, pidfile, '{}'], timeout: 600}}\n",
+             algorithm: {{kind: external, command: [python3, agents/faulty.py, pidfile, '{}'], timeout: 600, sandbox: off}}\n",
             pidfile.display()
         ),
     );

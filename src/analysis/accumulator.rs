@@ -383,6 +383,7 @@ impl ConfigAccumulator {
             dp_reference: None,
             gap_to_optimum: None,
             failure: self.failure,
+            sandbox: None,
             notes: self.notes,
         }
     }

@@ -106,6 +106,9 @@ pub struct ConfigResult {
     /// and why. A failed configuration has no metrics or curves, and checks on it fail.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<crate::run::agent::AgentFailure>,
+    /// How an external agent's processes were confined on the machine that ran it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sandbox: Option<crate::suite::plan::Confinement>,
     /// Notes about how the configuration ran (e.g. an inherited `policy` an external
     /// agent ignores).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

@@ -118,7 +118,9 @@ pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
     // Tune, then evaluate: the selected configurations on fresh repetitions.
     let (evaluated, more) = crate::exec::evaluate::run_stages(plan, &grouped, opts)?;
     stats.add(&more);
-    Ok((analysis::assemble_staged(plan, grouped, evaluated), stats))
+    let mut results = analysis::assemble_staged(plan, grouped, evaluated);
+    crate::exec::agent::sandbox::record(plan, &mut results);
+    Ok((results, stats))
 }
 
 /// Compute shard `shard` of the plan into the cache (`opts.cache` must name one); no

@@ -9,7 +9,7 @@
 use crate::run::algo::external::ExternalParams;
 use crate::suite::expand::Problem;
 use crate::suite::path::{Path, Seg};
-use crate::suite::plan::AgentPlan;
+use crate::suite::plan::{AgentPlan, SandboxPlan};
 use sha2::{Digest, Sha256};
 use std::path::{Path as FsPath, PathBuf};
 
@@ -32,9 +32,11 @@ pub fn resolve(
     let mut problems = Vec::new();
     let mut h = Sha256::new();
     h.update(b"rlsuite/agent/v1\n");
+    let mut files = Vec::new();
     let mut hash = |written: &str, path: &FsPath, seg: Vec<Seg>, problems: &mut Vec<Problem>| {
         match std::fs::read(path) {
             Ok(bytes) => {
+                files.push(path.to_path_buf());
                 h.update(written.as_bytes());
                 h.update(b"\n");
                 h.update(Sha256::digest(&bytes));
@@ -88,10 +90,34 @@ pub fn resolve(
             &mut problems,
         );
     }
+    let sandbox = x.sandbox.policy().map(|p| SandboxPlan {
+        read: p.read.iter().map(|r| base.join(r)).collect(),
+        network: p.network,
+        children: p.children,
+        require: p.require,
+    });
+    if let Some(s) = &sandbox {
+        for (i, (written, path)) in x.sandbox.read_paths().iter().zip(&s.read).enumerate() {
+            if std::fs::symlink_metadata(path).is_err() {
+                problems.push(Problem {
+                    path: at(&[
+                        Seg::Key("sandbox".into()),
+                        Seg::Key("read".into()),
+                        Seg::Index(i),
+                    ]),
+                    message: format!(
+                        "no file or folder `{written}` (paths are relative to the suite's folder)"
+                    ),
+                });
+            }
+        }
+    }
     if !problems.is_empty() {
         return Err(problems);
     }
     Ok(AgentPlan {
+        files,
+        sandbox,
         program,
         args,
         cwd: base,

@@ -265,7 +265,12 @@ pub(crate) fn build_config(
     // change its numbers: they stay out of the seed and the configuration's id.
     let numeric: BTreeMap<&String, &Value> = params
         .iter()
-        .filter(|(k, _)| !crate::run::algo::external::OPERATIONAL.contains(&k.as_str()))
+        .filter(|(k, _)| {
+            !crate::run::algo::external::OPERATIONAL.iter().any(|o| {
+                k.strip_prefix(o)
+                    .is_some_and(|r| r.is_empty() || r.starts_with('.'))
+            })
+        })
         .collect();
     let canonical = serde_json::to_string(&numeric).expect("serialise");
     params.insert("repetitions".into(), Value::from(repetitions));

@@ -108,7 +108,13 @@ impl RunConfig {
     /// parameters, plus the digest of an external agent's files.
     pub fn cache_identity(&self) -> std::borrow::Cow<'_, str> {
         let base: std::borrow::Cow<'_, str> = match &self.agent {
-            Some(a) => format!("{}\nagent={}", self.canonical, a.digest).into(),
+            Some(a) => format!(
+                "{}\nagent={}{}",
+                self.canonical,
+                a.digest,
+                a.sandbox_identity()
+            )
+            .into(),
             None => self.canonical.as_str().into(),
         };
         match self.stage {
@@ -152,4 +158,49 @@ pub struct AgentPlan {
     pub timeout_ms: u64,
     pub cpu_seconds: Option<u64>,
     pub memory_mb: Option<u64>,
+    /// Every file the agent's command and `files` name, resolved (what it may read).
+    #[serde(default)]
+    pub files: Vec<std::path::PathBuf>,
+    /// How the process is confined; `None`: `sandbox: off`.
+    #[serde(default)]
+    pub sandbox: Option<SandboxPlan>,
+}
+
+impl AgentPlan {
+    /// The sandbox policy's part of the cache identity: results computed under one
+    /// policy are never served for another.
+    fn sandbox_identity(&self) -> String {
+        match &self.sandbox {
+            None => "\nsandbox=off".into(),
+            Some(s) => format!(
+                "\nsandbox=on network={} children={} read={:?}",
+                s.network, s.children, s.read
+            ),
+        }
+    }
+}
+
+/// An agent's sandbox policy with its paths resolved (`sandbox:` of an external agent).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct SandboxPlan {
+    /// More paths the agent may read.
+    pub read: Vec<std::path::PathBuf>,
+    pub network: bool,
+    pub children: bool,
+    /// Fail before any work unless the kernel enforces the whole policy.
+    pub require: bool,
+}
+
+/// How an agent process was confined, as recorded in results and the report.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Confinement {
+    /// `full` (every part of the policy enforced), `partial` or `none`.
+    pub level: String,
+    /// What the policy allows beyond the default (`network`, `children`, `read`), or
+    /// `off` for `sandbox: off`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub loosened: Vec<String>,
+    /// What the kernel could not enforce, in words.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing: Vec<String>,
 }

@@ -24,6 +24,8 @@ pub mod limits;
 pub mod pin;
 pub mod process;
 pub mod protocol;
+pub mod reap;
+pub mod sandbox;
 pub mod shm;
 pub mod watch;
 
@@ -35,6 +37,7 @@ use crate::suite::plan::{AgentPlan, RunConfig};
 use process::Process;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
+use std::path::Path;
 
 pub use crate::run::agent::SKIPPED;
 
@@ -68,9 +71,9 @@ pub fn run_repetition(
         line: None,
         stderr: String::new(),
     };
-    let Some(x) = c.algorithm.external() else {
+    if c.algorithm.external().is_none() {
         return Outcome::Failed(fail("not an external agent (internal error)".into()));
-    };
+    }
     let id = (suite_seed, experiment_id.to_string(), c.id.clone());
     WORKER.with(|w| {
         let Ok(mut w) = w.try_borrow_mut() else {
@@ -84,42 +87,98 @@ pub fn run_repetition(
             f.phase = SKIPPED.into();
             return Outcome::Failed(f);
         }
-        // Reuse the worker's process for the same agent; otherwise start a new one.
-        if w.process
+        // A failure on a process that served earlier repetitions is retried once on a
+        // fresh one: every outcome is what a fresh process gives, whichever repetitions
+        // the same process served before (so a stray line written after an answer to
+        // `close` is never charged to the next repetition, on any thread count).
+        let reused = w
+            .process
             .as_ref()
-            .is_some_and(|p| p.plan != *agent || !p.healthy)
-        {
+            .is_some_and(|p| p.plan == *agent && p.healthy);
+        let mut outcome = attempt(
+            &mut w,
+            (suite_seed, experiment_id),
+            c,
+            agent,
+            indicators,
+            rep,
+        );
+        if reused && matches!(outcome, Outcome::Failed(_)) {
             w.process = None;
+            outcome = attempt(
+                &mut w,
+                (suite_seed, experiment_id),
+                c,
+                agent,
+                indicators,
+                rep,
+            );
         }
-        if w.process.is_none() {
-            pin::pin_this_worker();
-            match Process::spawn_with(agent, shm::offered() && pin::room_for_agents()) {
-                Ok(p) => w.process = Some(p),
-                Err(e) => {
-                    note_failure(&mut w.failed, id, rep);
-                    return Outcome::Failed(fail(e.message));
-                }
-            }
+        if matches!(outcome, Outcome::Failed(_)) {
+            note_failure(&mut w.failed, id, rep);
         }
-        let Some(p) = w.process.as_mut() else {
-            return Outcome::Failed(fail("no agent process (internal error)".into()));
-        };
-        p.set_params(serde_json::to_string(&x.params).unwrap_or_else(|_| "{}".into()));
-        let mut rng = RunRng::from_seed(c.seed(suite_seed, experiment_id, rep));
-        let env = c.environment.for_repetition(rep);
-        let outcome =
-            crate::run::algo::run_agent(&env, p, &c.budget, x.gamma, indicators, rep, &mut rng);
-        match outcome {
-            Outcome::Failed(mut f) => {
-                p.healthy = false;
-                f.stderr = p.stderr_tail();
-                w.process = None;
-                note_failure(&mut w.failed, id, rep);
-                Outcome::Failed(f)
-            }
-            ok => ok,
-        }
+        outcome
     })
+}
+
+/// Repetition `rep` on this worker's process (reused for the same agent, else new);
+/// a failed process is discarded.
+fn attempt(
+    w: &mut Worker,
+    (suite_seed, experiment_id): (u64, &str),
+    c: &RunConfig,
+    agent: &AgentPlan,
+    indicators: &[IndicatorSpec],
+    rep: u32,
+) -> Outcome {
+    let fail = |message: String| {
+        Outcome::Failed(AgentFailure {
+            repetition: rep,
+            step: 0,
+            phase: "init".into(),
+            message,
+            line: None,
+            stderr: String::new(),
+        })
+    };
+    let Some(x) = c.algorithm.external() else {
+        return fail("not an external agent (internal error)".into());
+    };
+    if w.process
+        .as_ref()
+        .is_some_and(|p| p.plan != *agent || !p.healthy)
+    {
+        w.process = None;
+    }
+    if w.process.is_none() {
+        pin::pin_this_worker();
+        match Process::spawn_with(agent, shm::offered() && pin::room_for_agents()) {
+            Ok(p) => w.process = Some(p),
+            Err(e) => return fail(e.message),
+        }
+    }
+    let Some(p) = w.process.as_mut() else {
+        return fail("no agent process (internal error)".into());
+    };
+    p.set_params(serde_json::to_string(&x.params).unwrap_or_else(|_| "{}".into()));
+    let mut rng = RunRng::from_seed(c.seed(suite_seed, experiment_id, rep));
+    let env = c.environment.for_repetition(rep);
+    let outcome =
+        crate::run::algo::run_agent(&env, p, &c.budget, x.gamma, indicators, rep, &mut rng);
+    match outcome {
+        Outcome::Failed(mut f) => {
+            p.healthy = false;
+            f.stderr = p.stderr_tail();
+            f.message = sandbox::explain::portable(&f.message, &p.plan.cwd, Path::new(""));
+            if let Some(why) = p.refused(&f.stderr) {
+                f.message = format!("{}; {why}", f.message);
+                f.stderr.push_str(&format!("\n[rlsuite] {why}\n"));
+            }
+            w.process = None;
+            Outcome::Failed(f)
+        }
+        ok => ok,
+    }
 }
 
 fn note_failure(

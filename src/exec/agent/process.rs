@@ -20,6 +20,7 @@ use crate::exec::agent::limits::limits;
 use crate::exec::agent::protocol;
 use crate::exec::agent::shm::{self, Region};
 use crate::exec::agent::watch::{Watch, watchdog};
+use crate::exec::agent::{reap, sandbox};
 use crate::run::agent::{Agent, AgentError, AgentInit};
 use crate::suite::plan::AgentPlan;
 use std::io::{Read, Write};
@@ -85,6 +86,8 @@ pub struct Process {
     moved: bool,
     /// The last answer read from `shm`.
     answer: Vec<u8>,
+    /// How it was started: its scratch folder (removed after it) and its confinement.
+    launch: sandbox::Launch,
 }
 
 impl Process {
@@ -95,8 +98,10 @@ impl Process {
 
     /// Start the agent of `plan`; `offer_shm`: whether to offer it shared memory.
     pub fn spawn_with(plan: &AgentPlan, offer_shm: bool) -> Result<Process, AgentError> {
-        let mut cmd = Command::new(&plan.program);
-        cmd.args(&plan.args)
+        let mut launch = sandbox::prepare(plan)?;
+        let mut cmd = Command::new(&launch.program);
+        launch.environment(&mut cmd);
+        cmd.args(&launch.args)
             .current_dir(&plan.cwd)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
@@ -131,10 +136,15 @@ impl Process {
             // Its own process group, so a timeout or the end kills what it started too.
             cmd.process_group(0);
         }
-        let mut child = cmd.spawn().map_err(|e| {
+        // Last: the confinement, just before `exec`.
+        launch.confine(&mut cmd);
+        let spawned = reap::spawn(&mut cmd);
+        launch.spawned();
+        let mut child = spawned.map_err(|e| {
             AgentError::new(format!(
-                "cannot start the agent `{}` (in the suite's folder): {e}",
-                plan.program.display()
+                "cannot start the agent `{}` (in the suite's folder){}: {e}",
+                plan.program.display(),
+                if launch.sandboxed { ", sandboxed" } else { "" }
             ))
         })?;
         let (Some(stdin), Some(stdout), Some(mut err)) =
@@ -142,6 +152,7 @@ impl Process {
         else {
             let _ = child.kill();
             let _ = child.wait();
+            reap::forget(child.id());
             return Err(AgentError::new("cannot open the agent's pipes"));
         };
         let stderr = Arc::new(Mutex::new(Tail::default()));
@@ -164,6 +175,7 @@ impl Process {
         if spawned.is_err() {
             let _ = child.kill();
             let _ = child.wait();
+            reap::forget(child.id());
             return Err(AgentError::new(
                 "cannot start a thread for the agent's stderr",
             ));
@@ -172,6 +184,7 @@ impl Process {
             base: Instant::now(),
             deadline: AtomicU64::new(0),
             fired: AtomicBool::new(false),
+            exited: AtomicBool::new(false),
             stop: AtomicBool::new(false),
         });
         let (w, pid) = (watch.clone(), child.id() as i32);
@@ -183,6 +196,7 @@ impl Process {
             Err(_) => {
                 let _ = child.kill();
                 let _ = child.wait();
+                reap::forget(child.id());
                 return Err(AgentError::new("cannot start a thread watching the agent"));
             }
         };
@@ -209,6 +223,7 @@ impl Process {
             seq: 0,
             moved: false,
             answer: Vec::with_capacity(64),
+            launch,
         })
     }
 
@@ -234,10 +249,20 @@ impl Process {
                 std::thread::sleep(Duration::from_millis(10));
             }
         }
-        self.stderr
+        let raw = self
+            .stderr
             .lock()
             .map(|t| String::from_utf8_lossy(&t.buf).into_owned())
-            .unwrap_or_default()
+            .unwrap_or_default();
+        sandbox::explain::portable(&raw, &self.plan.cwd, &self.launch.scratch.path)
+    }
+
+    /// What the sandbox refused, read from the agent's last words (`None`: nothing seen).
+    pub fn refused(&self, stderr: &str) -> Option<String> {
+        if !self.launch.sandboxed {
+            return None;
+        }
+        sandbox::explain::refused(stderr, &self.plan.cwd, &self.launch.readable)
     }
 
     /// Send `line` as it is and read one answer expecting `ready` (conformance tests of
@@ -432,5 +457,8 @@ impl Drop for Process {
         }
         let _ = self.child.kill();
         let _ = self.child.wait();
+        reap::forget(self.child.id());
+        // Whatever it started that left its group is an orphan of rlsuite's now.
+        reap::sweep();
     }
 }

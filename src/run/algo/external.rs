@@ -35,6 +35,80 @@ pub struct ExternalParams {
     /// Address-space limit of the agent process in MiB (setrlimit RLIMIT_AS).
     #[serde(default)]
     pub memory_mb: Option<u64>,
+    /// How the agent process is confined (on by default: it reads only its own files and
+    /// the system's, writes only a scratch folder of its own, has no network and starts
+    /// no processes). `off`, or a mapping that loosens or requires it.
+    #[serde(default, skip_serializing_if = "Sandbox::is_default")]
+    pub sandbox: Sandbox,
+}
+
+/// `sandbox:` of an external agent: `on` (the default), `off`, or a policy.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum Sandbox {
+    /// `on` or `off`.
+    Switch(SandboxSwitch),
+    /// The default confinement, loosened or required.
+    Policy(SandboxPolicy),
+}
+
+/// `sandbox: on` (the default confinement) or `sandbox: off` (none at all).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum SandboxSwitch {
+    On,
+    Off,
+}
+
+/// The default confinement, loosened where an agent needs more, or required in full.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SandboxPolicy {
+    /// More files or folders the agent may read (relative to the suite file), e.g. a
+    /// data set or a virtual environment outside the usual places.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub read: Vec<String>,
+    /// Allow network connections (TCP, UDP and every other socket).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub network: bool,
+    /// Allow child processes (a shell wrapper that does not `exec`, `subprocess`). They
+    /// stay in the agent's process group, which rlsuite kills when the agent ends.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub children: bool,
+    /// Fail before any work where the kernel cannot enforce the whole policy (as
+    /// `--require-sandbox` does for every agent).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub require: bool,
+}
+
+impl Default for Sandbox {
+    fn default() -> Sandbox {
+        Sandbox::Switch(SandboxSwitch::On)
+    }
+}
+
+impl Sandbox {
+    fn is_default(&self) -> bool {
+        matches!(self, Sandbox::Switch(SandboxSwitch::On))
+            || matches!(self, Sandbox::Policy(p) if *p == SandboxPolicy::default())
+    }
+
+    /// The extra readable paths as written.
+    pub fn read_paths(&self) -> &[String] {
+        match self {
+            Sandbox::Policy(p) => &p.read,
+            Sandbox::Switch(_) => &[],
+        }
+    }
+
+    /// The policy, or `None` for `sandbox: off`.
+    pub fn policy(&self) -> Option<SandboxPolicy> {
+        match self {
+            Sandbox::Switch(SandboxSwitch::On) => Some(SandboxPolicy::default()),
+            Sandbox::Switch(SandboxSwitch::Off) => None,
+            Sandbox::Policy(p) => Some(p.clone()),
+        }
+    }
 }
 
 fn default_timeout() -> f64 {
@@ -43,11 +117,12 @@ fn default_timeout() -> f64 {
 
 /// Settings of an external agent that do not change its numbers; they are kept out of
 /// the configuration's canonical parameters (and so out of its seed and cache key).
-pub const OPERATIONAL: [&str; 4] = [
+pub const OPERATIONAL: [&str; 5] = [
     "algorithm.timeout",
     "algorithm.files",
     "algorithm.cpu_seconds",
     "algorithm.memory_mb",
+    "algorithm.sandbox",
 ];
 
 impl ExternalParams {

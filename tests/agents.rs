@@ -775,3 +775,6 @@ checks:
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no agents found"));
 }
+
+#[path = "agents/sandbox.rs"]
+mod sandbox;

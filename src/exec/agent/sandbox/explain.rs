@@ -38,12 +38,25 @@ fn relative(p: &Path, cwd: &Path) -> String {
 pub fn refused(stderr: &str, cwd: &Path, readable: &[PathBuf]) -> Option<String> {
     let denied =
         |l: &&str| l.contains("Permission denied") || l.contains("Operation not permitted");
-    let line = stderr.lines().rev().find(denied)?;
-    if let Some(path) = quoted_path(line) {
+    let lines: Vec<&str> = stderr.lines().collect();
+    let at = lines.iter().rposition(|l| denied(&l))?;
+    if let Some(path) = quoted_path(lines[at]) {
         let full = cwd.join(&path);
+        // The source line the interpreter printed above the error, if it opens to write.
+        let source = lines[..at]
+            .iter()
+            .rev()
+            .find(|l| !l.trim().is_empty() && !l.trim().chars().all(|c| c == '^' || c == '~'))
+            .copied()
+            .unwrap_or("");
+        let writes = [
+            "\"w", "'w", "\"a", "'a", "\"x", "'x", "write", "mkdir", "touch",
+        ]
+        .iter()
+        .any(|w| source.contains(w));
         let what = if std::fs::symlink_metadata(&full).is_err() {
             "creating"
-        } else if readable.iter().any(|r| full.starts_with(r)) {
+        } else if writes || readable.iter().any(|r| full.starts_with(r)) {
             "writing"
         } else {
             "reading"

@@ -39,7 +39,7 @@ pub fn refused(stderr: &str, cwd: &Path, readable: &[PathBuf]) -> Option<String>
     let denied =
         |l: &&str| l.contains("Permission denied") || l.contains("Operation not permitted");
     let lines: Vec<&str> = stderr.lines().collect();
-    let at = lines.iter().rposition(|l| denied(l))?;
+    let at = lines.iter().rposition(denied)?;
     if let Some(path) = quoted_path(lines[at]) {
         let full = cwd.join(&path);
         // The source line the interpreter printed above the error, if it opens to write.

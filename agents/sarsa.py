@@ -1,11 +1,8 @@
 """Tabular SARSA with epsilon-greedy exploration, as a student writes it."""
 
-import os
 import random
-import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
-from rlsuite_agent import Agent, argmax, run  # noqa: E402
+from rlsuite_agent import Agent, argmax, run
 
 
 class SarsaAgent(Agent):

@@ -20,4 +20,3 @@ experiments:
       kind: external
       command: [python3, ../agents/q_learning.py]
       params: { epsilon: 0.05, learning_rate: 0.25 }
-      files: [../python/rlsuite_agent.py]

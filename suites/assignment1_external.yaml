@@ -44,7 +44,6 @@ experiments:
       kind: external
       command: [python3, ../agents/q_learning.py]
       params: { epsilon: 0.05, learning_rate: 0.25, gamma: 1.0 }
-      files: [../python/rlsuite_agent.py]
     grid:
       algorithm.command:
         - [python3, ../agents/q_learning.py]

@@ -33,7 +33,9 @@ pub fn resolve(
     let mut h = Sha256::new();
     h.update(b"rlsuite/agent/v1\n");
     // rlsuite's own Python helper, on every agent's path: its edits recompute too.
-    h.update(Sha256::digest(include_str!("../../python/rlsuite_agent.py")));
+    h.update(Sha256::digest(include_str!(
+        "../../python/rlsuite_agent.py"
+    )));
     let mut files = Vec::new();
     let mut hash = |written: &str, path: &FsPath, seg: Vec<Seg>, problems: &mut Vec<Problem>| {
         match std::fs::read(path) {

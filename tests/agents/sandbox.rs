@@ -392,3 +392,39 @@ fn a_stray_line_after_close_gives_the_same_results_on_any_thread_count() {
         "{r}"
     );
 }
+
+#[test]
+fn limits_above_the_hard_limit_name_both() {
+    let dir = tempfile::tempdir().unwrap();
+    for (limit, ulimit, says) in [
+        (
+            "memory_mb: 8000",
+            "ulimit -v 4000000",
+            "(3906 MiB, `ulimit -Hv`)",
+        ),
+        ("cpu_seconds: 100", "ulimit -t 50", "(50 s, `ulimit -Ht`)"),
+    ] {
+        let suite = one_agent(dir.path(), &format!(", {limit}"));
+        let o = Command::new("bash")
+            .arg("-c")
+            .arg(format!(
+                "{ulimit} && exec \"$0\" run --quiet --out \"$1\" \"$2\"",
+            ))
+            .arg(env!("CARGO_BIN_EXE_rlsuite"))
+            .arg(dir.path().join("out"))
+            .arg(&suite)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.code().is_some_and(|c| c <= 1),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let r = results(&dir.path().join("out"));
+        let f = r["experiments"][0]["configs"][0]["failure"]["message"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
+        assert!(f.contains(limit) && f.contains(says), "{f}");
+    }
+}

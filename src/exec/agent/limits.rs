@@ -4,6 +4,43 @@
 use crate::suite::plan::AgentPlan;
 use std::process::Command;
 
+/// Whether the limits of `plan` fit under rlsuite's own hard limits (a process cannot
+/// raise a hard limit without privileges); an error names the limit and both values.
+pub fn check(plan: &AgentPlan) -> Result<(), String> {
+    let hard = |resource| {
+        let mut l = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        // SAFETY: getrlimit writes into `l`.
+        (unsafe { libc::getrlimit(resource, &mut l) } == 0).then_some(l.rlim_max)
+    };
+    let asks = [
+        (
+            "memory_mb",
+            libc::RLIMIT_AS,
+            plan.memory_mb.map(|m| m.saturating_mul(1 << 20)),
+            1u64 << 20,
+            "MiB",
+        ),
+        ("cpu_seconds", libc::RLIMIT_CPU, plan.cpu_seconds, 1, "s"),
+    ];
+    for (name, resource, want, unit, shown) in asks {
+        let (Some(want), Some(max)) = (want, hard(resource)) else {
+            continue;
+        };
+        if max != libc::RLIM_INFINITY && want as libc::rlim_t > max {
+            return Err(format!(
+                "`{name}: {}` is above the hard limit of this session ({} {shown}, `ulimit -H{}`): an unprivileged process cannot raise it; lower `{name}` or the hard limit",
+                want / unit,
+                max as u64 / unit,
+                if name == "memory_mb" { "v" } else { "t" }
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Resource limits and the parent-death signal, applied in the child before `exec`.
 pub fn limits(cmd: &mut Command, plan: &AgentPlan) {
     use std::os::unix::process::CommandExt;

@@ -98,6 +98,7 @@ impl Process {
 
     /// Start the agent of `plan`; `offer_shm`: whether to offer it shared memory.
     pub fn spawn_with(plan: &AgentPlan, offer_shm: bool) -> Result<Process, AgentError> {
+        crate::exec::agent::limits::check(plan).map_err(AgentError::new)?;
         let mut launch = sandbox::prepare(plan)?;
         let mut cmd = Command::new(&launch.program);
         launch.environment(&mut cmd);

@@ -6,6 +6,7 @@ use std::process::Command;
 
 /// Whether the limits of `plan` fit under rlsuite's own hard limits (a process cannot
 /// raise a hard limit without privileges); an error names the limit and both values.
+#[allow(clippy::unnecessary_cast)] // rlim_t is u64 on Linux, not everywhere
 pub fn check(plan: &AgentPlan) -> Result<(), String> {
     let hard = |resource| {
         let mut l = libc::rlimit {

@@ -29,4 +29,5 @@ pub mod report;
 pub mod run;
 pub mod signals;
 pub mod suite;
+pub mod text;
 pub mod verify;

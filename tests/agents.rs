@@ -778,3 +778,11 @@ checks:
 
 #[path = "agents/sandbox.rs"]
 mod sandbox;
+
+#[allow(dead_code)]
+mod common;
+
+/// Every output file of a report folder with its bytes.
+fn common_outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    common::outputs(dir)
+}

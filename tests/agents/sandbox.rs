@@ -428,3 +428,64 @@ fn limits_above_the_hard_limit_name_both() {
         assert!(f.contains(limit) && f.contains(says), "{f}");
     }
 }
+
+/// A raw agent whose error line and stderr hold terminal controls and a bidirectional
+/// override.
+const CONTROLS: &str = r#"
+import sys
+sys.stderr.write("\x1b[2J\x1b]0;owned\x07 cleared \u202eexe.txt\x00\n")
+sys.stderr.flush()
+for line in sys.stdin:
+    print("error \x1b]0;pwned\x07 bad \u202egnp.exe \x1b[31mred\x00", flush=True)
+"#;
+
+#[test]
+fn control_characters_from_an_agent_reach_no_output_raw() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "controls.py", CONTROLS);
+    let suite = write(
+        dir.path(),
+        "suite.yaml",
+        "name: t\nseed: 1\nenvironments: {c: {kind: grid_map, rows: ['S..G']}}\n\
+         experiments:\n  - id: a\n    environment: c\n    timesteps: 30\n    \
+         algorithm: {kind: external, command: [python3, controls.py]}\n",
+    );
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .args(["run", "--out"])
+        .arg(&out)
+        .arg(&suite)
+        .output()
+        .unwrap();
+    let raw = |bytes: &[u8]| {
+        let s = String::from_utf8_lossy(bytes);
+        s.chars().find(|&c| {
+            (c < ' ' && c != '\n' && c != '\t' && c != '\r')
+                || ('\u{7f}'..='\u{9f}').contains(&c)
+                || ('\u{202a}'..='\u{202e}').contains(&c)
+                || ('\u{2066}'..='\u{2069}').contains(&c)
+        })
+    };
+    assert_eq!(
+        raw(&o.stderr),
+        None,
+        "terminal: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut seen = 0;
+    for (name, bytes) in super::common_outputs(&out) {
+        assert_eq!(raw(&bytes), None, "{name}");
+        seen += 1;
+    }
+    assert!(seen >= 3, "the outputs were written");
+    let r = results(&out);
+    let f = &r["experiments"][0]["configs"][0]["failure"];
+    assert!(
+        f["message"]
+            .as_str()
+            .unwrap()
+            .contains("\\u{1b}]0;pwned\\u{7}"),
+        "{f}"
+    );
+    assert!(f["stderr"].as_str().unwrap().contains("\\u{202e}"), "{f}");
+}

@@ -174,6 +174,10 @@ fn attempt(
                 f.message = format!("{}; {why}", f.message);
                 f.stderr.push_str(&format!("\n[rlsuite] {why}\n"));
             }
+            // What the agent wrote, made safe for every destination.
+            f.message = crate::text::visible(&f.message, false).into_owned();
+            f.line = f.line.map(|l| crate::text::visible(&l, false).into_owned());
+            f.stderr = crate::text::visible(&f.stderr, true).into_owned();
             w.process = None;
             Outcome::Failed(f)
         }

@@ -34,6 +34,15 @@ class Tries(Agent):
         elif mode == "fork":
             if os.fork() == 0:
                 os._exit(0)
+        elif mode == "threads":
+            import threading
+            done = []
+            ts = [threading.Thread(target=done.append, args=(i,)) for i in range(4)]
+            for t in ts:
+                t.start()
+            for t in ts:
+                t.join()
+            assert sorted(done) == [0, 1, 2, 3]
 
     def select_action(self, state):
         return 1
@@ -126,6 +135,7 @@ fn hostile_hand_ins_are_refused_beside_a_twin_that_passes() {
         ("udp", "", "network"),
         ("signal", "", "signal"),
         ("fork", "", "starting a process"),
+        ("threads", "", ""),
         ("none", "", ""),
     ];
     let grid: Vec<String> = attempts
@@ -162,8 +172,8 @@ fn hostile_hand_ins_are_refused_beside_a_twin_that_passes() {
     let got = outcomes(&r);
     assert_eq!(got.len(), attempts.len(), "{got:?}");
     for ((mode, target, want), (_, failure)) in attempts.iter().zip(&got) {
-        if *mode == "none" {
-            assert_eq!(failure, &None, "the well-behaved agent passes");
+        if *mode == "none" || *mode == "threads" {
+            assert_eq!(failure, &None, "{mode}: the well-behaved agent passes");
             continue;
         }
         let f = failure

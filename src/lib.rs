@@ -24,6 +24,7 @@ pub mod atomic;
 pub mod cli;
 pub mod error;
 pub mod exec;
+pub mod native_agent;
 pub mod outdir;
 pub mod report;
 pub mod run;

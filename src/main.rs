@@ -169,6 +169,13 @@ enum Command {
     /// List environments, algorithms and policies with their parameters and defaults.
     #[command(after_help = EXIT_CODES)]
     List,
+    /// The native reference agent (tabular Q-learning) speaking the agent protocol on stdin
+    /// and stdout; a suite runs it as `command: ["{rlsuite}", native-agent]`.
+    NativeAgent {
+        /// Stay on the pipes (do not take the shared-memory transport).
+        #[arg(long)]
+        pipes: bool,
+    },
     /// Re-render the reports of an output folder from its results.json.
     #[command(after_help = EXIT_CODES)]
     Report {
@@ -285,6 +292,10 @@ fn dispatch(command: Command) -> Result<i32, Error> {
         }
         Command::List => {
             print!("{}", rlsuite::cli::list_text());
+            Ok(EXIT_OK)
+        }
+        Command::NativeAgent { pipes } => {
+            rlsuite::native_agent::serve(pipes);
             Ok(EXIT_OK)
         }
         Command::Validate { suites, args } => {

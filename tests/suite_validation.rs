@@ -52,6 +52,114 @@ fn committed_suites_are_valid() {
     }
 }
 
+/// The files of a fresh clone: those git tracks (or, outside a git checkout, the
+/// source tree without `target/` and hidden entries). Never a build product.
+fn fresh_clone(into: &Path) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tracked = Command::new("git")
+        .args(["ls-files", "-z"])
+        .current_dir(root)
+        .output()
+        .ok()
+        .filter(|o| o.status.success() && !o.stdout.is_empty());
+    let files: Vec<std::path::PathBuf> = match tracked {
+        Some(o) => o
+            .stdout
+            .split(|&b| b == 0)
+            .filter(|f| !f.is_empty())
+            .map(|f| std::path::PathBuf::from(String::from_utf8_lossy(f).into_owned()))
+            .collect(),
+        None => {
+            fn walk(root: &Path, rel: &Path, out: &mut Vec<std::path::PathBuf>) {
+                for e in std::fs::read_dir(root.join(rel)).unwrap().flatten() {
+                    let name = e.file_name();
+                    let n = name.to_string_lossy();
+                    if n.starts_with('.') || (rel.as_os_str().is_empty() && n == "target") {
+                        continue;
+                    }
+                    let r = rel.join(&name);
+                    if e.file_type().unwrap().is_dir() {
+                        walk(root, &r, out);
+                    } else {
+                        out.push(r);
+                    }
+                }
+            }
+            let mut out = Vec::new();
+            walk(root, Path::new(""), &mut out);
+            out
+        }
+    };
+    for f in files {
+        let (from, to) = (root.join(&f), into.join(&f));
+        // Tracked files deleted in the working tree are not part of it.
+        if from.is_file() {
+            std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+            std::fs::copy(&from, &to).unwrap();
+        }
+    }
+    assert!(!into.join("target").exists());
+}
+
+/// `cargo run -- validate suites/*.yaml` on a fresh clone: nothing a suite names may be
+/// a build product that `cargo run` does not make (the native agent is `{rlsuite}
+/// native-agent`, the running binary itself), and the native agent's suite runs there.
+#[test]
+fn committed_suites_validate_and_the_native_agent_runs_on_a_fresh_clone() {
+    let clone = tempfile::tempdir().unwrap();
+    fresh_clone(clone.path());
+    let mut files: Vec<String> = std::fs::read_dir(clone.path().join("suites"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".yaml"))
+        .map(|n| format!("suites/{n}"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 7, "{files:?}");
+    let run = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+            .args(args)
+            .current_dir(clone.path())
+            .env_remove("CARGO_TARGET_DIR")
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let mut args = vec!["validate"];
+    args.extend(files.iter().map(String::as_str));
+    let (code, stdout, stderr) = run(&args);
+    assert_eq!(code, Some(0), "{stderr}");
+    for f in &files {
+        assert!(stdout.contains(&format!("{f}: ok")), "{stdout}");
+    }
+    let (code, _, stderr) = run(&[
+        "run",
+        "suites/agent_speed_native.yaml",
+        "--set",
+        "timesteps=500",
+        "--set",
+        "repetitions=2",
+        "--out",
+        "out",
+        "--quiet",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let results = std::fs::read_to_string(clone.path().join("out/results.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&results).unwrap();
+    let config = &v["experiments"][0]["configs"][0];
+    assert!(
+        config.get("failure").is_none_or(|f| f.is_null()),
+        "{config}"
+    );
+    assert_eq!(config["repetitions"], 2, "{config}");
+    assert!(config["metrics"].is_object(), "{config}");
+}
+
 #[test]
 fn broken_suites_are_rejected_with_the_expected_messages() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/invalid");

@@ -5,22 +5,47 @@
 //! results keep the command as written (no absolute path reaches an output). Every file
 //! the command names, and every file under `files`, is hashed into the agent's digest,
 //! part of the cache key: editing the agent recomputes.
+//!
+//! The program is a file when it contains a `/` (resolved against the suite's folder),
+//! the running rlsuite executable when it is the placeholder [`RLSUITE`] (so a suite can
+//! run `rlsuite native-agent` wherever cargo or `cargo install` put the binary), and a
+//! program looked up on `PATH` otherwise (not hashed). An argument is a file when one of
+//! that name exists in the suite's folder; an argument starting with `-` is an option,
+//! and one that also names a file is refused (the program would read it as an option:
+//! `./-x.py` says it is a file).
+//!
+//! Agent files are opened like suite files ([`crate::suite::file`]): regular files only,
+//! without blocking, hashed in a stream of at most [`MAX_AGENT_FILE_BYTES`] each and
+//! [`MAX_AGENT_BYTES`] in all; each file is hashed once per load ([`FileDigests`]).
 
 use crate::run::algo::external::ExternalParams;
 use crate::suite::expand::Problem;
+use crate::suite::file::{self, FileError};
+use crate::suite::limits::{MAX_AGENT_BYTES, MAX_AGENT_FILE_BYTES};
 use crate::suite::path::{Path, Seg};
 use crate::suite::plan::AgentPlan;
 use sha2::{Digest, Sha256};
+use std::cell::RefCell;
+use std::collections::BTreeMap;
 use std::path::{Path as FsPath, PathBuf};
 
 /// Extensions of script files: an argument ending in one must name an existing file.
 const SCRIPTS: [&str; 8] = [".py", ".sh", ".jl", ".js", ".rb", ".R", ".pl", ".lua"];
 
+/// The program placeholder for the running rlsuite executable.
+pub const RLSUITE: &str = "{rlsuite}";
+
+/// The digests of the agent files read during one load: (SHA-256, size) or the error, by
+/// resolved path.
+pub type FileDigests = RefCell<BTreeMap<PathBuf, Result<([u8; 32], u64), FileError>>>;
+
 /// Resolve `x` against `base` (the suite's folder). `at` maps a path relative to the
-/// algorithm spec (`command[1]`) to its place in the suite.
+/// algorithm spec (`command[1]`) to its place in the suite; `seen` remembers the files
+/// hashed so far.
 pub fn resolve(
     x: &ExternalParams,
     base: &FsPath,
+    seen: &FileDigests,
     at: &dyn Fn(&[Seg]) -> Path,
 ) -> Result<AgentPlan, Vec<Problem>> {
     let base = if base.as_os_str().is_empty() {
@@ -32,53 +57,112 @@ pub fn resolve(
     let mut problems = Vec::new();
     let mut h = Sha256::new();
     h.update(b"rlsuite/agent/v1\n");
+    let mut total = 0u64;
     let mut hash = |written: &str, path: &FsPath, seg: Vec<Seg>, problems: &mut Vec<Problem>| {
-        match std::fs::read(path) {
-            Ok(bytes) => {
+        let r = seen
+            .borrow_mut()
+            .entry(path.to_path_buf())
+            .or_insert_with(|| file::sha256(path, MAX_AGENT_FILE_BYTES))
+            .clone();
+        let problem = match r {
+            Ok((digest, n)) => {
                 h.update(written.as_bytes());
                 h.update(b"\n");
-                h.update(Sha256::digest(&bytes));
-                true
+                h.update(digest);
+                total = total.saturating_add(n);
+                if total <= MAX_AGENT_BYTES {
+                    return;
+                }
+                format!(
+                    "the agent's files have {total} bytes or more with `{written}`; an agent's files may have at most {MAX_AGENT_BYTES} bytes in all"
+                )
             }
-            Err(e) => {
-                problems.push(Problem {
-                    path: at(&seg),
-                    message: format!(
-                        "cannot read the agent file `{written}` (relative to the suite's folder): {e}"
-                    ),
-                });
-                false
-            }
-        }
+            Err(FileError::TooBig(n, limit)) => format!(
+                "the agent file `{written}` has {n} bytes or more; an agent file may have at most {limit} bytes (it is hashed into the cache key)"
+            ),
+            Err(e) => format!(
+                "cannot read the agent file `{written}` (relative to the suite's folder): {e}"
+            ),
+        };
+        problems.push(Problem {
+            path: at(&seg),
+            message: problem,
+        });
     };
     let Some(first) = x.command.first() else {
         return Err(problems);
     };
     let cmd = |i: usize| vec![Seg::Key("command".into()), Seg::Index(i)];
-    let program = if first.contains('/') {
+    let program = if first == RLSUITE {
+        match std::env::current_exe() {
+            Ok(exe) => {
+                hash(first, &exe, cmd(0), &mut problems);
+                exe
+            }
+            Err(e) => {
+                problems.push(Problem {
+                    path: at(&cmd(0)),
+                    message: format!("cannot find the rlsuite executable for `{RLSUITE}`: {e}"),
+                });
+                PathBuf::from(first)
+            }
+        }
+    } else if first.starts_with('{') && first.ends_with('}') {
+        problems.push(Problem {
+            path: at(&cmd(0)),
+            message: format!(
+                "unknown placeholder `{first}`; the one placeholder is `{RLSUITE}` (the rlsuite executable, e.g. `[\"{RLSUITE}\", native-agent]`)"
+            ),
+        });
+        PathBuf::from(first)
+    } else if first.contains('/') {
         let p = base.join(first);
         hash(first, &p, cmd(0), &mut problems);
         p
     } else {
         PathBuf::from(first)
     };
-    let mut args = Vec::with_capacity(x.command.len() - 1);
+    let mut args = Vec::with_capacity(x.command.len().saturating_sub(1));
     for (i, a) in x.command.iter().enumerate().skip(1) {
         let p = base.join(a);
-        if !a.starts_with('-') && p.is_file() {
-            hash(a, &p, cmd(i), &mut problems);
-            args.push(p.to_string_lossy().into_owned());
-        } else {
-            if SCRIPTS.iter().any(|e| a.ends_with(e)) {
-                problems.push(Problem {
-                    path: at(&cmd(i)),
-                    message: format!(
-                        "no agent file `{a}`: paths in `command` are relative to the suite's folder"
-                    ),
-                });
+        // `symlink_metadata` of the link itself would differ from what the program opens.
+        let what = std::fs::metadata(&p).ok().map(|m| m.file_type());
+        let script = SCRIPTS.iter().any(|e| a.ends_with(e));
+        match what {
+            _ if a == RLSUITE => problems.push(Problem {
+                path: at(&cmd(i)),
+                message: format!(
+                    "`{RLSUITE}` stands for the rlsuite executable only as the program (`command[0]`)"
+                ),
+            }),
+            Some(t) if a.starts_with('-') && !t.is_dir() => problems.push(Problem {
+                path: at(&cmd(i)),
+                message: format!(
+                    "`{a}` names a file of the suite's folder but starts with `-`, so the program would read it as an option; write `./{a}`"
+                ),
+            }),
+            _ if a.starts_with('-') => {}
+            Some(t) if t.is_file() => {
+                hash(a, &p, cmd(i), &mut problems);
+                args.push(p.to_string_lossy().into_owned());
+                continue;
             }
-            args.push(a.clone());
+            Some(t) if !t.is_dir() || script => problems.push(Problem {
+                path: at(&cmd(i)),
+                message: format!(
+                    "the agent file `{a}` is not a regular file ({}); paths in `command` are relative to the suite's folder",
+                    file::kind(&t)
+                ),
+            }),
+            None if script => problems.push(Problem {
+                path: at(&cmd(i)),
+                message: format!(
+                    "no agent file `{a}`: paths in `command` are relative to the suite's folder"
+                ),
+            }),
+            _ => {}
         }
+        args.push(a.clone());
     }
     for (i, f) in x.files.iter().enumerate() {
         hash(

@@ -190,13 +190,15 @@ pub(crate) fn build_config(
         }
     }
     let agent = match algorithm.external() {
-        Some(x) => crate::suite::agent::resolve(x, ctx.base_dir, &|at: &[Seg]| {
-            let mut full = vec![Seg::Key("algorithm".into())];
-            full.extend_from_slice(at);
-            prov.map(&full, exp_path)
-        })
-        .map_err(|ps| problems.extend(ps))
-        .ok(),
+        Some(x) => {
+            crate::suite::agent::resolve(x, ctx.base_dir, ctx.agent_files, &|at: &[Seg]| {
+                let mut full = vec![Seg::Key("algorithm".into())];
+                full.extend_from_slice(at);
+                prov.map(&full, exp_path)
+            })
+            .map_err(|ps| problems.extend(ps))
+            .ok()
+        }
         None => None,
     };
     if let Some(env) = &env {

@@ -88,6 +88,8 @@ pub struct Context<'a> {
     pub defaults_broken: bool,
     /// Environments taken out for schema errors: using one is not a second error.
     pub broken_environments: &'a std::collections::BTreeSet<String>,
+    /// External agents' files hashed so far (each is read once per load).
+    pub agent_files: &'a crate::suite::agent::FileDigests,
 }
 
 /// Expand experiment `index` (its JSON object) into configurations.

@@ -28,6 +28,14 @@ pub const HARD_MAX_REPETITIONS: u32 = 100_000;
 /// The most bootstrap resamples of a curve's band (each costs a pass over the
 /// repetitions' plotted points).
 pub const MAX_BAND_RESAMPLES: u32 = 100_000;
+/// The largest file of an external agent that is hashed (its program, a script among its
+/// arguments, an entry of `files:`); read in a stream, never whole.
+pub const MAX_AGENT_FILE_BYTES: u64 = 256 << 20;
+/// The most bytes of files one external agent may have in all.
+pub const MAX_AGENT_BYTES: u64 = 1 << 30;
+/// The most bootstrap resamples of a summary interval, a ranking or an aggregate (each
+/// costs a pass over the repetitions).
+pub const MAX_RESAMPLES: u32 = 100_000;
 /// The longest experiment id and suite name (they name files and folders).
 pub const MAX_ID_LEN: usize = 100;
 

@@ -15,6 +15,7 @@ pub mod config;
 pub mod evaluate;
 pub mod expand;
 pub mod figures;
+pub mod file;
 pub mod label;
 pub mod limits;
 pub mod model;
@@ -70,39 +71,19 @@ pub fn load_plan(file: &str, opts: &LoadOptions) -> Result<Plan> {
 }
 
 /// Read a suite file: a regular file (a FIFO, a device or a folder is refused without
-/// reading it) of at most [`MAX_FILE_BYTES`].
-fn read_suite_file(file: &str) -> Result<Vec<u8>> {
-    use std::io::Read;
-    let m = std::fs::metadata(file)
-        .map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
-    if !m.is_file() {
-        return Err(Error::Usage(format!(
-            "cannot read suite file {file}: not a regular file (a folder, a FIFO or a device)"
-        )));
-    }
-    let too_big = |n: u64| {
-        Error::Invalid(vec![Diagnostic {
-            file: display_path(file),
+/// reading it, and never blocks; [`file`]) of at most [`MAX_FILE_BYTES`].
+fn read_suite_file(name: &str) -> Result<Vec<u8>> {
+    file::read(std::path::Path::new(name), MAX_FILE_BYTES).map_err(|e| match e {
+        file::FileError::TooBig(n, _) => Error::Invalid(vec![Diagnostic {
+            file: display_path(name),
             line: None,
             path: String::new(),
             message: format!(
-                "the file has {n} bytes; a suite file may have at most {MAX_FILE_BYTES}"
+                "the file has {n} bytes or more; a suite file may have at most {MAX_FILE_BYTES}"
             ),
-        }])
-    };
-    if m.len() > MAX_FILE_BYTES {
-        return Err(too_big(m.len()));
-    }
-    let f = std::fs::File::open(file)
-        .map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
-    let mut bytes = Vec::new();
-    f.take(MAX_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| Error::Usage(format!("cannot read suite file {file}: {e}")))?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(too_big(bytes.len() as u64));
-    }
-    Ok(bytes)
+        }]),
+        e => Error::Usage(format!("cannot read suite file {name}: {e}")),
+    })
 }
 
 /// How a suite file is named in diagnostics and outputs: relative to the current folder
@@ -255,6 +236,7 @@ pub fn load_plan_in(
         .and_then(Value::as_object)
         .unwrap_or(&empty);
     let strict = schema::strict_schema();
+    let agent_files = agent::FileDigests::default();
     let ctx = Context {
         root_schema: &strict,
         environments: envs,
@@ -263,6 +245,7 @@ pub fn load_plan_in(
         base_dir,
         defaults_broken: broken.defaults_broken(),
         broken_environments: &broken.environments,
+        agent_files: &agent_files,
     };
     let exps_json = doc_obj
         .get("experiments")

@@ -14,7 +14,8 @@ use std::collections::BTreeMap;
 pub struct ExternalParams {
     /// The program and its arguments, e.g. `[python3, agents/q_learning.py]`. Paths are
     /// relative to the suite file; every argument naming a file is hashed into the cache
-    /// key, so editing the agent recomputes.
+    /// key, so editing the agent recomputes. The program `{rlsuite}` is the running
+    /// rlsuite executable (`["{rlsuite}", native-agent]`: the native reference agent).
     pub command: Vec<String>,
     /// Free-form parameters (numbers, strings, booleans) passed to the agent verbatim.
     #[serde(default)]
@@ -106,7 +107,14 @@ impl ExternalParams {
 /// script (has an extension) followed by the arguments after it, else the file name of
 /// the program: `[python3, agents/q_learning.py]` is `q_learning.py`.
 pub fn agent_name(command: &[String]) -> String {
-    let base = |s: &str| s.rsplit('/').next().unwrap_or(s).to_string();
+    // `{rlsuite}` (the running rlsuite executable) is named `rlsuite`.
+    let base = |s: &str| {
+        s.rsplit('/')
+            .next()
+            .unwrap_or(s)
+            .trim_matches(['{', '}'])
+            .to_string()
+    };
     let script = command
         .iter()
         .enumerate()
@@ -142,6 +150,10 @@ mod tests {
         assert_eq!(
             agent_name(&cmd(&["../target/release/native_agent"])),
             "native_agent"
+        );
+        assert_eq!(
+            agent_name(&cmd(&["{rlsuite}", "native-agent"])),
+            "rlsuite native-agent"
         );
     }
 

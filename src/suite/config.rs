@@ -69,26 +69,35 @@ pub(crate) fn build_config(
         Some(v.clone())
     };
     let env_v = check("environment", "EnvSpec", problems);
-    // A missing setting is reported unless broken `defaults` may have been meant to
-    // supply it (their error is reported already).
-    let missing = |problems: &mut Vec<Problem>, p: Problem| {
-        if !ctx.defaults_broken {
+    // A missing setting is reported unless broken `defaults` (or a misspelt key of the
+    // experiment) may have been meant to supply it (their error is reported already).
+    let missing = |problems: &mut Vec<Problem>, setting: &str, p: Problem| {
+        if !ctx.excused.may_miss(setting) {
             problems.push(p);
         }
     };
-    let Some(alg_v) = check("algorithm", "AlgorithmSpec", problems) else {
+    // An algorithm or policy merged over a broken one of `defaults` is half-made: it is
+    // not checked, and what depends on it is not either; the other settings are.
+    let alg_v = if ctx.excused.tainted("algorithm") {
+        None
+    } else {
+        check("algorithm", "AlgorithmSpec", problems)
+    };
+    if alg_v.is_none() {
         missing(
             problems,
+            "algorithm",
             Problem {
                 path: exp_path.clone(),
                 message: "no algorithm: set `algorithm` in the experiment or in `defaults`".into(),
             },
         );
-        return None;
-    };
+    }
     // Q-value iteration uses no policy: one inherited from `defaults` or set for every
     // experiment by `--set policy.*` is ignored, not checked.
-    let plans = serde_json::from_value::<AlgorithmSpec>(alg_v.clone()).is_ok_and(|a| !a.learns());
+    let plans = alg_v.as_ref().is_some_and(|v| {
+        serde_json::from_value::<AlgorithmSpec>(v.clone()).is_ok_and(|a| !a.learns())
+    });
     let shared = |key: &str| {
         prov.get(&[Seg::Key(key.into())]).is_some_and(|src| {
             src.starts_with(&Path::root().key("defaults"))
@@ -96,7 +105,7 @@ pub(crate) fn build_config(
         })
     };
     let unused_policy = plans && shared("policy");
-    let pol_v = if unused_policy {
+    let pol_v = if unused_policy || ctx.excused.tainted("policy") {
         None
     } else {
         check("policy", "PolicySpec", problems)
@@ -138,50 +147,63 @@ pub(crate) fn build_config(
     if problems.len() > before {
         return None;
     }
-    // Without an environment (an unknown one, reported already) the other parts are
-    // still checked.
+    // Without an environment (an unknown one, reported already) or an algorithm (a broken
+    // one) the other parts are still checked.
     let env: Option<EnvSpec> = match env_v {
         Some(v) => Some(typed(v, "environment", prov, exp_path, problems)?),
         None => None,
     };
-    let algorithm: AlgorithmSpec = typed(alg_v, "algorithm", prov, exp_path, problems)?;
+    let algorithm: Option<AlgorithmSpec> = match alg_v {
+        Some(v) => Some(typed(v, "algorithm", prov, exp_path, problems)?),
+        None => None,
+    };
     let mut policy: Option<PolicySpec> = None;
     let mut notes = Vec::new();
     let policy_src = prov
         .get(&[Seg::Key("policy".into())])
         .filter(|_| pol_v.is_some());
     let inherited = |src: &Path| src.starts_with(&Path::root().key("defaults"));
-    if algorithm.needs_policy() {
-        match pol_v {
-            Some(v) => policy = Some(typed(v, "policy", prov, exp_path, problems)?),
-            None => missing(problems, Problem { path: prov.map(&[Seg::Key("algorithm".into())], exp_path), message: "this algorithm learns from a behaviour policy: set `policy` (e.g. `{kind: epsilon_greedy, epsilon: 0.1}`)".into() }),
+    match &algorithm {
+        // Unknown whether it takes one: the policy given is checked on its own.
+        None => {
+            if let Some(v) = pol_v {
+                policy = Some(typed(v, "policy", prov, exp_path, problems)?);
+            }
         }
-    } else if let Some(src) = policy_src {
-        match (&algorithm, inherited(&src)) {
-            // A policy inherited from `defaults` is simply not used by Q-value iteration.
-            (AlgorithmSpec::QValueIteration(_), true) => {}
-            (AlgorithmSpec::QValueIteration(_), false) => problems.push(Problem {
-                path: src,
-                message: "Q-value iteration takes no policy; remove it".into(),
-            }),
-            (_, true) => notes.push(
-                "the `policy` inherited from `defaults` is ignored: an external agent uses its own behaviour policy".to_string(),
-            ),
-            (_, false) => problems.push(Problem {
-                path: src,
-                message: "an external agent chooses its own actions and takes no `policy`; remove it (its behaviour policy is the agent's own)".into(),
-            }),
+        Some(a) if a.needs_policy() => match pol_v {
+            Some(v) => policy = Some(typed(v, "policy", prov, exp_path, problems)?),
+            None => missing(problems, "policy", Problem { path: prov.map(&[Seg::Key("algorithm".into())], exp_path), message: "this algorithm learns from a behaviour policy: set `policy` (e.g. `{kind: epsilon_greedy, epsilon: 0.1}`)".into() }),
+        },
+        Some(a) => {
+            if let Some(src) = policy_src {
+                match (a, inherited(&src)) {
+                    // A policy inherited from `defaults` is simply not used by Q-value iteration.
+                    (AlgorithmSpec::QValueIteration(_), true) => {}
+                    (AlgorithmSpec::QValueIteration(_), false) => problems.push(Problem {
+                        path: src,
+                        message: "Q-value iteration takes no policy; remove it".into(),
+                    }),
+                    (_, true) => notes.push(
+                        "the `policy` inherited from `defaults` is ignored: an external agent uses its own behaviour policy".to_string(),
+                    ),
+                    (_, false) => problems.push(Problem {
+                        path: src,
+                        message: "an external agent chooses its own actions and takes no `policy`; remove it (its behaviour policy is the agent's own)".into(),
+                    }),
+                }
+            }
         }
     }
-    if algorithm.learns() {
+    if algorithm.as_ref().is_some_and(AlgorithmSpec::learns) {
+        let budget = ["timesteps", "episodes"];
         match (ints.get("timesteps"), ints.get("episodes")) {
-            (None, None) => missing(problems, Problem {
+            (None, None) if !budget.iter().any(|k| ctx.excused.may_miss(k)) => problems.push(Problem {
                 path: exp_path.clone(),
                 message:
                     "no budget: set `timesteps` or `episodes` (in the experiment or in `defaults`)"
                         .into(),
             }),
-            (None, Some(_)) if !ints.contains_key("max_episode_length") => missing(problems, Problem {
+            (None, Some(_)) if !ints.contains_key("max_episode_length") => missing(problems, "max_episode_length", Problem {
                 path: prov.map(&[Seg::Key("episodes".into())], exp_path),
                 message: "an episode budget needs `max_episode_length` too: an episode that never reaches a terminal state would otherwise run forever".into(),
             }),
@@ -189,7 +211,7 @@ pub(crate) fn build_config(
             _ => {}
         }
     }
-    let agent = match algorithm.external() {
+    let agent = match algorithm.as_ref().and_then(AlgorithmSpec::external) {
         Some(x) => {
             crate::suite::agent::resolve(x, ctx.base_dir, ctx.agent_files, &|at: &[Seg]| {
                 let mut full = vec![Seg::Key("algorithm".into())];
@@ -204,14 +226,16 @@ pub(crate) fn build_config(
     if let Some(env) = &env {
         relative_problems(env.problems(), "environment", prov, exp_path, problems);
     }
-    relative_problems(algorithm.problems(), "algorithm", prov, exp_path, problems);
+    if let Some(a) = &algorithm {
+        relative_problems(a.problems(), "algorithm", prov, exp_path, problems);
+    }
     if let Some(p) = &policy {
         relative_problems(p.problems(), "policy", prov, exp_path, problems);
     }
     if problems.len() > before {
         return None;
     }
-    let env = env?;
+    let (env, algorithm) = (env?, algorithm?);
     let needs_budget = algorithm.learns();
     let budget = Budget {
         timesteps: if needs_budget {

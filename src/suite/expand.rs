@@ -83,9 +83,10 @@ pub struct Context<'a> {
     pub forced: &'a [(Option<usize>, Path, Value, String)],
     /// The suite file's folder: external agents' paths are relative to it.
     pub base_dir: &'a std::path::Path,
-    /// `defaults` lost keys to schema errors: a missing setting is then not reported
-    /// (`defaults` may have been meant to supply it; its error is reported already).
-    pub defaults_broken: bool,
+    /// Settings lost to schema errors (of `defaults`, or a misspelt key of the
+    /// experiment): missing, they are not reported (`defaults` may have been meant to
+    /// supply them; their error is reported already), and half-made ones are not checked.
+    pub excused: crate::suite::recover::Excused,
     /// Environments taken out for schema errors: using one is not a second error.
     pub broken_environments: &'a std::collections::BTreeSet<String>,
     /// External agents' files hashed so far (each is read once per load).
@@ -319,7 +320,7 @@ fn resolve_environment(
     let name = match cfg.get("environment") {
         Some(Value::String(s)) => s.clone(),
         Some(Value::Object(_)) => return true,
-        None if ctx.defaults_broken => return false,
+        None if ctx.excused.may_miss("environment") => return false,
         None => {
             problems.push(Problem {
                 path: exp_path.clone(),

@@ -243,7 +243,7 @@ pub fn load_plan_in(
         defaults,
         forced: &forced,
         base_dir,
-        defaults_broken: broken.defaults_broken(),
+        excused: Default::default(),
         broken_environments: &broken.environments,
         agent_files: &agent_files,
     };
@@ -265,7 +265,7 @@ pub fn load_plan_in(
         }
         let before = problems.len();
         let ctx = Context {
-            defaults_broken: ctx.defaults_broken || broken.incomplete.contains(&i),
+            excused: broken.excused(i),
             ..ctx
         };
         let (mut configs, grid_keys) = expand::expand_experiment(&ctx, i, ej, &mut problems);

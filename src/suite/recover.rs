@@ -40,6 +40,33 @@ pub struct Broken {
     pub fatal: bool,
 }
 
+/// The settings of one experiment that depend on a broken part of the suite. An error in
+/// one inherited setting takes out only what depends on that setting: with a misspelt
+/// key in `defaults.algorithm`, the experiment's algorithm is neither checked (it would
+/// lack the misspelt key) nor required, and whether it needs a policy or a budget is
+/// unknown; its environment, policy and budget are still checked.
+#[derive(Clone, Debug, Default)]
+pub struct Excused {
+    /// Any setting may be missing (`defaults` is not a mapping or has a misspelt key, or
+    /// the experiment lost a misspelt key: each may have been any of them).
+    pub all: bool,
+    /// The settings `defaults` lost to schema errors.
+    pub keys: BTreeSet<String>,
+}
+
+impl Excused {
+    /// Whether a missing `setting` goes unreported (its cause is reported already).
+    pub fn may_miss(&self, setting: &str) -> bool {
+        self.all || self.keys.contains(setting)
+    }
+
+    /// Whether `setting` is inherited half-made from broken `defaults`: it is then not
+    /// checked, and nothing that depends on it is.
+    pub fn tainted(&self, setting: &str) -> bool {
+        self.keys.contains(setting)
+    }
+}
+
 /// Top-level scalar keys that can be replaced by a placeholder after a schema error.
 const SCALARS: [&str; 4] = ["name", "title", "description", "seed"];
 
@@ -85,6 +112,20 @@ impl Broken {
     /// Whether `defaults` lost any key: experiments may then miss what it would supply.
     pub fn defaults_broken(&self) -> bool {
         self.defaults_whole || !self.defaults.is_empty()
+    }
+
+    /// What experiment `index` is excused of: the settings it may miss, and those it
+    /// inherits half-made from broken `defaults`.
+    pub fn excused(&self, index: usize) -> Excused {
+        // A misspelt key of `defaults` itself (`timestep`) may have been any setting.
+        let unknown = self
+            .defaults
+            .iter()
+            .any(|k| !crate::suite::expand::SETTINGS.contains(&k.as_str()));
+        Excused {
+            all: self.defaults_whole || unknown || self.incomplete.contains(&index),
+            keys: self.defaults.clone(),
+        }
     }
 
     /// Take the broken parts out of `doc` so that the rest deserialises and can be checked.

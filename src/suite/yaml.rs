@@ -5,6 +5,7 @@
 //! swapped in here without touching anything else.
 
 use serde_json::{Map, Number, Value};
+use std::cell::RefCell;
 
 /// A YAML problem: message and 1-based (line, column) where known.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,24 +70,237 @@ fn check_flow_depth(text: &str) -> Result<(), YamlError> {
     Ok(())
 }
 
+/// The most values anchors and aliases may add to a document beyond those written in it:
+/// an alias repeats its anchor's values, so a few lines of aliases of aliases (an "alias
+/// bomb") could otherwise expand to billions.
+pub const MAX_ALIAS_VALUES: u64 = 1_000_000;
+
 /// Parse YAML text into a JSON value tree (mapping keys become strings).
+///
+/// The tree is built straight from the parser's events ([`Node`]), counting values: a
+/// document may hold the values written in it (at most one per byte) plus
+/// [`MAX_ALIAS_VALUES`], and a refusal names the path being built, so it is located at the
+/// alias that went over.
 pub fn parse(text: &str) -> Result<Value, YamlError> {
     check_flow_depth(text)?;
-    let v: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| {
-        let line = e.location().map(|l| (l.line(), l.column()));
-        // serde_yaml appends " at line L column C"; the location is reported separately.
-        let mut message = e.to_string();
-        if let Some(i) = message.find(" at line ") {
-            message.truncate(i);
+    let state = RefCell::new(State {
+        path: Vec::new(),
+        values: 0,
+        budget: (text.len() as u64).saturating_add(MAX_ALIAS_VALUES),
+        failed: None,
+    });
+    let de = serde_yaml::Deserializer::from_str(text);
+    let r = serde::de::DeserializeSeed::deserialize(Node { state: &state }, de);
+    let st = state.into_inner();
+    match r {
+        Ok(v) => Ok(v.unwrap_or(Value::Null)),
+        Err(e) => {
+            if let Some((path, message)) = st.failed {
+                return Err(at(&path, message));
+            }
+            let line = e.location().map(|l| (l.line(), l.column()));
+            // serde_yaml appends " at line L column C"; the location is reported separately.
+            let mut message = e.to_string();
+            if let Some(i) = message.find(" at line ") {
+                message.truncate(i);
+            }
+            if message.starts_with("repetition limit exceeded") {
+                // The parser's own alias limit: located at the path being built.
+                return Err(at(
+                    &show(&st.path),
+                    format!(
+                        "YAML aliases repeat their anchors too often (an alias bomb?); a suite's aliases may add at most {MAX_ALIAS_VALUES} values"
+                    ),
+                ));
+            }
+            let (message, line) = explain(text, message, line);
+            Err(YamlError {
+                message: format!("YAML syntax error: {message}"),
+                line,
+                path: None,
+            })
         }
-        let (message, line) = explain(text, message, line);
-        YamlError {
-            message: format!("YAML syntax error: {message}"),
-            line,
-            path: None,
+    }
+}
+
+/// The parse's shared state: the path being built, the values so far, and the problem
+/// found by a [`Node`] (its path and message), if any.
+struct State {
+    path: Vec<Seg>,
+    values: u64,
+    budget: u64,
+    failed: Option<(String, String)>,
+}
+
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+fn show(path: &[Seg]) -> String {
+    let mut s = String::new();
+    for seg in path {
+        match seg {
+            Seg::Key(k) if s.is_empty() => s.push_str(k),
+            Seg::Key(k) => {
+                s.push('.');
+                s.push_str(k);
+            }
+            Seg::Index(i) => s.push_str(&format!("[{i}]")),
         }
-    })?;
-    to_json(v, "", 0)
+    }
+    s
+}
+
+/// One value of the document, at the state's path; `None` for an empty document.
+struct Node<'a> {
+    state: &'a RefCell<State>,
+}
+
+impl Node<'_> {
+    /// Fail with `message` at the current path.
+    fn fail<E: serde::de::Error>(&self, message: String) -> E {
+        let mut st = self.state.borrow_mut();
+        let path = show(&st.path);
+        st.failed = Some((path, message.clone()));
+        E::custom(message)
+    }
+
+    /// Count one more value against the budget.
+    fn count<E: serde::de::Error>(&self) -> Result<(), E> {
+        let over = {
+            let mut st = self.state.borrow_mut();
+            st.values += 1;
+            st.values > st.budget
+        };
+        if over {
+            return Err(self.fail(format!(
+                "YAML aliases expand to too many values (an alias bomb?); a suite's aliases may add at most {MAX_ALIAS_VALUES} values to those written"
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for Node<'_> {
+    type Value = Option<Value>;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        if self.state.borrow().path.len() > MAX_DEPTH {
+            return Err(self.fail(format!(
+                "lists and mappings nested more than {MAX_DEPTH} deep"
+            )));
+        }
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Node<'_> {
+    type Value = Option<Value>;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a YAML value")
+    }
+    fn visit_bool<E: serde::de::Error>(self, b: bool) -> Result<Self::Value, E> {
+        self.count()?;
+        Ok(Some(Value::Bool(b)))
+    }
+    fn visit_i64<E: serde::de::Error>(self, i: i64) -> Result<Self::Value, E> {
+        self.count()?;
+        Ok(Some(Value::Number(i.into())))
+    }
+    fn visit_u64<E: serde::de::Error>(self, u: u64) -> Result<Self::Value, E> {
+        self.count()?;
+        Ok(Some(Value::Number(u.into())))
+    }
+    fn visit_i128<E: serde::de::Error>(self, i: i128) -> Result<Self::Value, E> {
+        self.visit_f64(i as f64)
+    }
+    fn visit_u128<E: serde::de::Error>(self, u: u128) -> Result<Self::Value, E> {
+        self.visit_f64(u as f64)
+    }
+    fn visit_f64<E: serde::de::Error>(self, f: f64) -> Result<Self::Value, E> {
+        self.count()?;
+        match Number::from_f64(f) {
+            Some(n) => Ok(Some(Value::Number(n))),
+            None => Err(self.fail(format!("expected a finite number, found {f}"))),
+        }
+    }
+    fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Self::Value, E> {
+        self.count()?;
+        Ok(Some(Value::String(s.to_string())))
+    }
+    fn visit_string<E: serde::de::Error>(self, s: String) -> Result<Self::Value, E> {
+        self.count()?;
+        Ok(Some(Value::String(s)))
+    }
+    fn visit_unit<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+        self.count()?;
+        Ok(Some(Value::Null))
+    }
+    fn visit_none<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+        Ok(None)
+    }
+    fn visit_some<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        serde::de::DeserializeSeed::deserialize(self, d)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        self.count()?;
+        let mut out = Vec::new();
+        loop {
+            self.state.borrow_mut().path.push(Seg::Index(out.len()));
+            let Some(item) = seq.next_element_seed(Node { state: self.state })? else {
+                self.state.borrow_mut().path.pop();
+                break;
+            };
+            self.state.borrow_mut().path.pop();
+            out.push(item.unwrap_or(Value::Null));
+        }
+        Ok(Some(Value::Array(out)))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        self.count()?;
+        let mut out = Map::new();
+        while let Some(key) = map.next_key_seed(Node { state: self.state })? {
+            let key = match key.unwrap_or(Value::Null) {
+                Value::String(s) => s,
+                Value::Number(n) => n.to_string(),
+                Value::Bool(b) => b.to_string(),
+                other => {
+                    return Err(self.fail(format!(
+                        "mapping keys must be plain strings, found {}",
+                        match other {
+                            Value::Null => "null",
+                            Value::Array(_) => "a list",
+                            _ => "a mapping",
+                        }
+                    )));
+                }
+            };
+            if key == "<<" {
+                return Err(self
+                    .fail("YAML merge keys (`<<`) are not supported; write the keys out".into()));
+            }
+            self.state.borrow_mut().path.push(Seg::Key(key.clone()));
+            if out.contains_key(&key) {
+                return Err(self.fail(format!(
+                    "duplicate key `{key}`: a mapping names each key once"
+                )));
+            }
+            let value = map.next_value_seed(Node { state: self.state })?;
+            self.state.borrow_mut().path.pop();
+            out.insert(key, value.unwrap_or(Value::Null));
+        }
+        Ok(Some(Value::Object(out)))
+    }
+    fn visit_enum<A: serde::de::EnumAccess<'de>>(self, data: A) -> Result<Self::Value, A::Error> {
+        let (tag, _) = data.variant::<String>()?;
+        let tag = if tag.starts_with('!') {
+            tag
+        } else {
+            format!("!{tag}")
+        };
+        Err(self.fail(format!("YAML tags are not supported, found `{tag}`")))
+    }
 }
 
 /// The parser's message made actionable for the usual causes (tabs, mis-indented keys, a
@@ -152,79 +366,6 @@ pub fn parse_value(text: &str) -> Result<Value, YamlError> {
         return Ok(Value::String(String::new()));
     }
     parse(text)
-}
-
-fn to_json(v: serde_yaml::Value, path: &str, depth: usize) -> Result<Value, YamlError> {
-    use serde_yaml::Value as Y;
-    if depth > MAX_DEPTH {
-        return Err(at(
-            path,
-            format!("lists and mappings nested more than {MAX_DEPTH} deep"),
-        ));
-    }
-    Ok(match v {
-        Y::Null => Value::Null,
-        Y::Bool(b) => Value::Bool(b),
-        Y::Number(n) => {
-            if let Some(i) = n.as_u64() {
-                Value::Number(i.into())
-            } else if let Some(i) = n.as_i64() {
-                Value::Number(i.into())
-            } else {
-                let f = n.as_f64().unwrap_or(f64::NAN);
-                match Number::from_f64(f) {
-                    Some(n) => Value::Number(n),
-                    None => {
-                        return Err(at(path, format!("expected a finite number, found {f}")));
-                    }
-                }
-            }
-        }
-        Y::String(s) => Value::String(s),
-        Y::Sequence(items) => {
-            let mut out = Vec::with_capacity(items.len());
-            for (i, item) in items.into_iter().enumerate() {
-                out.push(to_json(item, &format!("{path}[{i}]"), depth + 1)?);
-            }
-            Value::Array(out)
-        }
-        Y::Mapping(m) => {
-            let mut out = Map::new();
-            for (k, v) in m {
-                let key = match k {
-                    Y::String(s) => s,
-                    Y::Number(n) => n.to_string(),
-                    Y::Bool(b) => b.to_string(),
-                    other => {
-                        return Err(at(
-                            path,
-                            format!("mapping keys must be plain strings, found {other:?}"),
-                        ));
-                    }
-                };
-                if key == "<<" {
-                    return Err(at(
-                        path,
-                        "YAML merge keys (`<<`) are not supported; write the keys out".into(),
-                    ));
-                }
-                let child = if path.is_empty() {
-                    key.clone()
-                } else {
-                    format!("{path}.{key}")
-                };
-                let value = to_json(v, &child, depth + 1)?;
-                out.insert(key, value);
-            }
-            Value::Object(out)
-        }
-        Y::Tagged(t) => {
-            return Err(at(
-                path,
-                format!("YAML tags are not supported, found `{}`", t.tag),
-            ));
-        }
-    })
 }
 
 #[cfg(test)]

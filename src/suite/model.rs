@@ -278,15 +278,16 @@ pub struct StatisticsOptions {
     /// The bootstrap interval: `bca` (bias-corrected and accelerated, default) or
     /// `percentile`.
     pub bootstrap: BootstrapMethod,
-    /// Bootstrap resamples (the generator is derived from the suite seed, so intervals are
-    /// byte-stable).
+    /// Bootstrap resamples of summary intervals, rankings and aggregates, 1 to 100000
+    /// (the generator is derived from the suite seed, so intervals are byte-stable).
     pub resamples: u32,
     /// The bands of curves: `student_t` (default: the pointwise Student-t interval) or
     /// `bootstrap` (the pointwise percentile bootstrap interval over repetitions, seeded
     /// from the suite seed and the curve's identity).
     #[serde(skip_serializing_if = "BandMethod::is_student_t")]
     pub bands: BandMethod,
-    /// Bootstrap resamples of each curve's band (with `bands: bootstrap`; default 1000).
+    /// Bootstrap resamples of each curve's band (with `bands: bootstrap`; default 1000;
+    /// 1 to 100000).
     #[serde(skip_serializing_if = "is_default_band_resamples")]
     pub band_resamples: u32,
 }

@@ -1,9 +1,10 @@
 //! The suite-level rules, checked once the file fits the schema: the suite's name and
 //! the experiments' ids (slugs, unique, not too long: they name folders and files), each
 //! environment's own problems, the report options (final fraction, points, smoothing,
-//! band resamples), and checks that name an experiment of the suite.
+//! resamples and band resamples), and checks that name an experiment of the suite.
 
 use crate::suite::expand::Problem;
+use crate::suite::limits::MAX_RESAMPLES;
 use crate::suite::model::SuiteFile;
 use crate::suite::path::Path;
 use crate::suite::recover::Broken;
@@ -72,6 +73,16 @@ pub fn problems(suite: &SuiteFile, broken: &Broken) -> Vec<Problem> {
         });
     }
     check_smoothing(&r.smoothing, &at("report").key("smoothing"), &mut problems);
+    // Summary intervals, rankings and aggregates resample whatever `interval` says.
+    let resamples = r.statistics.resamples;
+    if !(1..=MAX_RESAMPLES).contains(&resamples) {
+        problems.push(Problem {
+            path: at("report").key("statistics").key("resamples"),
+            message: format!(
+                "expected between 1 and {MAX_RESAMPLES} bootstrap resamples, found {resamples}"
+            ),
+        });
+    }
     let band_resamples = r.statistics.band_resamples;
     if r.statistics.bands == model::BandMethod::Bootstrap
         && !(1..=MAX_BAND_RESAMPLES).contains(&band_resamples)

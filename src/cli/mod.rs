@@ -25,13 +25,18 @@ pub fn plan_text(plan: &Plan) -> String {
         }
         let mut exp_runs = 0u64;
         let mut exp_steps = 0u64;
+        let (mut exp_dp, mut exp_transitions) = (0u64, 0u64);
         for c in &e.configs {
             let reps = c.repetitions as u64;
+            let (transitions, sweeps, work) = crate::suite::limits::dp_work(c);
             let budget = match (c.budget.timesteps, c.budget.episodes) {
                 (Some(t), _) => format!("{t} steps"),
                 (None, Some(n)) => format!("{n} episodes"),
+                (None, None) if sweeps > 0 => format!("<= {} sweeps", group(sweeps)),
                 (None, None) => "to convergence".to_string(),
             };
+            exp_dp = exp_dp.saturating_add(work);
+            exp_transitions = exp_transitions.max(transitions);
             let steps = c.budget.timesteps.unwrap_or(0).saturating_mul(reps);
             exp_runs = exp_runs.saturating_add(reps);
             exp_steps = exp_steps.saturating_add(steps);
@@ -55,6 +60,14 @@ pub fn plan_text(plan: &Plan) -> String {
             exp_runs,
             group(exp_steps)
         );
+        if exp_dp > 0 {
+            let _ = writeln!(
+                s,
+                "  dynamic programming: at most {} transition updates (up to {} transitions x max_sweeps)",
+                group(exp_dp),
+                group(exp_transitions)
+            );
+        }
         if let Some(spec) = &e.evaluate {
             let (_, steps, bound) = crate::suite::evaluate::bound(e);
             let _ = writeln!(
@@ -83,6 +96,15 @@ pub fn plan_text(plan: &Plan) -> String {
             String::new()
         }
     );
+    let dp = plan.dp_work();
+    if dp > 0 {
+        let _ = writeln!(
+            s,
+            "dynamic programming: at most {} transition updates (transitions x max_sweeps; limit {} without --allow-large)",
+            group(dp),
+            group(crate::suite::limits::MAX_DP_WORK)
+        );
+    }
     s
 }
 

@@ -1,10 +1,12 @@
 //! The suite's size limits, checked before the work they limit: the file's size and the
 //! magnitude of its numbers, the configurations its grids expand to (from the list
-//! lengths, before anything is expanded), and the runs, repetitions and environment
-//! steps of the expanded plan (`--allow-large` raises the soft limits, never the hard
-//! ones).
+//! lengths, before anything is expanded), and the runs, repetitions, environment steps
+//! and dynamic programming work (transitions x sweeps) of the expanded plan
+//! (`--allow-large` raises the soft limits, never the hard ones).
 
 use crate::error::{Diagnostic, Error, Result};
+use crate::run::algo::AlgorithmSpec;
+use crate::run::env::EnvSpec;
 use crate::suite::evaluate;
 use crate::suite::path::Path;
 use crate::suite::plan::{self, Plan};
@@ -14,6 +16,10 @@ use serde_json::{Map, Value};
 pub const MAX_RUNS: u64 = 20_000;
 /// Environment steps above which a suite needs `--allow-large` to run.
 pub const MAX_STEPS: u64 = 5_000_000_000;
+/// Transition updates of Q-value iteration (the model's transitions times `max_sweeps`,
+/// over the suite) above which a suite needs `--allow-large` to run: an update costs
+/// about what an environment step does.
+pub const MAX_DP_WORK: u64 = 5_000_000_000;
 
 /// The largest suite file read (bytes).
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
@@ -162,6 +168,27 @@ pub fn check_plan_size(
             )]));
         }
     }
+    let dp = plan.dp_work();
+    if !allow_large && dp > MAX_DP_WORK {
+        // Located at the configuration with the most work.
+        let (i, c, (t, sweeps, w)) = plan
+            .experiments
+            .iter()
+            .enumerate()
+            .flat_map(|(i, e)| e.configs.iter().map(move |c| (i, c, dp_work(c))))
+            .max_by_key(|x| x.2.2)
+            .expect("work above the limit has a configuration");
+        return Err(Error::Invalid(vec![diag(
+            &at("experiments")
+                .index(i)
+                .key("algorithm")
+                .key("max_sweeps"),
+            format!(
+                "Q-value iteration of `{}` may take {w} transition updates ({t} transitions of environment `{}` x max_sweeps {sweeps}), {dp} in all the suite's; the limit on dynamic programming work is {MAX_DP_WORK} transition updates: lower `max_sweeps`, or pass --allow-large to confirm",
+                c.label, c.environment_name
+            ),
+        )]));
+    }
     if runs > HARD_MAX_RUNS {
         return Err(Error::Invalid(vec![Diagnostic {
             file: file.into(),
@@ -218,6 +245,51 @@ impl Plan {
     }
 }
 
+impl Plan {
+    /// The transition updates Q-value iteration may take over the plan, at most
+    /// ([`dp_work`]; evaluation stages rerun learners only).
+    pub fn dp_work(&self) -> u64 {
+        self.experiments
+            .iter()
+            .flat_map(|e| &e.configs)
+            .fold(0u64, |w, c| w.saturating_add(dp_work(c).2))
+    }
+}
+
+/// An upper bound of the transitions `(state, action, outcome)` of `env`'s model, from its
+/// parameters (nothing is built).
+pub fn transition_bound(env: &EnvSpec) -> u64 {
+    let m =
+        |a: usize, b: usize, c: usize| (a as u64).saturating_mul(b as u64).saturating_mul(c as u64);
+    match env {
+        // Without wind, and with the wind at one or (stochastic) three strengths.
+        EnvSpec::WindyGridworld(p) => m(p.width.saturating_mul(p.height), p.moves.n_actions(), 4),
+        // The intended move and the two perpendicular ones.
+        EnvSpec::GridMap(p) => {
+            let width = p.rows.iter().map(|r| r.chars().count()).max().unwrap_or(0);
+            m(p.rows.len().saturating_mul(width), 4, 3)
+        }
+        EnvSpec::TabularMdp(p) => p.states.iter().flat_map(|s| &s.actions).fold(0u64, |n, a| {
+            n.saturating_add(m(a.copies, a.outcomes.len(), 1))
+        }),
+        EnvSpec::RandomMdp(p) => m(p.n_states, p.n_actions, p.branching),
+        EnvSpec::Bandit(p) => m(p.arms, 1, 1),
+    }
+}
+
+/// The dynamic programming work of configuration `c`: (transitions, sweeps at most,
+/// transition updates at most); zero for a learner.
+pub fn dp_work(c: &plan::RunConfig) -> (u64, u64, u64) {
+    match &c.algorithm {
+        AlgorithmSpec::QValueIteration(p) => {
+            let t = transition_bound(&c.environment);
+            let sweeps = p.max_sweeps as u64;
+            (t, sweeps, t.saturating_mul(sweeps))
+        }
+        _ => (0, 0, 0),
+    }
+}
+
 /// The bound [`Plan::episode_step_bound`] counts for one configuration (all repetitions).
 pub fn config_step_bound(c: &plan::RunConfig) -> u64 {
     let reps = c.repetitions as u64;
@@ -227,7 +299,7 @@ pub fn config_step_bound(c: &plan::RunConfig) -> u64 {
         c.budget.max_episode_length,
         &c.algorithm,
     ) {
-        (_, _, _, crate::run::algo::AlgorithmSpec::QValueIteration(p)) => {
+        (_, _, _, AlgorithmSpec::QValueIteration(p)) => {
             p.rollout_episodes.saturating_mul(p.rollout_max_length)
         }
         (None, Some(n), Some(t), _) => n.saturating_mul(t),

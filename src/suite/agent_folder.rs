@@ -8,10 +8,15 @@
 //! followed). The agents become `--set experiments[i].grid.algorithm.command=[...]`
 //! overrides, with paths relative to the suite's folder as a suite names them, so the
 //! results record them like any override and the reproducibility command repeats them.
+//!
+//! The relative path is computed between the real (symbolic links resolved) folders of the
+//! suite and of the agents, so that the kernel, which resolves `..` after following links,
+//! opens exactly the file listed, however the suite was reached. A name that looks like an
+//! option (`-rf.py`) is written `./-rf.py`, so no program reads it as one.
 
 use crate::error::{Error, Result};
 use crate::suite::{LoadOptions, load_plan};
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 
 /// The most agents a folder may hold.
 pub const MAX_AGENTS: usize = 10_000;
@@ -36,12 +41,19 @@ pub fn overrides(suite_file: &str, dir: &Path, opts: &LoadOptions) -> Result<Vec
     }
     let agents = list(dir)?;
     let base = Path::new(suite_file).parent().unwrap_or(Path::new(""));
-    let base = absolute(base)?;
+    let base = real(base)?;
     let commands: Vec<Vec<String>> = agents
         .iter()
         .map(|(file, python)| {
             let rel = relative(&base, file);
             let rel = rel.to_string_lossy().into_owned();
+            // `./` keeps a name from being read as an option (`-rf.py`) and a bare
+            // program name from being looked up on `PATH`.
+            let rel = if rel.starts_with('-') {
+                format!("./{rel}")
+            } else {
+                rel
+            };
             if *python {
                 vec!["python3".to_string(), rel]
             } else if rel.contains('/') {
@@ -59,7 +71,8 @@ pub fn overrides(suite_file: &str, dir: &Path, opts: &LoadOptions) -> Result<Vec
         .collect())
 }
 
-/// The agents of `dir`: absolute paths in file-name order, and whether each is Python.
+/// The agents of `dir`: real paths (links of the folders above resolved) in file-name
+/// order, and whether each is Python.
 fn list(dir: &Path) -> Result<Vec<(PathBuf, bool)>> {
     let shown = dir.display();
     let meta = std::fs::symlink_metadata(dir)
@@ -74,7 +87,7 @@ fn list(dir: &Path) -> Result<Vec<(PathBuf, bool)>> {
             }
         )));
     }
-    let dir = absolute(dir)?;
+    let dir = real(dir)?;
     let entries = std::fs::read_dir(&dir)
         .map_err(|e| Error::Usage(format!("--agents {shown}: cannot list the folder: {e}")))?;
     let mut agents = Vec::new();
@@ -128,33 +141,19 @@ fn list(dir: &Path) -> Result<Vec<(PathBuf, bool)>> {
     Ok(agents)
 }
 
-fn absolute(p: &Path) -> Result<PathBuf> {
+/// The real path of the folder `p`: absolute, links followed, `.` and `..` resolved the
+/// way the kernel resolves them.
+fn real(p: &Path) -> Result<PathBuf> {
     let p = if p.as_os_str().is_empty() {
         Path::new(".")
     } else {
         p
     };
-    std::path::absolute(p)
-        .map(|a| normalize(&a))
+    std::fs::canonicalize(p)
         .map_err(|e| Error::Usage(format!("cannot resolve {}: {e}", p.display())))
 }
 
-/// `.` and `..` resolved lexically (no link is followed).
-fn normalize(p: &Path) -> PathBuf {
-    let mut out = PathBuf::new();
-    for c in p.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir => {
-                out.pop();
-            }
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// `to` relative to the folder `from` (both absolute and normalized).
+/// `to` relative to the folder `from` (both real paths: no link, `.` or `..` in them).
 fn relative(from: &Path, to: &Path) -> PathBuf {
     let (f, t): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
     let common = f.iter().zip(&t).take_while(|(a, b)| a == b).count();
@@ -181,9 +180,5 @@ mod tests {
         );
         assert_eq!(r("/w/suites", "/w/suites/a.py"), Path::new("a.py"));
         assert_eq!(r("/w", "/w/x/y/a.py"), Path::new("x/y/a.py"));
-        assert_eq!(
-            normalize(Path::new("/w/suites/../class/./a")),
-            Path::new("/w/class/a")
-        );
     }
 }

@@ -277,10 +277,10 @@ fn main() -> ExitCode {
 fn render(e: &Error, suite_file: Option<&str>) -> String {
     // Only a located error needs the text, and only a file of reasonable size is read again.
     let located = matches!(e, Error::Invalid(ds) if ds.iter().any(|d| d.line.is_some()));
-    let source = suite_file
-        .filter(|_| located)
-        .filter(|f| std::fs::metadata(f).is_ok_and(|m| m.len() <= 4 << 20))
-        .and_then(|f| Some((suite::display_path(f), std::fs::read_to_string(f).ok()?)));
+    let source = suite_file.filter(|_| located).and_then(|f| {
+        let bytes = suite::file::read(std::path::Path::new(f), 4 << 20).ok()?;
+        Some((suite::display_path(f), String::from_utf8(bytes).ok()?))
+    });
     e.render(source.as_slice())
 }
 

@@ -107,7 +107,7 @@ pub fn resolve(
                 PathBuf::from(first)
             }
         }
-    } else if first.starts_with('{') && first.ends_with('}') {
+    } else if first.starts_with('{') {
         problems.push(Problem {
             path: at(&cmd(0)),
             message: format!(
@@ -184,4 +184,57 @@ pub fn resolve(
         cpu_seconds: x.cpu_seconds,
         memory_mb: x.memory_mb,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(command: &[&str], files: &[&str]) -> ExternalParams {
+        serde_json::from_value(serde_json::json!({"command": command, "files": files})).unwrap()
+    }
+
+    fn at(p: &[Seg]) -> Path {
+        Path(p.to_vec())
+    }
+
+    #[test]
+    fn the_placeholder_is_the_running_executable_and_nothing_else() {
+        let seen = FileDigests::default();
+        let base = FsPath::new(".");
+        let a = resolve(&params(&[RLSUITE, "native-agent"], &[]), base, &seen, &at).unwrap();
+        assert_eq!(a.program, std::env::current_exe().unwrap());
+        assert_eq!(a.args, ["native-agent"]);
+        for (command, message) in [
+            (
+                vec!["{rlsuite_bin_dir}/native_agent"],
+                "unknown placeholder",
+            ),
+            (vec!["{rlsuite"], "unknown placeholder"),
+            (vec!["python3", RLSUITE], "only as the program"),
+        ] {
+            let e = resolve(&params(&command, &[]), base, &seen, &at).unwrap_err();
+            assert!(e[0].message.contains(message), "{command:?}: {e:?}");
+            assert_eq!(
+                e[0].path,
+                at(&[Seg::Key("command".into()), Seg::Index(command.len() - 1)])
+            );
+        }
+    }
+
+    #[test]
+    fn files_are_hashed_once_per_load() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("agent.py");
+        std::fs::write(&f, "one").unwrap();
+        let p = params(&["python3", "agent.py"], &["agent.py"]);
+        let seen = FileDigests::default();
+        let first = resolve(&p, dir.path(), &seen, &at).unwrap().digest;
+        std::fs::write(&f, "two").unwrap();
+        // The same load sees the file as it first read it; a new load reads it again.
+        assert_eq!(resolve(&p, dir.path(), &seen, &at).unwrap().digest, first);
+        let fresh = FileDigests::default();
+        assert_ne!(resolve(&p, dir.path(), &fresh, &at).unwrap().digest, first);
+        assert_eq!(seen.borrow().len(), 1);
+    }
 }

@@ -28,7 +28,7 @@ pub fn plan_text(plan: &Plan) -> String {
         let (mut exp_dp, mut exp_transitions) = (0u64, 0u64);
         for c in &e.configs {
             let reps = c.repetitions as u64;
-            let (transitions, sweeps, work) = crate::suite::limits::dp_work(c);
+            let (transitions, _, sweeps, work) = crate::suite::limits::dp_work(c);
             let budget = match (c.budget.timesteps, c.budget.episodes) {
                 (Some(t), _) => format!("{t} steps"),
                 (None, Some(n)) => format!("{n} episodes"),
@@ -63,7 +63,7 @@ pub fn plan_text(plan: &Plan) -> String {
         if exp_dp > 0 {
             let _ = writeln!(
                 s,
-                "  dynamic programming: at most {} transition updates (up to {} transitions x max_sweeps)",
+                "  dynamic programming: at most {} operations (max_sweeps x transitions x the next state's actions; up to {} transitions)",
                 group(exp_dp),
                 group(exp_transitions)
             );
@@ -100,7 +100,7 @@ pub fn plan_text(plan: &Plan) -> String {
     if dp > 0 {
         let _ = writeln!(
             s,
-            "dynamic programming: at most {} transition updates (transitions x max_sweeps; limit {} without --allow-large)",
+            "dynamic programming: at most {} operations (max_sweeps x transitions x the next state's actions; limit {} without --allow-large)",
             group(dp),
             group(crate::suite::limits::MAX_DP_WORK)
         );

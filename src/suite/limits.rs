@@ -1,7 +1,7 @@
 //! The suite's size limits, checked before the work they limit: the file's size and the
 //! magnitude of its numbers, the configurations its grids expand to (from the list
 //! lengths, before anything is expanded), and the runs, repetitions, environment steps
-//! and dynamic programming work (transitions x sweeps) of the expanded plan
+//! and dynamic programming work (sweeps x transitions x actions) of the expanded plan
 //! (`--allow-large` raises the soft limits, never the hard ones).
 
 use crate::error::{Diagnostic, Error, Result};
@@ -16,9 +16,9 @@ use serde_json::{Map, Value};
 pub const MAX_RUNS: u64 = 20_000;
 /// Environment steps above which a suite needs `--allow-large` to run.
 pub const MAX_STEPS: u64 = 5_000_000_000;
-/// Transition updates of Q-value iteration (the model's transitions times `max_sweeps`,
-/// over the suite) above which a suite needs `--allow-large` to run: an update costs
-/// about what an environment step does.
+/// Operations of Q-value iteration ([`sweep_cost`] times `max_sweeps`, over the suite)
+/// above which a suite needs `--allow-large` to run: an operation costs a few times less
+/// than an environment step.
 pub const MAX_DP_WORK: u64 = 5_000_000_000;
 
 /// The largest suite file read (bytes).
@@ -171,12 +171,12 @@ pub fn check_plan_size(
     let dp = plan.dp_work();
     if !allow_large && dp > MAX_DP_WORK {
         // Located at the configuration with the most work.
-        let (i, c, (t, sweeps, w)) = plan
+        let (i, c, (t, per_sweep, sweeps, w)) = plan
             .experiments
             .iter()
             .enumerate()
             .flat_map(|(i, e)| e.configs.iter().map(move |c| (i, c, dp_work(c))))
-            .max_by_key(|x| x.2.2)
+            .max_by_key(|x| x.2.3)
             .expect("work above the limit has a configuration");
         return Err(Error::Invalid(vec![diag(
             &at("experiments")
@@ -184,7 +184,7 @@ pub fn check_plan_size(
                 .key("algorithm")
                 .key("max_sweeps"),
             format!(
-                "Q-value iteration of `{}` may take {w} transition updates ({t} transitions of environment `{}` x max_sweeps {sweeps}), {dp} in all the suite's; the limit on dynamic programming work is {MAX_DP_WORK} transition updates: lower `max_sweeps`, or pass --allow-large to confirm",
+                "Q-value iteration of `{}` may take {w} operations (max_sweeps {sweeps} x {per_sweep} per sweep: {t} transitions of environment `{}`, each reading its next state's actions), {dp} in all the suite's; the limit on dynamic programming work is {MAX_DP_WORK} operations: lower `max_sweeps`, or pass --allow-large to confirm",
                 c.label, c.environment_name
             ),
         )]));
@@ -246,47 +246,90 @@ impl Plan {
 }
 
 impl Plan {
-    /// The transition updates Q-value iteration may take over the plan, at most
+    /// The operations Q-value iteration may take over the plan, at most
     /// ([`dp_work`]; evaluation stages rerun learners only).
     pub fn dp_work(&self) -> u64 {
         self.experiments
             .iter()
             .flat_map(|e| &e.configs)
-            .fold(0u64, |w, c| w.saturating_add(dp_work(c).2))
+            .fold(0u64, |w, c| w.saturating_add(dp_work(c).3))
     }
 }
 
-/// An upper bound of the transitions `(state, action, outcome)` of `env`'s model, from its
-/// parameters (nothing is built).
-pub fn transition_bound(env: &EnvSpec) -> u64 {
-    let m =
-        |a: usize, b: usize, c: usize| (a as u64).saturating_mul(b as u64).saturating_mul(c as u64);
+/// The cost of one sweep of Q-value iteration on `env`, from its parameters (nothing is
+/// built): (transitions `(state, action, outcome)`, operations), at most. An operation is
+/// one action value of a next state read for one transition (the sweep takes the maximum
+/// over the next state's actions for every outcome), so a sweep costs about
+/// transitions x actions.
+pub fn sweep_cost(env: &EnvSpec) -> (u64, u64) {
+    let m = |a: usize, b: usize| (a as u64).saturating_mul(b as u64);
+    let bound = |transitions: u64, actions: usize| {
+        (
+            transitions,
+            transitions.saturating_mul(actions.max(1) as u64),
+        )
+    };
     match env {
         // Without wind, and with the wind at one or (stochastic) three strengths.
-        EnvSpec::WindyGridworld(p) => m(p.width.saturating_mul(p.height), p.moves.n_actions(), 4),
+        EnvSpec::WindyGridworld(p) => {
+            let na = p.moves.n_actions();
+            bound(
+                m(p.width.saturating_mul(p.height), na).saturating_mul(4),
+                na,
+            )
+        }
         // The intended move and the two perpendicular ones.
         EnvSpec::GridMap(p) => {
             let width = p.rows.iter().map(|r| r.chars().count()).max().unwrap_or(0);
-            m(p.rows.len().saturating_mul(width), 4, 3)
+            bound(
+                m(p.rows.len().saturating_mul(width), 4).saturating_mul(3),
+                4,
+            )
         }
-        EnvSpec::TabularMdp(p) => p.states.iter().flat_map(|s| &s.actions).fold(0u64, |n, a| {
-            n.saturating_add(m(a.copies, a.outcomes.len(), 1))
-        }),
-        EnvSpec::RandomMdp(p) => m(p.n_states, p.n_actions, p.branching),
-        EnvSpec::Bandit(p) => m(p.arms, 1, 1),
+        // Exact: each outcome reads its next state's actions.
+        EnvSpec::TabularMdp(p) => {
+            let actions: std::collections::BTreeMap<&str, u64> = p
+                .states
+                .iter()
+                .map(|s| {
+                    let n = s
+                        .actions
+                        .iter()
+                        .fold(0u64, |n, a| n.saturating_add(a.copies as u64));
+                    (s.name.as_str(), n)
+                })
+                .collect();
+            p.states
+                .iter()
+                .flat_map(|s| &s.actions)
+                .fold((0u64, 0u64), |(t, r), a| {
+                    let reads = a.outcomes.iter().fold(0u64, |r, o| {
+                        r.saturating_add(actions.get(o.next.as_str()).copied().unwrap_or(0).max(1))
+                    });
+                    (
+                        t.saturating_add(m(a.copies, a.outcomes.len())),
+                        r.saturating_add(reads.saturating_mul(a.copies as u64)),
+                    )
+                })
+        }
+        EnvSpec::RandomMdp(p) => bound(
+            m(p.n_states, p.n_actions).saturating_mul(p.branching as u64),
+            p.n_actions,
+        ),
+        EnvSpec::Bandit(p) => bound(p.arms as u64, p.arms),
     }
 }
 
-/// The dynamic programming work of configuration `c`: (transitions, sweeps at most,
-/// transition updates at most); zero for a learner.
-pub fn dp_work(c: &plan::RunConfig) -> (u64, u64, u64) {
+/// The dynamic programming work of configuration `c`: (transitions, operations of a
+/// sweep, sweeps, operations in all), at most ([`sweep_cost`]); zero for a learner.
+pub fn dp_work(c: &plan::RunConfig) -> (u64, u64, u64, u64) {
     match &c.algorithm {
         AlgorithmSpec::QValueIteration(p) => {
-            let t = transition_bound(&c.environment);
+            let (t, per_sweep) = sweep_cost(&c.environment);
             let sweeps = p.max_sweeps as u64;
-            (t, sweeps, t.saturating_mul(sweeps))
+            (t, per_sweep, sweeps, per_sweep.saturating_mul(sweeps))
         }
-        _ => (0, 0, 0),
+        _ => (0, 0, 0, 0),
     }
 }
 

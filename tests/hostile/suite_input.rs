@@ -484,7 +484,7 @@ fn dynamic_programming_work_is_bounded_by_the_size_limits() {
         ),
         (
             &*format!("{{kind: grid_map, rows: {}}}", rows(1000)),
-            "{kind: q_value_iteration, max_sweeps: 100}",
+            "{kind: q_value_iteration, max_sweeps: 50}",
             false,
         ),
         (
@@ -492,16 +492,29 @@ fn dynamic_programming_work_is_bounded_by_the_size_limits() {
             "{kind: q_value_iteration}",
             true,
         ),
-        // Two states with 20 000 transitions each (10 000 copies of two outcomes).
+        // Two states with 20 000 transitions each (10 000 copies of two outcomes), each
+        // transition reading 10 000 next actions: 4e8 operations a sweep, even with the
+        // default `max_sweeps`.
+        (
+            "{kind: tabular_mdp, start: a, states: [{name: a, actions: [{name: x, copies: 10000, outcomes: [{next: a, probability: 0.5}, {next: b, probability: 0.5}]}]}, {name: b, actions: [{name: y, copies: 10000, outcomes: [{next: a, probability: 0.5}, {next: b, probability: 0.5}]}]}]}",
+            "{kind: q_value_iteration}",
+            true,
+        ),
         (
             "{kind: tabular_mdp, start: a, states: [{name: a, actions: [{name: x, copies: 10000, outcomes: [{next: a, probability: 0.5}, {next: b, probability: 0.5}]}]}, {name: b, actions: [{name: y, copies: 10000, outcomes: [{next: a, probability: 0.5}, {next: b, probability: 0.5}]}]}]}",
             "{kind: q_value_iteration, max_sweeps: 4294967295}",
             true,
         ),
+        // One state of 10 000 actions whose outcomes read 10 001 values: 1e8 a sweep.
+        (
+            "{kind: tabular_mdp, start: a, states: [{name: a, actions: [{name: x, copies: 10000, outcomes: [{next: a, probability: 0.5}, {next: b, probability: 0.5}]}]}, {name: b, terminal: true}]}",
+            "{kind: q_value_iteration, max_sweeps: 10}",
+            false,
+        ),
         (
             "{kind: tabular_mdp, start: a, states: [{name: a, actions: [{name: x, copies: 10000, outcomes: [{next: a, probability: 0.5}, {next: b, probability: 0.5}]}]}, {name: b, terminal: true}]}",
             "{kind: q_value_iteration, max_sweeps: 1000}",
-            false,
+            true,
         ),
         (
             "{kind: windy_gridworld}",
@@ -524,10 +537,10 @@ fn dynamic_programming_work_is_bounded_by_the_size_limits() {
                 o.stderr.contains("experiments[0].algorithm.max_sweeps"),
                 "{case}"
             );
-            assert!(o.stderr.contains("transition updates"), "{case}");
+            assert!(o.stderr.contains("operations (max_sweeps"), "{case}");
             assert!(
                 o.stderr
-                    .contains("the limit on dynamic programming work is 5000000000"),
+                    .contains("the limit on dynamic programming work is 5000000000 operations"),
                 "{case}"
             );
             assert!(o.stderr.contains("--allow-large"), "{case}");
@@ -545,7 +558,7 @@ fn dynamic_programming_work_is_bounded_by_the_size_limits() {
                 "{}",
                 o.stdout
             );
-            assert!(o.stdout.contains("transition updates"), "{}", o.stdout);
+            assert!(o.stdout.contains("operations"), "{}", o.stdout);
         }
     }
 }

@@ -177,6 +177,13 @@ enum Command {
     /// List environments, algorithms and policies with their parameters and defaults.
     #[command(after_help = EXIT_CODES)]
     List,
+    /// The native reference agent (tabular Q-learning) speaking the agent protocol on stdin
+    /// and stdout; a suite runs it as `command: ["{rlsuite}", native-agent]`.
+    NativeAgent {
+        /// Stay on the pipes (do not take the shared-memory transport).
+        #[arg(long)]
+        pipes: bool,
+    },
     /// Re-render the reports of an output folder from its results.json.
     #[command(after_help = EXIT_CODES)]
     Report {
@@ -280,10 +287,10 @@ fn main() -> ExitCode {
 fn render(e: &Error, suite_file: Option<&str>) -> String {
     // Only a located error needs the text, and only a file of reasonable size is read again.
     let located = matches!(e, Error::Invalid(ds) if ds.iter().any(|d| d.line.is_some()));
-    let source = suite_file
-        .filter(|_| located)
-        .filter(|f| std::fs::metadata(f).is_ok_and(|m| m.len() <= 4 << 20))
-        .and_then(|f| Some((suite::display_path(f), std::fs::read_to_string(f).ok()?)));
+    let source = suite_file.filter(|_| located).and_then(|f| {
+        let bytes = suite::file::read(std::path::Path::new(f), 4 << 20).ok()?;
+        Some((suite::display_path(f), String::from_utf8(bytes).ok()?))
+    });
     e.render(source.as_slice())
 }
 
@@ -295,6 +302,10 @@ fn dispatch(command: Command) -> Result<i32, Error> {
         }
         Command::List => {
             print!("{}", rlsuite::cli::list_text());
+            Ok(EXIT_OK)
+        }
+        Command::NativeAgent { pipes } => {
+            rlsuite::native_agent::serve(pipes);
             Ok(EXIT_OK)
         }
         Command::Validate { suites, args } => {

@@ -568,9 +568,17 @@ fn wilson(k: u32, n: u32) -> [f64; 2] {
 
 #[test]
 fn python_agents_agree_with_the_built_in_learners() {
+    // The agents copied beside the suite and named relative to it, so the configurations
+    // (and so their seeds) are the same wherever the repository is checked out.
     let dir = tempfile::tempdir().unwrap();
-    let q = repo().join("agents/q_learning.py");
-    let s = repo().join("agents/sarsa.py");
+    for f in ["agents/q_learning.py", "agents/sarsa.py"] {
+        write(
+            dir.path(),
+            f,
+            &std::fs::read_to_string(repo().join(f)).unwrap(),
+        );
+    }
+    let (q, s) = ("agents/q_learning.py", "agents/sarsa.py");
     let file = write(
         dir.path(),
         "agree.yaml",
@@ -597,9 +605,7 @@ experiments:
       algorithm.command: [[python3, '{}'], [python3, '{}']]
       algorithm.params.learning_rate: [0.05, 0.2, 0.4]
 ",
-            q.display(),
-            q.display(),
-            s.display()
+            q, q, s
         ),
     );
     let plan = load(&file, &[]).unwrap();

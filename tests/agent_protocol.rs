@@ -59,6 +59,7 @@ fn agents() -> Vec<(String, AgentPlan)> {
         timeout_ms: 10_000,
         cpu_seconds: None,
         memory_mb: None,
+        stamps: vec![],
         sandbox: Some(Default::default()),
     };
     let py = |f: &str| {
@@ -192,6 +193,7 @@ fn taking_shared_memory_that_was_not_offered_is_refused() {
         cpu_seconds: None,
         memory_mb: None,
         files: vec![],
+        stamps: vec![],
         sandbox: Some(Default::default()),
     };
     let mut p = Process::spawn_with(&plan, false).unwrap();

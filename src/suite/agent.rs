@@ -39,6 +39,22 @@ pub const RLSUITE: &str = "{rlsuite}";
 /// resolved path.
 pub type FileDigests = RefCell<BTreeMap<PathBuf, Result<([u8; 32], u64), FileError>>>;
 
+/// The first of `plan`'s files whose bytes are no longer those hashed into its digest
+/// (a file that looks unchanged by length and time is hashed again when it is at most
+/// 1 MiB, so an agent script is always compared by content).
+pub fn changed_file(plan: &AgentPlan) -> Option<PathBuf> {
+    plan.files.iter().zip(&plan.stamps).find_map(|(p, s)| {
+        let now = crate::suite::plan::FileStamp::of(p, s.digest);
+        if now == *s && s.len > 1 << 20 {
+            return None;
+        }
+        match file::sha256(p, MAX_AGENT_FILE_BYTES) {
+            Ok((d, _)) if d == s.digest => None,
+            _ => Some(p.clone()),
+        }
+    })
+}
+
 /// Resolve `x` against `base` (the suite's folder). `at` maps a path relative to the
 /// algorithm spec (`command[1]`) to its place in the suite; `seen` remembers the files
 /// hashed so far.
@@ -62,6 +78,7 @@ pub fn resolve(
         "../../python/rlsuite_agent.py"
     )));
     let mut files = Vec::new();
+    let mut stamps = Vec::new();
     let mut total = 0u64;
     let mut hash = |written: &str, path: &FsPath, seg: Vec<Seg>, problems: &mut Vec<Problem>| {
         let r = seen
@@ -72,6 +89,7 @@ pub fn resolve(
         let problem = match r {
             Ok((digest, n)) => {
                 files.push(path.to_path_buf());
+                stamps.push(crate::suite::plan::FileStamp::of(path, digest));
                 h.update(written.as_bytes());
                 h.update(b"\n");
                 h.update(digest);
@@ -205,6 +223,7 @@ pub fn resolve(
     }
     Ok(AgentPlan {
         files,
+        stamps,
         sandbox,
         program,
         args,

@@ -161,6 +161,10 @@ pub struct AgentPlan {
     /// Every file the agent's command and `files` name, resolved (what it may read).
     #[serde(default)]
     pub files: Vec<std::path::PathBuf>,
+    /// What each of `files` held when it was hashed, to tell whether it changed while it
+    /// ran (a repetition of a changed agent is never stored under the old digest).
+    #[serde(default)]
+    pub stamps: Vec<FileStamp>,
     /// How the process is confined; `None`: `sandbox: off`.
     #[serde(default)]
     pub sandbox: Option<SandboxPlan>,
@@ -176,6 +180,30 @@ impl AgentPlan {
                 "\nsandbox=on network={} children={} read={:?}",
                 s.network, s.children, s.read
             ),
+        }
+    }
+}
+
+/// One agent file as it was hashed: its digest, and its length and modification time.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct FileStamp {
+    pub digest: [u8; 32],
+    pub len: u64,
+    /// Modification time in nanoseconds since the epoch (0 where unknown).
+    pub modified_ns: u128,
+}
+
+impl FileStamp {
+    /// The length and modification time of `path` now, with `digest`.
+    pub fn of(path: &std::path::Path, digest: [u8; 32]) -> FileStamp {
+        let meta = std::fs::symlink_metadata(path).ok();
+        FileStamp {
+            digest,
+            len: meta.as_ref().map_or(0, |m| m.len()),
+            modified_ns: meta
+                .and_then(|m| m.modified().ok())
+                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                .map_or(0, |d| d.as_nanos()),
         }
     }
 }

@@ -499,3 +499,62 @@ fn control_characters_from_an_agent_reach_no_output_raw() {
     );
     assert!(f["stderr"].as_str().unwrap().contains("\\u{202e}"), "{f}");
 }
+
+/// A slow raw agent (each `init` takes 0.3 s), so that its file can be edited mid-run.
+const SLOW: &str = r#"
+import sys, time
+for line in sys.stdin:
+    tag = line.split()[0]
+    if tag == "init":
+        time.sleep(0.3)
+        print("ready", flush=True)
+    elif tag in ("start", "step"):
+        print(1, flush=True)
+    elif tag == "close":
+        print("none", flush=True)
+"#;
+
+#[test]
+fn an_agent_edited_during_a_run_is_never_cached_under_the_old_digest() {
+    let dir = tempfile::tempdir().unwrap();
+    let agent = write(dir.path(), "slow.py", SLOW);
+    let suite = write(
+        dir.path(),
+        "suite.yaml",
+        "name: t\nseed: 1\nenvironments: {c: {kind: grid_map, rows: ['S..G']}}\n\
+         experiments:\n  - id: a\n    environment: c\n    timesteps: 30\n    repetitions: 8\n    \
+         algorithm: {kind: external, command: [python3, slow.py]}\n",
+    );
+    let run = |out: &str, extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+            .args(["run", "--quiet", "--threads", "1", "--out"])
+            .arg(dir.path().join(out))
+            .args(extra)
+            .arg(&suite)
+            .spawn()
+            .unwrap()
+    };
+    let mut child = run("out", &[]);
+    std::thread::sleep(Duration::from_millis(900));
+    std::fs::write(&agent, format!("{SLOW}# edited\n")).unwrap();
+    child.wait().unwrap();
+    std::fs::write(&agent, SLOW).unwrap();
+    let r = results(&dir.path().join("out"));
+    let f = r["experiments"][0]["configs"][0]["failure"]["message"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    assert!(f.contains("`slow.py` changed while rlsuite ran it"), "{f}");
+    // The edit undone, the same folder gives what a fresh run gives.
+    run("out", &[]).wait().unwrap();
+    run("fresh", &["--fresh"]).wait().unwrap();
+    let (a, b) = (
+        results(&dir.path().join("out")),
+        results(&dir.path().join("fresh")),
+    );
+    assert!(
+        a["experiments"][0]["configs"][0]["failure"].is_null(),
+        "{a}"
+    );
+    assert_eq!(a["experiments"], b["experiments"]);
+}

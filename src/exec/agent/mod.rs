@@ -181,7 +181,18 @@ fn attempt(
             w.process = None;
             Outcome::Failed(f)
         }
-        ok => ok,
+        // The bytes that ran must be those hashed into the cache key.
+        ok => match crate::suite::agent::changed_file(agent) {
+            None => ok,
+            Some(p) => {
+                w.process = None;
+                let shown =
+                    sandbox::explain::portable(&p.to_string_lossy(), &agent.cwd, Path::new(""));
+                fail(format!(
+                    "the agent file `{shown}` changed while rlsuite ran it; its results are not kept under the old file's digest: run again"
+                ))
+            }
+        },
     }
 }
 

@@ -10,7 +10,7 @@
 //! into a fresh staging folder `<out>/.generation-<random>/` (exclusively created, so
 //! nothing planted is followed), then a `MANIFEST` listing them is written there: the
 //! commit point. Then each top-level file is renamed into place and the `figures/`
-//! folder is swapped whole (the old one is moved into the staging folder; what it held
+//! folder (like the grade files' `grades/` and `feedback/`, see [`FOLDERS`]) is swapped whole (the old one is moved into the staging folder; what it held
 //! besides SVG files is carried over, its SVG files are stale figures and are deleted
 //! with it; a `figures` entry that is a symlink or a file is moved away, never followed).
 //! A failure before the manifest (disk full, permission denied, a file name too long)
@@ -27,6 +27,10 @@ use std::path::{Path, PathBuf};
 const STAGING_PREFIX: &str = ".generation-";
 /// The staging folder's commit marker: the list of files it holds, one per line.
 const MANIFEST: &str = "MANIFEST";
+/// The output folders, each replaced whole: `figures/` (always), and the grade files'
+/// `grades/` and `feedback/` (when the results grade agents; a generation without them
+/// takes the old ones away).
+const FOLDERS: [&str; 3] = ["figures", "grades", "feedback"];
 /// The longest file name written (bytes); most file systems allow 255.
 pub const MAX_NAME_BYTES: usize = 255;
 /// The length of the pre-flight probe's name: longer than any name a valid suite makes
@@ -200,7 +204,7 @@ fn check_relative(rel: &Path) -> Result<()> {
     };
     let ok = match &parts[..] {
         [f] => plain(f),
-        [d, f] => d.as_os_str() == "figures" && plain(f),
+        [d, f] => FOLDERS.iter().any(|x| d.as_os_str() == *x) && plain(f),
         _ => false,
     };
     if ok {
@@ -225,6 +229,11 @@ pub fn commit(out: &Path, files: &[(PathBuf, String)]) -> Result<Vec<PathBuf>> {
     let staged = (|| -> Result<()> {
         let figs = staging.join("figures");
         std::fs::create_dir(&figs).map_err(|e| io(&figs, e))?;
+        for d in &FOLDERS[1..] {
+            if files.iter().any(|(rel, _)| rel.starts_with(d)) {
+                std::fs::create_dir(staging.join(d)).map_err(|e| io(&staging.join(d), e))?;
+            }
+        }
         let mut manifest = String::new();
         let mut top: Vec<String> = Vec::new();
         for (rel, text) in files {
@@ -237,12 +246,18 @@ pub fn commit(out: &Path, files: &[(PathBuf, String)]) -> Result<Vec<PathBuf>> {
                 top.push(rel.to_string_lossy().into_owned());
             }
         }
-        sync_dir(&figs);
+        for d in FOLDERS {
+            sync_dir(&staging.join(d));
+        }
         for t in &top {
             manifest.push_str(t);
             manifest.push('\n');
         }
-        manifest.push_str("figures/\n");
+        for d in FOLDERS {
+            if staging.join(d).is_dir() {
+                manifest.push_str(&format!("{d}/\n"));
+            }
+        }
         let m = staging.join(MANIFEST);
         let mut f = crate::atomic::create_exclusive(&m).map_err(|e| io(&m, e))?;
         f.write_all(manifest.as_bytes())
@@ -266,7 +281,7 @@ fn switch(out: &Path, staging: &Path) -> Result<()> {
     let m = staging.join(MANIFEST);
     let manifest = std::fs::read_to_string(&m).map_err(|e| Error::io(&m, e))?;
     for line in manifest.lines() {
-        if line == "figures/" || line.is_empty() {
+        if line.ends_with('/') || line.is_empty() {
             continue;
         }
         if check_relative(Path::new(line)).is_err() || line.contains('/') {
@@ -284,10 +299,22 @@ fn switch(out: &Path, staging: &Path) -> Result<()> {
             std::fs::rename(&from, &to).map_err(|e| Error::io(&to, e))?;
         }
     }
-    let figs = staging.join("figures");
-    if std::fs::symlink_metadata(&figs).is_ok_and(|m| m.is_dir()) {
-        let to = out.join("figures");
-        let old = staging.join("old-figures");
+    for d in &FOLDERS[1..] {
+        // Not in this generation: the old folder goes with the staging folder.
+        let to = out.join(d);
+        if !manifest.lines().any(|l| l == format!("{d}/")) && std::fs::symlink_metadata(&to).is_ok()
+        {
+            let aside = staging.join(format!("old-{d}"));
+            std::fs::rename(&to, &aside).map_err(|e| Error::io(&to, e))?;
+        }
+    }
+    for d in FOLDERS {
+        let figs = staging.join(d);
+        if !std::fs::symlink_metadata(&figs).is_ok_and(|m| m.is_dir()) {
+            continue;
+        }
+        let to = out.join(d);
+        let old = staging.join(format!("old-{d}"));
         if std::fs::symlink_metadata(&to).is_ok() {
             if std::fs::symlink_metadata(&old).is_ok() {
                 let _ = std::fs::remove_dir_all(&old).or_else(|_| std::fs::remove_file(&old));

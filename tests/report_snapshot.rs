@@ -181,6 +181,8 @@ fn plan() -> Plan {
                 rollouts_agree: None,
                 significance: None,
                 stage: Default::default(),
+                points: 1.0,
+                visibility: Default::default(),
             },
             CheckSpec {
                 name: "DP optimum agrees with the rollouts".into(),
@@ -193,6 +195,8 @@ fn plan() -> Plan {
                 rollouts_agree: Some(true),
                 significance: None,
                 stage: Default::default(),
+                points: 1.0,
+                visibility: Default::default(),
             },
         ],
     }

@@ -118,10 +118,12 @@ impl ConfigAccumulator {
             dp: None,
             learned: (!matches!(config.algorithm, AlgorithmSpec::QValueIteration(_))).then(|| {
                 // Repetition 1's table is kept for the configurations a learned-policy
-                // figure draws.
-                let keep = experiment.figures.iter().any(|f| {
-                    f.learned_policy && crate::suite::check_form::matches(&config.params, &f.filter)
-                });
+                // figure draws, and for external agents (their feedback pages draw it).
+                let keep = config.agent.is_some()
+                    || experiment.figures.iter().any(|f| {
+                        f.learned_policy
+                            && crate::suite::check_form::matches(&config.params, &f.filter)
+                    });
                 learned::LearnedAcc::new(&config.environment, keep)
             }),
             failure: None,

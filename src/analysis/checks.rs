@@ -16,7 +16,7 @@
 //! configuration the experiment's `evaluate` stage selected, on its fresh repetitions.
 
 use crate::analysis::results::{ConfigResult, ExperimentResult};
-use crate::suite::model::{CheckSpec, CheckStage};
+use crate::suite::model::{CheckSpec, CheckStage, Visibility};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -37,28 +37,103 @@ pub struct CheckResult {
     /// What was compared, with the numbers: `sweeps = 18, expected below 100`.
     pub detail: String,
     /// The agent this result is about, for a check evaluated once per agent (its selector
-    /// names no `algorithm.command` in an experiment that sweeps it).
+    /// names no `algorithm.command` in an experiment of external agents).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub agent: Option<String>,
+    /// Passed, failed, the agent failed (so the check could not be evaluated), or skipped.
+    #[serde(default)]
+    pub outcome: Outcome,
+    /// The metric's value, when the check read one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+    /// What the value was compared with: the bound of `above`/`below`, or the other
+    /// configuration's value for `beats`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
+    /// The points the check is worth, and those earned (all of them when it passed).
+    #[serde(default = "one_point")]
+    pub points: f64,
+    #[serde(default)]
+    pub earned: f64,
+    /// Who sees the outcome (Gradescope's values).
+    #[serde(default, skip_serializing_if = "Visibility::is_visible")]
+    pub visibility: Visibility,
+    /// The id of the configuration the check read (its agent's, for a per-agent check).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<String>,
 }
 
-/// The agent x check table of a suite that grades several agents.
+fn one_point() -> f64 {
+    1.0
+}
+
+/// How a check went.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    Passed,
+    #[default]
+    Failed,
+    /// The agent (or another configuration the check reads) failed: no metric to check.
+    AgentFailed,
+    /// Not evaluated (see [`CheckResult::skipped`]).
+    Skipped,
+}
+
+impl Outcome {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Outcome::Passed => "passed",
+            Outcome::Failed => "failed",
+            Outcome::AgentFailed => "agent_failed",
+            Outcome::Skipped => "skipped",
+        }
+    }
+}
+
+/// One cell of the agent x check table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    pub outcome: Outcome,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
+    /// The check's points, and those this agent earned.
+    pub points: f64,
+    pub earned: f64,
+}
+
+/// The agent x check table of a suite that grades agents.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Grading {
     /// The agents, in the order they first appear.
     pub agents: Vec<String>,
     /// The per-agent checks' names, in suite order.
     pub checks: Vec<String>,
-    /// `cells[agent][check]`: passed, or `None` when that check is not about that agent.
-    pub cells: Vec<Vec<Option<bool>>>,
+    /// Each check's points and visibility, in the order of `checks`.
+    #[serde(default)]
+    pub points: Vec<f64>,
+    #[serde(default)]
+    pub visibility: Vec<Visibility>,
+    /// `cells[agent][check]`: `None` when that check is not about that agent.
+    pub cells: Vec<Vec<Option<Cell>>>,
     /// How many per-agent checks each agent passed.
     pub passed: Vec<usize>,
+    /// Each agent's points, and the most an agent could earn (the sum of the checks').
+    #[serde(default)]
+    pub earned: Vec<f64>,
+    #[serde(default)]
+    pub max_points: f64,
 }
 
-/// The grading table of per-agent check results (`None` without any).
+/// The grading table of per-agent check results (`None` without any). Check names are
+/// unique in a suite (validated), so a cell holds one result.
 pub fn grading(results: &[CheckResult]) -> Option<Grading> {
     let mut agents: Vec<String> = Vec::new();
     let mut checks: Vec<String> = Vec::new();
+    let mut points: Vec<f64> = Vec::new();
+    let mut visibility: Vec<Visibility> = Vec::new();
     for r in results {
         if let Some(a) = &r.agent {
             if !agents.contains(a) {
@@ -66,30 +141,52 @@ pub fn grading(results: &[CheckResult]) -> Option<Grading> {
             }
             if !checks.contains(&r.name) {
                 checks.push(r.name.clone());
+                points.push(r.points);
+                visibility.push(r.visibility);
             }
         }
     }
     if agents.is_empty() {
         return None;
     }
-    let mut cells = vec![vec![None; checks.len()]; agents.len()];
+    let mut cells: Vec<Vec<Option<Cell>>> = vec![vec![None; checks.len()]; agents.len()];
     for r in results {
         if let Some(a) = &r.agent {
             let i = agents.iter().position(|x| x == a).unwrap_or(0);
             let j = checks.iter().position(|x| *x == r.name).unwrap_or(0);
-            let cell: &mut Option<bool> = &mut cells[i][j];
-            *cell = Some(cell.unwrap_or(true) && r.passed);
+            if cells[i][j].is_none() {
+                cells[i][j] = Some(Cell {
+                    outcome: r.outcome,
+                    value: r.value,
+                    threshold: r.threshold,
+                    points: r.points,
+                    earned: r.earned,
+                });
+            }
         }
     }
     let passed = cells
         .iter()
-        .map(|row| row.iter().filter(|c| **c == Some(true)).count())
+        .map(|row| {
+            row.iter()
+                .filter(|c| c.as_ref().is_some_and(|c| c.outcome == Outcome::Passed))
+                .count()
+        })
         .collect();
+    let earned = cells
+        .iter()
+        .map(|row| row.iter().flatten().map(|c| c.earned).sum())
+        .collect();
+    let max_points = points.iter().sum();
     Some(Grading {
         agents,
         checks,
+        points,
+        visibility,
         cells,
         passed,
+        earned,
+        max_points,
     })
 }
 
@@ -234,7 +331,103 @@ pub fn evaluate(
     out
 }
 
+/// What a check read, beside its verdict.
+#[derive(Default)]
+struct Evidence {
+    value: Option<f64>,
+    threshold: Option<f64>,
+    config: Option<String>,
+    agent_failed: bool,
+}
+
 fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: bool) -> CheckResult {
+    let mut ev = Evidence::default();
+    let mut r = evaluate_inner(c, experiments, overridden, &mut ev);
+    r.outcome = if r.skipped {
+        Outcome::Skipped
+    } else if r.passed {
+        Outcome::Passed
+    } else if ev.agent_failed {
+        Outcome::AgentFailed
+    } else {
+        Outcome::Failed
+    };
+    r.value = ev.value;
+    r.threshold = ev.threshold;
+    r.config = ev.config;
+    r.points = c.points;
+    r.earned = if r.passed { c.points } else { 0.0 };
+    r.visibility = c.visibility;
+    r
+}
+
+/// Why metric `name` of `c` is undefined, in words.
+pub fn why_undefined(c: &ConfigResult, name: &str) -> String {
+    let g = c.learned.as_ref();
+    let none_terminates = g.is_some_and(|g| g.terminating == 0);
+    let reps = c.repetitions;
+    if DP_METRICS.contains(&name) && c.dp.is_none() {
+        return format!(
+            "`{name}` is a metric of Q-value iteration, and `{}` learns",
+            c.label
+        );
+    }
+    if name == "avg_reward_per_step" {
+        return "the greedy policy of Q-value iteration does not reach a terminal state, so its average reward per step is undefined".into();
+    }
+    if name.starts_with("greedy_") {
+        if g.is_none() {
+            return format!(
+                "`{}` leaves no Q-table to make greedy, so `{name}` is undefined",
+                c.label
+            );
+        }
+        if none_terminates {
+            return format!(
+                "no repetition's greedy policy reaches a terminal state, so `{name}` is undefined"
+            );
+        }
+        if name.ends_with("_ci95_low") {
+            return format!(
+                "fewer than two repetitions' greedy policies reach a terminal state, so `{name}` (an interval) is undefined"
+            );
+        }
+        if name.contains("optim") && c.dp_reference.is_none() {
+            return format!(
+                "the suite has no Q-value iteration of environment `{}`, so `{name}` has no optimum to compare with",
+                c.environment
+            );
+        }
+    }
+    if name == "gap_to_optimum" {
+        return format!(
+            "the suite has no Q-value iteration of environment `{}`, so the gap to the optimum is undefined",
+            c.environment
+        );
+    }
+    if name.starts_with("return_") && c.metrics.as_ref().is_some_and(|m| m.returns.is_none()) {
+        return format!(
+            "`{name}` is a return per episode, which needs an episode budget (`episodes:`)"
+        );
+    }
+    if name.contains("_ci95_") && reps < 2 {
+        return format!("`{name}` is an interval bound, and {reps} repetition gives no interval");
+    }
+    if c.metrics.is_none() && !DP_METRICS.contains(&name) {
+        return format!("`{}` has no learning metrics", c.label);
+    }
+    format!(
+        "`{name}` is undefined for `{}` (no episode completed, or too few repetitions)",
+        c.label
+    )
+}
+
+fn evaluate_inner(
+    c: &CheckSpec,
+    experiments: &[ExperimentResult],
+    overridden: bool,
+    ev: &mut Evidence,
+) -> CheckResult {
     let result = |passed: bool, detail: String| CheckResult {
         name: c.name.clone(),
         experiment: c.experiment.clone(),
@@ -242,6 +435,13 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
         skipped: false,
         detail,
         agent: None,
+        outcome: Outcome::Failed,
+        value: None,
+        threshold: None,
+        points: c.points,
+        earned: 0.0,
+        visibility: c.visibility,
+        config: None,
     };
     let Some(e) = experiments.iter().find(|e| e.id == c.experiment) else {
         return result(false, format!("no experiment `{}`", c.experiment));
@@ -287,9 +487,11 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
             Err(why) => return result(false, why),
         }
     };
+    ev.config = Some(cfg.id.clone());
     let other = c.beats.as_ref().and_then(|b| pick(b).ok());
     for x in std::iter::once(cfg).chain(other) {
         if let Some(f) = &x.failure {
+            ev.agent_failed = true;
             return result(
                 false,
                 format!(
@@ -302,8 +504,9 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
     let mut passed = true;
     if let Some(name) = &c.metric {
         let Some(v) = metric(cfg, name) else {
-            return result(false, format!("`{}` has no metric `{name}`", cfg.label));
+            return result(false, why_undefined(cfg, name));
         };
+        ev.value = Some(v);
         let level = c.significance;
         let mine = samples(cfg, name);
         if level.is_some() && mine.is_none() {
@@ -315,6 +518,7 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
         let shown = with_ci(v, mine.as_ref().and_then(|s| s.1));
         for (bound, greater) in [(c.below, false), (c.above, true)] {
             let Some(b) = bound else { continue };
+            ev.threshold = Some(b);
             let ok = if greater { v > b } else { v < b };
             passed &= ok;
             let side = if greater { "above" } else { "below" };
@@ -343,8 +547,9 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
                 Err(why) => return result(false, why),
             };
             let Some(w) = metric(other, name) else {
-                return result(false, format!("`{}` has no metric `{name}`", other.label));
+                return result(false, why_undefined(other, name));
             };
+            ev.threshold = Some(w);
             let theirs = samples(other, name);
             passed &= v > w;
             let mut part = format!(
@@ -388,6 +593,7 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
                 let [m, lo, hi] = dp.avg_reward_per_step_rollouts;
                 match dp.avg_reward_per_step {
                     Some(exact) => {
+                        ev.value = Some(exact);
                         let inside = lo <= exact && exact <= hi;
                         passed &= inside == want;
                         parts.push(format!(

@@ -634,6 +634,8 @@ fn check(metric: &str) -> CheckSpec {
         rollouts_agree: None,
         significance: None,
         stage: Default::default(),
+        points: 1.0,
+        visibility: Default::default(),
     }
 }
 

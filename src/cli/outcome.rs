@@ -53,7 +53,13 @@ pub fn checks_outcome(results: &Results) -> i32 {
         eprintln!("checks: {passed} of {} passed", results.checks.len());
     }
     for c in &failed {
-        eprintln!("check failed: {} ({}: {})", c.name, c.experiment, c.detail);
+        match &c.agent {
+            Some(a) => eprintln!(
+                "check failed: {} [agent {a}] ({}: {})",
+                c.name, c.experiment, c.detail
+            ),
+            None => eprintln!("check failed: {} ({}: {})", c.name, c.experiment, c.detail),
+        }
     }
     if failed.is_empty() {
         EXIT_OK

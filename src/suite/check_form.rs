@@ -125,6 +125,15 @@ pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {
             ));
         }
     }
+    if !(c.points.is_finite() && c.points >= 0.0) {
+        out.push((
+            "points".into(),
+            format!(
+                "expected a number of points of at least 0, found {}",
+                c.points
+            ),
+        ));
+    }
     if let Some(level) = c.significance {
         if !(level > 0.0 && level <= 0.5) {
             out.push((
@@ -185,8 +194,8 @@ pub fn same_value(a: &serde_json::Value, b: &serde_json::Value) -> bool {
     }
 }
 
-/// For a selector that names no agent in an experiment sweeping `algorithm.command`
-/// (and that matches several agents): one selector per agent, each with the agent's
+/// For a selector that names no agent in an experiment of external agents (one or
+/// several): one selector per agent, each with the agent's
 /// name, in configuration order. Empty otherwise.
 pub fn per_agent<T>(
     configs: &[T],
@@ -204,7 +213,8 @@ pub fn per_agent<T>(
             agents.push(v.clone());
         }
     }
-    if agents.len() < 2 {
+    // A lone agent is graded as one too, named by its file.
+    if agents.is_empty() {
         return vec![];
     }
     let words = |v: &serde_json::Value| -> Vec<String> {

@@ -415,6 +415,58 @@ pub struct CheckSpec {
     /// and `rollouts_agree` do not apply.
     #[serde(default, skip_serializing_if = "CheckStage::is_tuning")]
     pub stage: CheckStage,
+    /// The points a passed check earns (a failed one earns none): the check's weight in
+    /// the grade files (`grades/grades.csv`, Gradescope's `max_score`).
+    #[serde(default = "one_point", skip_serializing_if = "is_one_point")]
+    #[schemars(range(min = 0.0, max = 1000000.0))]
+    pub points: f64,
+    /// Who sees the check's outcome, with Gradescope's values: `visible` (the default),
+    /// `hidden` (only the instructor; a student's feedback page names the check but not
+    /// its threshold or outcome), `after_due_date`, `after_published`. Every check counts
+    /// for the grade whatever its visibility.
+    #[serde(default, skip_serializing_if = "Visibility::is_visible")]
+    pub visibility: Visibility,
+}
+
+fn one_point() -> f64 {
+    1.0
+}
+
+fn is_one_point(p: &f64) -> bool {
+    *p == 1.0
+}
+
+/// Who sees a check's outcome (Gradescope's `visibility` values).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Visibility {
+    /// Everyone, at once.
+    #[default]
+    Visible,
+    /// Only the instructor; the student sees that the check exists, not its outcome.
+    Hidden,
+    /// The student, once the due date has passed.
+    AfterDueDate,
+    /// The student, once the grades are published.
+    AfterPublished,
+}
+
+impl Visibility {
+    pub fn is_visible(&self) -> bool {
+        *self == Visibility::Visible
+    }
+
+    /// The value as Gradescope writes it.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Visibility::Visible => "visible",
+            Visibility::Hidden => "hidden",
+            Visibility::AfterDueDate => "after_due_date",
+            Visibility::AfterPublished => "after_published",
+        }
+    }
 }
 
 /// The results a check reads.

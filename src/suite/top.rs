@@ -94,6 +94,16 @@ pub fn problems(suite: &SuiteFile, broken: &Broken) -> Vec<Problem> {
                 message,
             });
         }
+        // The grade files have a column per check, named by it.
+        if let Some(j) = suite.checks[..i].iter().position(|d| d.name == c.name) {
+            problems.push(Problem {
+                path: at("checks").index(i).key("name"),
+                message: format!(
+                    "check `{}` is named like checks[{j}]; give each check its own name (the grade files have a column per check)",
+                    c.name
+                ),
+            });
+        }
     }
 
     for (i, e) in suite.experiments.iter().enumerate() {

@@ -286,15 +286,17 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "grading": results.grading.as_ref().map(|g| json!({
             "checks": g.checks.iter().map(|c| md_text(c)).collect::<Vec<_>>(),
             "checks_html": g.checks.clone(),
-            "rows": g.agents.iter().zip(&g.cells).zip(&g.passed).map(|((a, cells), n)| json!({
+            "rows": g.agents.iter().zip(&g.cells).zip(&g.passed).zip(&g.earned).map(|(((a, cells), n), e)| json!({
                 "agent": a,
                 "agent_md": md_code(a),
-                "cells": cells.iter().map(|c| match c {
-                    Some(true) => "pass",
-                    Some(false) => "FAIL",
+                "cells": cells.iter().map(|c| match c.as_ref().map(|c| c.outcome) {
+                    Some(crate::analysis::checks::Outcome::Passed) => "pass",
+                    Some(crate::analysis::checks::Outcome::Skipped) => "skipped",
+                    Some(_) => "FAIL",
                     None => "—",
                 }).collect::<Vec<_>>(),
                 "passed": n,
+                "points": format!("{} of {}", crate::report::grades::points(*e), crate::report::grades::points(g.max_points)),
             })).collect::<Vec<_>>(),
         })),
         "checks": results.checks.iter().map(|c| json!({

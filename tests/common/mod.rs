@@ -52,3 +52,83 @@ pub fn floats(v: &serde_json::Value) -> Vec<f64> {
 pub fn float_rows(v: &serde_json::Value) -> Vec<Vec<f64>> {
     v.as_array().unwrap().iter().map(floats).collect()
 }
+
+/// Gradescope's autograder `results.json` format
+/// (<https://gradescope-autograders.readthedocs.io/en/latest/specs/>): its fields and values.
+#[allow(dead_code)]
+const TOP_KEYS: [&str; 11] = [
+    "score",
+    "execution_time",
+    "output",
+    "output_format",
+    "test_output_format",
+    "test_name_format",
+    "visibility",
+    "stdout_visibility",
+    "extra_data",
+    "tests",
+    "leaderboard",
+];
+#[allow(dead_code)]
+const TEST_KEYS: [&str; 11] = [
+    "score",
+    "max_score",
+    "status",
+    "name",
+    "name_format",
+    "number",
+    "output",
+    "output_format",
+    "tags",
+    "visibility",
+    "extra_data",
+];
+#[allow(dead_code)]
+const VISIBILITY: [&str; 4] = ["visible", "hidden", "after_due_date", "after_published"];
+#[allow(dead_code)]
+const FORMATS: [&str; 5] = ["text", "html", "simple_format", "md", "ansi"];
+
+/// `v` against Gradescope's autograder `results.json` specification: known fields only,
+/// allowed values, scores within their maxima and adding up. Returns the tests' names.
+#[allow(dead_code)]
+pub fn check_gradescope(v: &serde_json::Value) -> Vec<String> {
+    let top = v.as_object().expect("an object");
+    for k in top.keys() {
+        assert!(TOP_KEYS.contains(&k.as_str()), "unknown field {k}");
+    }
+    if let Some(t) = top.get("execution_time") {
+        assert!(t.is_number(), "{t}");
+    }
+    let score = top["score"].as_f64().expect("a numeric score");
+    if let Some(f) = top.get("output_format") {
+        assert!(FORMATS.contains(&f.as_str().unwrap()), "{f}");
+    }
+    assert!(top["output"].is_string());
+    let tests = top["tests"].as_array().expect("tests");
+    let mut sum = 0.0;
+    let mut names = Vec::new();
+    for t in tests {
+        let t = t.as_object().unwrap();
+        for k in t.keys() {
+            assert!(TEST_KEYS.contains(&k.as_str()), "unknown test field {k}");
+        }
+        let (s, m) = (
+            t["score"].as_f64().unwrap(),
+            t["max_score"].as_f64().unwrap(),
+        );
+        assert!((0.0..=m).contains(&s), "{t:?}");
+        let status = t["status"].as_str().unwrap();
+        assert!(["passed", "failed"].contains(&status), "{status}");
+        assert_eq!(if status == "passed" { m } else { 0.0 }, s, "{t:?}");
+        assert!(VISIBILITY.contains(&t["visibility"].as_str().unwrap()));
+        assert_eq!(t["output_format"], "md");
+        assert!(!t["output"].as_str().unwrap().is_empty());
+        sum += s;
+        names.push(t["name"].as_str().unwrap().to_string());
+    }
+    assert!(
+        (sum - score).abs() < 1e-9,
+        "score {score} is not the tests' {sum}"
+    );
+    names
+}

@@ -34,6 +34,7 @@ bootstrap as usual.
 
 import json
 import mmap
+import math
 import os
 import platform
 import random
@@ -75,7 +76,18 @@ class Agent:
 
 
 def argmax(values):
-    """The index of the largest value, ties broken uniformly at random."""
+    """The index of the largest value, ties broken uniformly at random.
+
+    Raises ValueError on a NaN or an infinite value (a diverged update), naming it:
+    "Q[12] holds NaN: the update diverged".
+    """
+    values = list(values)
+    if not values:
+        raise ValueError("argmax of no values: the state has no actions")
+    for i, v in enumerate(values):
+        if not math.isfinite(v):
+            what = "NaN" if v != v else ("inf" if v > 0 else "-inf")
+            raise ValueError(f"Q[{i}] holds {what}: the update diverged")
     m = max(values)
     best = [i for i, v in enumerate(values) if v == m]
     return best[0] if len(best) == 1 else random.choice(best)

@@ -413,3 +413,28 @@ fn grade_folders_are_replaced_whole_and_go_when_a_generation_has_none() {
     assert_eq!(read(out, "feedback/a.md"), "md 4");
     assert!(out.join("figures").is_dir());
 }
+
+#[test]
+fn the_helpers_argmax_says_the_update_diverged() {
+    let py = std::process::Command::new("python3")
+        .current_dir(repo().join("python"))
+        .arg("-c")
+        .arg(
+            "import rlsuite_agent as r\n\
+             print(r.argmax([1.0, 3.0, 2.0]))\n\
+             for bad in ([0.0] * 12 + [float('nan')], [float('inf'), 1.0]):\n    \
+                 try:\n        r.argmax(bad)\n    \
+                 except ValueError as e:\n        print(e)\n",
+        )
+        .output()
+        .unwrap();
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&py.stdout),
+        "1\nQ[12] holds NaN: the update diverged\nQ[0] holds inf: the update diverged\n"
+    );
+}

@@ -130,8 +130,14 @@ pub fn display_label(e: &ExperimentResult, c: &ConfigResult, exclude: &[String])
     }
 }
 
-/// The algorithm's name (with its policy's) when nothing is swept.
+/// The algorithm's name (with its policy's) when nothing is swept; an external agent by
+/// its file's name (`q_learning.py`), as the grading table has it.
 fn kind_of(c: &ConfigResult) -> Option<String> {
+    if let Some(v) = c.params.get("algorithm.command")
+        && let Some(command) = agent_command("algorithm.command", v)
+    {
+        return Some(crate::run::algo::external::agent_name(&command));
+    }
     let a = c.params.get("algorithm.kind").map(fmt_value)?;
     Some(match c.params.get("policy.kind").map(fmt_value) {
         Some(p) => format!("{}, {}", kind_name(&a), kind_name(&p)),

@@ -53,7 +53,8 @@ pub fn hyper_rows(e: &ExperimentResult) -> Vec<Value> {
         .filter(|(p, _)| p.starts_with("environment."))
         .collect();
     for (p, v) in &e.fixed {
-        if p.starts_with("environment.") {
+        // Unset optional parameters (an agent's `cpu_seconds`, `memory_mb`) are not shown.
+        if p.starts_with("environment.") || v.is_null() {
             continue;
         }
         rows.push(
@@ -138,7 +139,8 @@ pub fn summary_rows(
             "display": display,
             "display_md": md_cell(&display),
             // "best" only when its lead over every other is significant.
-            "best": *id == r.best && (r.tied_for_best.len() <= 1),
+            // A lone configuration is not called best.
+            "best": *id == r.best && r.tied_for_best.len() <= 1 && r.order.len() > 1,
             "repetitions": c.repetitions,
             "timesteps": c.timesteps,
             "final_mean": f3(m.final_mean),

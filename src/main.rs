@@ -76,7 +76,8 @@ impl SuiteArgs {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a suite and write its results and reports (default folder: reports/<suite name>/).
+    /// Run a suite and write its results and reports (default folder: reports/<suite name>/;
+    /// with --agents DIR, reports/<suite name>-<DIR's name>/).
     #[command(after_help = EXIT_CODES)]
     Run {
         /// The suite file.
@@ -184,7 +185,8 @@ enum Command {
     Verify {
         /// The suite file.
         suite: String,
-        /// The folder holding the results to compare with (default: reports/<suite name>/).
+        /// The folder holding the results to compare with (default: reports/<suite name>/;
+        /// with --agents DIR, reports/<suite name>-<DIR's name>/).
         #[arg(long)]
         against: Option<PathBuf>,
         /// Worker threads (default: one per core).
@@ -322,9 +324,9 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 print!("{}", rlsuite::cli::plan_text(&plan));
                 return Ok(EXIT_OK);
             };
-            let out_dir = out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
+            let out_dir = out.clone().unwrap_or_else(|| {
+                rlsuite::cli::default_out(&plan.suite.name, args.agents.as_deref())
+            });
             let cache = cache.unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out_dir));
             let e = Emit {
                 suite: &s,
@@ -349,7 +351,9 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load(&s)?)?;
-            let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
+            let out = out.unwrap_or_else(|| {
+                rlsuite::cli::default_out(&plan.suite.name, args.agents.as_deref())
+            });
             let cache = Cache::new(cache.unwrap_or_else(|| rlsuite::exec::cache::dir_for(&out)));
             guard::check_cache_dir(cache.dir())?;
             let mut counts = status::marked_counts(&cache, &plan);
@@ -412,7 +416,9 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load(&s)?)?;
-            let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
+            let out = out.unwrap_or_else(|| {
+                rlsuite::cli::default_out(&plan.suite.name, args.agents.as_deref())
+            });
             let cache_dir = scale
                 .cache
                 .clone()
@@ -482,9 +488,19 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             args,
         } => {
             let plan = suite::load_plan(&s, &args.load(&s)?)?;
-            let dir = against.unwrap_or_else(|| PathBuf::from("reports").join(&plan.suite.name));
-            // Fail before computing when there is nothing to compare with.
-            rlsuite::verify::read_results(&dir)?;
+            let dir = against.unwrap_or_else(|| {
+                rlsuite::cli::default_out(&plan.suite.name, args.agents.as_deref())
+            });
+            // Fail before computing when there is nothing to compare with, or when the
+            // results were computed with other overrides (other agents, other --set).
+            if let Some(why) = rlsuite::verify::other_overrides(&plan.suite.overrides, &dir)? {
+                println!(
+                    "{} differs from a fresh run of {s}:",
+                    dir.join("results.json").display()
+                );
+                println!("  {why}");
+                return Ok(EXIT_CHECK_FAILED);
+            }
             rlsuite::signals::install(None);
             // Never trust a cache for verification: recompute everything.
             let opts = RunOptions {

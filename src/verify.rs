@@ -43,6 +43,20 @@ pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
             line.push_str(&format!(" ({label})"));
         }
     }
+    // A summary line per agent whose results changed, before the numbers.
+    let mut per_agent: Vec<(String, usize)> = Vec::new();
+    for line in &numbers {
+        if let Some(a) = agent_of(results, line) {
+            match per_agent.iter_mut().find(|(x, _)| *x == a) {
+                Some((_, n)) => *n += 1,
+                None => per_agent.push((a, 1)),
+            }
+        }
+    }
+    for (a, n) in per_agent {
+        let s = if n == 1 { "" } else { "s" };
+        out.push(format!("agent {a}: {n} difference{s}"));
+    }
     let total = numbers.len();
     if total > MAX_LISTED {
         numbers.truncate(MAX_LISTED);
@@ -65,6 +79,40 @@ fn config_label<'a>(results: &'a Results, line: &str) -> Option<&'a str> {
     let (j, _) = rest.split_once(']')?;
     let e = results.experiments.get(i.parse::<usize>().ok()?)?;
     Some(e.configs.get(j.parse::<usize>().ok()?)?.label.as_str())
+}
+
+/// The agent a difference's path is about: the agent of a configuration of external
+/// agents, of a row of the grading table, or of a per-agent check.
+fn agent_of(results: &Results, line: &str) -> Option<String> {
+    let index = |rest: &str| -> Option<(usize, String)> {
+        let (i, tail) = rest.split_once(']')?;
+        Some((i.parse().ok()?, tail.to_string()))
+    };
+    if let Some(rest) = line.strip_prefix("experiments[") {
+        let (i, rest) = index(rest)?;
+        let (j, _) = index(rest.strip_prefix(".configs[")?)?;
+        let c = results.experiments.get(i)?.configs.get(j)?;
+        let command: Vec<String> = c
+            .params
+            .get("algorithm.command")?
+            .as_array()?
+            .iter()
+            .map(|x| x.as_str().map(str::to_string))
+            .collect::<Option<_>>()?;
+        return Some(crate::run::algo::external::agent_name(&command));
+    }
+    if let Some(rest) = line.strip_prefix("checks[") {
+        let (k, _) = index(rest)?;
+        return results.checks.get(k)?.agent.clone();
+    }
+    let g = results.grading.as_ref()?;
+    for field in ["cells", "passed", "earned"] {
+        if let Some(rest) = line.strip_prefix(&format!("grading.{field}[")) {
+            let (i, _) = index(rest)?;
+            return g.agents.get(i).cloned();
+        }
+    }
+    None
 }
 
 /// Sentences for differences of the suite itself (file digest, `--set` overrides, name,
@@ -111,6 +159,19 @@ fn suite_differences(expected: &Value, found: &Value) -> Vec<String> {
         }
     }
     out
+}
+
+/// Before recomputing anything: the sentence saying that `dir`'s results were computed
+/// with other overrides (`--set`, `--agents`) than `overrides`, if they were (`None`
+/// when they match or the results record none).
+pub fn other_overrides(overrides: &[String], dir: &Path) -> Result<Option<String>> {
+    let found = read_results(dir)?;
+    let ours = serde_json::json!({ "overrides": overrides });
+    let Some(theirs) = found.get("overrides") else {
+        return Ok(None);
+    };
+    let theirs = serde_json::json!({ "overrides": theirs });
+    Ok(suite_differences(&ours, &theirs).into_iter().next())
 }
 
 /// Read `dir/results.json` as JSON (a usage error when missing or unreadable).
@@ -176,6 +237,18 @@ fn diff(expected: &Value, found: &Value, path: String, out: &mut Vec<String>) {
             }
         }
         (a, b) if a == b => {}
+        (Value::String(a), Value::String(b)) => {
+            // Where two strings part: the character and a little of each from there.
+            let at_char = a.chars().zip(b.chars()).take_while(|(x, y)| x == y).count();
+            let from = |s: &str| s.chars().skip(at_char).take(40).collect::<String>();
+            out.push(format!(
+                "{}: the strings differ from character {}: expected {:?}, found {:?}",
+                at(&path),
+                at_char + 1,
+                from(a),
+                from(b)
+            ));
+        }
         (a, b) => out.push(format!(
             "{}: expected {}, found {}",
             at(&path),
@@ -187,8 +260,8 @@ fn diff(expected: &Value, found: &Value, path: String, out: &mut Vec<String>) {
 
 fn short(v: &Value) -> String {
     let s = v.to_string();
-    if s.len() > 60 {
-        format!("{}...", &s[..57])
+    if s.chars().count() > 60 {
+        format!("{}...", s.chars().take(57).collect::<String>())
     } else {
         s
     }
@@ -210,6 +283,23 @@ mod tests {
                 .contains("computed with no overrides, this verification with --set repetitions=2")
         );
         assert!(out[1].contains("not the one the results on disk were computed from"));
+    }
+
+    #[test]
+    fn strings_say_where_they_part_and_long_values_are_cut_at_characters() {
+        let mut out = Vec::new();
+        diff(
+            &json!({"m": "agent failed: ε at line 3"}),
+            &json!({"m": "agent failed: ε at line 4"}),
+            String::new(),
+            &mut out,
+        );
+        assert_eq!(
+            out,
+            ["m: the strings differ from character 25: expected \"3\", found \"4\""]
+        );
+        let long = json!("ε".repeat(100));
+        assert_eq!(short(&long).chars().count(), 60);
     }
 
     #[test]

@@ -541,6 +541,9 @@ fn verify_passes_and_fails_when_the_agent_changes_behaviour() {
     // The differences name the agent's configurations, not the other agent's.
     assert!(text.contains("(q_learning.py"), "{text}");
     assert!(!text.contains("(sarsa.py"), "{text}");
+    // A summary line for the agent whose results changed, before the numbers.
+    assert!(text.contains("\n  agent q_learning.py: "), "{text}");
+    assert!(!text.contains("agent sarsa.py: "), "{text}");
 }
 
 /// 95% CI of a metric of a configuration.

@@ -98,7 +98,7 @@ fn report_accepts_a_results_file_and_refuses_other_files_with_a_hint() {
 }
 
 #[test]
-fn verify_says_first_that_the_overrides_differ_and_lists_a_screenful() {
+fn verify_says_that_the_overrides_differ_before_recomputing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().to_str().unwrap();
     rlsuite(&["run", SUITE, "--out", d, "--quiet"]);
@@ -118,8 +118,9 @@ fn verify_says_first_that_the_overrides_differ_and_lists_a_screenful() {
         lines[1].contains("computed with no overrides, this verification with --set repetitions=1"),
         "{out}"
     );
-    assert!(lines.len() <= 24, "more than a screenful:\n{out}");
-    assert!(out.contains("differences in all"), "{out}");
+    // Said before recomputing anything: no run, no list of numbers.
+    assert_eq!(lines.len(), 2, "{out}");
+    assert!(!stderr(&o).contains("environment steps"), "{}", stderr(&o));
 }
 
 /// A `results.json` that is not a regular file (a planted FIFO) is not read: the run

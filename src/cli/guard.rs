@@ -108,7 +108,17 @@ pub fn check_same_origin(plan: &Plan, out: &Path) -> Result<(), Error> {
         while x.contains("--") {
             x = x.replace("--", "-");
         }
-        x.trim_matches('-').chars().take(40).collect::<String>()
+        x.trim_matches('-').to_string()
+    };
+    // Whole names: overrides too long for a readable name are named by their digest.
+    let sets = slug(&ours.overrides.join("-"));
+    let sets = if sets.len() <= 60 {
+        sets
+    } else {
+        use sha2::Digest;
+        let d = sha2::Sha256::digest(ours.overrides.join("\n").as_bytes());
+        let hex: String = d.iter().take(4).map(|b| format!("{b:02x}")).collect();
+        format!("set-{hex}")
     };
     let stem = Path::new(&ours.file)
         .file_stem()
@@ -117,7 +127,10 @@ pub fn check_same_origin(plan: &Plan, out: &Path) -> Result<(), Error> {
     let mut name = if file != Some(ours.file.as_str()) {
         slug(&stem)
     } else {
-        format!("{}-{}", ours.name, slug(&ours.overrides.join("-")))
+        match sets.as_str() {
+            "" => format!("{}-no-overrides", ours.name),
+            _ => format!("{}-{sets}", ours.name),
+        }
     };
     let parent = out.parent().unwrap_or(Path::new("reports"));
     if parent.join(&name) == out {

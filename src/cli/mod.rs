@@ -10,6 +10,37 @@ use crate::suite::schema::{definition, suite_schema};
 use serde_json::Value;
 use std::fmt::Write;
 
+/// The default output folder of a suite: `reports/<suite name>/`; for a graded run
+/// (`--agents DIR`) a folder of its own, `reports/<suite name>-<DIR's name>/` (a
+/// committed report of the suite is never in its way). The folder's name is whole:
+/// characters other than letters, digits, `_` and `-` become `-`.
+pub fn default_out(suite_name: &str, agents: Option<&std::path::Path>) -> std::path::PathBuf {
+    let base = std::path::PathBuf::from("reports");
+    let Some(dir) = agents else {
+        return base.join(suite_name);
+    };
+    // `handins/`, `./handins` and `../x/handins` are all `handins`.
+    let name = dir
+        .components()
+        .rev()
+        .find_map(|c| match c {
+            std::path::Component::Normal(n) => Some(n.to_string_lossy().into_owned()),
+            _ => None,
+        })
+        .unwrap_or_else(|| "agents".into());
+    let slug: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    base.join(format!("{suite_name}-{}", slug.trim_matches('-')))
+}
+
 /// `rlsuite plan`: every expanded configuration with its repetitions and steps.
 pub fn plan_text(plan: &Plan) -> String {
     let mut s = String::new();
@@ -231,6 +262,24 @@ fn type_name(p: &Value, root: &Value) -> String {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_graded_run_has_a_folder_of_its_own_named_whole() {
+        use std::path::{Path, PathBuf};
+        let out = |a: Option<&str>| super::default_out("assignment1_external", a.map(Path::new));
+        assert_eq!(out(None), PathBuf::from("reports/assignment1_external"));
+        for dir in ["handins", "handins/", "./handins", "../course/handins"] {
+            assert_eq!(
+                out(Some(dir)),
+                PathBuf::from("reports/assignment1_external-handins"),
+                "{dir}"
+            );
+        }
+        assert_eq!(
+            out(Some("week 3 (late)")),
+            PathBuf::from("reports/assignment1_external-week-3--late")
+        );
+    }
+
     #[test]
     fn groups_thousands() {
         assert_eq!(super::group(130_000_000), "130 000 000");

@@ -116,7 +116,9 @@ pub struct Grading {
     pub points: Vec<f64>,
     #[serde(default)]
     pub visibility: Vec<Visibility>,
-    /// `cells[agent][check]`: `None` when that check is not about that agent.
+    /// `cells[agent][check]`: `None` when that check is not about that agent (results
+    /// of earlier versions, with a boolean per cell, read as one-point cells).
+    #[serde(deserialize_with = "cells_or_booleans")]
     pub cells: Vec<Vec<Option<Cell>>>,
     /// How many per-agent checks each agent passed.
     pub passed: Vec<usize>,
@@ -125,6 +127,37 @@ pub struct Grading {
     pub earned: Vec<f64>,
     #[serde(default)]
     pub max_points: f64,
+}
+
+fn cells_or_booleans<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Vec<Vec<Option<Cell>>>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Either {
+        Cell(Cell),
+        Passed(bool),
+    }
+    let rows: Vec<Vec<Option<Either>>> = Deserialize::deserialize(d)?;
+    Ok(rows
+        .into_iter()
+        .map(|row| {
+            row.into_iter()
+                .map(|c| {
+                    c.map(|c| match c {
+                        Either::Cell(c) => c,
+                        Either::Passed(p) => Cell {
+                            outcome: if p { Outcome::Passed } else { Outcome::Failed },
+                            value: None,
+                            threshold: None,
+                            points: 1.0,
+                            earned: if p { 1.0 } else { 0.0 },
+                        },
+                    })
+                })
+                .collect()
+        })
+        .collect())
 }
 
 /// The grading table of per-agent check results (`None` without any). Check names are
@@ -615,4 +648,25 @@ fn evaluate_inner(
         }
     }
     result(passed, parts.join("; "))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grading_cells_of_earlier_results_read_as_one_point_each() {
+        let old = serde_json::json!({
+            "agents": ["a.py", "b.py"],
+            "checks": ["learns"],
+            "cells": [[true], [false]],
+            "passed": [1, 0],
+        });
+        let g: Grading = serde_json::from_value(old).unwrap();
+        let c = |i: usize| g.cells[i][0].as_ref().unwrap();
+        assert_eq!((c(0).outcome, c(0).earned), (Outcome::Passed, 1.0));
+        assert_eq!((c(1).outcome, c(1).earned), (Outcome::Failed, 0.0));
+        let back: Grading = serde_json::from_value(serde_json::to_value(&g).unwrap()).unwrap();
+        assert_eq!(back, g);
+    }
 }

@@ -20,6 +20,9 @@ use crate::suite::model::{CheckSpec, CheckStage, Visibility};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+// The agent x check table is built from the results (`analysis::grading`).
+pub use crate::analysis::grading::{Cell, Grading, Outcome, grading};
+pub use crate::analysis::undefined::why_undefined;
 // The form of a check (metric names, selectors) belongs to the suite, which validates it.
 pub use crate::suite::check_form::{
     DP_METRICS, LEARNING_METRICS, METRICS, TESTABLE_METRICS, form_problems, per_agent, select,
@@ -65,162 +68,6 @@ pub struct CheckResult {
 
 fn one_point() -> f64 {
     1.0
-}
-
-/// How a check went.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    Passed,
-    #[default]
-    Failed,
-    /// The agent (or another configuration the check reads) failed: no metric to check.
-    AgentFailed,
-    /// Not evaluated (see [`CheckResult::skipped`]).
-    Skipped,
-}
-
-impl Outcome {
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Outcome::Passed => "passed",
-            Outcome::Failed => "failed",
-            Outcome::AgentFailed => "agent_failed",
-            Outcome::Skipped => "skipped",
-        }
-    }
-}
-
-/// One cell of the agent x check table.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Cell {
-    pub outcome: Outcome,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub value: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub threshold: Option<f64>,
-    /// The check's points, and those this agent earned.
-    pub points: f64,
-    pub earned: f64,
-}
-
-/// The agent x check table of a suite that grades agents.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Grading {
-    /// The agents, in the order they first appear.
-    pub agents: Vec<String>,
-    /// The per-agent checks' names, in suite order.
-    pub checks: Vec<String>,
-    /// Each check's points and visibility, in the order of `checks`.
-    #[serde(default)]
-    pub points: Vec<f64>,
-    #[serde(default)]
-    pub visibility: Vec<Visibility>,
-    /// `cells[agent][check]`: `None` when that check is not about that agent (results
-    /// of earlier versions, with a boolean per cell, read as one-point cells).
-    #[serde(deserialize_with = "cells_or_booleans")]
-    pub cells: Vec<Vec<Option<Cell>>>,
-    /// How many per-agent checks each agent passed.
-    pub passed: Vec<usize>,
-    /// Each agent's points, and the most an agent could earn (the sum of the checks').
-    #[serde(default)]
-    pub earned: Vec<f64>,
-    #[serde(default)]
-    pub max_points: f64,
-}
-
-fn cells_or_booleans<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> Result<Vec<Vec<Option<Cell>>>, D::Error> {
-    #[derive(Deserialize)]
-    #[serde(untagged)]
-    enum Either {
-        Cell(Cell),
-        Passed(bool),
-    }
-    let rows: Vec<Vec<Option<Either>>> = Deserialize::deserialize(d)?;
-    Ok(rows
-        .into_iter()
-        .map(|row| {
-            row.into_iter()
-                .map(|c| {
-                    c.map(|c| match c {
-                        Either::Cell(c) => c,
-                        Either::Passed(p) => Cell {
-                            outcome: if p { Outcome::Passed } else { Outcome::Failed },
-                            value: None,
-                            threshold: None,
-                            points: 1.0,
-                            earned: if p { 1.0 } else { 0.0 },
-                        },
-                    })
-                })
-                .collect()
-        })
-        .collect())
-}
-
-/// The grading table of per-agent check results (`None` without any). Check names are
-/// unique in a suite (validated), so a cell holds one result.
-pub fn grading(results: &[CheckResult]) -> Option<Grading> {
-    let mut agents: Vec<String> = Vec::new();
-    let mut checks: Vec<String> = Vec::new();
-    let mut points: Vec<f64> = Vec::new();
-    let mut visibility: Vec<Visibility> = Vec::new();
-    for r in results {
-        if let Some(a) = &r.agent {
-            if !agents.contains(a) {
-                agents.push(a.clone());
-            }
-            if !checks.contains(&r.name) {
-                checks.push(r.name.clone());
-                points.push(r.points);
-                visibility.push(r.visibility);
-            }
-        }
-    }
-    if agents.is_empty() {
-        return None;
-    }
-    let mut cells: Vec<Vec<Option<Cell>>> = vec![vec![None; checks.len()]; agents.len()];
-    for r in results {
-        if let Some(a) = &r.agent {
-            let i = agents.iter().position(|x| x == a).unwrap_or(0);
-            let j = checks.iter().position(|x| *x == r.name).unwrap_or(0);
-            if cells[i][j].is_none() {
-                cells[i][j] = Some(Cell {
-                    outcome: r.outcome,
-                    value: r.value,
-                    threshold: r.threshold,
-                    points: r.points,
-                    earned: r.earned,
-                });
-            }
-        }
-    }
-    let passed = cells
-        .iter()
-        .map(|row| {
-            row.iter()
-                .filter(|c| c.as_ref().is_some_and(|c| c.outcome == Outcome::Passed))
-                .count()
-        })
-        .collect();
-    let earned = cells
-        .iter()
-        .map(|row| row.iter().flatten().map(|c| c.earned).sum())
-        .collect();
-    let max_points = points.iter().sum();
-    Some(Grading {
-        agents,
-        checks,
-        points,
-        visibility,
-        cells,
-        passed,
-        earned,
-        max_points,
-    })
 }
 
 /// The value of check metric `name` of a configuration (`None` when it has none).
@@ -392,67 +239,6 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
     r.earned = if r.passed { c.points } else { 0.0 };
     r.visibility = c.visibility;
     r
-}
-
-/// Why metric `name` of `c` is undefined, in words.
-pub fn why_undefined(c: &ConfigResult, name: &str) -> String {
-    let g = c.learned.as_ref();
-    let none_terminates = g.is_some_and(|g| g.terminating == 0);
-    let reps = c.repetitions;
-    if DP_METRICS.contains(&name) && c.dp.is_none() {
-        return format!(
-            "`{name}` is a metric of Q-value iteration, and `{}` learns",
-            c.label
-        );
-    }
-    if name == "avg_reward_per_step" {
-        return "the greedy policy of Q-value iteration does not reach a terminal state, so its average reward per step is undefined".into();
-    }
-    if name.starts_with("greedy_") {
-        if g.is_none() {
-            return format!(
-                "`{}` leaves no Q-table to make greedy, so `{name}` is undefined",
-                c.label
-            );
-        }
-        if none_terminates {
-            return format!(
-                "no repetition's greedy policy reaches a terminal state, so `{name}` is undefined"
-            );
-        }
-        if name.ends_with("_ci95_low") {
-            return format!(
-                "fewer than two repetitions' greedy policies reach a terminal state, so `{name}` (an interval) is undefined"
-            );
-        }
-        if name.contains("optim") && c.dp_reference.is_none() {
-            return format!(
-                "the suite has no Q-value iteration of environment `{}`, so `{name}` has no optimum to compare with",
-                c.environment
-            );
-        }
-    }
-    if name == "gap_to_optimum" {
-        return format!(
-            "the suite has no Q-value iteration of environment `{}`, so the gap to the optimum is undefined",
-            c.environment
-        );
-    }
-    if name.starts_with("return_") && c.metrics.as_ref().is_some_and(|m| m.returns.is_none()) {
-        return format!(
-            "`{name}` is a return per episode, which needs an episode budget (`episodes:`)"
-        );
-    }
-    if name.contains("_ci95_") && reps < 2 {
-        return format!("`{name}` is an interval bound, and {reps} repetition gives no interval");
-    }
-    if c.metrics.is_none() && !DP_METRICS.contains(&name) {
-        return format!("`{}` has no learning metrics", c.label);
-    }
-    format!(
-        "`{name}` is undefined for `{}` (no episode completed, or too few repetitions)",
-        c.label
-    )
 }
 
 fn evaluate_inner(
@@ -648,25 +434,4 @@ fn evaluate_inner(
         }
     }
     result(passed, parts.join("; "))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn grading_cells_of_earlier_results_read_as_one_point_each() {
-        let old = serde_json::json!({
-            "agents": ["a.py", "b.py"],
-            "checks": ["learns"],
-            "cells": [[true], [false]],
-            "passed": [1, 0],
-        });
-        let g: Grading = serde_json::from_value(old).unwrap();
-        let c = |i: usize| g.cells[i][0].as_ref().unwrap();
-        assert_eq!((c(0).outcome, c(0).earned), (Outcome::Passed, 1.0));
-        assert_eq!((c(1).outcome, c(1).earned), (Outcome::Failed, 0.0));
-        let back: Grading = serde_json::from_value(serde_json::to_value(&g).unwrap()).unwrap();
-        assert_eq!(back, g);
-    }
 }

@@ -39,11 +39,13 @@ pub mod checks;
 pub mod compare;
 mod curve_acc;
 pub mod evaluation;
+pub mod grading;
 pub mod learned;
 pub mod ranking;
 pub mod results;
 pub mod smoothing;
 pub mod stats;
+pub mod undefined;
 
 pub use accumulator::ConfigAccumulator;
 pub use curve_acc::plot_indices;

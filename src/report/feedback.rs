@@ -23,6 +23,7 @@ use super::view::markdown::{inline_md_html, md_code, md_fence, md_text};
 use crate::analysis::{ConfigResult, Results};
 use crate::suite::model::CurveMetric;
 use serde_json::{Value, json};
+use std::path::PathBuf;
 
 /// One agent's page: its context for the templates, and its figures as
 /// `(path relative to the output folder, SVG)`.
@@ -267,4 +268,31 @@ fn curve_svg(agent: &str, c: &ConfigResult, r: Option<&ConfigResult>) -> Option<
         x_ticks: vec![],
         markers: false,
     }))
+}
+
+/// The feedback pages of the graded agents and their figures (`feedback/`).
+pub(super) fn render(
+    t: &super::Templates,
+    results: &Results,
+) -> crate::error::Result<Vec<(PathBuf, String)>> {
+    let mut files = Vec::new();
+    let Some((_, agents)) = super::grades::book(results) else {
+        return Ok(files);
+    };
+    for a in &agents {
+        let page = page(results, a);
+        let ctx = tera::Context::from_value(page.context)
+            .map_err(|e| crate::error::Error::Internal(format!("feedback context: {e}")))?;
+        let md = t.render("feedback.md.tera", &ctx)?;
+        let html = t.render("feedback.html.tera", &ctx)?;
+        files.push((
+            PathBuf::from(format!("feedback/{}.md", a.stem)),
+            super::tidy_markdown(&md),
+        ));
+        files.push((PathBuf::from(format!("feedback/{}.html", a.stem)), html));
+        for (path, svg) in page.figures {
+            files.push((PathBuf::from(path), svg));
+        }
+    }
+    Ok(files)
 }

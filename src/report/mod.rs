@@ -299,31 +299,7 @@ pub fn render_outputs(
     files.push((PathBuf::from("report.md"), md));
     files.push((PathBuf::from("report.html"), html));
     files.extend(grades::files(results));
-    files.extend(render_feedback(&t, results)?);
-    Ok(files)
-}
-
-/// The feedback pages of the graded agents and their figures (`feedback/`).
-fn render_feedback(t: &Templates, results: &Results) -> Result<Vec<(PathBuf, String)>> {
-    let mut files = Vec::new();
-    let Some((_, agents)) = grades::book(results) else {
-        return Ok(files);
-    };
-    for a in &agents {
-        let page = feedback::page(results, a);
-        let ctx = tera::Context::from_value(page.context)
-            .map_err(|e| Error::Internal(format!("feedback context: {e}")))?;
-        let md = t.render("feedback.md.tera", &ctx)?;
-        let html = t.render("feedback.html.tera", &ctx)?;
-        files.push((
-            PathBuf::from(format!("feedback/{}.md", a.stem)),
-            tidy_markdown(&md),
-        ));
-        files.push((PathBuf::from(format!("feedback/{}.html", a.stem)), html));
-        for (path, svg) in page.figures {
-            files.push((PathBuf::from(path), svg));
-        }
-    }
+    files.extend(feedback::render(&t, results)?);
     Ok(files)
 }
 

@@ -72,7 +72,10 @@ mod tests {
 
     #[test]
     fn undefined_metrics_say_why_in_words() {
-        let r = crate::report::tests::snapshot_results();
+        // The snapshot suite's results (`tests/suites/snapshot.yaml`).
+        let snap = include_str!("../../tests/snapshots/suite_snapshot__results_json.snap");
+        let json = snap.splitn(3, "---\n").nth(2).unwrap();
+        let r: crate::analysis::Results = serde_json::from_str(json).unwrap();
         let c = r
             .experiments
             .iter()

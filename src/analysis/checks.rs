@@ -16,10 +16,13 @@
 //! configuration the experiment's `evaluate` stage selected, on its fresh repetitions.
 
 use crate::analysis::results::{ConfigResult, ExperimentResult};
-use crate::suite::model::{CheckSpec, CheckStage};
+use crate::suite::model::{CheckSpec, CheckStage, Visibility};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+// The agent x check table is built from the results (`analysis::grading`).
+pub use crate::analysis::grading::{Cell, Grading, Outcome, grading};
+pub use crate::analysis::undefined::why_undefined;
 // The form of a check (metric names, selectors) belongs to the suite, which validates it.
 pub use crate::suite::check_form::{
     DP_METRICS, LEARNING_METRICS, METRICS, TESTABLE_METRICS, form_problems, per_agent, select,
@@ -37,60 +40,34 @@ pub struct CheckResult {
     /// What was compared, with the numbers: `sweeps = 18, expected below 100`.
     pub detail: String,
     /// The agent this result is about, for a check evaluated once per agent (its selector
-    /// names no `algorithm.command` in an experiment that sweeps it).
+    /// names no `algorithm.command` in an experiment of external agents).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub agent: Option<String>,
+    /// Passed, failed, the agent failed (so the check could not be evaluated), or skipped.
+    #[serde(default)]
+    pub outcome: Outcome,
+    /// The metric's value, when the check read one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+    /// What the value was compared with: the bound of `above`/`below`, or the other
+    /// configuration's value for `beats`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
+    /// The points the check is worth, and those earned (all of them when it passed).
+    #[serde(default = "one_point")]
+    pub points: f64,
+    #[serde(default)]
+    pub earned: f64,
+    /// Who sees the outcome (Gradescope's values).
+    #[serde(default, skip_serializing_if = "Visibility::is_visible")]
+    pub visibility: Visibility,
+    /// The id of the configuration the check read (its agent's, for a per-agent check).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<String>,
 }
 
-/// The agent x check table of a suite that grades several agents.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Grading {
-    /// The agents, in the order they first appear.
-    pub agents: Vec<String>,
-    /// The per-agent checks' names, in suite order.
-    pub checks: Vec<String>,
-    /// `cells[agent][check]`: passed, or `None` when that check is not about that agent.
-    pub cells: Vec<Vec<Option<bool>>>,
-    /// How many per-agent checks each agent passed.
-    pub passed: Vec<usize>,
-}
-
-/// The grading table of per-agent check results (`None` without any).
-pub fn grading(results: &[CheckResult]) -> Option<Grading> {
-    let mut agents: Vec<String> = Vec::new();
-    let mut checks: Vec<String> = Vec::new();
-    for r in results {
-        if let Some(a) = &r.agent {
-            if !agents.contains(a) {
-                agents.push(a.clone());
-            }
-            if !checks.contains(&r.name) {
-                checks.push(r.name.clone());
-            }
-        }
-    }
-    if agents.is_empty() {
-        return None;
-    }
-    let mut cells = vec![vec![None; checks.len()]; agents.len()];
-    for r in results {
-        if let Some(a) = &r.agent {
-            let i = agents.iter().position(|x| x == a).unwrap_or(0);
-            let j = checks.iter().position(|x| *x == r.name).unwrap_or(0);
-            let cell: &mut Option<bool> = &mut cells[i][j];
-            *cell = Some(cell.unwrap_or(true) && r.passed);
-        }
-    }
-    let passed = cells
-        .iter()
-        .map(|row| row.iter().filter(|c| **c == Some(true)).count())
-        .collect();
-    Some(Grading {
-        agents,
-        checks,
-        cells,
-        passed,
-    })
+fn one_point() -> f64 {
+    1.0
 }
 
 /// The value of check metric `name` of a configuration (`None` when it has none).
@@ -234,7 +211,42 @@ pub fn evaluate(
     out
 }
 
+/// What a check read, beside its verdict.
+#[derive(Default)]
+struct Evidence {
+    value: Option<f64>,
+    threshold: Option<f64>,
+    config: Option<String>,
+    agent_failed: bool,
+}
+
 fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: bool) -> CheckResult {
+    let mut ev = Evidence::default();
+    let mut r = evaluate_inner(c, experiments, overridden, &mut ev);
+    r.outcome = if r.skipped {
+        Outcome::Skipped
+    } else if r.passed {
+        Outcome::Passed
+    } else if ev.agent_failed {
+        Outcome::AgentFailed
+    } else {
+        Outcome::Failed
+    };
+    r.value = ev.value;
+    r.threshold = ev.threshold;
+    r.config = ev.config;
+    r.points = c.points;
+    r.earned = if r.passed { c.points } else { 0.0 };
+    r.visibility = c.visibility;
+    r
+}
+
+fn evaluate_inner(
+    c: &CheckSpec,
+    experiments: &[ExperimentResult],
+    overridden: bool,
+    ev: &mut Evidence,
+) -> CheckResult {
     let result = |passed: bool, detail: String| CheckResult {
         name: c.name.clone(),
         experiment: c.experiment.clone(),
@@ -242,6 +254,13 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
         skipped: false,
         detail,
         agent: None,
+        outcome: Outcome::Failed,
+        value: None,
+        threshold: None,
+        points: c.points,
+        earned: 0.0,
+        visibility: c.visibility,
+        config: None,
     };
     let Some(e) = experiments.iter().find(|e| e.id == c.experiment) else {
         return result(false, format!("no experiment `{}`", c.experiment));
@@ -287,9 +306,11 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
             Err(why) => return result(false, why),
         }
     };
+    ev.config = Some(cfg.id.clone());
     let other = c.beats.as_ref().and_then(|b| pick(b).ok());
     for x in std::iter::once(cfg).chain(other) {
         if let Some(f) = &x.failure {
+            ev.agent_failed = true;
             return result(
                 false,
                 format!(
@@ -302,8 +323,9 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
     let mut passed = true;
     if let Some(name) = &c.metric {
         let Some(v) = metric(cfg, name) else {
-            return result(false, format!("`{}` has no metric `{name}`", cfg.label));
+            return result(false, why_undefined(cfg, name));
         };
+        ev.value = Some(v);
         let level = c.significance;
         let mine = samples(cfg, name);
         if level.is_some() && mine.is_none() {
@@ -315,6 +337,7 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
         let shown = with_ci(v, mine.as_ref().and_then(|s| s.1));
         for (bound, greater) in [(c.below, false), (c.above, true)] {
             let Some(b) = bound else { continue };
+            ev.threshold = Some(b);
             let ok = if greater { v > b } else { v < b };
             passed &= ok;
             let side = if greater { "above" } else { "below" };
@@ -343,8 +366,9 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
                 Err(why) => return result(false, why),
             };
             let Some(w) = metric(other, name) else {
-                return result(false, format!("`{}` has no metric `{name}`", other.label));
+                return result(false, why_undefined(other, name));
             };
+            ev.threshold = Some(w);
             let theirs = samples(other, name);
             passed &= v > w;
             let mut part = format!(
@@ -388,6 +412,7 @@ fn evaluate_one(c: &CheckSpec, experiments: &[ExperimentResult], overridden: boo
                 let [m, lo, hi] = dp.avg_reward_per_step_rollouts;
                 match dp.avg_reward_per_step {
                     Some(exact) => {
+                        ev.value = Some(exact);
                         let inside = lo <= exact && exact <= hi;
                         passed &= inside == want;
                         parts.push(format!(

@@ -16,6 +16,8 @@
 
 mod aggregate_view;
 mod evaluation_view;
+pub mod feedback;
+pub mod grades;
 pub mod sandbox;
 mod stats_figures;
 mod stats_view;
@@ -78,6 +80,14 @@ pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
     (
         "_style.css.tera",
         include_str!("../../templates/_style.css.tera"),
+    ),
+    (
+        "feedback.md.tera",
+        include_str!("../../templates/feedback.md.tera"),
+    ),
+    (
+        "feedback.html.tera",
+        include_str!("../../templates/feedback.html.tera"),
     ),
 ];
 
@@ -288,6 +298,8 @@ pub fn render_outputs(
     let (md, html) = render_with(&t, results, &figures)?;
     files.push((PathBuf::from("report.md"), md));
     files.push((PathBuf::from("report.html"), html));
+    files.extend(grades::files(results));
+    files.extend(feedback::render(&t, results)?);
     Ok(files)
 }
 

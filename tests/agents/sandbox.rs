@@ -290,7 +290,8 @@ for line in sys.stdin:
         if pid == 0:
             os.setsid()
             if os.fork() == 0:
-                open(pidfile, "w").write(str(os.getpid()))
+                open(pidfile + ".tmp", "w").write(str(os.getpid()))
+                os.rename(pidfile + ".tmp", pidfile)
                 time.sleep(600)
             os._exit(0)
         while not os.path.exists(pidfile):

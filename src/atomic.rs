@@ -10,8 +10,9 @@
 //! name). A rename replaces the final path component itself: a symlink planted at the
 //! destination is replaced, never followed. Every temporary file in flight is
 //! registered, so a signal handler can remove them before the process exits
-//! ([`remove_in_flight`]); the ones a killed process left behind are removed by the next
-//! run ([`remove_stale_temporaries`]).
+//! ([`remove_in_flight`]). Nothing is ever removed because its name looks like a
+//! temporary file: the outputs are staged in the output folder's own `.rlsuite/`
+//! ([`crate::outdir`]), and `cache prune` looks for temporaries only in rlsuite's caches.
 
 use std::collections::BTreeSet;
 use std::hash::{BuildHasher, Hasher};
@@ -115,28 +116,6 @@ pub fn remove_in_flight() {
     }
 }
 
-/// Remove the temporary files (`.*.tmp-*`, regular files or symlinks, never followed)
-/// that a killed process left in `dir`; returns how many were removed. Folders are left
-/// alone.
-pub fn remove_stale_temporaries(dir: &Path) -> usize {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return 0;
-    };
-    let mut n = 0;
-    for e in entries.flatten() {
-        let name = e.file_name();
-        let name = name.to_string_lossy();
-        if !(name.starts_with('.') && name.contains(TEMP_MARKER)) {
-            continue;
-        }
-        // `file_type` does not follow symlinks.
-        if e.file_type().is_ok_and(|t| !t.is_dir()) && std::fs::remove_file(e.path()).is_ok() {
-            n += 1;
-        }
-    }
-    n
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,22 +163,5 @@ mod tests {
         std::os::unix::fs::symlink(&victim, &p).unwrap();
         assert!(create_exclusive(&p).is_err());
         assert!(!victim.exists());
-    }
-
-    #[cfg(unix)]
-    #[test]
-    fn stale_temporaries_are_removed_without_following_links() {
-        let dir = tempfile::tempdir().unwrap();
-        let outside = tempfile::tempdir().unwrap();
-        let target = outside.path().join("t");
-        std::fs::write(&target, "keep").unwrap();
-        std::fs::write(dir.path().join(".report.md.tmp-123"), "half").unwrap();
-        std::os::unix::fs::symlink(&target, dir.path().join(".a.tmp-9")).unwrap();
-        std::fs::create_dir(dir.path().join(".d.tmp-1")).unwrap();
-        std::fs::write(dir.path().join("report.md"), "keep").unwrap();
-        assert_eq!(remove_stale_temporaries(dir.path()), 2);
-        assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
-        assert!(dir.path().join("report.md").exists());
-        assert!(dir.path().join(".d.tmp-1").exists());
     }
 }

@@ -97,7 +97,9 @@ enum Command {
         #[arg(long)]
         templates: Option<PathBuf>,
         /// Replace results in the output folder that came from another suite file or other
-        /// `--set` overrides (refused without it).
+        /// `--set` overrides, or files of rlsuite's changed since it wrote them; write into
+        /// a folder holding files rlsuite did not write (nothing of them is deleted or
+        /// replaced, even with it).
         #[arg(long)]
         force: bool,
         #[command(flatten)]
@@ -177,6 +179,10 @@ enum Command {
         /// Folder of Tera templates overriding the built-in ones.
         #[arg(long)]
         templates: Option<PathBuf>,
+        /// Replace files of rlsuite's changed since it wrote them (a report.md edited by
+        /// hand); files rlsuite did not write are never deleted or replaced.
+        #[arg(long)]
+        force: bool,
     },
     /// Rerun a suite from scratch (no cache) and compare with committed results: exit 0 if
     /// identical, 1 with the list of differences if not.
@@ -445,6 +451,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             };
             // Everything that can fail without computing is checked before computing.
             rlsuite::report::check_templates(templates.as_deref())?;
+            rlsuite::outdir::set_force(force);
             let _lock = rlsuite::outdir::lock(&out)?;
             rlsuite::signals::install(Some(out.clone()));
             if !force {
@@ -467,8 +474,13 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             eprintln!("report: {}", out.join("report.html").display());
             Ok(rlsuite::cli::outcome::checks_outcome(&results))
         }
-        Command::Report { dir, templates } => {
+        Command::Report {
+            dir,
+            templates,
+            force,
+        } => {
             let dir = guard::results_folder(dir)?;
+            rlsuite::outdir::set_force(force);
             rlsuite::signals::install(Some(dir.clone()));
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;
             eprintln!("report: {}", dir.join("report.html").display());

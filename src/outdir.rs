@@ -1,32 +1,47 @@
-//! The output folder: its lock, its pre-flight checks, and the all-or-nothing switch of
-//! a new set of outputs.
+//! The output folder: its lock, its pre-flight checks, what of it is rlsuite's, and the
+//! all-or-nothing switch of a new set of outputs.
 //!
-//! A run (and `rlsuite report DIR`) holds an exclusive lock on `<out>/.lock` ([`lock`])
-//! for as long as it writes; the lock file is opened without following a symlink.
-//! Taking the lock also recovers from a killed writer ([`recover`]): a staged
-//! generation is finished or discarded, and stale temporary files are removed.
+//! rlsuite keeps its state in `<out>/.rlsuite/` ([`owned::PRIVATE`]): `.lock`, the
+//! staging folder `staging/` of a generation being written, and `manifest`, the files
+//! the last generation wrote with their digests ([`owned`]). rlsuite deletes or replaces
+//! only files its manifest lists, and only while they hold the bytes it wrote; nothing
+//! outside `.rlsuite/` is removed because of its name, and no symlink is followed.
+//!
+//! A run (and `rlsuite report DIR`) holds an exclusive lock on `.rlsuite/.lock` ([`lock`])
+//! for as long as it writes. Before anything is created, a folder that holds entries and
+//! is not rlsuite's (no manifest, no rlsuite `results.json`) is refused unless
+//! [`set_force`]; a file rlsuite would write over that it did not write (a user's
+//! `report.md`, a symlink, a folder) is refused even then; a file of rlsuite's changed
+//! since it was written is replaced only with `--force`. Taking the lock also finishes
+//! or discards a generation a killed writer left in `.rlsuite/staging` ([`recover`]).
 //!
 //! Outputs are replaced as a unit ([`commit`]): every file is first written and fsynced
-//! into a fresh staging folder `<out>/.generation-<random>/` (exclusively created, so
-//! nothing planted is followed), then a `MANIFEST` listing them is written there: the
-//! commit point. Then each top-level file is renamed into place and the `figures/`
-//! folder is swapped whole (the old one is moved into the staging folder; what it held
-//! besides SVG files is carried over, its SVG files are stale figures and are deleted
-//! with it; a `figures` entry that is a symlink or a file is moved away, never followed).
-//! A failure before the manifest (disk full, permission denied, a file name too long)
-//! removes the staging folder and leaves the previous outputs as they were. A kill
-//! during the handful of renames after it is rolled forward by the next process that
-//! takes the lock, so a folder never keeps a new `results.json` beside an old
-//! `report.md`.
+//! into `.rlsuite/staging/`, then a `MANIFEST` (the commit record: the new files with
+//! their digests, and the previous generation's files to replace or delete with the
+//! digests they must still have) is written there: the commit point. Then each file is
+//! renamed into place, the previous generation's files that the new one lacks are
+//! deleted (a figure of a configuration that no longer exists), the manifest is
+//! replaced, and the staging folder removed. A failure before the commit record (disk
+//! full, permission denied, a name in the way) leaves the previous outputs as they were;
+//! a kill after it is rolled forward by the next process that takes the lock.
+
+pub mod owned;
 
 use crate::error::{Error, Result};
+use owned::{MANIFEST, Manifest, PRIVATE, Written};
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
-/// The staging folder's name prefix.
-const STAGING_PREFIX: &str = ".generation-";
-/// The staging folder's commit marker: the list of files it holds, one per line.
-const MANIFEST: &str = "MANIFEST";
+/// The lock file inside [`PRIVATE`].
+const LOCK: &str = ".lock";
+/// The staging folder inside [`PRIVATE`].
+const STAGING: &str = "staging";
+/// The commit record inside the staging folder.
+const RECORD: &str = "MANIFEST";
+/// The first line of a commit record.
+const RECORD_HEADER: &str = "rlsuite generation v1";
 /// The longest file name written (bytes); most file systems allow 255.
 pub const MAX_NAME_BYTES: usize = 255;
 /// The length of the pre-flight probe's name: longer than any name a valid suite makes
@@ -38,45 +53,139 @@ pub const PROBE_NAME_BYTES: usize = 140;
 /// through switching a generation into place.
 pub static SWITCH: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
+/// `--force`: write into a folder that holds other files, and replace rlsuite's files
+/// changed since it wrote them (set once by the command line).
+static FORCE: AtomicBool = AtomicBool::new(false);
+
+/// Set `--force` for this process (see [`lock`] and [`commit`]).
+pub fn set_force(force: bool) {
+    FORCE.store(force, Ordering::SeqCst);
+}
+
+fn forced() -> bool {
+    FORCE.load(Ordering::SeqCst)
+}
+
 /// An exclusive lock on an output folder, released when dropped or when the process ends.
 #[derive(Debug)]
 pub struct OutputLock {
     _file: std::fs::File,
 }
 
-/// Create the output folder if needed, take its lock, and recover from a killed writer.
-/// A folder another process is writing into, a `.lock` that is not a regular file, a
+/// Check that rlsuite may write into `out` (see the module doc); nothing is created.
+pub fn check_ours(out: &Path, force: bool) -> Result<()> {
+    let owned = owned::owned(out);
+    let s = owned::survey(out, &owned);
+    let shown = |n: &[String]| owned::few(n);
+    if owned.how == owned::Provenance::None && !s.foreign.is_empty() && !force {
+        let results = owned::results_problem(out)
+            .map(|why| format!(" (its results.json: {why})"))
+            .unwrap_or_default();
+        return Err(Error::Usage(format!(
+            "{} holds {} {} that rlsuite did not write ({}) and no rlsuite outputs{results}; rlsuite writes into an empty or new folder or one of its own output folders: choose another --out, or pass --force to write beside them (nothing of them is deleted or replaced)",
+            out.display(),
+            s.foreign.len(),
+            if s.foreign.len() == 1 {
+                "entry"
+            } else {
+                "entries"
+            },
+            shown(&s.foreign)
+        )));
+    }
+    if !s.in_the_way.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: {} {} where rlsuite writes its outputs, and rlsuite did not write {} (or it is a symlink, a folder or a device): rlsuite never replaces what it did not write, even with --force; move {} away or choose another --out",
+            out.display(),
+            shown(&s.in_the_way),
+            if s.in_the_way.len() == 1 { "is" } else { "are" },
+            if s.in_the_way.len() == 1 {
+                "it"
+            } else {
+                "them"
+            },
+            if s.in_the_way.len() == 1 {
+                "it"
+            } else {
+                "them"
+            },
+        )));
+    }
+    if !s.changed.is_empty() && !force {
+        return Err(Error::Usage(format!(
+            "{}: {} changed since rlsuite wrote {} and would be replaced: keep a copy elsewhere and pass --force, or choose another --out",
+            out.display(),
+            shown(&s.changed),
+            if s.changed.len() == 1 { "it" } else { "them" },
+        )));
+    }
+    Ok(())
+}
+
+/// Create `.rlsuite/` in `out` if needed; refuse one that is not a folder.
+fn private_dir(out: &Path) -> Result<PathBuf> {
+    let p = out.join(PRIVATE);
+    match std::fs::create_dir(&p) {
+        Ok(()) => Ok(p),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir()) {
+                Ok(p)
+            } else {
+                Err(Error::Usage(format!(
+                    "{}: rlsuite's folder is not a folder (a symlink or a file), so it is not rlsuite's; move it away or choose another --out",
+                    p.display()
+                )))
+            }
+        }
+        Err(e) => Err(Error::Usage(format!(
+            "cannot write into the output folder {}: {e}",
+            out.display()
+        ))),
+    }
+}
+
+/// Check the folder ([`check_ours`]), create it if needed, take its lock, recover from a
+/// killed writer, check again and probe it. A folder another process is writing into, a
 /// read-only folder or a path under a file is refused with a usage error.
 pub fn lock(out: &Path) -> Result<OutputLock> {
+    lock_with(out, forced())
+}
+
+/// [`lock`] with `--force` given explicitly.
+pub fn lock_with(out: &Path, force: bool) -> Result<OutputLock> {
     crate::report::check_output_folder(out)?;
+    // Refused before anything is created in a folder rlsuite has not written into (one
+    // it has is checked once a killed writer's generation is finished, below).
+    if std::fs::symlink_metadata(out.join(PRIVATE)).is_err() {
+        check_ours(out, force)?;
+    }
     std::fs::create_dir_all(out).map_err(|e| {
         Error::Usage(format!(
             "cannot create the output folder {}: {e}",
             out.display()
         ))
     })?;
-    let path = out.join(".lock");
-    if let Ok(m) = std::fs::symlink_metadata(&path)
-        && !m.is_file()
-    {
-        return Err(Error::Usage(format!(
-            "{}: the lock file is not a regular file (a symlink or a folder); remove it",
-            path.display()
-        )));
-    }
+    let private = private_dir(out)?;
+    let path = private.join(LOCK);
     let mut oo = std::fs::OpenOptions::new();
     oo.create(true).truncate(false).write(true);
-    #[cfg(unix)]
     {
         use std::os::unix::fs::OpenOptionsExt;
-        oo.custom_flags(libc::O_NOFOLLOW);
+        oo.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK);
     }
     let file = oo.open(&path).map_err(|e| {
         Error::Usage(format!(
-            "cannot write into the output folder {}: {e}",
-            out.display()
+            "cannot lock the output folder {} ({}: {e}; a symlink there is refused)",
+            out.display(),
+            path.display()
         ))
     })?;
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return Err(Error::Usage(format!(
+            "{}: the lock file is not a regular file; remove it",
+            path.display()
+        )));
+    }
     match file.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {
@@ -93,28 +202,36 @@ pub fn lock(out: &Path) -> Result<OutputLock> {
         }
     }
     recover(out)?;
-    unlink_cache_symlinks(out)?;
+    check_ours(out, force)?;
     preflight(out)?;
     Ok(OutputLock { _file: file })
 }
 
-/// Check that files can be created, written and renamed in `out` (a read-only folder is
-/// found here, before any computing): a probe file with a name of [`PROBE_NAME_BYTES`]
-/// is created exclusively, renamed and removed.
+/// Check that files can be created, written and renamed beside the outputs (a read-only
+/// folder is found here, before any computing): a probe file with a name of
+/// [`PROBE_NAME_BYTES`] is created exclusively in `.rlsuite/`, renamed and removed, and
+/// the folder itself must be writable.
 pub fn preflight(out: &Path) -> Result<()> {
-    let tag = crate::atomic::random_hex();
-    let mut name = format!(".probe{}{tag}", crate::atomic::TEMP_MARKER);
+    let private = out.join(PRIVATE);
+    let mut name = format!("probe-{}", crate::atomic::random_hex());
     while name.len() < PROBE_NAME_BYTES {
         name.push('x');
     }
-    let probe = out.join(&name);
+    let probe = private.join(&name);
     let res = (|| -> std::io::Result<()> {
         let mut f = crate::atomic::create_exclusive(&probe)?;
         f.write_all(b"probe")?;
         drop(f);
-        let moved = out.join(format!("{}-", &name[..PROBE_NAME_BYTES - 1]));
+        let moved = private.join(format!("{}-", &name[..PROBE_NAME_BYTES - 1]));
         std::fs::rename(&probe, &moved)?;
-        std::fs::remove_file(&moved)
+        std::fs::remove_file(&moved)?;
+        let c = std::ffi::CString::new(out.as_os_str().as_encoded_bytes())
+            .map_err(std::io::Error::other)?;
+        // SAFETY: a valid NUL-terminated path.
+        if unsafe { libc::access(c.as_ptr(), libc::W_OK) } != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok(())
     })();
     let _ = std::fs::remove_file(&probe);
     res.map_err(|e| {
@@ -125,76 +242,35 @@ pub fn preflight(out: &Path) -> Result<()> {
     })
 }
 
-/// Finish or discard a generation a killed writer left in `out`, and remove stale
-/// temporary files (in `out`, `out/figures` and the cache). Needs the lock.
+/// Finish or discard a generation a killed writer left in `.rlsuite/staging`. Only
+/// rlsuite's own folder is looked into. Needs the lock.
 pub fn recover(out: &Path) -> Result<()> {
-    if let Ok(entries) = std::fs::read_dir(out) {
-        let mut staged: Vec<PathBuf> = Vec::new();
-        for e in entries.flatten() {
-            if !e.file_name().to_string_lossy().starts_with(STAGING_PREFIX) {
-                continue;
-            }
-            if e.file_type().is_ok_and(|t| t.is_dir()) {
-                staged.push(e.path());
-            } else {
-                // Not one of ours (a planted symlink or file): removed, never followed.
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-        staged.sort();
-        for s in staged {
-            if std::fs::symlink_metadata(s.join(MANIFEST)).is_ok_and(|m| m.is_file()) {
-                switch(out, &s)?;
-            } else {
-                let _ = std::fs::remove_dir_all(&s);
-            }
-        }
+    let private = out.join(PRIVATE);
+    if !std::fs::symlink_metadata(&private).is_ok_and(|m| m.is_dir()) {
+        return Ok(());
     }
-    for d in [out.to_path_buf(), out.join("figures"), out.join(".cache")] {
-        if std::fs::symlink_metadata(&d).is_ok_and(|m| m.is_dir()) {
-            crate::atomic::remove_stale_temporaries(&d);
+    let staging = private.join(STAGING);
+    if std::fs::symlink_metadata(&staging).is_ok_and(|m| m.is_dir()) {
+        if std::fs::symlink_metadata(staging.join(RECORD)).is_ok_and(|m| m.is_file()) {
+            switch(out, &staging)?;
+        } else {
+            let _ = std::fs::remove_dir_all(&staging);
         }
+    } else if std::fs::symlink_metadata(&staging).is_ok() {
+        let _ = std::fs::remove_file(&staging);
     }
-    Ok(())
-}
-
-/// The cache folder and its subfolders belong to rlsuite: a symlink planted there (which
-/// would make cache writes land outside the output folder) is removed, never followed;
-/// a `.cache` that is a file is refused.
-fn unlink_cache_symlinks(out: &Path) -> Result<()> {
-    let cache = out.join(".cache");
-    match std::fs::symlink_metadata(&cache) {
-        Ok(m) if m.file_type().is_symlink() => {
-            std::fs::remove_file(&cache).map_err(|e| Error::io(&cache, e))?;
-        }
-        Ok(m) if !m.is_dir() => {
-            return Err(Error::Usage(format!(
-                "{}: the cache folder is not a folder; remove it",
-                cache.display()
-            )));
-        }
-        Ok(_) => {
-            if let Ok(entries) = std::fs::read_dir(&cache) {
-                for e in entries.flatten() {
-                    if e.file_type().is_ok_and(|t| t.is_symlink()) {
-                        let _ = std::fs::remove_file(e.path());
-                    }
-                }
-            }
-        }
-        Err(_) => {}
-    }
+    let _ = std::fs::remove_file(private.join(format!("{MANIFEST}.new")));
     Ok(())
 }
 
 /// Check a path relative to the output folder: a file name, or `figures/<name>`, each
-/// name plain (no separators, no `..`) and at most [`MAX_NAME_BYTES`] long.
+/// name plain (no separators, no `..`, not hidden) and at most [`MAX_NAME_BYTES`] long.
 fn check_relative(rel: &Path) -> Result<()> {
     let parts: Vec<_> = rel.components().collect();
     let plain = |c: &std::path::Component| match c {
         std::path::Component::Normal(n) => {
             let s = n.to_string_lossy();
-            !s.is_empty() && s.len() <= MAX_NAME_BYTES && s != MANIFEST && !s.starts_with('.')
+            !s.is_empty() && s.len() <= MAX_NAME_BYTES && s != RECORD && !s.starts_with('.')
         }
         _ => false,
     };
@@ -203,7 +279,7 @@ fn check_relative(rel: &Path) -> Result<()> {
         [d, f] => d.as_os_str() == "figures" && plain(f),
         _ => false,
     };
-    if ok {
+    if ok && rel.to_str().is_some() {
         Ok(())
     } else {
         Err(Error::Usage(format!(
@@ -214,38 +290,53 @@ fn check_relative(rel: &Path) -> Result<()> {
 }
 
 /// Replace the outputs in `out` by `files` (paths relative to `out`) as a unit; returns
-/// the paths written. Needs the lock. On an error the previous outputs are untouched.
+/// the paths written. Needs the lock (tests and tools that write a folder of their own
+/// may go without). On an error the previous outputs are untouched.
 pub fn commit(out: &Path, files: &[(PathBuf, String)]) -> Result<Vec<PathBuf>> {
+    commit_with(out, files, forced())
+}
+
+/// [`commit`] with `--force` given explicitly.
+pub fn commit_with(out: &Path, files: &[(PathBuf, String)], force: bool) -> Result<Vec<PathBuf>> {
     for (rel, _) in files {
         check_relative(rel)?;
     }
-    let staging = out.join(format!("{STAGING_PREFIX}{}", crate::atomic::random_hex()));
+    let new: BTreeMap<String, Written> = files
+        .iter()
+        .map(|(rel, text)| {
+            (
+                rel.to_string_lossy().into_owned(),
+                Written::of(text.as_bytes()),
+            )
+        })
+        .collect();
+    let old = previous(out, &new, force)?;
+    let private = private_dir(out)?;
+    let staging = private.join(STAGING);
     let io = |p: &Path, e: std::io::Error| Error::io(p, e);
+    let _ = std::fs::remove_dir_all(&staging);
     std::fs::create_dir(&staging).map_err(|e| io(&staging, e))?;
     let staged = (|| -> Result<()> {
         let figs = staging.join("figures");
         std::fs::create_dir(&figs).map_err(|e| io(&figs, e))?;
-        let mut manifest = String::new();
-        let mut top: Vec<String> = Vec::new();
         for (rel, text) in files {
             let p = staging.join(rel);
             let mut f = crate::atomic::create_exclusive(&p).map_err(|e| io(&out.join(rel), e))?;
             f.write_all(text.as_bytes())
                 .and_then(|_| f.sync_all())
                 .map_err(|e| io(&out.join(rel), e))?;
-            if rel.components().count() == 1 {
-                top.push(rel.to_string_lossy().into_owned());
-            }
         }
         sync_dir(&figs);
-        for t in &top {
-            manifest.push_str(t);
-            manifest.push('\n');
+        let mut record = format!("{RECORD_HEADER}\n");
+        for (rel, w) in &new {
+            record.push_str(&format!("new {} {} {rel}\n", w.sha, w.len));
         }
-        manifest.push_str("figures/\n");
-        let m = staging.join(MANIFEST);
+        for (rel, w) in &old {
+            record.push_str(&format!("old {} {} {rel}\n", w.sha, w.len));
+        }
+        let m = staging.join(RECORD);
         let mut f = crate::atomic::create_exclusive(&m).map_err(|e| io(&m, e))?;
-        f.write_all(manifest.as_bytes())
+        f.write_all(record.as_bytes())
             .and_then(|_| f.sync_all())
             .map_err(|e| io(&m, e))?;
         sync_dir(&staging);
@@ -259,64 +350,145 @@ pub fn commit(out: &Path, files: &[(PathBuf, String)]) -> Result<Vec<PathBuf>> {
     Ok(files.iter().map(|(rel, _)| out.join(rel)).collect())
 }
 
-/// Move a committed staging folder's files into place (idempotent: a kill half-way is
-/// finished by calling it again), then delete the staging folder.
+/// The previous generation's files this commit replaces or deletes, with the bytes they
+/// hold now; an error when a new file would replace something that is not rlsuite's,
+/// or (without `--force`) one of rlsuite's files changed since it was written.
+fn previous(out: &Path, new: &Manifest, force: bool) -> Result<Manifest> {
+    let owned = owned::owned(out);
+    let mut old = Manifest::new();
+    let mut in_the_way = Vec::new();
+    let mut changed = Vec::new();
+    if std::fs::symlink_metadata(out.join("figures")).is_ok_and(|m| !m.is_dir()) {
+        in_the_way.push("figures".to_string());
+    }
+    for (rel, w) in new {
+        let p = out.join(rel);
+        if std::fs::symlink_metadata(&p).is_err() {
+            continue;
+        }
+        match owned::digest_file(&p) {
+            None => in_the_way.push(rel.clone()),
+            // The very bytes: replacing them loses nothing.
+            Some(now) if now == *w => {
+                old.insert(rel.clone(), now);
+            }
+            Some(now) => match owned.files.get(rel) {
+                None => in_the_way.push(rel.clone()),
+                Some(Some(was)) if *was != now && !force => changed.push(rel.clone()),
+                Some(_) => {
+                    old.insert(rel.clone(), now);
+                }
+            },
+        }
+    }
+    for (rel, was) in &owned.files {
+        if new.contains_key(rel) || check_relative(Path::new(rel)).is_err() {
+            continue;
+        }
+        // A stale file is deleted only while it holds what rlsuite wrote.
+        if let Some(now) = owned::digest_file(&out.join(rel))
+            && was.as_ref().is_none_or(|w| *w == now)
+        {
+            old.insert(rel.clone(), now);
+        }
+    }
+    if !in_the_way.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: {} in the way of rlsuite's outputs and not written by rlsuite (or a symlink, a folder or a device); nothing was written (computed repetitions are in the cache): move it away or choose another --out",
+            out.display(),
+            owned::few(&in_the_way)
+        )));
+    }
+    if !changed.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: {} changed since rlsuite wrote it; nothing was written: keep a copy elsewhere and pass --force, or choose another --out",
+            out.display(),
+            owned::few(&changed)
+        )));
+    }
+    Ok(old)
+}
+
+/// Whether `rel` is a path rlsuite writes (a plain name, or `figures/<plain name>`).
+pub(crate) fn is_plain(rel: &str) -> bool {
+    check_relative(Path::new(rel)).is_ok()
+}
+
+/// A commit record's new files and previous files.
+fn parse_record(text: &str) -> Option<(Manifest, Manifest)> {
+    let mut lines = text.lines();
+    if lines.next()? != RECORD_HEADER {
+        return None;
+    }
+    let (mut new, mut old) = (Manifest::new(), Manifest::new());
+    for l in lines {
+        let (kind, rest) = l.split_once(' ')?;
+        let m = owned::parse(&format!("{}\n{rest}\n", owned::HEADER))?;
+        let (rel, w) = m.into_iter().next()?;
+        check_relative(Path::new(&rel)).ok()?;
+        match kind {
+            "new" => new.insert(rel, w),
+            "old" => old.insert(rel, w),
+            _ => return None,
+        };
+    }
+    Some((new, old))
+}
+
+/// Move a committed generation's files into place (idempotent: a kill half-way is
+/// finished by calling it again), delete the previous generation's files it lacks,
+/// replace the manifest and delete the staging folder. A file is replaced or deleted
+/// only while it holds the bytes the commit record says.
 fn switch(out: &Path, staging: &Path) -> Result<()> {
     let _guard = SWITCH.lock().unwrap_or_else(|p| p.into_inner());
-    let m = staging.join(MANIFEST);
-    let manifest = std::fs::read_to_string(&m).map_err(|e| Error::io(&m, e))?;
-    for line in manifest.lines() {
-        if line == "figures/" || line.is_empty() {
-            continue;
-        }
-        if check_relative(Path::new(line)).is_err() || line.contains('/') {
-            continue;
-        }
-        let from = staging.join(line);
-        if std::fs::symlink_metadata(&from).is_ok() {
-            // A folder in the way (only planted) is moved aside; rename replaces files
-            // and symlinks themselves.
-            let to = out.join(line);
-            if std::fs::symlink_metadata(&to).is_ok_and(|m| m.is_dir()) {
-                let aside = staging.join(format!("old-{line}"));
-                std::fs::rename(&to, &aside).map_err(|e| Error::io(&to, e))?;
-            }
-            std::fs::rename(&from, &to).map_err(|e| Error::io(&to, e))?;
-        }
+    let m = staging.join(RECORD);
+    let text = owned::read_small(&m).ok_or_else(|| {
+        Error::Internal(format!("{}: cannot read the commit record", m.display()))
+    })?;
+    let Some((new, old)) = parse_record(&text) else {
+        // Not a record of this version: the generation is discarded.
+        let _ = std::fs::remove_dir_all(staging);
+        return Ok(());
+    };
+    let figs = out.join("figures");
+    if new.keys().any(|r| r.starts_with("figures/")) && std::fs::symlink_metadata(&figs).is_err() {
+        std::fs::create_dir(&figs).map_err(|e| Error::io(&figs, e))?;
     }
-    let figs = staging.join("figures");
-    if std::fs::symlink_metadata(&figs).is_ok_and(|m| m.is_dir()) {
-        let to = out.join("figures");
-        let old = staging.join("old-figures");
+    for (rel, w) in &new {
+        let from = staging.join(rel);
+        if !std::fs::symlink_metadata(&from).is_ok_and(|m| m.is_file()) {
+            continue;
+        }
+        let to = out.join(rel);
         if std::fs::symlink_metadata(&to).is_ok() {
-            if std::fs::symlink_metadata(&old).is_ok() {
-                let _ = std::fs::remove_dir_all(&old).or_else(|_| std::fs::remove_file(&old));
-            }
-            std::fs::rename(&to, &old).map_err(|e| Error::io(&to, e))?;
-        }
-        std::fs::rename(&figs, &to).map_err(|e| Error::io(&to, e))?;
-    }
-    // What the old `figures/` held besides SVG files (a user's notes) is carried over;
-    // old SVG files are stale figures and go. A planted symlink is not looked into.
-    let old = staging.join("old-figures");
-    let to = out.join("figures");
-    if std::fs::symlink_metadata(&old).is_ok_and(|m| m.is_dir())
-        && std::fs::symlink_metadata(&to).is_ok_and(|m| m.is_dir())
-        && let Ok(entries) = std::fs::read_dir(&old)
-    {
-        for e in entries.flatten() {
-            let p = e.path();
-            let svg = e.file_type().is_ok_and(|t| t.is_file())
-                && p.extension().is_some_and(|x| x == "svg");
-            let dest = to.join(e.file_name());
-            if !svg && std::fs::symlink_metadata(&dest).is_err() {
-                let _ = std::fs::rename(&p, &dest);
+            let now = owned::digest_file(&to);
+            if now.as_ref() != old.get(rel) && now.as_ref() != Some(w) {
+                // Put there since the commit: not rlsuite's to replace.
+                continue;
             }
         }
+        std::fs::rename(&from, &to).map_err(|e| Error::io(&to, e))?;
     }
+    for (rel, w) in &old {
+        let p = out.join(rel);
+        if !new.contains_key(rel) && owned::digest_file(&p).as_ref() == Some(w) {
+            let _ = std::fs::remove_file(&p);
+        }
+    }
+    sync_dir(&figs);
     sync_dir(out);
-    // The generation is in place; the staging folder now holds only what it replaced.
-    // `remove_dir_all` never follows symlinks.
+    let private = out.join(PRIVATE);
+    let next = private.join(format!("{MANIFEST}.new"));
+    let _ = std::fs::remove_file(&next);
+    let written = (|| -> std::io::Result<()> {
+        let mut f = crate::atomic::create_exclusive(&next)?;
+        f.write_all(owned::render(&new).as_bytes())?;
+        f.sync_all()?;
+        std::fs::rename(&next, private.join(MANIFEST))
+    })();
+    written.map_err(|e| Error::io(&private.join(MANIFEST), e))?;
+    sync_dir(&private);
+    // The generation is in place; `remove_dir_all` never follows symlinks.
     let _ = std::fs::remove_file(&m);
     let _ = std::fs::remove_dir_all(staging);
     Ok(())
@@ -328,19 +500,14 @@ fn sync_dir(d: &Path) {
     }
 }
 
-/// Remove every staging folder in `out` that has no manifest yet (for a signal handler:
-/// a generation not yet committed is discarded, the previous outputs stay).
+/// Remove a staging folder that has no commit record yet (for a signal handler: a
+/// generation not yet committed is discarded, the previous outputs stay).
 pub fn discard_uncommitted(out: &Path) {
-    let Ok(entries) = std::fs::read_dir(out) else {
-        return;
-    };
-    for e in entries.flatten() {
-        if e.file_name().to_string_lossy().starts_with(STAGING_PREFIX)
-            && e.file_type().is_ok_and(|t| t.is_dir())
-            && std::fs::symlink_metadata(e.path().join(MANIFEST)).is_err()
-        {
-            let _ = std::fs::remove_dir_all(e.path());
-        }
+    let staging = out.join(PRIVATE).join(STAGING);
+    if std::fs::symlink_metadata(&staging).is_ok_and(|m| m.is_dir())
+        && std::fs::symlink_metadata(staging.join(RECORD)).is_err()
+    {
+        let _ = std::fs::remove_dir_all(&staging);
     }
 }
 
@@ -365,29 +532,100 @@ mod tests {
         v
     }
 
+    fn read(p: &Path) -> String {
+        std::fs::read_to_string(p).unwrap()
+    }
+
     #[test]
-    fn commit_replaces_the_set_and_the_figures_folder() {
+    fn commit_replaces_rlsuites_files_and_keeps_everything_else() {
         let d = tempfile::tempdir().unwrap();
         let out = d.path();
         let _l = lock(out).unwrap();
-        commit(out, &set("1")).unwrap();
-        std::fs::write(out.join("figures/stale.svg"), "old").unwrap();
+        let mut first = set("1");
+        first.push((PathBuf::from("figures/b.svg"), "svg b".into()));
+        commit(out, &first).unwrap();
+        std::fs::write(out.join("figures/mine.svg"), "mine").unwrap();
         std::fs::write(out.join("figures/notes.txt"), "mine").unwrap();
+        std::fs::write(out.join("notes.txt"), "mine").unwrap();
         commit(out, &set("2")).unwrap();
+        assert_eq!(read(&out.join("report.md")), "md 2");
+        // b.svg was rlsuite's and the new generation lacks it; the user's files stay.
         assert_eq!(
-            std::fs::read_to_string(out.join("figures/notes.txt")).unwrap(),
-            "mine"
+            names(&out.join("figures")),
+            ["a.svg", "mine.svg", "notes.txt"]
         );
-        std::fs::remove_file(out.join("figures/notes.txt")).unwrap();
-        assert_eq!(
-            std::fs::read_to_string(out.join("report.md")).unwrap(),
-            "md 2"
-        );
-        assert_eq!(names(&out.join("figures")), ["a.svg"]);
+        assert_eq!(read(&out.join("figures/mine.svg")), "mine");
         assert_eq!(
             names(out),
-            [".lock", "figures", "report.md", "results.json"]
+            [
+                ".rlsuite",
+                "figures",
+                "notes.txt",
+                "report.md",
+                "results.json"
+            ]
         );
+        let m = owned::owned(out);
+        assert_eq!(m.how, owned::Provenance::Manifest);
+        assert_eq!(
+            m.files.keys().collect::<Vec<_>>(),
+            ["figures/a.svg", "report.md", "results.json"]
+        );
+    }
+
+    #[test]
+    fn a_file_changed_since_it_was_written_is_replaced_only_with_force_and_never_deleted() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path();
+        let mut first = set("1");
+        first.push((PathBuf::from("figures/b.svg"), "svg b".into()));
+        commit(out, &first).unwrap();
+        std::fs::write(out.join("report.md"), "my edit").unwrap();
+        std::fs::write(out.join("figures/b.svg"), "my figure now").unwrap();
+        let e = commit_with(out, &set("2"), false).unwrap_err();
+        assert!(e.to_string().contains("changed since rlsuite wrote"), "{e}");
+        assert!(check_ours(out, false).is_err());
+        assert_eq!(read(&out.join("report.md")), "my edit");
+        commit_with(out, &set("2"), true).unwrap();
+        assert_eq!(read(&out.join("report.md")), "md 2");
+        // The stale figure holds other bytes now: the user's, kept (and no longer listed).
+        assert_eq!(read(&out.join("figures/b.svg")), "my figure now");
+        assert!(!owned::owned(out).files.contains_key("figures/b.svg"));
+    }
+
+    #[test]
+    fn a_folder_of_someone_else_is_refused_and_with_force_nothing_of_it_is_replaced() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path();
+        std::fs::create_dir_all(out.join("figures")).unwrap();
+        std::fs::create_dir_all(out.join(".generation-x")).unwrap();
+        std::fs::write(out.join(".generation-x/MANIFEST"), "report.md\n").unwrap();
+        std::fs::write(out.join(".r.tmp-1"), "mine").unwrap();
+        std::fs::write(out.join("figures/a.svg"), "mine").unwrap();
+        let e = lock_with(out, false).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("3 entries") && msg.contains("figures/a.svg"),
+            "{msg}"
+        );
+        assert!(
+            !out.join(PRIVATE).exists(),
+            "created something before refusing"
+        );
+        let l = lock_with(out, true).unwrap();
+        // Its figures/a.svg is in the way of rlsuite's: refused, nothing written.
+        let e = commit_with(out, &set("1"), true).unwrap_err();
+        assert!(e.to_string().contains("figures/a.svg"), "{e}");
+        assert_eq!(read(&out.join("figures/a.svg")), "mine");
+        assert!(!out.join("report.md").exists());
+        drop(l);
+        std::fs::rename(out.join("figures/a.svg"), out.join("figures/mine.svg")).unwrap();
+        let _l = lock_with(out, true).unwrap();
+        commit_with(out, &set("1"), true).unwrap();
+        assert_eq!(read(&out.join(".r.tmp-1")), "mine");
+        assert_eq!(read(&out.join(".generation-x/MANIFEST")), "report.md\n");
+        assert_eq!(read(&out.join("figures/mine.svg")), "mine");
+        assert_eq!(read(&out.join("report.md")), "md 1");
     }
 
     #[test]
@@ -401,18 +639,13 @@ mod tests {
         let mut bad = set("2");
         bad.push((PathBuf::from("report.md"), "again".into()));
         assert!(commit(out, &bad).is_err());
-        assert_eq!(
-            std::fs::read_to_string(out.join("report.md")).unwrap(),
-            "md 1"
-        );
-        assert_eq!(
-            std::fs::read_to_string(out.join("results.json")).unwrap(),
-            "results 1"
-        );
+        assert_eq!(read(&out.join("report.md")), "md 1");
+        assert_eq!(read(&out.join("results.json")), "results 1");
         assert_eq!(
             names(out),
-            [".lock", "figures", "report.md", "results.json"]
+            [".rlsuite", "figures", "report.md", "results.json"]
         );
+        assert_eq!(names(&out.join(PRIVATE)), [LOCK, "manifest"]);
     }
 
     #[test]
@@ -425,6 +658,7 @@ mod tests {
             "a/b",
             "figures/sub/x.svg",
             ".lock",
+            ".rlsuite",
             "MANIFEST",
         ] {
             let e = commit(d.path(), &[(PathBuf::from(bad), "x".into())]).unwrap_err();
@@ -435,6 +669,18 @@ mod tests {
         assert!(names(d.path()).is_empty());
     }
 
+    /// A commit record for `files` replacing `old` (as a killed writer leaves it).
+    fn record(files: &[(&str, &str)], old: &[(&str, &str)]) -> String {
+        let mut r = format!("{RECORD_HEADER}\n");
+        for (kind, list) in [("new", files), ("old", old)] {
+            for (p, t) in list {
+                let w = Written::of(t.as_bytes());
+                r.push_str(&format!("{kind} {} {} {p}\n", w.sha, w.len));
+            }
+        }
+        r
+    }
+
     #[test]
     fn an_uncommitted_generation_is_discarded_and_a_committed_one_finished() {
         let d = tempfile::tempdir().unwrap();
@@ -443,80 +689,116 @@ mod tests {
             let _l = lock(out).unwrap();
             commit(out, &set("1")).unwrap();
         }
-        // A writer killed before its manifest: discarded.
-        let s = out.join(format!("{STAGING_PREFIX}dead"));
-        std::fs::create_dir_all(s.join("figures")).unwrap();
-        std::fs::write(s.join("report.md"), "md half").unwrap();
-        // And one killed half-way through the switch: results.json already moved.
-        let s2 = out.join(format!("{STAGING_PREFIX}half"));
-        std::fs::create_dir_all(s2.join("figures")).unwrap();
-        std::fs::write(s2.join("figures/a.svg"), "svg 3").unwrap();
-        std::fs::write(s2.join("report.md"), "md 3").unwrap();
+        let staging = out.join(PRIVATE).join(STAGING);
+        // A writer killed before its commit record: discarded.
+        std::fs::create_dir_all(staging.join("figures")).unwrap();
+        std::fs::write(staging.join("report.md"), "md half").unwrap();
+        drop(lock(out).unwrap());
+        assert!(!staging.exists());
+        assert_eq!(read(&out.join("report.md")), "md 1");
+        // One killed half-way through the switch: results.json already moved.
+        std::fs::create_dir_all(staging.join("figures")).unwrap();
+        std::fs::write(staging.join("figures/a.svg"), "svg 3").unwrap();
+        std::fs::write(staging.join("report.md"), "md 3").unwrap();
         std::fs::write(out.join("results.json"), "results 3").unwrap();
-        std::fs::write(s2.join(MANIFEST), "results.json\nreport.md\nfigures/\n").unwrap();
-        std::fs::write(out.join(".report.md.tmp-abc"), "x").unwrap();
+        let r = record(
+            &[
+                ("results.json", "results 3"),
+                ("report.md", "md 3"),
+                ("figures/a.svg", "svg 3"),
+            ],
+            &[
+                ("results.json", "results 1"),
+                ("report.md", "md 1"),
+                ("figures/a.svg", "svg 1"),
+            ],
+        );
+        std::fs::write(staging.join(RECORD), r).unwrap();
         let _l = lock(out).unwrap();
-        assert_eq!(
-            std::fs::read_to_string(out.join("report.md")).unwrap(),
-            "md 3"
-        );
-        assert_eq!(
-            std::fs::read_to_string(out.join("figures/a.svg")).unwrap(),
-            "svg 3"
-        );
+        assert_eq!(read(&out.join("report.md")), "md 3");
+        assert_eq!(read(&out.join("figures/a.svg")), "svg 3");
         assert_eq!(
             names(out),
-            [".lock", "figures", "report.md", "results.json"]
+            [".rlsuite", "figures", "report.md", "results.json"]
+        );
+        assert_eq!(
+            owned::owned(out).files["report.md"],
+            Some(Written::of(b"md 3"))
         );
     }
 
-    #[cfg(unix)]
     #[test]
-    fn planted_symlinks_are_replaced_never_followed() {
+    fn rolling_forward_replaces_nothing_that_changed_since_the_commit() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path();
+        commit(out, &set("1")).unwrap();
+        let staging = out.join(PRIVATE).join(STAGING);
+        std::fs::create_dir_all(staging.join("figures")).unwrap();
+        std::fs::write(staging.join("report.md"), "md 3").unwrap();
+        std::fs::write(
+            staging.join(RECORD),
+            record(
+                &[("report.md", "md 3"), ("notes.txt", "x")],
+                &[("report.md", "md 1"), ("results.json", "other bytes")],
+            ),
+        )
+        .unwrap();
+        // The user edited report.md after the kill, and wrote notes.txt.
+        std::fs::write(out.join("report.md"), "edited").unwrap();
+        std::fs::write(out.join("notes.txt"), "mine").unwrap();
+        recover(out).unwrap();
+        assert_eq!(read(&out.join("report.md")), "edited");
+        assert_eq!(read(&out.join("notes.txt")), "mine");
+        // results.json does not hold the bytes the record names: not deleted.
+        assert_eq!(read(&out.join("results.json")), "results 1");
+        assert!(!staging.exists());
+    }
+
+    #[test]
+    fn planted_symlinks_are_refused_never_followed() {
         let d = tempfile::tempdir().unwrap();
         let victim = tempfile::tempdir().unwrap();
         std::fs::write(victim.path().join("a.svg"), "victim").unwrap();
         std::fs::write(victim.path().join("file"), "victim").unwrap();
         let out = d.path();
-        std::os::unix::fs::symlink(victim.path(), out.join("figures")).unwrap();
-        std::os::unix::fs::symlink(victim.path().join("file"), out.join("report.md")).unwrap();
-        let _l = lock(out).unwrap();
         commit(out, &set("1")).unwrap();
-        assert_eq!(
-            std::fs::read_to_string(victim.path().join("a.svg")).unwrap(),
-            "victim"
-        );
-        assert_eq!(
-            std::fs::read_to_string(victim.path().join("file")).unwrap(),
-            "victim"
-        );
+        std::fs::remove_dir_all(out.join("figures")).unwrap();
+        std::os::unix::fs::symlink(victim.path(), out.join("figures")).unwrap();
+        let e = commit(out, &set("2")).unwrap_err();
+        assert!(e.to_string().contains("figures"), "{e}");
+        std::fs::remove_file(out.join("figures")).unwrap();
+        std::fs::remove_file(out.join("report.md")).unwrap();
+        std::os::unix::fs::symlink(victim.path().join("file"), out.join("report.md")).unwrap();
+        assert!(lock(out).is_err());
+        assert!(commit(out, &set("2")).is_err());
+        assert_eq!(read(&victim.path().join("a.svg")), "victim");
+        assert_eq!(read(&victim.path().join("file")), "victim");
         assert!(
-            !std::fs::symlink_metadata(out.join("figures"))
+            std::fs::symlink_metadata(out.join("report.md"))
                 .unwrap()
                 .is_symlink()
         );
-        assert_eq!(
-            std::fs::read_to_string(out.join("figures/a.svg")).unwrap(),
-            "svg 1"
-        );
     }
 
-    #[cfg(unix)]
     #[test]
-    fn a_symlinked_lock_and_a_read_only_folder_are_refused() {
+    fn a_symlinked_private_folder_or_lock_and_a_read_only_folder_are_refused() {
         use std::os::unix::fs::PermissionsExt;
         let d = tempfile::tempdir().unwrap();
         let victim = d.path().join("victim");
+        std::fs::create_dir(&victim).unwrap();
         let out = d.path().join("out");
         std::fs::create_dir(&out).unwrap();
-        std::os::unix::fs::symlink(&victim, out.join(".lock")).unwrap();
+        std::os::unix::fs::symlink(&victim, out.join(PRIVATE)).unwrap();
+        assert!(lock_with(&out, true).is_err());
+        std::fs::remove_file(out.join(PRIVATE)).unwrap();
+        std::fs::create_dir(out.join(PRIVATE)).unwrap();
+        std::os::unix::fs::symlink(victim.join("lock"), out.join(PRIVATE).join(LOCK)).unwrap();
         let e = lock(&out).unwrap_err();
-        assert!(e.to_string().contains("not a regular file"), "{e}");
-        assert!(!victim.exists());
+        assert!(e.to_string().contains("symlink"), "{e}");
+        assert_eq!(std::fs::read_dir(&victim).unwrap().count(), 0);
 
         let ro = d.path().join("ro");
         std::fs::create_dir(&ro).unwrap();
-        std::fs::write(ro.join(".lock"), "").unwrap();
         std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
         // Root ignores permissions; the check only means something for other users.
         let writable = std::fs::File::create(ro.join("t")).is_ok();
@@ -532,7 +814,8 @@ mod tests {
     #[test]
     fn the_lock_excludes_a_second_writer_and_a_stale_lock_file_is_fine() {
         let d = tempfile::tempdir().unwrap();
-        std::fs::write(d.path().join(".lock"), "stale").unwrap();
+        std::fs::create_dir(d.path().join(PRIVATE)).unwrap();
+        std::fs::write(d.path().join(PRIVATE).join(LOCK), "stale").unwrap();
         let l = lock(d.path()).unwrap();
         let e = lock(d.path()).unwrap_err();
         assert!(

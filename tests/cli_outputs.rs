@@ -392,18 +392,40 @@ fn a_second_run_into_a_busy_folder_is_refused() {
 #[test]
 fn figures_of_configurations_that_no_longer_exist_are_removed() {
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path().to_str().unwrap();
-    rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
-    let before = files(dir.path());
-    let stale = dir.path().join("figures/td-9.svg");
-    std::fs::write(&stale, "<svg/>").unwrap();
-    std::fs::write(dir.path().join("notes.txt"), "mine").unwrap();
-    rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet"]);
-    assert!(!stale.exists(), "a stale figure survived");
-    assert!(
-        dir.path().join("notes.txt").exists(),
-        "a file that is not a figure was removed"
+    let fresh = dir.path().join("fresh");
+    let out = dir.path().join("out");
+    let (f, d) = (fresh.to_str().unwrap(), out.to_str().unwrap());
+    rlsuite(&["run", SNAPSHOT_SUITE, "--out", f, "--quiet"]);
+    // The same suite with one more figure, run first: rlsuite's figures go when a later
+    // generation lacks them; the user's files stay.
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(SNAPSHOT_SUITE))
+        .unwrap()
+        .replace(
+            "      - facet: algorithm.learning_rate\n",
+            "      - facet: algorithm.learning_rate\n      - facet: algorithm.kind\n",
+        );
+    let extra = dir.path().join("extra.yaml");
+    std::fs::write(&extra, text).unwrap();
+    let o = rlsuite(&["run", extra.to_str().unwrap(), "--out", d, "--quiet"]);
+    assert!(o.status.code().is_some_and(|c| c <= 1), "{o:?}");
+    let names = |p: &Path| -> Vec<String> { files(p).into_iter().map(|(n, _)| n).collect() };
+    let stale: Vec<String> = names(&out)
+        .into_iter()
+        .filter(|n| n.starts_with("figures/") && !names(&fresh).contains(n))
+        .collect();
+    assert!(!stale.is_empty(), "the extra figure was not written");
+    std::fs::write(out.join("figures/mine.svg"), "<svg/>").unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    rlsuite(&["run", SNAPSHOT_SUITE, "--out", d, "--quiet", "--force"]);
+    for s in &stale {
+        assert!(!out.join(s).exists(), "a stale figure survived: {s}");
+    }
+    assert_eq!(
+        std::fs::read(out.join("figures/mine.svg")).unwrap(),
+        b"<svg/>"
     );
-    std::fs::remove_file(dir.path().join("notes.txt")).unwrap();
-    assert_eq!(before, files(dir.path()));
+    assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine");
+    std::fs::remove_file(out.join("notes.txt")).unwrap();
+    std::fs::remove_file(out.join("figures/mine.svg")).unwrap();
+    assert_eq!(files(&fresh), files(&out));
 }

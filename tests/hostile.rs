@@ -235,12 +235,19 @@ fn run_case(c: &Case) -> Result<(), String> {
             ctx()
         ));
     }
-    // No temporary files or staging folders stay in the output folder.
+    // No temporary files or staging folders stay in the output folder (but what the
+    // case planted under such names is the user's, and stays).
     let mut outs = BTreeMap::new();
     tree(&out, Path::new(""), &mut outs);
+    let planted: Vec<PathBuf> = (c.files.iter().map(|f| &f.0))
+        .chain(c.links.iter().map(|l| &l.0))
+        .map(|r| work.join(subst(r)))
+        .collect();
     for p in outs.keys() {
         let n = p.file_name().unwrap().to_string_lossy();
-        if n.contains(".tmp-") || n.starts_with(".generation-") {
+        if (n.contains(".tmp-") || n.starts_with(".generation-") || n == "staging")
+            && !planted.iter().any(|q| q.starts_with(p))
+        {
             return Err(format!("left {}: {}", p.display(), ctx()));
         }
     }

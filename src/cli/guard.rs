@@ -8,8 +8,31 @@ use crate::exec::emit::quote;
 use crate::suite::plan::Plan;
 use std::path::{Path, PathBuf};
 
-/// A cache folder must be a folder (or not exist yet), not a file or a symlink.
+/// A cache folder must be a folder (or not exist yet), not a file or a symlink, and
+/// rlsuite's own cache (its `CACHEDIR.TAG`) unless it is empty: rlsuite writes its
+/// packs into, and `cache prune` deletes from, no folder of someone else's.
 pub fn check_cache_dir(dir: &Path) -> Result<(), Error> {
+    if std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir())
+        && !crate::exec::cache::is_rlsuite_cache(dir)
+    {
+        let mut held: Vec<String> = std::fs::read_dir(dir)
+            .map(|rd| {
+                rd.flatten()
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        held.sort();
+        if !held.is_empty() {
+            return Err(Error::Usage(format!(
+                "{} is not an rlsuite cache: it holds {} {} ({}) and no CACHEDIR.TAG of rlsuite's; rlsuite uses as its cache only a new or empty folder or one of its own caches (a copied cache keeps its CACHEDIR.TAG): choose another --cache",
+                dir.display(),
+                held.len(),
+                if held.len() == 1 { "entry" } else { "entries" },
+                crate::outdir::owned::few(&held)
+            )));
+        }
+    }
     match std::fs::symlink_metadata(dir) {
         Ok(m) if !m.is_dir() => Err(Error::Usage(format!(
             "cannot use {} as the cache folder: it exists and is not a folder{}",

@@ -295,22 +295,39 @@ impl Cache {
         Ok(())
     }
 
-    /// Create this process's pack (and the folders, refusing symlinked ones).
+    /// Create this process's pack (and the folders, refusing symlinked ones). The pack
+    /// is created as `<name>.pack.new`, a name neither readers nor `cache prune` look
+    /// at, locked, stamped with [`MAGIC`], and only then renamed to `<name>.pack`: a
+    /// pack prune can see is always locked while its process writes it.
     fn begin_pack(&self) -> std::io::Result<Writer> {
         real_dir(&self.dir)?;
         tag(&self.dir);
         let dir = self.packs_dir();
         real_dir(&dir)?;
-        let path = dir.join(format!("{}.pack", crate::atomic::random_hex()));
+        let name = crate::atomic::random_hex();
+        let new = dir.join(format!("{name}{}", pack::NEW_SUFFIX));
         let file = std::fs::OpenOptions::new()
             .read(true)
             .write(true)
             .create_new(true)
             .custom_flags(libc::O_NOFOLLOW)
-            .open(&path)?;
-        // Held while this process writes: `cache prune` leaves locked packs alone.
-        let _ = file.try_lock();
-        (&file).write_all(MAGIC)?;
+            .open(&new)?;
+        let begun = (|| {
+            test_delay();
+            // Held while this process writes: `cache prune` leaves locked packs alone.
+            file.lock()?;
+            (&file).write_all(MAGIC)?;
+            let path = dir.join(format!("{name}.pack"));
+            std::fs::rename(&new, &path)?;
+            Ok(path)
+        })();
+        let path = match begun {
+            Ok(p) => p,
+            Err(e) => {
+                let _ = std::fs::remove_file(&new);
+                return Err(e);
+            }
+        };
         Ok(Writer {
             file,
             path,
@@ -374,15 +391,49 @@ fn real_dir(dir: &Path) -> std::io::Result<()> {
     }
 }
 
-/// Mark the folder as a cache (<https://bford.info/cachedir/>), once.
-fn tag(dir: &Path) {
-    let p = dir.join("CACHEDIR.TAG");
+/// The `CACHEDIR.TAG` rlsuite writes (<https://bford.info/cachedir/>).
+const TAG: &[u8] = b"Signature: 8a477f597d28d172789f06886806bc55\n# rlsuite's result cache: entries are recomputed when missing.\n";
+/// The tag's name.
+pub const TAG_NAME: &str = "CACHEDIR.TAG";
+
+/// Mark the folder as a cache, once.
+pub(crate) fn tag(dir: &Path) {
+    let p = dir.join(TAG_NAME);
     if std::fs::symlink_metadata(&p).is_err() {
-        let _ = write_exclusive(
-            dir,
-            &p,
-            b"Signature: 8a477f597d28d172789f06886806bc55\n# rlsuite's result cache: entries are recomputed when missing.\n",
-        );
+        let _ = write_exclusive(dir, &p, TAG);
+    }
+}
+
+/// Whether `dir` is an rlsuite cache: a folder (not a symlink) holding the
+/// `CACHEDIR.TAG` rlsuite writes, a regular file. rlsuite writes into, and `cache prune`
+/// deletes from, no other folder that holds anything.
+pub fn is_rlsuite_cache(dir: &Path) -> bool {
+    use std::io::Read;
+    if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) {
+        return false;
+    }
+    let Ok(f) = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+        .open(dir.join(TAG_NAME))
+    else {
+        return false;
+    };
+    if !f.metadata().is_ok_and(|m| m.is_file()) {
+        return false;
+    }
+    let mut head = Vec::new();
+    let _ = f.take(4096).read_to_end(&mut head);
+    head.starts_with(&TAG[..44]) && head.windows(7).any(|w| w == b"rlsuite")
+}
+
+/// A test seam: `RLSUITE_TEST_PACK_DELAY_MS` widens the moment between a pack's creation
+/// and its lock (the window `cache prune` must never see), for the tests only.
+fn test_delay() {
+    if let Some(ms) =
+        std::env::var_os("RLSUITE_TEST_PACK_DELAY_MS").and_then(|v| v.to_str()?.parse::<u64>().ok())
+    {
+        std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
     }
 }
 
@@ -407,9 +458,15 @@ pub(crate) fn write_exclusive(dir: &Path, path: &Path, bytes: &[u8]) -> std::io:
     result
 }
 
-/// Whether a file name is one of the temporary files [`write_exclusive`] makes.
+/// Whether a file name is one of the temporary files [`write_exclusive`] makes
+/// (`.<name>.tmp-<32 hex>`; only looked for inside an rlsuite cache).
 pub(crate) fn is_temporary(name: &str) -> bool {
-    name.starts_with('.') && name.contains(".tmp-")
+    name.starts_with('.')
+        && name.rsplit_once(".tmp-").is_some_and(|(_, r)| {
+            r.len() == 32
+                && r.bytes()
+                    .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+        })
 }
 
 /// A key's 32 raw bytes (`None` unless 64 lowercase or uppercase hex digits).

@@ -143,6 +143,15 @@ pub fn open_pack(path: &Path) -> Option<(File, Vec<RecordInfo>)> {
     Some((file, v))
 }
 
+/// The suffix of a pack being created (`<32 hex>.pack.new`): not yet stamped and locked,
+/// so neither read nor pruned; renamed to `<32 hex>.pack` once it is.
+pub const NEW_SUFFIX: &str = ".pack.new";
+
+/// Whether a file name is a pack's being created (`<32 hex>.pack.new`).
+pub fn is_new_pack_name(name: &str) -> bool {
+    name.strip_suffix(".new").is_some_and(is_pack_name)
+}
+
 /// Whether a file name is a pack's (`<32 hex>.pack`).
 pub fn is_pack_name(name: &str) -> bool {
     name.strip_suffix(".pack").is_some_and(|k| {

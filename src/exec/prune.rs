@@ -3,9 +3,12 @@
 //! Each pack (`packs/*.pack`, [`crate::exec::pack`]) is rewritten without its records
 //! that no suite refers to, fail their checksum, or repeat a key kept already (packs in
 //! name order); a pack left with nothing is removed, a pack still being written (locked
-//! by its process) is left alone. Shard marks of other plans, stale temporary files, and
-//! entries of the former one-file-per-entry layout go too. Only files named like the
-//! cache's own are touched; symlinks are removed, never followed.
+//! by its process) is left alone, and a pack being created is not yet a pack
+//! (`<name>.pack.new`, renamed only once locked). Shard marks of other plans, stale
+//! temporary files, and entries of the former one-file-per-entry layout go too. Only a
+//! folder holding rlsuite's `CACHEDIR.TAG` is pruned ([`cache::is_rlsuite_cache`]), and
+//! in it only files named like the cache's own are touched; symlinks are removed, never
+//! followed.
 
 use crate::exec::cache;
 use crate::exec::pack::{self, RawKey};
@@ -55,6 +58,17 @@ pub fn prune(dir: &Path, plans: &[&Plan], dry_run: bool) -> std::io::Result<Prun
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(out),
         Err(e) => return Err(e),
     };
+    // Only rlsuite's own caches are pruned: a folder without its CACHEDIR.TAG is left
+    // alone, whatever its files are named.
+    if !cache::is_rlsuite_cache(dir) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "{} is not an rlsuite cache (no CACHEDIR.TAG of rlsuite's); nothing removed",
+                dir.display()
+            ),
+        ));
+    }
     for top in rd.flatten() {
         let name = top.file_name().to_string_lossy().into_owned();
         let Ok(meta) = std::fs::symlink_metadata(top.path()) else {
@@ -133,6 +147,14 @@ fn prune_packs(
         };
         if cache::is_temporary(&name) {
             if meta.is_file() && stale(&meta) {
+                remove(&path, 0, meta.len(), dry_run, out);
+            }
+            continue;
+        }
+        // A pack being created (not yet locked): never a candidate; one a killed process
+        // left (stale, and holding at most the magic bytes) goes.
+        if pack::is_new_pack_name(&name) {
+            if meta.is_file() && stale(&meta) && meta.len() <= pack::MAGIC.len() as u64 {
                 remove(&path, 0, meta.len(), dry_run, out);
             }
             continue;

@@ -32,6 +32,7 @@ pub(crate) const MARKS: &str = "shards";
 pub fn mark_shards(cache: &Cache, plan: &Plan, count: u32) -> std::io::Result<()> {
     let dir = cache.dir().join(MARKS);
     std::fs::create_dir_all(cache.dir())?;
+    cache::tag(cache.dir());
     match std::fs::create_dir(&dir) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {

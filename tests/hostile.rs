@@ -12,6 +12,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+#[path = "hostile/outdir.rs"]
+mod outdir;
+
 const BASE: &str = r#"name: t
 seed: 1
 environments:

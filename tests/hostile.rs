@@ -12,6 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+#[path = "hostile/cache.rs"]
+mod cache;
 #[path = "hostile/outdir.rs"]
 mod outdir;
 

@@ -5,7 +5,10 @@
 //! * `1` a check or verification failed (grading checks, `verify` differences);
 //! * `2` invalid input or usage (bad suite file, bad flag, unreadable file);
 //! * `3` an internal or I/O failure not caused by the input (a disk that fills up while
-//!   writing outputs, say).
+//!   writing outputs, say);
+//! * `4` `run` finished and wrote its report, but a configuration failed (an external
+//!   agent that crashed, timed out or broke the protocol) and no grading check failed
+//!   (a failed check on it gives `1`).
 
 use std::fmt;
 
@@ -17,6 +20,8 @@ pub const EXIT_CHECK_FAILED: i32 = 1;
 pub const EXIT_INVALID: i32 = 2;
 /// Exit code: an internal or I/O failure not caused by the input.
 pub const EXIT_INTERNAL: i32 = 3;
+/// Exit code: a run's configuration failed (an external agent), no check failed.
+pub const EXIT_CONFIG_FAILED: i32 = 4;
 
 /// One problem found in a suite file, with enough context to fix it.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]

@@ -19,6 +19,8 @@ Exit codes:
      from the cache (run --merge, status)
   2  invalid input or usage (the errors name the file, line and path)
   3  an internal or I/O failure
+  4  run: the report was written, but a configuration failed (an external agent
+     crashed, timed out or broke the protocol) and no grading check failed
   130, 143  interrupted by SIGINT or SIGTERM (previous outputs and finished cache entries kept)
 
 Environment:
@@ -472,7 +474,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             eprintln!("{}", stats.summary());
             rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
             eprintln!("report: {}", out.join("report.html").display());
-            Ok(rlsuite::cli::outcome::checks_outcome(&results))
+            Ok(rlsuite::cli::outcome::run_outcome(&results))
         }
         Command::Report {
             dir,

@@ -1,8 +1,9 @@
 //! What `rlsuite run` says after its work, and the exit code that follows: whether a
-//! `--merge` finds every repetition in the cache, and how the grading checks went.
+//! `--merge` finds every repetition in the cache, how the grading checks went, and
+//! whether a configuration failed.
 
 use crate::analysis::Results;
-use crate::error::{EXIT_CHECK_FAILED, EXIT_OK, Result};
+use crate::error::{EXIT_CHECK_FAILED, EXIT_CONFIG_FAILED, EXIT_OK, Result};
 use crate::exec::cache::Cache;
 use crate::exec::status;
 use crate::suite::plan::Plan;
@@ -59,5 +60,50 @@ pub fn checks_outcome(results: &Results) -> i32 {
         EXIT_OK
     } else {
         EXIT_CHECK_FAILED
+    }
+}
+
+/// The configurations of `results` that failed (tuning or evaluation), as
+/// `experiment / label: repetition R, phase: message` lines.
+pub fn failed_configurations(results: &Results) -> Vec<String> {
+    let mut v = Vec::new();
+    for e in &results.experiments {
+        let evaluated = e.evaluation.iter().filter_map(|ev| ev.result.as_ref());
+        for (c, stage) in e
+            .configs
+            .iter()
+            .map(|c| (c, ""))
+            .chain(evaluated.map(|c| (c, " (evaluation)")))
+        {
+            if let Some(f) = &c.failure {
+                v.push(format!(
+                    "{} / {}{stage}: repetition {}, {}: {}",
+                    e.id, c.label, f.repetition, f.phase, f.message
+                ));
+            }
+        }
+    }
+    v
+}
+
+/// Say on stderr how `run` went: the checks ([`checks_outcome`]), then every failed
+/// configuration. The exit code: [`EXIT_CHECK_FAILED`] when a check failed, else
+/// [`EXIT_CONFIG_FAILED`] when a configuration failed, else [`EXIT_OK`].
+pub fn run_outcome(results: &Results) -> i32 {
+    let checks = checks_outcome(results);
+    let failed = failed_configurations(results);
+    for f in &failed {
+        eprintln!("configuration failed: {f}");
+    }
+    if !failed.is_empty() {
+        eprintln!(
+            "error: {} configuration{} failed (results.json and the report say why)",
+            failed.len(),
+            if failed.len() == 1 { "" } else { "s" }
+        );
+    }
+    match (checks, failed.is_empty()) {
+        (EXIT_OK, false) => EXIT_CONFIG_FAILED,
+        (c, _) => c,
     }
 }

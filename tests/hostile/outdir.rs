@@ -371,3 +371,29 @@ fn a_killed_run_loses_nothing_of_the_users() {
         assert!(!out.join(".rlsuite/staging").exists());
     }
 }
+
+#[test]
+fn a_run_in_which_a_configuration_failed_says_so_and_exits_4() {
+    // External agents that fail in several ways, in a suite without checks, beside one
+    // built-in learner that works.
+    let agents = [
+        ("exits at once", r#"[sh, -c, "exit 5"]"#),
+        ("answers nonsense", r#"[sh, -c, "echo nonsense; sleep 1"]"#),
+        ("never answers", r#"[sh, -c, "sleep 3"]"#),
+    ];
+    for (what, command) in agents {
+        let root = tempfile::tempdir().unwrap();
+        let suite = format!(
+            "name: f\nseed: 1\nenvironments:\n  w: {{kind: windy_gridworld}}\ndefaults:\n  environment: w\n  timesteps: 100\n  repetitions: 2\n  policy: {{kind: epsilon_greedy, epsilon: 0.1}}\nexperiments:\n  - id: agent\n    algorithm: {{kind: external, command: {command}, timeout: 0.5}}\n  - id: builtin\n    algorithm: {{kind: q_learning, learning_rate: 0.5}}\n"
+        );
+        std::fs::write(root.path().join("s.yaml"), suite).unwrap();
+        let o = bin(root.path(), &["run", "s.yaml", "--out", "out", "--quiet"]);
+        let e = err(&o);
+        assert_eq!(o.status.code(), Some(4), "{what}: {e}");
+        assert!(e.contains("configuration failed: agent /"), "{what}: {e}");
+        assert!(e.contains("1 configuration failed"), "{what}: {e}");
+        // The report is written all the same, and says why.
+        let md = std::fs::read_to_string(root.path().join("out/report.md")).unwrap();
+        assert!(md.contains("failed"), "{what}: {md}");
+    }
+}

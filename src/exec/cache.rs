@@ -503,6 +503,9 @@ mod tests {
             q_len,
             q_optional: false,
             indicators: Vec::new(),
+            n_states: q_len,
+            n_actions: 1,
+            max_sweeps: u32::MAX,
         }
     }
 

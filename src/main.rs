@@ -220,6 +220,11 @@ struct ScaleArgs {
     /// missing from the cache, else write the report.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
     merge: Option<u32>,
+    /// With --merge: recompute K cache entries chosen at random and compare them with the
+    /// cache's (a cache from elsewhere is input like any other); fail (exit 1) naming
+    /// every configuration whose entries differ.
+    #[arg(long, value_name = "K", requires = "merge", value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
+    verify_sample: Option<u32>,
 }
 
 #[derive(Subcommand)]
@@ -467,6 +472,11 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                     n,
                     &rerun,
                 )? {
+                    return Ok(EXIT_CHECK_FAILED);
+                }
+                if let Some(k) = scale.verify_sample
+                    && !rlsuite::cli::outcome::sample_verified(&plan, &Cache::new(&cache_dir), k)
+                {
                     return Ok(EXIT_CHECK_FAILED);
                 }
             }

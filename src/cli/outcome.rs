@@ -38,6 +38,24 @@ pub fn merge_complete(plan: &Plan, cache: &Cache, n: u32, rerun: &str) -> Result
     Ok(true)
 }
 
+/// `--merge N --verify-sample K`: recompute `k` random entries of the cache and compare;
+/// on a mismatch say on stderr which configurations' entries differ and that no report
+/// is written.
+pub fn sample_verified(plan: &Plan, cache: &Cache, k: u32) -> bool {
+    let (checked, bad) = status::verify_sample(plan, cache, k as usize);
+    if bad.is_empty() {
+        eprintln!("verified: {checked} cache entries chosen at random match their recomputation");
+        return true;
+    }
+    eprint!("{}", status::mismatch_text(&bad));
+    eprintln!(
+        "error: {} of {checked} cache entries chosen at random are not what rlsuite computes for them (in {}: forged, or from another program); no report written. Recompute everything with --fresh, or remove the packs they came from",
+        bad.len(),
+        cache.dir().display()
+    );
+    false
+}
+
 /// Say on stderr how the checks went (skipped ones, the count passed, every failed one
 /// with its evidence); the exit code: [`EXIT_CHECK_FAILED`] when one failed.
 pub fn checks_outcome(results: &Results) -> i32 {

@@ -1,5 +1,7 @@
 //! What a cache holds of a plan: repetitions done per experiment, shards with missing
-//! repetitions (by name); pruning is [`crate::exec::prune`].
+//! repetitions (by name), and whether a random sample of its entries is what rlsuite
+//! computes ([`verify_sample`], `--merge N --verify-sample K`); pruning is
+//! [`crate::exec::prune`].
 //!
 //! A shard run leaves a mark `shards/<plan>-of-<N>` in the cache (`<plan>`: a digest of
 //! the plan's cache keys), so `rlsuite status` can name the shards of an `N`-way run
@@ -237,4 +239,92 @@ pub fn size_of(dir: &Path) -> (u64, u64) {
         }
     }
     (files, bytes)
+}
+/// A sampled cache entry that is not what rlsuite computes for its key.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Mismatch {
+    pub experiment: String,
+    pub label: String,
+    pub rep: u32,
+    pub why: String,
+}
+
+/// Recompute `n` entries of the plan's tuning repetitions chosen at random (every one
+/// when `n` is at least their number) and compare each with the cache's copy; returns
+/// how many were checked and the ones that differ, in plan order. A cache from elsewhere
+/// is input like any other: its checksums show only that its bytes are the ones written,
+/// not that rlsuite computed them.
+pub fn verify_sample(plan: &Plan, cache: &Cache, n: usize) -> (usize, Vec<Mismatch>) {
+    let mut seen = HashSet::new();
+    let units: Vec<_> = shard::units(plan)
+        .into_iter()
+        .filter(|u| seen.insert(u.key.clone()))
+        .collect();
+    let mut order: Vec<usize> = (0..units.len()).collect();
+    let mut x = u64::from_str_radix(&crate::atomic::random_hex()[..16], 16).unwrap_or(1);
+    let take = n.min(order.len());
+    for i in 0..take {
+        // splitmix64: the sample is unpredictable (the generator is seeded by the OS), the
+        // results never depend on it.
+        x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = x;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        let j = i + (z % (order.len() - i) as u64) as usize;
+        order.swap(i, j);
+    }
+    let mut picked = order[..take].to_vec();
+    picked.sort_unstable();
+    let mut bad: Vec<Mismatch> = picked
+        .par_iter()
+        .filter_map(|&i| {
+            let u = &units[i];
+            let lim = Limits::for_unit(u.config, &u.experiment.indicators);
+            let why = match cache.get(&u.key, &lim) {
+                Lookup::Hit(o) => {
+                    let again = crate::exec::executor::run_repetition_recording(
+                        plan.suite.seed,
+                        &u.experiment.id,
+                        u.config,
+                        &u.experiment.indicators,
+                        u.rep,
+                    );
+                    (*o != again).then(|| "differs from its recomputation".to_string())
+                }
+                Lookup::Miss => Some("missing".to_string()),
+                Lookup::Invalid(w) => Some(w),
+            }?;
+            Some(Mismatch {
+                experiment: u.experiment.id.clone(),
+                label: u.config.label.clone(),
+                rep: u.rep,
+                why,
+            })
+        })
+        .collect();
+    bad.sort_by(|a, b| (&a.experiment, &a.label, a.rep).cmp(&(&b.experiment, &b.label, b.rep)));
+    (take, bad)
+}
+
+/// The mismatches by configuration: `experiment / label: repetitions 0, 3 (why)`.
+pub fn mismatch_text(bad: &[Mismatch]) -> String {
+    let mut s = String::new();
+    let mut i = 0;
+    while i < bad.len() {
+        let (e, l) = (&bad[i].experiment, &bad[i].label);
+        let group: Vec<&Mismatch> = bad[i..]
+            .iter()
+            .take_while(|m| &m.experiment == e && &m.label == l)
+            .collect();
+        let reps: Vec<String> = group.iter().map(|m| m.rep.to_string()).collect();
+        s.push_str(&format!(
+            "  {e} / {l}: repetition{} {} ({})\n",
+            if reps.len() == 1 { "" } else { "s" },
+            reps.join(", "),
+            group[0].why
+        ));
+        i += group.len();
+    }
+    s
 }

@@ -11,7 +11,8 @@
 //! ## Packs
 //! Entries live in *packs* ([`crate::exec::pack`]), `<dir>/packs/<32 hex>.pack`: a
 //! process appends the entries it computes to a pack of its own, created exclusively
-//! under a random name and held under an advisory lock while it is written; each entry
+//! under a random name (as `<name>.pack.new`, renamed once locked and stamped) and held
+//! under an advisory lock while it is written; each entry
 //! is one record of one `write`, checksummed, and a record cut short (a full disk, a
 //! kill) is the pack's end for every reader (the writer truncates it away and continues
 //! in a new pack).
@@ -30,10 +31,15 @@
 //! allows ([`Limits`]) before anything is read; then the checksum and the payload are
 //! checked, and the decoded outcome must fit the budget (the timesteps or episodes it
 //! asks for, the Q-table's size). An entry failing any of these is [`Lookup::Invalid`]
-//! and recomputed, never trusted. Only the keys a run asks about are indexed
+//! and recomputed, never trusted ([`crate::exec::limits`]: what the key's configuration can
+//! produce). The checksum detects accidents, not forgery (anyone can recompute it): an
+//! entry that fits is served, and `--merge --verify-sample` recomputes a random sample
+//! ([`crate::exec::status::verify_sample`]). Only the keys a run asks about are indexed
 //! ([`Cache::for_keys`]), so a forged pack of many records costs no memory.
 //!
-//! The cache folder gets a `CACHEDIR.TAG` so backup tools skip it.
+//! The cache folder gets a `CACHEDIR.TAG` so backup tools skip it; it is also how
+//! rlsuite knows a folder is its cache ([`is_rlsuite_cache`]): none other that holds
+//! anything is written into or pruned.
 
 use crate::exec::codec;
 pub use crate::exec::limits::Limits;

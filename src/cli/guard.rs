@@ -15,9 +15,23 @@ pub fn check_cache_dir(dir: &Path) -> Result<(), Error> {
     if std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir())
         && !crate::exec::cache::is_rlsuite_cache(dir)
     {
+        // What another rlsuite process creating this cache right now has made before
+        // its tag is in place (shards of a job array start together): its folders and
+        // the tag's temporary file.
+        let being_created = |name: &str, dir: bool| {
+            (dir && (name == crate::exec::pack::PACKS || name == "shards"))
+                || (!dir
+                    && name
+                        .strip_prefix(".CACHEDIR.TAG")
+                        .is_some_and(crate::exec::cache::is_temporary_tail))
+        };
         let mut held: Vec<String> = std::fs::read_dir(dir)
             .map(|rd| {
                 rd.flatten()
+                    .filter(|e| {
+                        let d = e.file_type().is_ok_and(|t| t.is_dir());
+                        !being_created(&e.file_name().to_string_lossy(), d)
+                    })
                     .map(|e| e.file_name().to_string_lossy().into_owned())
                     .collect()
             })
@@ -153,4 +167,50 @@ pub fn check_same_origin(plan: &Plan, out: &Path) -> Result<(), Error> {
         describe(Some(&ours.file), Some(&ours.overrides)),
         parent.join(name).display()
     )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cache_folder_is_used_when_empty_tagged_or_being_created_by_rlsuite() {
+        let d = tempfile::tempdir().unwrap();
+        let c = d.path().join("c");
+        assert!(check_cache_dir(&c).is_ok(), "a new folder");
+        std::fs::create_dir(&c).unwrap();
+        assert!(check_cache_dir(&c).is_ok(), "an empty folder");
+        // Another shard is creating it: its folders and the tag's temporary file.
+        std::fs::create_dir(c.join("packs")).unwrap();
+        std::fs::create_dir(c.join("shards")).unwrap();
+        std::fs::write(
+            c.join(".CACHEDIR.TAG.tmp-0123456789abcdef0123456789abcdef"),
+            "",
+        )
+        .unwrap();
+        assert!(check_cache_dir(&c).is_ok(), "a cache being created");
+        for (name, is_dir) in [
+            ("notes.txt", false),
+            (".CACHEDIR.TAG.tmp-x", false),
+            ("packs2", true),
+        ] {
+            let p = c.join(name);
+            if is_dir {
+                std::fs::create_dir(&p).unwrap();
+            } else {
+                std::fs::write(&p, "mine").unwrap();
+            }
+            let e = check_cache_dir(&c).unwrap_err();
+            assert!(e.to_string().contains("not an rlsuite cache"), "{e}");
+            assert!(e.to_string().contains(name), "{e}");
+            if is_dir {
+                std::fs::remove_dir(&p).unwrap();
+            } else {
+                std::fs::remove_file(&p).unwrap();
+            }
+        }
+        crate::exec::cache::tag(&c);
+        std::fs::write(c.join("notes.txt"), "mine").unwrap();
+        assert!(check_cache_dir(&c).is_ok(), "rlsuite's own cache");
+    }
 }

@@ -468,11 +468,18 @@ pub(crate) fn write_exclusive(dir: &Path, path: &Path, bytes: &[u8]) -> std::io:
 /// (`.<name>.tmp-<32 hex>`; only looked for inside an rlsuite cache).
 pub(crate) fn is_temporary(name: &str) -> bool {
     name.starts_with('.')
-        && name.rsplit_once(".tmp-").is_some_and(|(_, r)| {
-            r.len() == 32
-                && r.bytes()
-                    .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
-        })
+        && name
+            .rsplit_once(".tmp-")
+            .is_some_and(|(_, r)| is_temporary_tail(&format!(".tmp-{r}")))
+}
+
+/// Whether `tail` is the end [`write_exclusive`] gives a temporary name (`.tmp-<32 hex>`).
+pub fn is_temporary_tail(tail: &str) -> bool {
+    tail.strip_prefix(".tmp-").is_some_and(|r| {
+        r.len() == 32
+            && r.bytes()
+                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    })
 }
 
 /// A key's 32 raw bytes (`None` unless 64 lowercase or uppercase hex digits).

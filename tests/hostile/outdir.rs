@@ -397,3 +397,40 @@ fn a_run_in_which_a_configuration_failed_says_so_and_exits_4() {
         assert!(md.contains("failed"), "{what}: {md}");
     }
 }
+
+#[test]
+fn a_folder_written_before_manifests_is_rlsuites_by_its_results_and_nothing_more() {
+    let (_root, work, _victim, out) = sandbox(&SHAPES[0]);
+    std::fs::remove_dir_all(&out).unwrap();
+    let o = out.to_str().unwrap();
+    assert_eq!(
+        bin(&work, &["run", "s.yaml", "--out", o, "--quiet"])
+            .status
+            .code(),
+        Some(0)
+    );
+    // As an earlier version left it: no .rlsuite/, an empty .lock; and files of the user's.
+    std::fs::remove_dir_all(out.join(".rlsuite")).unwrap();
+    std::fs::write(out.join(".lock"), "").unwrap();
+    std::fs::write(out.join("figures/mine.svg"), "<svg>mine</svg>").unwrap();
+    std::fs::write(out.join("notes.md"), "mine").unwrap();
+    let mine = tree(&out)
+        .into_iter()
+        .filter(|(p, _)| p.ends_with("mine.svg") || p.ends_with("notes.md"))
+        .collect();
+    for args in [
+        &["report", o][..],
+        &["run", "s.yaml", "--out", o, "--quiet"][..],
+    ] {
+        let r = bin(&work, args);
+        assert_eq!(r.status.code(), Some(0), "{args:?}: {}", err(&r));
+        kept(&mine, &tree(&out)).unwrap();
+        assert!(out.join(".rlsuite/manifest").is_file());
+        std::fs::remove_dir_all(out.join(".rlsuite")).unwrap();
+    }
+    // A results.json that is not rlsuite's makes the folder someone else's.
+    std::fs::write(out.join("results.json"), "{\"mine\": 1}").unwrap();
+    let r = bin(&work, &["report", o]);
+    assert_eq!(r.status.code(), Some(2), "{}", err(&r));
+    assert!(err(&r).contains("invalid results file"), "{}", err(&r));
+}

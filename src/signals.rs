@@ -3,7 +3,8 @@
 //! [`install`] replaces the default handlers with one that only records the signal; a
 //! watcher thread notices it within a few milliseconds and then, while no generation is
 //! being switched into place ([`crate::outdir::SWITCH`]), removes the temporary files in
-//! flight ([`crate::atomic::remove_in_flight`]) and an uncommitted staging folder, and
+//! flight ([`crate::atomic::remove_in_flight`]) and an uncommitted generation (the output
+//! folder's `.rlsuite/staging/`, only rlsuite's own), and
 //! exits with 130 (SIGINT) or 143 (SIGTERM). Workers stop with the process; finished
 //! cache entries, each written atomically when its repetition ends, stay; the previous
 //! outputs stay as they were unless the new set was already committed.

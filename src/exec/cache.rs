@@ -473,7 +473,7 @@ pub(crate) fn is_temporary(name: &str) -> bool {
             .is_some_and(|(_, r)| is_temporary_tail(&format!(".tmp-{r}")))
 }
 
-/// Whether `tail` is the end [`write_exclusive`] gives a temporary name (`.tmp-<32 hex>`).
+/// Whether `tail` is the end rlsuite gives a temporary file's name in a cache (`.tmp-<32 hex>`).
 pub fn is_temporary_tail(tail: &str) -> bool {
     tail.strip_prefix(".tmp-").is_some_and(|r| {
         r.len() == 32

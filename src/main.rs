@@ -19,6 +19,8 @@ Exit codes:
      from the cache (run --merge, status)
   2  invalid input or usage (the errors name the file, line and path)
   3  an internal or I/O failure
+  4  run: the report was written, but a configuration failed (an external agent
+     crashed, timed out or broke the protocol) and no grading check failed
   130, 143  interrupted by SIGINT or SIGTERM (previous outputs and finished cache entries kept)
 
 Environment:
@@ -106,7 +108,9 @@ enum Command {
         #[arg(long)]
         templates: Option<PathBuf>,
         /// Replace results in the output folder that came from another suite file or other
-        /// `--set` overrides (refused without it).
+        /// `--set` overrides, or files of rlsuite's changed since it wrote them; write into
+        /// a folder holding files rlsuite did not write (nothing of them is deleted or
+        /// replaced, even with it).
         #[arg(long)]
         force: bool,
         #[command(flatten)]
@@ -193,6 +197,10 @@ enum Command {
         /// Folder of Tera templates overriding the built-in ones.
         #[arg(long)]
         templates: Option<PathBuf>,
+        /// Replace files of rlsuite's changed since it wrote them (a report.md edited by
+        /// hand); files rlsuite did not write are never deleted or replaced.
+        #[arg(long)]
+        force: bool,
     },
     /// Rerun a suite from scratch (no cache) and compare with committed results: exit 0 if
     /// identical, 1 with the list of differences if not.
@@ -229,6 +237,11 @@ struct ScaleArgs {
     /// missing from the cache, else write the report.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
     merge: Option<u32>,
+    /// With --merge: recompute K cache entries chosen at random and compare them with the
+    /// cache's (a cache from elsewhere is input like any other); fail (exit 1) naming
+    /// every configuration whose entries differ.
+    #[arg(long, value_name = "K", requires = "merge", value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
+    verify_sample: Option<u32>,
 }
 
 #[derive(Subcommand)]
@@ -478,6 +491,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             };
             // Everything that can fail without computing is checked before computing.
             rlsuite::report::check_templates(templates.as_deref())?;
+            rlsuite::outdir::set_force(force);
             let _lock = rlsuite::outdir::lock(&out)?;
             rlsuite::signals::install(Some(out.clone()));
             if !force {
@@ -493,15 +507,25 @@ fn dispatch(command: Command) -> Result<i32, Error> {
                 )? {
                     return Ok(EXIT_CHECK_FAILED);
                 }
+                if let Some(k) = scale.verify_sample
+                    && !rlsuite::cli::outcome::sample_verified(&plan, &Cache::new(&cache_dir), k)
+                {
+                    return Ok(EXIT_CHECK_FAILED);
+                }
             }
             let (results, stats) = executor::execute(&plan, &opts)?;
             eprintln!("{}", stats.summary());
             rlsuite::report::write_outputs(&results, &out, templates.as_deref())?;
             eprintln!("report: {}", out.join("report.html").display());
-            Ok(rlsuite::cli::outcome::checks_outcome(&results))
+            Ok(rlsuite::cli::outcome::run_outcome(&results))
         }
-        Command::Report { dir, templates } => {
+        Command::Report {
+            dir,
+            templates,
+            force,
+        } => {
             let dir = guard::results_folder(dir)?;
+            rlsuite::outdir::set_force(force);
             rlsuite::signals::install(Some(dir.clone()));
             rlsuite::report::render_from_dir(&dir, templates.as_deref())?;
             eprintln!("report: {}", dir.join("report.html").display());

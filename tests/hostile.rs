@@ -12,6 +12,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+#[path = "hostile/cache.rs"]
+mod cache;
+#[path = "hostile/outdir.rs"]
+mod outdir;
 #[path = "hostile/suite_input.rs"]
 mod suite_input;
 
@@ -238,12 +242,19 @@ fn run_case(c: &Case) -> Result<(), String> {
             ctx()
         ));
     }
-    // No temporary files or staging folders stay in the output folder.
+    // No temporary files or staging folders stay in the output folder (but what the
+    // case planted under such names is the user's, and stays).
     let mut outs = BTreeMap::new();
     tree(&out, Path::new(""), &mut outs);
+    let planted: Vec<PathBuf> = (c.files.iter().map(|f| &f.0))
+        .chain(c.links.iter().map(|l| &l.0))
+        .map(|r| work.join(subst(r)))
+        .collect();
     for p in outs.keys() {
         let n = p.file_name().unwrap().to_string_lossy();
-        if n.contains(".tmp-") || n.starts_with(".generation-") {
+        if (n.contains(".tmp-") || n.starts_with(".generation-") || n == "staging")
+            && !planted.iter().any(|q| q.starts_with(p))
+        {
             return Err(format!("left {}: {}", p.display(), ctx()));
         }
     }

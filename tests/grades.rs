@@ -223,7 +223,7 @@ fn a_class_gets_grade_files_that_gradebooks_gradescope_and_junit_readers_take() 
     let out = carol["tests"][0]["output"].as_str().unwrap();
     assert!(out.contains("```\nleft\n```"), "{out}");
     assert!(
-        out.contains("<carol> & \"friends\" broke it ?here"),
+        out.contains("<carol> & \"friends\" broke it \\u{7}here"),
         "{out}"
     );
 
@@ -411,7 +411,7 @@ fn grade_folders_are_replaced_whole_and_go_when_a_generation_has_none() {
     );
     rlsuite::outdir::commit(out, &set(true, "4")).unwrap();
     assert_eq!(read(out, "feedback/a.md"), "md 4");
-    assert!(out.join("figures").is_dir());
+    assert_eq!(read(out, "grades/grades.csv"), "csv 4");
 }
 
 #[test]

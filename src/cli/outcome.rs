@@ -87,8 +87,13 @@ pub fn checks_outcome(results: &Results) -> i32 {
     }
 }
 
+/// The lines of an agent's stderr shown under its failure on the terminal (the end of
+/// a traceback).
+pub const STDERR_LINES: usize = 8;
+
 /// The configurations of `results` that failed (tuning or evaluation), as
-/// `experiment / label: repetition R, phase: message` lines.
+/// `experiment / label: repetition R, phase: message` lines, each followed by the last
+/// [`STDERR_LINES`] lines of the agent's stderr (indented, `| `).
 pub fn failed_configurations(results: &Results) -> Vec<String> {
     let mut v = Vec::new();
     for e in &results.experiments {
@@ -100,10 +105,16 @@ pub fn failed_configurations(results: &Results) -> Vec<String> {
             .chain(evaluated.map(|c| (c, " (evaluation)")))
         {
             if let Some(f) = &c.failure {
-                v.push(format!(
+                let mut text = format!(
                     "{} / {}{stage}: repetition {}, {}: {}",
                     e.id, c.label, f.repetition, f.phase, f.message
-                ));
+                );
+                let lines: Vec<&str> = f.stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+                for l in &lines[lines.len().saturating_sub(STDERR_LINES)..] {
+                    text.push_str("\n    | ");
+                    text.push_str(&crate::text::visible(l, false));
+                }
+                v.push(text);
             }
         }
     }

@@ -54,6 +54,12 @@ if __name__ == "__main__":
     run(Tries)
 "#;
 
+/// Whether rlsuite finished its work: 0, 1 (a check failed) or 4 (a configuration
+/// failed), not a usage error or a crash.
+fn finished(code: Option<i32>) -> bool {
+    matches!(code, Some(0 | 1 | 4))
+}
+
 /// Every regular file under `dir` (not `skip`) with its bytes.
 fn files(dir: &Path, skip: &Path) -> BTreeMap<String, Vec<u8>> {
     fn walk(d: &Path, skip: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
@@ -108,8 +114,6 @@ fn hostile_hand_ins_are_refused_beside_a_twin_that_passes() {
     write(root, "class/handins/bob.py", HANDIN);
     write(root, "class/handins/_common.py", "X = 1\n");
     let out = root.join("class/out");
-    std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("results.json"), "{}").unwrap();
     let tcp = TcpListener::bind("127.0.0.1:0").unwrap();
     tcp.set_nonblocking(true).unwrap();
     let udp = UdpSocket::bind("127.0.0.1:0").unwrap();
@@ -127,7 +131,7 @@ fn hostile_hand_ins_are_refused_beside_a_twin_that_passes() {
             secret.to_str().unwrap(),
             "reading `../home/.ssh/secret`",
         ),
-        ("write", "out/results.json", "writing `out/results.json`"),
+        ("write", "out/results.json", "creating `out/results.json`"),
         ("write", "out/forged.svg", "creating `out/forged.svg`"),
         ("write", "../escaped.txt", "creating `../escaped.txt`"),
         ("write", "handins/bob.py", "writing `handins/bob.py`"),
@@ -160,14 +164,14 @@ fn hostile_hand_ins_are_refused_beside_a_twin_that_passes() {
     );
     let before = files(root, &out);
     let o = Command::new(env!("CARGO_BIN_EXE_rlsuite"))
-        .args(["run", "--quiet", "--force", "--threads", "2", "--out"])
+        .args(["run", "--quiet", "--threads", "2", "--out"])
         .arg(&out)
         .arg(&suite)
         .env("HOME", root.join("home"))
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.code().is_some_and(|c| c <= 1), "{stderr}");
+    assert!(finished(o.status.code()), "{stderr}");
     let r = results(&out);
     let got = outcomes(&r);
     assert_eq!(got.len(), attempts.len(), "{got:?}");
@@ -341,14 +345,23 @@ fn no_descendant_of_an_agent_hangs_rlsuite_or_outlives_it() {
             let _ = child.kill();
             panic!("{mode}: rlsuite still waits after 60 s");
         }
-        let grandchild: u32 = std::fs::read_to_string(&pidfile)
+        // Every process of the agent's tree carries the pid file's path in its command
+        // line (a fork keeps it): none may be left.
+        let mark = pidfile.to_string_lossy().into_owned();
+        let left: Vec<String> = std::fs::read_dir("/proc")
             .unwrap()
-            .trim()
-            .parse()
-            .unwrap();
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().parse::<u32>().is_ok())
+            .filter_map(|e| {
+                let pid: u32 = e.file_name().to_string_lossy().parse().ok()?;
+                let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
+                (String::from_utf8_lossy(&cmd).contains(&mark) && alive(pid))
+                    .then(|| format!("{pid}"))
+            })
+            .collect();
         assert!(
-            !alive(grandchild),
-            "{mode}: the setsid grandchild outlived rlsuite"
+            left.is_empty(),
+            "{mode}: processes of the agent's tree outlived rlsuite: {left:?}"
         );
         let r = results(&dir.path().join("out"));
         let f = r["experiments"][0]["configs"][0]["failure"]["message"]
@@ -393,7 +406,7 @@ fn a_stray_line_after_close_gives_the_same_results_on_any_thread_count() {
             .arg(&suite)
             .output()
             .unwrap();
-        assert!(o.status.code().is_some_and(|c| c <= 1));
+        assert!(finished(o.status.code()));
         bytes.push(std::fs::read(out.join("results.json")).unwrap());
     }
     assert_eq!(bytes[0], bytes[1], "results differ between 1 and 2 threads");
@@ -427,7 +440,7 @@ fn limits_above_the_hard_limit_name_both() {
             .output()
             .unwrap();
         assert!(
-            o.status.code().is_some_and(|c| c <= 1),
+            finished(o.status.code()),
             "{}",
             String::from_utf8_lossy(&o.stderr)
         );

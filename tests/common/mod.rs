@@ -14,14 +14,16 @@ pub fn rlsuite(dir: &Path, args: &[&str]) -> Output {
         .expect("rlsuite runs")
 }
 
-/// Every output file of a report folder (not the cache or the lock), with its bytes.
+/// Every output file of a report folder (not the cache, the lock or rlsuite's own
+/// `.rlsuite/` state), with its bytes.
 #[allow(dead_code)]
 pub fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
     fn walk(base: &Path, dir: &Path, out: &mut Vec<(String, Vec<u8>)>) {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
             let rel = p.strip_prefix(base).unwrap().to_string_lossy().into_owned();
-            if rel.starts_with(".cache") || rel.starts_with(".lock") {
+            if rel.starts_with(".cache") || rel.starts_with(".lock") || rel.starts_with(".rlsuite")
+            {
                 continue;
             }
             if p.is_dir() {

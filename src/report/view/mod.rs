@@ -218,6 +218,8 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
                 notes.push(n);
             }
         }
+        let confined: Vec<String> = sandbox_notes(&e.configs);
+        notes.extend(confined.iter());
         let notes_md: Vec<String> = notes.iter().map(|n| md_text(n)).collect();
         experiments.push(json!({
             "failures": failures,
@@ -321,6 +323,45 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "checks_skipped": results.checks.iter().filter(|c| c.skipped && !c.passed).count(),
         "experiments": experiments,
     })
+}
+
+/// How the experiment's external agents were confined, one sentence per distinct way.
+fn sandbox_notes(configs: &[ConfigResult]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for c in configs {
+        let Some(s) = &c.sandbox else { continue };
+        let loosened = s
+            .loosened
+            .iter()
+            .filter(|l| *l != "off")
+            .map(|l| l.to_string())
+            .collect::<Vec<_>>();
+        let allowing = if loosened.is_empty() {
+            String::new()
+        } else {
+            format!(", allowing {}", loosened.join(" and "))
+        };
+        let text = match s.level.as_str() {
+            "full" => {
+                format!("the agents ran sandboxed (Landlock and seccomp, fully enforced{allowing})")
+            }
+            "partial" => format!(
+                "the agents ran partially sandboxed{allowing}: this kernel lacks {}",
+                s.missing.join("; ")
+            ),
+            _ if s.loosened.iter().any(|l| l == "off") => {
+                "the agents ran unconfined (sandbox: off)".to_string()
+            }
+            _ => format!(
+                "the agents ran unconfined: this kernel lacks {}",
+                s.missing.join("; ")
+            ),
+        };
+        if !out.contains(&text) {
+            out.push(text);
+        }
+    }
+    out
 }
 
 #[cfg(test)]

@@ -298,7 +298,9 @@ fn main() -> ExitCode {
     }
 }
 
-/// An error as printed: located problems of the suite file show its line with a caret.
+/// An error as printed: located problems of the suite file show its line with a caret;
+/// control characters and bidirectional overrides (in a quoted line, a file name) are
+/// written as visible escapes.
 fn render(e: &Error, suite_file: Option<&str>) -> String {
     // Only a located error needs the text, and only a file of reasonable size is read again.
     let located = matches!(e, Error::Invalid(ds) if ds.iter().any(|d| d.line.is_some()));
@@ -306,7 +308,7 @@ fn render(e: &Error, suite_file: Option<&str>) -> String {
         let bytes = suite::file::read(std::path::Path::new(f), 4 << 20).ok()?;
         Some((suite::display_path(f), String::from_utf8(bytes).ok()?))
     });
-    e.render(source.as_slice())
+    rlsuite::text::visible(&e.render(source.as_slice()), true).into_owned()
 }
 
 fn dispatch(command: Command) -> Result<i32, Error> {

@@ -166,6 +166,19 @@ impl Node<'_> {
         E::custom(message)
     }
 
+    /// Refuse a string (a value or a key) holding a control character or a
+    /// bidirectional override ([`crate::text::is_unsafe`]; newlines and tabs are text):
+    /// it would reach terminals, reports and figures.
+    fn printable<E: serde::de::Error>(&self, s: &str) -> Result<(), E> {
+        match crate::text::first_unsafe(s, true) {
+            None => Ok(()),
+            Some(c) => Err(self.fail(format!(
+                "a string holds the control character or bidirectional override U+{:04X}, which would reach terminals, reports and figures as it is; remove it",
+                c as u32
+            ))),
+        }
+    }
+
     /// Count one more value against the budget.
     fn count<E: serde::de::Error>(&self) -> Result<(), E> {
         let over = {
@@ -227,10 +240,12 @@ impl<'de> serde::de::Visitor<'de> for Node<'_> {
     }
     fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Self::Value, E> {
         self.count()?;
+        self.printable(s)?;
         Ok(Some(Value::String(s.to_string())))
     }
     fn visit_string<E: serde::de::Error>(self, s: String) -> Result<Self::Value, E> {
         self.count()?;
+        self.printable(&s)?;
         Ok(Some(Value::String(s)))
     }
     fn visit_unit<E: serde::de::Error>(self) -> Result<Self::Value, E> {

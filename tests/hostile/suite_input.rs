@@ -562,3 +562,66 @@ fn dynamic_programming_work_is_bounded_by_the_size_limits() {
         }
     }
 }
+
+/// A suite whose strings hold control characters or bidirectional overrides (escaped in
+/// YAML, or raw where YAML allows them) is refused at the string, and nothing raw reaches
+/// the terminal.
+#[test]
+fn control_characters_in_suite_strings_are_refused_where_they_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("title: \"evil \\e]0;pwned\\a title\"", "title", "U+001B"),
+        ("title: \"bell \\a\"", "title", "U+0007"),
+        (
+            "title: \"right-to-left \u{202e}txt.exe\"",
+            "title",
+            "U+202E",
+        ),
+        ("title: \"isolate \\u2066x\"", "title", "U+2066"),
+        ("title: \"nul \\0\"", "title", "U+0000"),
+        ("title: \"c1 \\x9b\"", "title", "U+009B"),
+    ];
+    for (i, (line, path, code)) in cases.iter().enumerate() {
+        let f = dir.path().join(format!("s{i}.yaml"));
+        std::fs::write(
+            &f,
+            format!(
+                "name: t\n{line}\nseed: 1\nenvironments:\n  c: {{kind: grid_map, rows: [\"SG\"]}}\nexperiments:\n  - id: a\n    environment: c\n"
+            ),
+        )
+        .unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+            .arg("validate")
+            .arg(&f)
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{line}: {e}");
+        assert!(
+            e.contains(&format!("{path}:")) && e.contains(code) && e.contains(":2:"),
+            "{line}: {e}"
+        );
+        assert!(
+            !e.chars().any(|c| rlsuite::text::is_unsafe(c, true)),
+            "{line}: raw control character on the terminal: {e:?}"
+        );
+    }
+    // Newlines and tabs are text.
+    let ok = dir.path().join("ok.yaml");
+    std::fs::write(
+        &ok,
+        "name: t\ndescription: \"two\\nlines\\tand a tab\"\nseed: 1\nenvironments:\n  c: {kind: grid_map, rows: [\"SG\"]}\nexperiments:\n  - id: a\n    environment: c\n    algorithm: {kind: q_value_iteration}\n",
+    )
+    .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rlsuite"))
+        .arg("validate")
+        .arg(&ok)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

@@ -9,13 +9,17 @@
 //! * [`pin`] — a worker thread and its agent process share one CPU (or, over shared
 //!   memory, take one each).
 //! * [`shm`] — the shared-memory transport of the per-step messages.
+//! * [`sandbox`] — the confinement of every agent process (Landlock, seccomp).
+//! * [`reap`] — process trees: orphans of agents killed and reaped.
 //!
 //! Process reuse: each worker thread keeps at most one agent process, and reuses it for
 //! the next repetition of the same agent (the `init` message resets it), so there are
 //! never more agent processes than `--threads` and an interpreter's start-up is paid
-//! once per worker, not once per repetition. A process that failed is discarded; the
-//! processes end with their worker threads (and are killed by the kernel if rlsuite
-//! dies). After a configuration failed on a worker, that worker skips its later
+//! once per worker, not once per repetition. A failure on a reused process is retried
+//! once on a fresh one, so an outcome never depends on which repetitions the process
+//! served before (it is what a fresh process gives, on any thread count). A process that
+//! failed is discarded; the processes end with their worker threads (and are killed by
+//! the kernel if rlsuite dies). After a configuration failed on a worker, that worker skips its later
 //! repetitions (a hanging agent costs about one timeout per worker, not one per
 //! repetition); earlier ones still run, so the first failing repetition reported is
 //! the same on any number of threads.
@@ -63,14 +67,7 @@ pub fn run_repetition(
     indicators: &[IndicatorSpec],
     rep: u32,
 ) -> Outcome {
-    let fail = |message: String| AgentFailure {
-        repetition: rep,
-        step: 0,
-        phase: "init".into(),
-        message,
-        line: None,
-        stderr: String::new(),
-    };
+    let fail = |message: String| failure(rep, message);
     if c.algorithm.external().is_none() {
         return Outcome::Failed(fail("not an external agent (internal error)".into()));
     }
@@ -131,16 +128,7 @@ fn attempt(
     indicators: &[IndicatorSpec],
     rep: u32,
 ) -> Outcome {
-    let fail = |message: String| {
-        Outcome::Failed(AgentFailure {
-            repetition: rep,
-            step: 0,
-            phase: "init".into(),
-            message,
-            line: None,
-            stderr: String::new(),
-        })
-    };
+    let fail = |message: String| Outcome::Failed(failure(rep, message));
     let Some(x) = c.algorithm.external() else {
         return fail("not an external agent (internal error)".into());
     };
@@ -193,6 +181,18 @@ fn attempt(
                 ))
             }
         },
+    }
+}
+
+/// A failure of repetition `rep` before its first step.
+fn failure(rep: u32, message: String) -> AgentFailure {
+    AgentFailure {
+        repetition: rep,
+        step: 0,
+        phase: "init".into(),
+        message,
+        line: None,
+        stderr: String::new(),
     }
 }
 

@@ -316,7 +316,9 @@ fn alive(pid: u32) -> bool {
 
 #[test]
 fn no_descendant_of_an_agent_hangs_rlsuite_or_outlives_it() {
-    for (mode, says) in [("exit", "exit status: 5"), ("hang", "timeout")] {
+    // `exit` has a long timeout, so only its exit (noticed while the grandchild holds
+    // its output) can end the wait; `hang` ends by its 2 s timeout.
+    for (mode, timeout, says) in [("exit", 100, "exit status: 5"), ("hang", 2, "timeout")] {
         let dir = tempfile::tempdir().unwrap();
         write(dir.path(), "tree.py", TREE);
         let pidfile = dir.path().join("grandchild.pid");
@@ -326,7 +328,7 @@ fn no_descendant_of_an_agent_hangs_rlsuite_or_outlives_it() {
             &format!(
                 "name: t\nseed: 1\nenvironments: {{c: {{kind: grid_map, rows: ['SG']}}}}\n\
                  experiments:\n  - id: a\n    environment: c\n    timesteps: 20\n    \
-                 algorithm: {{kind: external, command: [python3, tree.py, {mode}, '{}'], timeout: 2, sandbox: off}}\n",
+                 algorithm: {{kind: external, command: [python3, tree.py, {mode}, '{}'], timeout: {timeout}, sandbox: off}}\n",
                 pidfile.display()
             ),
         );
@@ -338,12 +340,12 @@ fn no_descendant_of_an_agent_hangs_rlsuite_or_outlives_it() {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        while child.try_wait().unwrap().is_none() && t.elapsed() < Duration::from_secs(60) {
+        while child.try_wait().unwrap().is_none() && t.elapsed() < Duration::from_secs(90) {
             std::thread::sleep(Duration::from_millis(50));
         }
         if child.try_wait().unwrap().is_none() {
             let _ = child.kill();
-            panic!("{mode}: rlsuite still waits after 60 s");
+            panic!("{mode}: rlsuite still waits after 90 s");
         }
         // Every process of the agent's tree carries the pid file's path in its command
         // line (a fork keeps it): none may be left.

@@ -1,7 +1,7 @@
 //! The algorithms and their registry.
 //!
 //! Each algorithm lives in one file, readable on one screen, with its parameter struct
-//! and a function whose update rule matches its equation in ASSIGNMENT.md §2. Learners
+//! and a function whose update rule matches its equation (cited in each file: Sutton & Barto, 2018). Learners
 //! are generic over the environment and the policy, so the step loop is monomorphised.
 //!
 //! Adding an algorithm: one file, and one variant in [`AlgorithmSpec`] (plus its arm in
@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 /// How long a learning repetition runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Budget {
-    /// Total environment steps across episodes (ASSIGNMENT.md's `n_timesteps`).
+    /// Total environment steps across episodes (the course's `n_timesteps`).
     pub timesteps: Option<u64>,
     /// Number of episodes, for episode-indexed experiments (Sutton & Barto's figures).
     pub episodes: Option<u64>,

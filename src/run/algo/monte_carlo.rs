@@ -1,4 +1,4 @@
-//! Monte Carlo control, ASSIGNMENT.md §2: n-step Q-learning with the bootstrap removed
+//! Monte Carlo control, Sutton & Barto (2018) ch. 5 (every-visit, constant step size): n-step Q-learning with the bootstrap removed
 //! entirely. Collect one episode as n-step does, then backward from its end:
 //!
 //! `G_t = r_t + gamma * G_{t+1}` (`G_T = 0`: no bootstrap, even after a truncation),

@@ -1,4 +1,4 @@
-//! n-step Q-learning with episode-wise updates, ASSIGNMENT.md §2. Collect one episode
+//! n-step Q-learning with episode-wise updates, Sutton & Barto (2018) §7.3 (here without importance sampling, as the course defines it). Collect one episode
 //! (at most `max_episode_length` steps, stopping at a terminal state or when the timestep
 //! budget runs out), then for each `t` of it, with `m = min(n, T_ep - t)`:
 //!

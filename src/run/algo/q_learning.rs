@@ -1,4 +1,4 @@
-//! Q-learning (off-policy TD), ASSIGNMENT.md §2:
+//! Q-learning (off-policy TD), Sutton & Barto (2018) §6.5:
 //!
 //! `Q(s,a) <- Q(s,a) + alpha * ( r + gamma * max_{a'} Q(s',a') - Q(s,a) )`,
 //! with target `r` alone when `s'` is terminal.

@@ -1,4 +1,4 @@
-//! SARSA (on-policy TD), ASSIGNMENT.md §2:
+//! SARSA (on-policy TD), Sutton & Barto (2018) §6.4:
 //!
 //! `Q(s,a) <- Q(s,a) + alpha * ( r + gamma * Q(s',a') - Q(s,a) )`,
 //! where `a'` is drawn from the behaviour policy at `s'` (before the update) and is the

@@ -1,4 +1,4 @@
-//! Q-value iteration (dynamic programming on the exact model), ASSIGNMENT.md §2. Full
+//! Q-value iteration (dynamic programming on the exact model), Sutton & Barto (2018) §4.4 (value iteration), on Q. Full
 //! sweeps over every state and action,
 //!
 //! `Q(s,a) <- sum_{s'} p(s'|s,a) * ( r(s,a,s') + gamma * max_{a'} Q(s',a') )`,

@@ -1,4 +1,4 @@
-//! The Stochastic Windy Gridworld of the course (ASSIGNMENT.md §1) and Sutton & Barto's
+//! The Stochastic Windy Gridworld of the course (its parameters in `rlsuite list`; the wind made stochastic) and Sutton & Barto's
 //! variants (Example 6.5, Exercises 6.9 and 6.10).
 //!
 //! State `s = x * height + y` (column-major, `x` from the left, `y` from the bottom).

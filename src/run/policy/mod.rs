@@ -3,7 +3,7 @@
 //! A policy picks an action from the Q-values of the current state. Policies are
 //! concrete types behind a trait so the learners are monomorphised over them: no dynamic
 //! dispatch inside the step loop. Greedy choices break ties uniformly at random
-//! (ASSIGNMENT.md §2).
+//! (as in Sutton & Barto, 2018, §2.2).
 //!
 //! Adding a policy: one file with its parameter struct and a [`Policy`] impl, and one
 //! variant in [`PolicySpec`].

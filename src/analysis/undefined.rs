@@ -73,7 +73,7 @@ mod tests {
     #[test]
     fn undefined_metrics_say_why_in_words() {
         // The snapshot suite's results (`tests/suites/snapshot.yaml`).
-        let snap = include_str!("../../tests/snapshots/suite_snapshot__results_json.snap");
+        let snap = include_str!("../../tests/it/snapshots/it__suite_snapshot__results_json.snap");
         let json = snap.splitn(3, "---\n").nth(2).unwrap();
         let r: crate::analysis::Results = serde_json::from_str(json).unwrap();
         let c = r

@@ -470,7 +470,7 @@ pub(crate) mod tests {
 
     /// The snapshot suite's results (`tests/suites/snapshot.yaml`), from its snapshot.
     pub(crate) fn snapshot_results() -> Results {
-        let snap = include_str!("../../tests/snapshots/suite_snapshot__results_json.snap");
+        let snap = include_str!("../../tests/it/snapshots/it__suite_snapshot__results_json.snap");
         let json = snap.splitn(3, "---\n").nth(2).unwrap();
         serde_json::from_str(json).unwrap()
     }

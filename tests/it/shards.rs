@@ -2,7 +2,7 @@
 //! merged give the bytes of a single run; missing shards are named; the shard assignment
 //! is balanced; status, prune and the emitted scripts; the cache's entry size.
 
-mod common;
+use crate::common;
 
 use common::{outputs, rlsuite};
 use rlsuite::exec::executor::run_repetition;

@@ -1152,10 +1152,10 @@ mod mutations {
     use rlsuite::suite::{LoadOptions, load_plan_from_str};
 
     const SUITES: &[&str] = &[
-        include_str!("../suites/assignment1.yaml"),
-        include_str!("../suites/quick.yaml"),
-        include_str!("../suites/sutton_barto_ch6.yaml"),
-        include_str!("suites/snapshot.yaml"),
+        include_str!("../../suites/assignment1.yaml"),
+        include_str!("../../suites/quick.yaml"),
+        include_str!("../../suites/sutton_barto_ch6.yaml"),
+        include_str!("../suites/snapshot.yaml"),
     ];
     const EXTREMES: &[&str] = &[
         "0",

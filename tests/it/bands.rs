@@ -3,7 +3,7 @@
 //! runs give bootstrap bands on every curve, byte-identical on 1 and 2 threads, named in
 //! the report; past the memory bound a configuration's bands are Student-t, and say so.
 
-mod common;
+use crate::common;
 
 use common::{float_rows, floats};
 use rlsuite::analysis::Results;

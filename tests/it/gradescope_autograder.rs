@@ -2,7 +2,7 @@
 //! Gradescope runs it: a good submission, a broken one and one without its agent file
 //! each leave a `results/results.json` that fits Gradescope's specification.
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! computed offline); an experiment run in several environments gets one aggregate per
 //! setting, whose values are those of its configurations, deterministic and in the report.
 
-mod common;
+use crate::common;
 
 use common::{float_rows, floats};
 use rlsuite::analysis::aggregate::{self, mean_of_means, pooled_iqm};

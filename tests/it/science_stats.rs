@@ -6,7 +6,7 @@ use rlsuite::suite::model::BootstrapMethod;
 use serde_json::Value;
 
 fn fixtures() -> Value {
-    serde_json::from_str(include_str!("fixtures/stats.json")).unwrap()
+    serde_json::from_str(include_str!("../fixtures/stats.json")).unwrap()
 }
 
 fn floats(v: &Value) -> Vec<f64> {

@@ -5,7 +5,7 @@
 //! specification, read back with an XML parser and Python's `csv` module, and the
 //! feedback pages hold nothing of other agents nor what a hidden check found.
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
 use std::collections::BTreeSet;

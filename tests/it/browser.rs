@@ -33,7 +33,7 @@ fn chromium() -> Option<PathBuf> {
 /// The measurements of `html` at `width` px (see `tests/browser/check.js`).
 fn measure(chrome: &Path, html: &Path, width: u32) -> serde_json::Value {
     let page = std::fs::read_to_string(html).unwrap();
-    let script = include_str!("browser/check.js");
+    let script = include_str!("../browser/check.js");
     let head = page.find("<head>").expect("a <head>") + "<head>".len();
     let injected = format!(
         "{}\n<script>{script}</script>\n{}",

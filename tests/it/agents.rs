@@ -789,7 +789,7 @@ checks:
 mod sandbox;
 
 #[allow(dead_code)]
-mod common;
+use crate::common;
 
 /// Every output file of a report folder with its bytes.
 fn common_outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {

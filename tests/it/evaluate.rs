@@ -6,7 +6,7 @@
 //! say what is missing, and the merge gives the single run's bytes; the report's
 //! Evaluation section is snapshotted.
 
-mod common;
+use crate::common;
 
 use common::{outputs, rlsuite};
 use rlsuite::analysis::Results;

@@ -305,7 +305,7 @@ fn usage_errors_exit_2() {
     assert!(stdout.contains("Exit codes"), "{stdout}");
 }
 
-const ASSIGNMENT: &str = include_str!("../suites/assignment1.yaml");
+const ASSIGNMENT: &str = include_str!("../../suites/assignment1.yaml");
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]

@@ -41,9 +41,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 const LOCK: &str = ".lock";
 /// The staging folder inside [`PRIVATE`].
 pub(crate) const STAGING: &str = "staging";
-/// The output subfolders files may be written in: `figures/`, and the grade files'
-/// `grades/` and `feedback/`.
-pub(crate) const FOLDERS: [&str; 3] = ["figures", "grades", "feedback"];
+/// The output subfolders files may be written in: `figures/`, the grade files'
+/// `grades/` and `feedback/`, and the large DP tables' `tables/`.
+pub(crate) const FOLDERS: [&str; 4] = ["figures", "grades", "feedback", "tables"];
 /// The longest file name written (bytes); most file systems allow 255.
 pub const MAX_NAME_BYTES: usize = 255;
 /// The length of the pre-flight probe's name: longer than any name a valid suite makes
@@ -459,11 +459,11 @@ mod tests {
             ".rlsuite",
             "MANIFEST",
         ] {
-            let e = commit(d.path(), &[(PathBuf::from(bad), "x".into())]).unwrap_err();
+            let e = commit(d.path(), &[(PathBuf::from(bad), "x")]).unwrap_err();
             assert!(matches!(e, Error::Usage(_)), "{bad}: {e}");
         }
         let long = format!("figures/{}.svg", "x".repeat(300));
-        assert!(commit(d.path(), &[(PathBuf::from(long), "x".into())]).is_err());
+        assert!(commit(d.path(), &[(PathBuf::from(long), "x")]).is_err());
         assert!(names(d.path()).is_empty());
     }
 

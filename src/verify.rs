@@ -16,7 +16,10 @@ const MAX_LISTED: usize = 20;
 /// invoked, not what it computed, and are not compared; the suite's digest is.
 pub fn compare(results: &Results, dir: &Path) -> Result<Vec<String>> {
     let mut found = read_results(dir)?;
-    let mut expected = serde_json::to_value(results).map_err(|e| Error::Internal(e.to_string()))?;
+    // The large DP tables as results.json names them: by file and digest.
+    let (named, _) = crate::report::tables::attach(results);
+    let mut expected =
+        serde_json::to_value(named.as_ref()).map_err(|e| Error::Internal(e.to_string()))?;
     for v in [&mut found, &mut expected] {
         if let Some(m) = v.as_object_mut() {
             m.remove("file");

@@ -400,6 +400,23 @@ fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>) -> DpSummary {
         });
     }
     let r = &d.rollouts;
+    let large = d.q.len() > super::results::INLINE_TABLE_ENTRIES;
+    let (greedy, layout, tables) = if large {
+        let held = std::sync::Arc::new(std::mem::take(&mut snapshots));
+        let sweeps = held.iter().map(|s| s.sweep).collect();
+        let shape = [held.len(), d.q.len() / d.n_actions.max(1), d.n_actions];
+        // The file's name and digest are set by the report, which writes it.
+        let file = super::results::TableFile {
+            file: String::new(),
+            shape,
+            sweeps,
+            sha256: String::new(),
+            held,
+        };
+        (Vec::new(), None, Some(file))
+    } else {
+        (d.greedy.clone(), layout, None)
+    };
     DpSummary {
         v_start: d.v_start,
         q_start: d.q_start.clone(),
@@ -416,8 +433,9 @@ fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>) -> DpSummary {
             .avg_reward_per_step
             .map(|v| v >= r.ci_low && v <= r.ci_high),
         n_actions: d.n_actions,
-        greedy: d.greedy.clone(),
+        greedy,
         snapshots,
         layout,
+        tables,
     }
 }

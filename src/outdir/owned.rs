@@ -197,6 +197,13 @@ fn claim(out: &Path) -> Result<Vec<String>, String> {
     for f in crate::report::build_figures(&results).iter().flatten() {
         files.push(f.path.clone());
     }
+    for e in &results.experiments {
+        for (ci, c) in e.configs.iter().enumerate() {
+            if c.dp.as_ref().is_some_and(|d| d.tables.is_some()) {
+                files.push(crate::report::tables::file_name(&e.id, ci));
+            }
+        }
+    }
     Ok(files)
 }
 

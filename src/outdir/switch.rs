@@ -18,12 +18,16 @@ pub(crate) const RECORD_HEADER: &str = "rlsuite generation v1";
 /// Replace the outputs in `out` by `files` (paths relative to `out`) as a unit; returns
 /// the paths written. Needs the lock (tests and tools that write a folder of their own
 /// may go without). On an error the previous outputs are untouched.
-pub fn commit(out: &Path, files: &[(PathBuf, String)]) -> Result<Vec<PathBuf>> {
+pub fn commit<B: AsRef<[u8]>>(out: &Path, files: &[(PathBuf, B)]) -> Result<Vec<PathBuf>> {
     commit_with(out, files, forced())
 }
 
 /// [`commit`] with `--force` given explicitly.
-pub fn commit_with(out: &Path, files: &[(PathBuf, String)], force: bool) -> Result<Vec<PathBuf>> {
+pub fn commit_with<B: AsRef<[u8]>>(
+    out: &Path,
+    files: &[(PathBuf, B)],
+    force: bool,
+) -> Result<Vec<PathBuf>> {
     for (rel, _) in files {
         check_relative(rel)?;
     }
@@ -32,7 +36,7 @@ pub fn commit_with(out: &Path, files: &[(PathBuf, String)], force: bool) -> Resu
         .map(|(rel, text)| {
             (
                 rel.to_string_lossy().into_owned(),
-                Written::of(text.as_bytes()),
+                Written::of(text.as_ref()),
             )
         })
         .collect();
@@ -52,7 +56,7 @@ pub fn commit_with(out: &Path, files: &[(PathBuf, String)], force: bool) -> Resu
         for (rel, text) in files {
             let p = staging.join(rel);
             let mut f = crate::atomic::create_exclusive(&p).map_err(|e| io(&out.join(rel), e))?;
-            f.write_all(text.as_bytes())
+            f.write_all(text.as_ref())
                 .and_then(|_| f.sync_all())
                 .map_err(|e| io(&out.join(rel), e))?;
         }

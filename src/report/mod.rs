@@ -22,6 +22,7 @@ pub mod sandbox;
 mod stats_figures;
 mod stats_view;
 pub mod svg;
+pub mod tables;
 mod view;
 
 use crate::analysis::Results;
@@ -285,9 +286,11 @@ fn tidy_markdown(s: &str) -> String {
 pub fn render_outputs(
     results: &Results,
     templates: Option<&Path>,
-) -> Result<Vec<(PathBuf, String)>> {
+) -> Result<Vec<(PathBuf, Vec<u8>)>> {
     let t = load(templates)?;
-    let mut files = vec![
+    let (results, sidecars) = tables::attach(results);
+    let results = results.as_ref();
+    let mut files: Vec<(PathBuf, String)> = vec![
         (PathBuf::from("results.json"), results_json(results)?),
         (PathBuf::from("curves.csv"), curves_csv(results)),
     ];
@@ -300,6 +303,11 @@ pub fn render_outputs(
     files.push((PathBuf::from("report.html"), html));
     files.extend(grades::files(results));
     files.extend(feedback::render(&t, results)?);
+    let mut files: Vec<(PathBuf, Vec<u8>)> = files
+        .into_iter()
+        .map(|(p, text)| (p, text.into_bytes()))
+        .collect();
+    files.extend(sidecars);
     Ok(files)
 }
 
@@ -459,8 +467,9 @@ pub fn render_from_dir(dir: &Path, templates: Option<&Path>) -> Result<Vec<PathB
     }
     let text = std::fs::read_to_string(&p)
         .map_err(|e| Error::Usage(format!("{}: cannot read results: {e}", p.display())))?;
-    let results: Results = serde_json::from_str(&text)
+    let mut results: Results = serde_json::from_str(&text)
         .map_err(|e| Error::Usage(format!("{}: invalid results file: {e}", p.display())))?;
+    tables::load(dir, &mut results)?;
     write_outputs(&results, dir, templates)
 }
 

@@ -5,6 +5,7 @@ use super::f3;
 use super::figures::{Figure, FigureKind, POLICY_MAX_SIDE, Q_GRID_MAX_SIDE};
 use super::labels::display_label;
 use super::markdown::md_text;
+use crate::analysis::INLINE_TABLE_ENTRIES;
 use crate::analysis::{ConfigResult, DpSummary, ExperimentResult};
 use serde_json::{Value, json};
 
@@ -130,6 +131,17 @@ pub fn dp_view(
         } else {
             None
         }
+    });
+    let size_note = size_note.or_else(|| {
+        dp.tables.as_ref().map(|t| {
+            format!(
+                "The model has {} states x {} actions, more than the {INLINE_TABLE_ENTRIES} Q-values results.json keeps inline: the recorded Q-tables (after sweeps {}) are in `{}` (NumPy, shape [tables, states, actions]), and the greedy policy and the grid drawing are not kept.",
+                t.shape[1],
+                t.shape[2],
+                t.sweeps.iter().map(u32::to_string).collect::<Vec<_>>().join(", "),
+                t.file
+            )
+        })
     });
     let label = display_label(e, c, &[]);
     json!({

@@ -181,7 +181,12 @@ enum Command {
     },
     /// List environments, algorithms and policies with their parameters and defaults.
     #[command(after_help = EXIT_CODES)]
-    List,
+    List {
+        /// Print the docs book's reference chapter (Markdown tables) instead:
+        /// `rlsuite list --markdown > docs/src/reference.md`.
+        #[arg(long)]
+        markdown: bool,
+    },
     /// The native reference agent (tabular Q-learning) speaking the agent protocol on stdin
     /// and stdout; a suite runs it as `command: ["{rlsuite}", native-agent]`.
     NativeAgent {
@@ -317,8 +322,12 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             print!("{}", suite::schema::suite_schema_text());
             Ok(EXIT_OK)
         }
-        Command::List => {
-            print!("{}", rlsuite::cli::list_text());
+        Command::List { markdown } => {
+            if markdown {
+                print!("{}", rlsuite::cli::reference::list_markdown());
+            } else {
+                print!("{}", rlsuite::cli::list_text());
+            }
             Ok(EXIT_OK)
         }
         Command::NativeAgent { pipes } => {

@@ -1,4 +1,4 @@
-//! The native reference agent, the agent's side of the protocol (docs/agent-protocol.md):
+//! The native reference agent, the agent's side of the protocol (docs/src/agent-protocol.md):
 //! tabular Q-learning with epsilon-greedy exploration, seeded from `init`. It measures the
 //! protocol's own cost (a Python agent adds its interpreter's) and is a reference for
 //! agents written in compiled languages.

@@ -7,7 +7,7 @@ name: assignment1_external
 title: "Assignment 1 with your own agents: on-policy versus off-policy"
 description: |
   The course's Stochastic Windy Gridworld with agents that are Python programs
-  speaking rlsuite's agent protocol (docs/agent-protocol.md): each agent chooses its
+  speaking rlsuite's agent protocol (docs/src/agent-protocol.md): each agent chooses its
   own actions (epsilon-greedy, epsilon 0.05); rlsuite owns the environment, the
   budget, the seeds and the metrics, exactly as for the built-in learners.
 seed: 20240201

@@ -4,6 +4,7 @@
 
 pub mod guard;
 pub mod outcome;
+pub mod reference;
 
 use crate::suite::plan::Plan;
 use crate::suite::schema::{definition, suite_schema};
@@ -221,11 +222,11 @@ pub fn list_text() -> String {
 }
 
 /// A doc comment on one line (its lines joined).
-fn first_line(s: &str) -> String {
+pub(crate) fn first_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-fn type_name(p: &Value, root: &Value) -> String {
+pub(crate) fn type_name(p: &Value, root: &Value) -> String {
     if let Some(r) = p.get("$ref").and_then(Value::as_str) {
         let name = r.rsplit('/').next().unwrap_or(r);
         if let Some(d) = definition(root, name) {

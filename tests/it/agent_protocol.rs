@@ -1,4 +1,4 @@
-//! Conformance of the agent protocol (docs/agent-protocol.md): the messages rlsuite
+//! Conformance of the agent protocol (docs/src/agent-protocol.md): the messages rlsuite
 //! writes are those of the document's example, and the example agents (Python helper
 //! with Q-learning and SARSA, the native agent) answer every message as the document
 //! says, reset on `init`, and refuse an unknown version.
@@ -15,7 +15,7 @@ fn repo() -> PathBuf {
 
 #[test]
 fn the_documented_example_is_what_rlsuite_writes() {
-    let doc = std::fs::read_to_string(repo().join("docs/agent-protocol.md")).unwrap();
+    let doc = std::fs::read_to_string(repo().join("docs/src/agent-protocol.md")).unwrap();
     let block = doc
         .split("```text\n")
         .nth(1)

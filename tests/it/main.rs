@@ -15,6 +15,7 @@ mod aggregates;
 mod bands;
 mod browser;
 mod cli_outputs;
+mod docs;
 mod evaluate;
 mod first_contact;
 mod grades;

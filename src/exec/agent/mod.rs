@@ -1,5 +1,5 @@
 //! External agents: computing a repetition of an `external` algorithm through an agent
-//! process (the protocol: `docs/agent-protocol.md`).
+//! process (the protocol: `docs/src/agent-protocol.md`).
 //!
 //! * [`protocol`] — the messages and the strict parsing of answers.
 //! * [`process`] — one agent process: spawn, line I/O with a per-answer timeout,

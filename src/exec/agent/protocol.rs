@@ -1,4 +1,4 @@
-//! The agent protocol's messages (version [`VERSION`], `docs/agent-protocol.md`): what
+//! The agent protocol's messages (version [`VERSION`], `docs/src/agent-protocol.md`): what
 //! rlsuite writes and how the agent's answers are read. Plain tokens, one message per
 //! line; numbers in Rust's shortest round-trip formatting, so a reward or Q-value
 //! crosses the pipe exactly.

@@ -1,4 +1,4 @@
-//! The shared-memory transport of the agent protocol (`docs/agent-protocol.md`,
+//! The shared-memory transport of the agent protocol (`docs/src/agent-protocol.md`,
 //! "Shared memory"): the same lines as on the pipes, carried between `ready shm` and the
 //! answer to `close` through two message slots in a sealed memory file, so a step costs
 //! no system call when the worker and its agent each have a CPU to wait on.

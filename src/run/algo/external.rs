@@ -1,5 +1,5 @@
 //! An external agent: a program of the user's that speaks the agent protocol
-//! (`docs/agent-protocol.md`) and chooses its own actions. rlsuite owns the environment,
+//! (`docs/src/agent-protocol.md`) and chooses its own actions. rlsuite owns the environment,
 //! the episode loop, the budget, truncation and the recording ([`crate::run::agent`]);
 //! the process side (spawning, the line protocol, timeouts) lives in
 //! `crate::exec::agent`.

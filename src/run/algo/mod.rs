@@ -95,7 +95,7 @@ pub enum AlgorithmSpec {
     NStepQLearning(n_step::NStepParams),
     /// Monte Carlo control (n-step with the bootstrap removed).
     MonteCarlo(monte_carlo::MonteCarloParams),
-    /// A program of yours speaking the agent protocol (docs/agent-protocol.md); it chooses
+    /// A program of yours speaking the agent protocol (docs/src/agent-protocol.md); it chooses
     /// its own actions, so it takes no `policy`.
     External(external::ExternalParams),
 }

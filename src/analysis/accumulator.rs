@@ -178,7 +178,8 @@ impl ConfigAccumulator {
         l.lengths.push(if o.episodes.is_empty() {
             0.0
         } else {
-            o.episodes.iter().map(|e| e.length as f64).sum::<f64>() / o.episodes.len() as f64
+            let total: u128 = o.episodes.iter().map(|e| e.length as u128).sum();
+            total as f64 / o.episodes.len() as f64
         });
         l.timesteps.push(len);
         if self.budget_episodes.is_some() {
@@ -190,7 +191,7 @@ impl ConfigAccumulator {
                 if eps.is_empty() {
                     0.0
                 } else {
-                    eps.iter().map(|e| e.ret).sum::<f64>() / eps.len() as f64
+                    super::sum::fsum(eps.iter().map(|e| e.ret)) / eps.len() as f64
                 }
             };
             if l.return_final.is_empty() {

@@ -45,6 +45,7 @@ pub mod ranking;
 pub mod results;
 pub mod smoothing;
 pub mod stats;
+pub mod sum;
 pub mod undefined;
 
 pub use accumulator::ConfigAccumulator;

@@ -3,12 +3,16 @@
 //!
 //! Everything here is deterministic: reductions happen in the order values are pushed.
 
-/// Running mean and variance by Welford's algorithm.
+/// Running mean and variance by Welford's algorithm; the mean it reports is that of a
+/// compensated sum ([`crate::analysis::sum`]), so it is the exact mean to the last bit
+/// where a running mean drifts.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Welford {
     n: u64,
+    /// The running mean of Welford's update (for `m2`).
     mean: f64,
     m2: f64,
+    sum: crate::analysis::sum::Neumaier,
 }
 
 impl Welford {
@@ -20,6 +24,7 @@ impl Welford {
     #[inline]
     pub fn push(&mut self, x: f64) {
         self.n += 1;
+        self.sum.add(x);
         let d = x - self.mean;
         self.mean += d / self.n as f64;
         self.m2 += d * (x - self.mean);
@@ -31,7 +36,11 @@ impl Welford {
 
     /// The mean (0 when empty).
     pub fn mean(&self) -> f64 {
-        self.mean
+        if self.n == 0 {
+            0.0
+        } else {
+            self.sum.value() / self.n as f64
+        }
     }
 
     /// The unbiased sample variance (`None` with fewer than two observations).
@@ -44,7 +53,8 @@ impl Welford {
     pub fn ci95(&self) -> Option<[f64; 2]> {
         let v = self.variance()?;
         let h = t_quantile_975((self.n - 1) as f64) * (v / self.n as f64).sqrt();
-        Some([self.mean - h, self.mean + h])
+        let m = self.mean();
+        Some([m - h, m + h])
     }
 
     /// Half width of the 95% confidence interval of the mean.
@@ -54,21 +64,28 @@ impl Welford {
     }
 }
 
-/// Arithmetic mean, summed left to right (0 for an empty slice).
+/// Arithmetic mean: the exact sum rounded once, divided once (0 for an empty slice).
 pub fn mean(xs: &[f64]) -> f64 {
-    if xs.is_empty() {
-        return 0.0;
-    }
-    xs.iter().sum::<f64>() / xs.len() as f64
+    crate::analysis::sum::mean(xs)
 }
 
-/// Welford summary of a slice, in order.
+/// Summary of a slice in two exact passes: the exact mean, then the exact sum of squared
+/// deviations from it.
 pub fn summarize(xs: &[f64]) -> Welford {
-    let mut w = Welford::new();
-    for &x in xs {
-        w.push(x);
+    use crate::analysis::sum::{Neumaier, fsum};
+    if xs.is_empty() {
+        return Welford::new();
     }
-    w
+    let total = fsum(xs.iter().copied());
+    let mean = total / xs.len() as f64;
+    let mut sum = Neumaier::default();
+    sum.add(total);
+    Welford {
+        n: xs.len() as u64,
+        mean,
+        m2: fsum(xs.iter().map(|x| (x - mean) * (x - mean))),
+        sum,
+    }
 }
 
 /// `t_{0.975, df}` for integer `df = 1..=30` (values of scipy.stats.t.ppf(0.975, df),

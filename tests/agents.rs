@@ -494,7 +494,7 @@ fn verify_passes_and_fails_when_the_agent_changes_behaviour() {
         "suites/assignment1_external.yaml",
         "agents/q_learning.py",
         "agents/sarsa.py",
-        "python/rlsuite_agent.py",
+        "python/rlsuite_agent/__init__.py",
     ] {
         let text = std::fs::read_to_string(repo().join(f)).unwrap();
         write(dir.path(), f, &text);

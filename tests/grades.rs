@@ -95,7 +95,7 @@ fn class() -> tempfile::TempDir {
     write(d.path(), "class/=eve, \"x\".py", &student("q_learning.py"));
     write(d.path(), "class/carol.py", BROKEN);
     std::fs::copy(
-        repo().join("python/rlsuite_agent.py"),
+        repo().join("python/rlsuite_agent/__init__.py"),
         d.path().join("class/rlsuite_agent.py"),
     )
     .unwrap();

@@ -55,7 +55,7 @@ fn root(files: &[(&str, &str)]) -> tempfile::TempDir {
     )
     .unwrap();
     std::fs::copy(
-        repo().join("python/rlsuite_agent.py"),
+        repo().join("python/rlsuite_agent/__init__.py"),
         source.join("rlsuite_agent.py"),
     )
     .unwrap();

@@ -75,7 +75,7 @@ pub fn resolve(
     h.update(b"rlsuite/agent/v1\n");
     // rlsuite's own Python helper, on every agent's path: its edits recompute too.
     h.update(Sha256::digest(include_str!(
-        "../../python/rlsuite_agent.py"
+        "../../python/rlsuite_agent/__init__.py"
     )));
     let mut files = Vec::new();
     let mut stamps = Vec::new();

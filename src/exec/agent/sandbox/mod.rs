@@ -33,9 +33,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-/// rlsuite's Python helper, written into every agent's scratch folder (on its
-/// `PYTHONPATH`), so `from rlsuite_agent import Agent, run` works with no copying.
-pub const PYTHON_HELPER: &str = include_str!("../../../../python/rlsuite_agent.py");
+/// rlsuite's Python helper, written into every agent's scratch folder (first on its
+/// `PYTHONPATH`), so `from rlsuite_agent import Agent, run` works with no copying and
+/// imports the helper this binary was built with, before any copy installed in
+/// site-packages (the wheel's `rlsuite_agent` module is the same file: `pyproject.toml`,
+/// docs/install.md).
+pub const PYTHON_HELPER: &str = include_str!("../../../../python/rlsuite_agent/__init__.py");
 
 /// Tests only: pretend the kernel offers this Landlock ABI (0: none), to check what a
 /// run on an older kernel records and refuses.

@@ -10,7 +10,7 @@
 //! instead when `RLSUITE_MATURIN` names a maturin that does not run). The wheel is built
 //! from the dev profile `cargo test` has just built, so only the stripped binary is linked;
 //! that link replaces `target/debug/rlsuite` (the same program, stripped) for a moment,
-//! so this test stays alone in its test crate.
+//! so no test that runs the binary shares this crate (test crates run one at a time).
 
 use rlsuite::exec::agent::sandbox::{PYTHON_HELPER, confinement};
 use rlsuite::suite::plan::SandboxPlan;
@@ -275,4 +275,49 @@ fn the_wheel_installs_the_command_and_the_helper_and_runs_a_confined_python_agen
         );
     }
     assert!(Path::new(&class.join("out/report.html")).is_file());
+}
+
+/// Without maturin, what keeps the package in step with the crate: `[project]` names no
+/// version of its own (maturin takes Cargo.toml's), the helper module is the file the
+/// binary embeds, and `.ci/run` installs the maturin the build backend asks for.
+#[test]
+fn the_package_takes_its_version_and_helper_from_the_crate() {
+    let pyproject = std::fs::read_to_string(repo().join("pyproject.toml")).unwrap();
+    let project: Vec<&str> = pyproject
+        .lines()
+        .skip_while(|l| l.trim() != "[project]")
+        .skip(1)
+        .take_while(|l| !l.starts_with('['))
+        .collect();
+    assert!(
+        project
+            .iter()
+            .any(|l| l.starts_with("dynamic = ") && l.contains("\"version\"")),
+        "{project:?}"
+    );
+    assert!(
+        !project.iter().any(|l| l.starts_with("version")),
+        "{project:?}"
+    );
+    for line in [
+        "bindings = \"bin\"",
+        "python-source = \"python\"",
+        "module-name = \"rlsuite_agent\"",
+    ] {
+        assert!(
+            pyproject.lines().any(|l| l == line),
+            "pyproject.toml lacks {line}"
+        );
+    }
+    let module = repo().join("python/rlsuite_agent/__init__.py");
+    assert_eq!(std::fs::read_to_string(module).unwrap(), PYTHON_HELPER);
+    let requires = pyproject
+        .lines()
+        .find_map(|l| l.strip_prefix("requires = [\"")?.strip_suffix("\"]"))
+        .expect("pyproject.toml's build-system requires one package");
+    let ci = std::fs::read_to_string(repo().join(".ci/run")).unwrap();
+    assert!(
+        ci.contains(&format!("'{requires}'")),
+        ".ci/run installs another maturin than {requires}"
+    );
 }

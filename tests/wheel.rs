@@ -1,4 +1,4 @@
-//! The Python package (`pyproject.toml`, docs/install.md): the wheel maturin builds holds
+//! The Python package (`pyproject.toml`, docs/src/install.md): the wheel maturin builds holds
 //! the `rlsuite` command and the `rlsuite_agent` module and nothing else; installed into a
 //! fresh virtual environment, the venv's `rlsuite`, found on `PATH` by name, runs an
 //! external-agent suite confined by the sandbox, with an agent that imports the helper by

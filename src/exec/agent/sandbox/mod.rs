@@ -37,7 +37,7 @@ use std::sync::OnceLock;
 /// `PYTHONPATH`), so `from rlsuite_agent import Agent, run` works with no copying and
 /// imports the helper this binary was built with, before any copy installed in
 /// site-packages (the wheel's `rlsuite_agent` module is the same file: `pyproject.toml`,
-/// docs/install.md).
+/// docs/src/install.md).
 pub const PYTHON_HELPER: &str = include_str!("../../../../python/rlsuite_agent/__init__.py");
 
 /// Tests only: pretend the kernel offers this Landlock ABI (0: none), to check what a

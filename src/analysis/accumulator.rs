@@ -58,6 +58,7 @@ pub struct ConfigAccumulator {
     learned: Option<learned::LearnedAcc>,
     failure: Option<crate::run::agent::AgentFailure>,
     notes: Vec<String>,
+    paired_on: Option<String>,
 }
 
 impl ConfigAccumulator {
@@ -89,6 +90,7 @@ impl ConfigAccumulator {
             label: config.label.clone(),
             params: config.params.clone(),
             environment: config.environment_name.clone(),
+            paired_on: paired_on(config),
             budget_timesteps: config.budget.timesteps,
             budget_episodes: config.budget.episodes,
             final_fraction: plan.report.final_fraction,
@@ -375,6 +377,7 @@ impl ConfigAccumulator {
             label: self.label,
             params: self.params,
             environment: self.environment,
+            paired_on: self.paired_on,
             // The repetitions actually aggregated.
             repetitions: self.pushed,
             timesteps,
@@ -390,6 +393,24 @@ impl ConfigAccumulator {
             notes: self.notes,
         }
     }
+}
+
+/// The problem family of `config`'s repetitions (`name:digest` of the environment as
+/// configured), when its environment draws a problem per repetition.
+fn paired_on(config: &RunConfig) -> Option<String> {
+    let family = matches!(
+        config.environment.for_repetition(0),
+        std::borrow::Cow::Owned(_)
+    );
+    family.then(|| {
+        let spec = config
+            .params
+            .get("environment")
+            .map(|v| v.to_string())
+            .unwrap_or_default();
+        let digest = crate::suite::seed::sha256_hex(spec.as_bytes());
+        format!("{}:{}", config.environment_name, &digest[..16])
+    })
 }
 
 fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>) -> DpSummary {

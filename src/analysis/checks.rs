@@ -378,11 +378,26 @@ fn evaluate_inner(
                 with_ci(w, theirs.as_ref().and_then(|s| s.1))
             );
             if let (Some(level), Some((xs, _)), Some((ys, _))) = (level, &mine, &theirs) {
-                let test = crate::analysis::stats::welch_test(
-                    &crate::analysis::stats::summarize(xs),
-                    &crate::analysis::stats::summarize(ys),
-                );
+                let paired = cfg.paired_on.is_some()
+                    && cfg.paired_on == other.paired_on
+                    && xs.len() == ys.len();
+                let test = if paired {
+                    crate::analysis::stats::paired_test(xs, ys)
+                } else {
+                    crate::analysis::stats::welch_test(
+                        &crate::analysis::stats::summarize(xs),
+                        &crate::analysis::stats::summarize(ys),
+                    )
+                };
                 match test {
+                    Some(t) if paired => {
+                        passed &= t.p_value < level;
+                        part.push_str(&format!(
+                            "; paired two-sided t-test on {} repetitions sharing their problems: {} (required < {level})",
+                            xs.len(),
+                            fmt_p(t.p_value)
+                        ));
+                    }
                     Some(t) => {
                         passed &= t.p_value < level;
                         part.push_str(&format!(

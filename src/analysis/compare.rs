@@ -148,6 +148,47 @@ pub fn probability_of_improvement_ci(
     Some((p, Some([lo, hi])))
 }
 
+/// The probability of improvement over pairs (`x[i]` against `y[i]`: the repetitions
+/// share their problem): `P(x_i > y_i) + P(x_i = y_i) / 2` over the pairs, with a seeded
+/// percentile bootstrap interval resampling whole pairs. `None` for no pairs or unequal
+/// lengths; no interval with fewer than two pairs or no resamples.
+pub fn paired_probability_of_improvement_ci(
+    x: &[f64],
+    y: &[f64],
+    seed: u64,
+    what: &str,
+    resamples: u32,
+) -> Option<(f64, Option<[f64; 2]>)> {
+    if x.is_empty() || x.len() != y.len() {
+        return None;
+    }
+    // Twice the score of each pair: 2 (win), 1 (tie), 0.
+    let score: Vec<u64> = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| match a.total_cmp(b) {
+            std::cmp::Ordering::Greater => 2,
+            std::cmp::Ordering::Equal => 1,
+            std::cmp::Ordering::Less => 0,
+        })
+        .collect();
+    let n = score.len();
+    let p = score.iter().sum::<u64>() as f64 / (2.0 * n as f64);
+    if n < 2 || resamples == 0 {
+        return Some((p, None));
+    }
+    let mut rng = bootstrap::generator(seed, what);
+    let mut dist = Vec::with_capacity(resamples as usize);
+    for _ in 0..resamples {
+        let twice: u64 = (0..n).map(|_| score[rng.below(n)]).sum();
+        dist.push(twice as f64 / (2.0 * n as f64));
+    }
+    dist.sort_by(f64::total_cmp);
+    let lo = bootstrap::quantile_sorted(&dist, 0.025);
+    let hi = bootstrap::quantile_sorted(&dist, 0.975);
+    Some((p, Some([lo, hi])))
+}
+
 /// Holm's step-down adjustment of `p` (in the given order): the `i`-th smallest becomes
 /// `max_{j <= i} min(1, (m - j + 1) p_(j))` (as `statsmodels`' `multipletests(method="holm")`).
 pub fn holm(p: &[f64]) -> Vec<f64> {

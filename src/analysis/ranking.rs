@@ -10,13 +10,19 @@
 //! difference from the best is not significant (corrected `p >= 0.05`) is *tied for
 //! best*. Each comparison also gives the probability of improvement with a seeded
 //! percentile bootstrap interval.
+//!
+//! Where the best and the other configuration draw their repetitions from the same
+//! problem family (`paired_on`: repetition `r` of both runs on the same problem) and have
+//! as many repetitions, the comparison is paired: the paired t-test on the per-repetition
+//! differences and the probability of improvement over the pairs (the bootstrap
+//! resampling whole pairs).
 
 use crate::analysis::compare;
 use crate::analysis::results::{Comparison, ConfigResult, Metrics, Ranking};
 use crate::analysis::stats;
 
 /// The test the rankings use, in words (also shown in the report).
-pub const RANKING_TEST: &str = "Welch's two-sample t-test (unequal variances, two-sided) of the best configuration against every other one on the per-repetition values of the ranked metric, Holm-corrected for the number of comparisons; a difference is significant when the corrected p < 0.05, and configurations the best cannot be told apart from are tied for best";
+pub const RANKING_TEST: &str = "Welch's two-sample t-test (unequal variances, two-sided) of the best configuration against every other one on the per-repetition values of the ranked metric, or the paired t-test on the per-repetition differences where the two share their problems (the same problem family, repetition by repetition), Holm-corrected for the number of comparisons; a difference is significant when the corrected p < 0.05, and configurations the best cannot be told apart from are tied for best";
 
 /// The ranked metric of an experiment: `return_final_mean` when every learner has
 /// returns (episode budgets), otherwise `final_mean`.
@@ -71,13 +77,20 @@ pub fn rank(
         .iter()
         .filter(|(r, _)| r.repetitions == most)
         .collect();
+    let paired = |r: &ConfigResult| {
+        best.0.paired_on.is_some()
+            && r.paired_on == best.0.paired_on
+            && r.repetitions == best.0.repetitions
+    };
     let tests: Vec<Option<stats::WelchTest>> = peers
         .iter()
-        .map(|(_, m)| {
-            stats::welch_test(
-                &stats::summarize(best_xs),
-                &stats::summarize(values(m, metric).1),
-            )
+        .map(|(r, m)| {
+            let xs = values(m, metric).1;
+            if paired(r) {
+                stats::paired_test(best_xs, xs)
+            } else {
+                stats::welch_test(&stats::summarize(best_xs), &stats::summarize(xs))
+            }
         })
         .collect();
     // Holm over the testable comparisons.
@@ -87,15 +100,15 @@ pub fn rank(
     for ((r, m), test) in peers.iter().zip(&tests) {
         let (v, xs) = values(m, metric);
         let p_holm = test.map(|_| holm.next().unwrap_or(1.0));
-        let poi = compare::probability_of_improvement_ci(
-            best_xs,
-            xs,
-            seed,
-            &format!("{experiment}/{}/poi/{}", best.0.id, r.id),
-            resamples,
-        );
+        let what = format!("{experiment}/{}/poi/{}", best.0.id, r.id);
+        let poi = if paired(r) {
+            compare::paired_probability_of_improvement_ci(best_xs, xs, seed, &what, resamples)
+        } else {
+            compare::probability_of_improvement_ci(best_xs, xs, seed, &what, resamples)
+        };
         comparisons.push(Comparison {
             config: r.id.clone(),
+            test: if paired(r) { "paired" } else { "welch" }.to_string(),
             difference: best_v - v,
             t: test.map(|t| t.t).filter(|t| t.is_finite()),
             df: test.map(|t| t.df).filter(|d| d.is_finite()),

@@ -80,6 +80,12 @@ pub struct ConfigResult {
     pub params: BTreeMap<String, serde_json::Value>,
     /// The environment's name in the suite.
     pub environment: String,
+    /// The problem family its repetitions are drawn from, when the environment is one
+    /// (`per_repetition: true`): repetition `r` of every configuration with the same
+    /// `paired_on` runs on the same problem, so comparisons between them are paired
+    /// (`docs/src/semantics.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paired_on: Option<String>,
     pub repetitions: u32,
     /// The timestep budget (for episode budgets: the mean timesteps per repetition,
     /// rounded).
@@ -350,10 +356,19 @@ pub struct Comparison {
     pub p_holm: Option<f64>,
     /// `p_holm < 0.05`.
     pub significant: Option<bool>,
+    /// The test: `welch` (independent repetitions) or `paired` (the two configurations'
+    /// repetitions share their problems: a paired t-test on the differences, and the
+    /// probability of improvement over the pairs).
+    #[serde(default = "welch")]
+    pub test: String,
     /// `P(best > other) + P(best = other) / 2` over pairs of repetitions.
     pub probability_of_improvement: Option<f64>,
     /// Its 95% percentile bootstrap interval (both samples resampled independently).
     pub probability_of_improvement_ci95: Option<[f64; 2]>,
+}
+
+fn welch() -> String {
+    "welch".into()
 }
 
 impl Results {

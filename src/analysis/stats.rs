@@ -446,6 +446,38 @@ pub fn welch_test(a: &Welford, b: &Welford) -> Option<WelchTest> {
     Some(WelchTest { t, df, p_value: p })
 }
 
+/// The paired t-test of `mean(a - b) == 0`, two-sided, on equally many observations
+/// paired by index (as `scipy.stats.ttest_rel`). `None` with fewer than two pairs or
+/// unequal lengths; with zero spread of the differences, the p-value is 1 for a zero mean
+/// difference and 0 otherwise (`t = ±inf`), as for [`welch_test`].
+pub fn paired_test(a: &[f64], b: &[f64]) -> Option<WelchTest> {
+    if a.len() != b.len() || a.len() < 2 {
+        return None;
+    }
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let w = summarize(&d);
+    let n = w.count() as f64;
+    let df = n - 1.0;
+    let v = w.variance()?;
+    let m = w.mean();
+    if v <= 0.0 {
+        return Some(WelchTest {
+            t: if m == 0.0 {
+                0.0
+            } else if m > 0.0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            },
+            df,
+            p_value: if m == 0.0 { 1.0 } else { 0.0 },
+        });
+    }
+    let t = m / (v / n).sqrt();
+    let p = inc_beta(df / 2.0, 0.5, df / (df + t * t)).clamp(0.0, 1.0);
+    Some(WelchTest { t, df, p_value: p })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -139,3 +139,80 @@ fn probability_of_improvement_interval_covers_the_estimate() {
         Some((p, Some([lo, hi])))
     );
 }
+
+/// The paired t-test and the paired probability of improvement against scipy's
+/// `ttest_rel` (tests/fixtures/make_paired_fixtures.py): correlated samples whose pairing
+/// Welch's test ignores.
+#[test]
+fn paired_comparisons_match_scipy() {
+    let f: serde_json::Value =
+        serde_json::from_str(include_str!("../fixtures/paired.json")).unwrap();
+    for case in f["cases"].as_array().unwrap() {
+        let name = case["name"].as_str().unwrap();
+        let (x, y) = (floats(&case["x"]), floats(&case["y"]));
+        let close = |a: f64, b: f64, what: &str| {
+            assert!(
+                (a - b).abs() <= 1e-10 * b.abs().max(1.0),
+                "{name} {what}: {a} against scipy {b}"
+            )
+        };
+        let t = stats::paired_test(&x, &y).unwrap();
+        close(t.t, case["t"].as_f64().unwrap(), "t");
+        close(t.df, case["df"].as_f64().unwrap(), "df");
+        close(t.p_value, case["p"].as_f64().unwrap(), "p");
+        let w = stats::welch_test(&stats::summarize(&x), &stats::summarize(&y)).unwrap();
+        close(w.p_value, case["welch_p"].as_f64().unwrap(), "Welch p");
+        let (poi, ci) =
+            compare::paired_probability_of_improvement_ci(&x, &y, 5, name, 2000).unwrap();
+        assert_eq!(poi, case["probability_of_improvement"].as_f64().unwrap());
+        let [lo, hi] = ci.unwrap();
+        assert!(lo <= poi && poi <= hi, "{name}: {poi} outside [{lo}, {hi}]");
+    }
+    assert!(stats::paired_test(&[1.0, 2.0], &[1.0]).is_none());
+    assert!(stats::paired_test(&[1.0], &[0.0]).is_none());
+}
+
+/// Configurations of a problem family (`per_repetition: true`) run repetition `r` on the
+/// same problem: their ranking is paired, and it says so; the same comparison on a fixed
+/// problem is Welch's.
+#[test]
+fn rankings_are_paired_where_configurations_share_their_problems() {
+    let d = tempfile::tempdir().unwrap();
+    let suite = |family: bool| {
+        format!(
+            "name: paired\nseed: 5\nenvironments:\n  testbed: {{ kind: bandit, arms: 10, per_repetition: {family} }}\ndefaults:\n  environment: testbed\n  algorithm: {{ kind: q_learning, learning_rate: sample_average, gamma: 0.0 }}\n  timesteps: 300\n  repetitions: 30\nexperiments:\n  - id: eps\n    grid:\n      policy.kind: [epsilon_greedy]\n      policy.epsilon: [0.0, 0.1]\n"
+        )
+    };
+    for (family, test) in [(true, "paired"), (false, "welch")] {
+        std::fs::write(d.path().join("p.yaml"), suite(family)).unwrap();
+        let o = crate::common::rlsuite(d.path(), &["run", "p.yaml", "--out", test, "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(d.path().join(test).join("results.json")).unwrap(),
+        )
+        .unwrap();
+        let e = &r["experiments"][0];
+        let ranking = &e["ranking"];
+        let c = &ranking["comparisons"][0];
+        assert_eq!(c["test"], test);
+        let per = |id: &serde_json::Value| {
+            let cfg = e["configs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| &c["id"] == id)
+                .unwrap();
+            assert_eq!(cfg["paired_on"].is_string(), family);
+            floats(&cfg["metrics"]["per_repetition"]["final"])
+        };
+        let (best, other) = (per(&ranking["best"]), per(&c["config"]));
+        let expected = if family {
+            stats::paired_test(&best, &other).unwrap().p_value
+        } else {
+            stats::welch_test(&stats::summarize(&best), &stats::summarize(&other))
+                .unwrap()
+                .p_value
+        };
+        assert_eq!(c["p_value"].as_f64().unwrap(), expected);
+    }
+}

@@ -311,6 +311,15 @@ fn render(e: &Error, suite_file: Option<&str>) -> String {
     rlsuite::text::visible(&e.render(source.as_slice()), true).into_owned()
 }
 
+/// Load a suite and tell its notes on stderr (`note: --set ... replaces the sweep ...`).
+fn load_plan_noted(file: &str, opts: &suite::LoadOptions) -> Result<suite::plan::Plan, Error> {
+    let plan = suite::load_plan(file, opts)?;
+    for n in &plan.suite.notes {
+        eprintln!("note: {}", rlsuite::text::visible(n, true));
+    }
+    Ok(plan)
+}
+
 fn dispatch(command: Command) -> Result<i32, Error> {
     match command {
         Command::Schema => {
@@ -330,7 +339,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             for s in &suites {
                 match args
                     .load(s)
-                    .and_then(|o| suite::load_plan(s, &o))
+                    .and_then(|o| load_plan_noted(s, &o))
                     .and_then(|p| {
                         rlsuite::exec::agent::sandbox::require(&p, args.require_sandbox).map(|_| p)
                     }) {
@@ -360,7 +369,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             threads,
             args,
         } => {
-            let plan = suite::load_plan(&s, &args.load(&s)?)?;
+            let plan = load_plan_noted(&s, &args.load(&s)?)?;
             let Some(kind) = emit else {
                 print!("{}", rlsuite::cli::plan_text(&plan));
                 return Ok(EXIT_OK);
@@ -391,7 +400,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             shards,
             args,
         } => {
-            let plan = suite::load_plan(&s, &args.load(&s)?)?;
+            let plan = load_plan_noted(&s, &args.load(&s)?)?;
             let out = out.unwrap_or_else(|| {
                 rlsuite::cli::default_out(&plan.suite.name, args.agents.as_deref())
             });
@@ -425,7 +434,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
         } => {
             let plans = suites
                 .iter()
-                .map(|s| args.load(s).and_then(|o| suite::load_plan(s, &o)))
+                .map(|s| args.load(s).and_then(|o| load_plan_noted(s, &o)))
                 .collect::<Result<Vec<_>, _>>()?;
             let dir = cache.unwrap_or_else(|| {
                 rlsuite::exec::cache::dir_for(&PathBuf::from("reports").join(&plans[0].suite.name))
@@ -456,7 +465,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             force,
             args,
         } => {
-            let plan = suite::load_plan(&s, &args.load(&s)?)?;
+            let plan = load_plan_noted(&s, &args.load(&s)?)?;
             rlsuite::exec::agent::sandbox::require(&plan, args.require_sandbox)?;
             let out = out.unwrap_or_else(|| {
                 rlsuite::cli::default_out(&plan.suite.name, args.agents.as_deref())
@@ -540,7 +549,7 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             quiet,
             args,
         } => {
-            let plan = suite::load_plan(&s, &args.load(&s)?)?;
+            let plan = load_plan_noted(&s, &args.load(&s)?)?;
             rlsuite::exec::agent::sandbox::require(&plan, args.require_sandbox)?;
             let dir = against.unwrap_or_else(|| {
                 rlsuite::cli::default_out(&plan.suite.name, args.agents.as_deref())

@@ -103,6 +103,7 @@ fn plan() -> Plan {
             digest: "0123456789abcdef".into(),
             file: "suites/mini.yaml".into(),
             overrides: vec!["report.points=12".into()],
+            notes: vec![],
         },
         report: ReportOptions {
             smoothing: smoothing.clone(),
@@ -125,6 +126,7 @@ fn plan() -> Plan {
                 smoothing: smoothing.clone(),
                 indicators: vec![],
                 evaluate: None,
+                default_figure: None,
                 configs: vec![dp_config()],
             },
             PlannedExperiment {
@@ -161,6 +163,7 @@ fn plan() -> Plan {
                 indicators: vec![],
                 configs: learners,
                 evaluate: None,
+                default_figure: None,
             },
         ],
         checks: vec![

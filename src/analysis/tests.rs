@@ -43,6 +43,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             digest: "ab".into(),
             file: "suites/t.yaml".into(),
             overrides: vec!["seed=2".into()],
+            notes: vec![],
         },
         report: ReportOptions {
             smoothing: smoothing.clone(),
@@ -61,6 +62,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             smoothing,
             indicators: vec![],
             evaluate: None,
+            default_figure: None,
             configs,
         }],
         checks: vec![],

@@ -68,18 +68,22 @@ pub fn stage_plan(
 
 /// Run the evaluation stages after the tuning results: the selected configurations'
 /// results by experiment id, and what the stage computed.
-pub fn run_stages(
+pub(crate) fn run_stages(
     plan: &Plan,
     tuning: &[Vec<ConfigResult>],
     opts: &RunOptions,
+    progress: &crate::exec::progress::Reporter,
 ) -> Result<(BTreeMap<String, ConfigResult>, RunStats)> {
     let stage = stage_plan(plan, tuning, |_| true);
+    let units = shard::units(&stage);
+    // The count expected every evaluated experiment's repetitions; it ends at those run.
+    progress.set_total(progress.done() + units.len() as u64);
     if stage.experiments.is_empty() {
         return Ok((BTreeMap::new(), RunStats::default()));
     }
-    let units = shard::units(&stage);
     let all: Vec<usize> = (0..units.len()).collect();
-    let (results, stats) = executor::run_units(&stage, &units, &all, opts, Sink::Analyse)?;
+    let (results, stats) =
+        executor::run_units_with(&stage, &units, &all, opts, Sink::Analyse, progress)?;
     let by_id = stage
         .experiments
         .iter()

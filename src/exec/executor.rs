@@ -107,20 +107,65 @@ impl RunStats {
 
 /// Run every repetition of the plan and analyse the results.
 pub fn execute(plan: &Plan, opts: &RunOptions) -> Result<(Results, RunStats)> {
+    let progress = Reporter::new(opts.progress, 0);
+    let out = execute_counted(plan, opts, &progress);
+    progress.finish();
+    out
+}
+
+/// [`execute`], counting on `progress`: one count for both stages, the evaluation's
+/// repetitions part of the run, so that it ends at the total the summary line gives.
+fn execute_counted(
+    plan: &Plan,
+    opts: &RunOptions,
+    progress: &Reporter,
+) -> Result<(Results, RunStats)> {
     let units = shard::units(plan);
     let all: Vec<usize> = (0..units.len()).collect();
-    let (results, mut stats) = run_units(plan, &units, &all, opts, Sink::Analyse)?;
+    let stage_reps: u64 = plan
+        .experiments
+        .iter()
+        .filter_map(|e| e.evaluate.as_ref())
+        .map(|s| u64::from(s.repetitions))
+        .sum();
+    progress.set_total(all.len() as u64 + stage_reps);
+    let (results, mut stats) = run_units_with(plan, &units, &all, opts, Sink::Analyse, progress)?;
     let mut grouped = Vec::with_capacity(plan.experiments.len());
     let mut it = results.into_iter();
     for e in &plan.experiments {
         grouped.push(it.by_ref().take(e.configs.len()).collect());
     }
     // Tune, then evaluate: the selected configurations on fresh repetitions.
-    let (evaluated, more) = crate::exec::evaluate::run_stages(plan, &grouped, opts)?;
+    let (evaluated, more) = crate::exec::evaluate::run_stages(plan, &grouped, opts, progress)?;
     stats.add(&more);
     let mut results = analysis::assemble_staged(plan, grouped, evaluated);
     crate::exec::agent::sandbox::record(plan, &mut results);
     Ok((results, stats))
+}
+
+#[cfg(test)]
+mod progress_tests {
+    use super::*;
+
+    /// The count covers the evaluation stage: it ends at the runs the summary gives
+    /// (tuning 2 configurations x 2 repetitions, then 3 fresh repetitions of the best).
+    #[test]
+    fn the_progress_count_ends_at_the_runs_of_both_stages() {
+        let text = "name: p\nseed: 1\nenvironments: {w: {kind: windy_gridworld}}\ndefaults:\n  environment: w\n  policy: {kind: epsilon_greedy, epsilon: 0.1}\n  timesteps: 300\n  repetitions: 2\nexperiments:\n  - id: a\n    algorithm: {kind: q_learning, learning_rate: 0.5}\n    grid: {algorithm.learning_rate: [0.1, 0.5]}\n    evaluate: {select_by: final_mean, repetitions: 3}\n  - id: b\n    algorithm: {kind: sarsa, learning_rate: 0.5}\n";
+        let plan = crate::suite::load_plan_from_str("p.yaml", text, &Default::default()).unwrap();
+        let opts = RunOptions {
+            threads: Some(2),
+            cache: None,
+            fresh: true,
+            progress: Progress::Quiet,
+        };
+        let progress = Reporter::new(Progress::Quiet, 0);
+        let (results, stats) = execute_counted(&plan, &opts, &progress).unwrap();
+        assert!(results.experiments[0].evaluation.is_some());
+        assert_eq!(stats.runs, 2 * 2 + 3 + 2);
+        assert_eq!(progress.done(), stats.runs);
+        assert_eq!(progress.total(), stats.runs);
+    }
 }
 
 /// Compute shard `shard` of the plan into the cache (`opts.cache` must name one); no
@@ -182,6 +227,21 @@ pub(crate) fn run_units(
     opts: &RunOptions,
     sink: Sink,
 ) -> Result<(Vec<ConfigResult>, RunStats)> {
+    let progress = Reporter::new(opts.progress, todo.len() as u64);
+    let out = run_units_with(plan, units, todo, opts, sink, &progress);
+    progress.finish();
+    out
+}
+
+/// As [`run_units`], counting the progress on `progress` (shared by the stages of a run).
+pub(crate) fn run_units_with(
+    plan: &Plan,
+    units: &[Unit],
+    todo: &[usize],
+    opts: &RunOptions,
+    sink: Sink,
+    progress: &Reporter,
+) -> Result<(Vec<ConfigResult>, RunStats)> {
     let threads = thread_count(opts).min(todo.len().max(1));
     let start = Instant::now();
     let n_jobs = plan
@@ -215,7 +275,7 @@ pub(crate) fn run_units(
             .map(|_| Mutex::new(JobState::default()))
             .collect(),
         counters: Counters::default(),
-        progress: Reporter::new(opts.progress, todo.len() as u64),
+        progress,
         warnings: Mutex::new(Vec::new()),
     };
     std::thread::scope(|s| {
@@ -226,7 +286,6 @@ pub(crate) fn run_units(
             });
         }
     });
-    p.progress.finish();
     let Pipeline {
         jobs,
         claim,
@@ -312,7 +371,7 @@ struct Pipeline<'a> {
     wake: Condvar,
     jobs: Vec<Mutex<JobState>>,
     counters: Counters,
-    progress: Reporter,
+    progress: &'a Reporter,
     warnings: Mutex<Vec<String>>,
 }
 

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 pub(crate) struct Reporter {
     bar: Option<ProgressBar>,
     plain: Option<Mutex<(Instant, u64)>>,
-    total: u64,
+    total: AtomicU64,
     done: AtomicU64,
     steps: AtomicU64,
     start: Instant,
@@ -35,7 +35,7 @@ impl Reporter {
         Reporter {
             bar,
             plain,
-            total,
+            total: AtomicU64::new(total),
             done: AtomicU64::new(0),
             steps: AtomicU64::new(0),
             start: Instant::now(),
@@ -59,16 +59,48 @@ impl Reporter {
         {
             eprintln!(
                 "progress: {done}/{} runs, {} environment steps",
-                self.total,
+                self.total.load(Ordering::Relaxed),
                 crate::cli::group(steps)
             );
             *last = (Instant::now(), done);
         }
     }
 
+    /// The runs counted so far.
+    pub(crate) fn done(&self) -> u64 {
+        self.done.load(Ordering::Relaxed)
+    }
+
+    /// The count's end.
+    pub(crate) fn total(&self) -> u64 {
+        self.total.load(Ordering::Relaxed)
+    }
+
+    /// The count's end, once it is known exactly (the evaluation stage's repetitions).
+    pub(crate) fn set_total(&self, total: u64) {
+        self.total.store(total, Ordering::Relaxed);
+        if let Some(b) = &self.bar {
+            b.set_length(total);
+        }
+    }
+
+    /// The end: the bar is cleared; plain progress lines, if any were written, end with
+    /// the final count (the total the summary line gives).
     pub(crate) fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
+        }
+        if let Some(p) = &self.plain
+            && let Ok(last) = p.lock()
+            && last.1 > 0
+            && self.done() > last.1
+        {
+            eprintln!(
+                "progress: {}/{} runs, {} environment steps",
+                self.done(),
+                self.total(),
+                crate::cli::group(self.steps.load(Ordering::Relaxed))
+            );
         }
     }
 }

@@ -76,7 +76,10 @@ fn profile_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figu
     let mut series = Vec::new();
     for c in &chosen {
         let xs = ranked_samples(c.metrics.as_ref().unwrap(), &metric);
-        legend.push(legend_entry(c.label.clone(), legend.len()));
+        legend.push(legend_entry(
+            crate::report::view::labels::display_label(e, c, &[]),
+            legend.len(),
+        ));
         let n = xs.len().max(1) as f64;
         series.push(Series {
             key: legend.len() - 1,

@@ -10,6 +10,7 @@
 use crate::analysis::ranking::ranked_metric;
 use crate::analysis::{ConfigResult, ExperimentResult, Metrics, Results};
 use crate::report::view::f3;
+use crate::report::view::labels::display_label;
 use crate::suite::model::{BootstrapMethod, IntervalMethod, StatisticsOptions};
 use serde_json::{Value, json};
 
@@ -88,7 +89,11 @@ pub(crate) fn unmark(s: &str, f: impl Fn(&str) -> String) -> String {
 /// The `e.stats` context of one experiment.
 pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
     let by_id = |id: &str| e.configs.iter().find(|c| c.id == id);
-    let label = |id: &str| by_id(id).map(|c| c.label.clone()).unwrap_or_default();
+    let label = |id: &str| {
+        by_id(id)
+            .map(|c| display_label(e, c, &[]))
+            .unwrap_or_default()
+    };
     // Labels in the ranking's sentence are marked, so that the Markdown version can
     // escape them (they come from the suite) while the sentence's own markup stays.
     let marked = |id: &str| format!("{LABEL_START}{}{LABEL_END}", label(id));
@@ -184,8 +189,8 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
             let m = c.metrics.as_ref()?;
             let r = m.returns.as_ref()?;
             Some(json!({
-                "label": c.label,
-                "label_md": crate::report::view::markdown::md_text(&c.label),
+                "label": display_label(e, c, &[]),
+                "label_md": crate::report::view::markdown::md_text(&display_label(e, c, &[])),
                 "repetitions": c.repetitions,
                 "final_episodes": r.final_episodes,
                 "final": f3(r.final_mean),
@@ -206,8 +211,8 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
         .filter_map(|c| {
             let m = c.metrics.as_ref()?;
             Some(json!({
-                "label": c.label,
-                "label_md": crate::report::view::markdown::md_text(&c.label),
+                "label": display_label(e, c, &[]),
+                "label_md": crate::report::view::markdown::md_text(&display_label(e, c, &[])),
                 "median": opt3(m.final_median),
                 "iqm": opt3(m.final_iqm),
                 "terminated": format!("{:.1}", m.episodes_mean),

@@ -59,6 +59,28 @@ pub(crate) fn build_config(
 ) -> Option<RunConfig> {
     let before = problems.len();
     let root = ctx.root_schema;
+    // Whole-number floats from a grid or `--set` (`timesteps: [1e4, 2e4]`) where integers
+    // belong are integers, before anything (the canonical parameters) is derived.
+    let mut whole = cfg.clone();
+    for (key, def) in [
+        ("environment", "EnvSpec"),
+        ("algorithm", "AlgorithmSpec"),
+        ("policy", "PolicySpec"),
+    ] {
+        if let (Some(v), Some(s)) = (whole.get_mut(key), schema::definition(root, def)) {
+            schema::integralize(v, s, root);
+        }
+    }
+    for key in ["timesteps", "episodes", "max_episode_length", "repetitions"] {
+        if let Some(v) = whole.get_mut(key)
+            && let Some(f) = v.as_f64().filter(|_| v.is_f64())
+            && f.fract() == 0.0
+            && (0.0..9.0e15).contains(&f)
+        {
+            *v = Value::from(f as u64);
+        }
+    }
+    let cfg = &whole;
     let check = |key: &str, def: &str, problems: &mut Vec<Problem>| -> Option<Value> {
         let v = cfg.get(key).filter(|v| !v.is_null())?;
         let mut vs = Vec::new();

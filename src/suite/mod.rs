@@ -183,7 +183,9 @@ pub fn load_plan_in(
         ));
     }
 
-    // 1. The schema.
+    // 1. The schema: whole-number floats (`timesteps: 2e4`) where integers belong are
+    // integers; then every violation, located.
+    schema::integralize(&mut doc, &root_schema, &root_schema);
     let mut violations = Vec::new();
     schema::validate(
         &doc,
@@ -253,6 +255,7 @@ pub fn load_plan_in(
         .cloned()
         .unwrap_or_default();
     let mut experiments = Vec::new();
+    let mut notes: Vec<String> = Vec::new();
     // Experiments with a problem: their checks are not evaluated (no follow-on errors).
     let mut failed: BTreeSet<String> = BTreeSet::new();
     let mut set_problems: std::collections::BTreeMap<Problem, Vec<String>> = Default::default();
@@ -269,6 +272,9 @@ pub fn load_plan_in(
             ..ctx
         };
         let (mut configs, grid_keys) = expand::expand_experiment(&ctx, i, ej, &mut problems);
+        notes.extend(overrides::replaced_sweeps(
+            &forced, i, &def.id, ej, &grid_keys,
+        ));
         if problems.len() > before || configs.is_empty() {
             failed.insert(def.id.clone());
         }
@@ -361,6 +367,7 @@ pub fn load_plan_in(
             swept,
             fixed,
             figures: def.figures.clone(),
+            default_figure: def.default_figure,
             smoothing,
             configs,
         });
@@ -450,6 +457,7 @@ pub fn load_plan_in(
             digest: seed::sha256_hex(text.as_bytes()),
             file: file.to_string(),
             overrides: opts.overrides.clone(),
+            notes,
         },
         report: suite.report.clone(),
         experiments,

@@ -113,9 +113,16 @@ pub struct ExperimentDef {
     /// is swept; or a list of such mappings, the union of their products.
     #[serde(default)]
     pub grid: Option<Grid>,
-    /// Figures of this experiment (default: one panel with every configuration).
+    /// Figures of this experiment. The default figure (every configuration's reward
+    /// curves in one panel) comes first unless a listed figure already plots reward
+    /// curves: listing only sensitivity, profile or learned-policy figures keeps it.
     #[serde(default)]
     pub figures: Vec<FigureSpec>,
+    /// Whether to draw the default figure (every configuration's reward curves in one
+    /// panel) besides `figures`: `true` always, `false` never; unset, it is drawn unless
+    /// a listed figure plots reward curves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub default_figure: Option<bool>,
     /// Overrides the suite's smoothing for this experiment's figures.
     #[serde(default)]
     pub smoothing: Option<Smoothing>,

@@ -118,6 +118,60 @@ pub fn apply(
     Ok(Applied { forced, overridden })
 }
 
+/// The notes of `--set` overrides that replace a sweep of experiment `i` (`id`, its
+/// document `ej`, its grid keys `grid_keys`): a forced setting equal to a grid key (or
+/// above it: `policy` replaces `policy.epsilon`) collapses that sweep to one value,
+/// which the user may not have meant, so the console names the sweep replaced.
+pub fn replaced_sweeps(
+    forced: &[Forced],
+    i: usize,
+    id: &str,
+    ej: &serde_json::Map<String, Value>,
+    grid_keys: &[String],
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    for (scope, path, _, text) in forced {
+        if scope.is_some_and(|s| s != i) {
+            continue;
+        }
+        let fp = path.to_string();
+        for k in grid_keys {
+            if *k != fp && !k.starts_with(&format!("{fp}.")) {
+                continue;
+            }
+            // Where the sweep is written, with its values.
+            let at = |g: &Value, grid: String| {
+                g.get(k).map(|v| {
+                    let shown = serde_json::to_string(v).unwrap_or_default();
+                    let shown = if shown.chars().count() > 80 {
+                        format!("{}…", shown.chars().take(80).collect::<String>())
+                    } else {
+                        shown
+                    };
+                    format!("`experiments[{i}].{grid}.{k}` = {shown}")
+                })
+            };
+            let places: Vec<String> = match ej.get("grid") {
+                Some(Value::Array(gs)) => gs
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, g)| at(g, format!("grid[{j}]")))
+                    .collect(),
+                Some(g) => at(g, "grid".into()).into_iter().collect(),
+                None => Vec::new(),
+            };
+            if places.is_empty() {
+                continue;
+            }
+            notes.push(format!(
+                "`--set {text}` replaces the sweep {} of experiment `{id}`: its configurations all take the value set, so the sweep collapses to one value",
+                places.join(" and ")
+            ));
+        }
+    }
+    notes
+}
+
 /// In `experiments[i].grid.algorithm.n` (or `grid[g]...`), everything after the grid is
 /// one grid key (`algorithm.n`), as grid keys are dotted paths themselves.
 fn join_grid_key(path: Path) -> Path {

@@ -152,8 +152,8 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
             Node::Inline { line, col } => {
                 let text = ls[line].as_ref()?.text;
                 match flow_child(text, col, seg) {
-                    Some(c) => {
-                        found = Some((line + 1, c + 1));
+                    Some((at, c)) => {
+                        found = Some((line + 1, at + 1));
                         node = Node::Inline { line, col: c };
                     }
                     None => return found,
@@ -182,9 +182,9 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                         let Some(i) = hit else {
                             // A flow mapping on the first line?
                             if fl.text[fl.content_col..].starts_with('{')
-                                && let Some(c) = flow_child(fl.text, fl.content_col, seg)
+                                && let Some((at, c)) = flow_child(fl.text, fl.content_col, seg)
                             {
-                                found = Some((first + 1, c + 1));
+                                found = Some((first + 1, at + 1));
                                 node = Node::Inline {
                                     line: first,
                                     col: c,
@@ -224,8 +224,8 @@ pub fn locate(src: &str, path: &Path) -> Option<(usize, usize)> {
                         if fl.dashes.is_empty() {
                             if fl.text[fl.content_col..].starts_with('[') {
                                 match flow_child(fl.text, fl.content_col, seg) {
-                                    Some(c) => {
-                                        found = Some((first + 1, c + 1));
+                                    Some((at, c)) => {
+                                        found = Some((first + 1, at + 1));
                                         node = Node::Inline {
                                             line: first,
                                             col: c,
@@ -369,8 +369,10 @@ fn value_col(text: &str, col: usize) -> Option<usize> {
     Some(col + e + 1 + (after.len() - trimmed.len()))
 }
 
-/// Within a flow collection starting at `col`, the column of the child `seg`.
-fn flow_child(text: &str, col: usize, seg: &Seg) -> Option<usize> {
+/// Within a flow collection starting at `col`, the child `seg`: the column to point at
+/// (a mapping's key, as for block mappings, so an unknown key is shown where it is
+/// written; a sequence's item) and the column where its value starts.
+fn flow_child(text: &str, col: usize, seg: &Seg) -> Option<(usize, usize)> {
     let bytes = text.as_bytes();
     let open = *bytes.get(col)?;
     if open != b'[' && open != b'{' {
@@ -381,13 +383,13 @@ fn flow_child(text: &str, col: usize, seg: &Seg) -> Option<usize> {
     let mut item_start = col + 1;
     let mut quote: Option<u8> = None;
     let mut i = col;
-    let check = |start: usize, idx: usize| -> Option<usize> {
+    let check = |start: usize, idx: usize| -> Option<(usize, usize)> {
         let mut s = start;
         while s < bytes.len() && bytes[s] == b' ' {
             s += 1;
         }
         match seg {
-            Seg::Index(n) if open == b'[' && *n == idx => Some(s),
+            Seg::Index(n) if open == b'[' && *n == idx => Some((s, s)),
             Seg::Key(k) if open == b'{' => {
                 let rest = &text[s..];
                 if key_matches(rest, k) {
@@ -396,7 +398,7 @@ fn flow_child(text: &str, col: usize, seg: &Seg) -> Option<usize> {
                     while v < bytes.len() && bytes[v] == b' ' {
                         v += 1;
                     }
-                    Some(v)
+                    Some((s, v))
                 } else {
                     None
                 }
@@ -478,7 +480,8 @@ experiments:
         assert_eq!(at("environments.windy.wind[2]"), Some((7, 18)));
         assert_eq!(at("experiments[0]"), Some((9, 3)));
         assert_eq!(at("experiments[1].id"), Some((11, 5)));
-        assert_eq!(at("experiments[0].algorithm.learning_rate"), Some((10, 50)));
+        // A key of a flow mapping is pointed at where the key is, as in a block mapping.
+        assert_eq!(at("experiments[0].algorithm.learning_rate"), Some((10, 35)));
         // A grid key is one segment even though it contains a dot.
         let p = Path::parse("experiments[1].grid")
             .unwrap()

@@ -23,6 +23,10 @@ pub struct SuiteMeta {
     pub file: String,
     /// The `--set` overrides applied, in order.
     pub overrides: Vec<String>,
+    /// Notes for the console about the loading (a `--set` that replaced a sweep), shown
+    /// by the commands before their work; never in an output.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// The whole expanded suite.
@@ -45,6 +49,10 @@ pub struct PlannedExperiment {
     /// Parameters shared by every configuration (path -> value).
     pub fixed: BTreeMap<String, serde_json::Value>,
     pub figures: Vec<FigureSpec>,
+    /// The suite's `default_figure` (see `ExperimentDef`): whether the default figure
+    /// comes before `figures`; unset, it does unless one of them plots reward curves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub default_figure: Option<bool>,
     pub smoothing: Smoothing,
     /// Events recorded in every learning repetition (each a curve).
     #[serde(default)]

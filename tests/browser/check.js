@@ -16,6 +16,9 @@
     errors.push("unhandled rejection: " + e.reason);
   });
   function measure() {
+    // The details (collapsed by default) are opened, so their figures and tables are
+    // laid out and measured too.
+    document.querySelectorAll("details").forEach(function (d) { d.open = true; });
     var figures = [];
     var minFont = Infinity;
     var minFontText = "";

@@ -33,6 +33,8 @@ pub const MAX_WIDTH: f64 = 880.0;
 
 /// The smallest font size any figure uses, in px.
 pub const MIN_FONT: f64 = 11.0;
+/// The font size of a document's text unless it says otherwise (set once on `<svg>`).
+pub const DOC_FONT: f64 = 11.0;
 
 /// Fixed-precision coordinate (one decimal, no negative zero, no trailing `.0`).
 pub fn num(x: f64) -> String {
@@ -173,12 +175,18 @@ impl Svg {
         } else {
             format!(r#" text-anchor="{anchor}""#)
         };
+        // The document's own font size (`finish`) is not repeated on every text.
+        let size = size.max(MIN_FONT);
+        let size = if size == DOC_FONT {
+            String::new()
+        } else {
+            format!(r#" font-size="{}""#, num(size))
+        };
         let _ = writeln!(
             self.body,
-            r#"<text x="{}" y="{}" font-size="{}"{anchor} {attrs}>{}</text>"#,
+            r#"<text x="{}" y="{}"{size}{anchor} {attrs}>{}</text>"#,
             num(x),
             num(y),
-            num(size.max(MIN_FONT)),
             esc(s)
         );
     }
@@ -207,13 +215,23 @@ impl Svg {
         self.body.push_str(s);
     }
 
+    /// The elements drawn into `inner` (a buffer made with `Svg::new(0.0, 0.0)`) as one
+    /// group sharing `attrs`, so that a figure of many alike elements does not repeat
+    /// their styling on each; nothing when `inner` is empty.
+    pub fn group(&mut self, attrs: &str, inner: Svg) {
+        if !inner.body.is_empty() {
+            let _ = write!(self.body, "<g {attrs}>\n{}</g>\n", inner.body);
+        }
+    }
+
     /// The finished document, with a title for accessibility.
     pub fn finish(self, title: &str) -> String {
         format!(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\" role=\"img\">\n<title>{t}</title>\n<rect width=\"{w}\" height=\"{h}\" fill=\"#ffffff\"/>\n{b}</svg>\n",
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\" font-size=\"{f}\" role=\"img\">\n<title>{t}</title>\n<rect width=\"{w}\" height=\"{h}\" fill=\"#ffffff\"/>\n{b}</svg>\n",
             w = num(self.w.ceil()),
             h = num(self.h.ceil()),
             t = esc(title),
+            f = num(DOC_FONT),
             b = self.body
         )
     }
@@ -263,6 +281,21 @@ pub fn simplify(pts: &[(f64, f64)], tol: f64) -> Vec<(f64, f64)> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    /// The elements of the groups of `svg` opened with `<g {attrs}>`, concatenated.
+    pub(crate) fn group_of(svg: &str, attrs: &str) -> String {
+        svg.split(&format!("<g {attrs}>"))
+            .skip(1)
+            .map(|p| &p[..p.find("</g>").unwrap_or(p.len())])
+            .collect()
+    }
+
+    /// The arrows drawn in `colour` (their shafts, [`q_grid::arrow_groups`]).
+    pub(crate) fn arrow_count(svg: &str, colour: &str) -> usize {
+        group_of(svg, &format!(r#"stroke="{colour}" stroke-width="2""#))
+            .matches("<line ")
+            .count()
+    }
 
     /// A minimal well-formedness check: tags balance and attributes are quoted, no text
     /// below the minimum size, nothing not finite.

@@ -92,6 +92,7 @@ pub fn policy_map(p: &PolicyMap) -> String {
             s.line(ml, yy, ml + gw, yy, r##"stroke="#dddddd""##);
         }
     }
+    let (mut shafts, mut heads) = (Svg::new(0.0, 0.0), Svg::new(0.0, 0.0));
     for (st, &(x, y)) in l.cells.iter().enumerate() {
         if x >= w || y >= h || l.walls.contains(&(x, y)) || l.cliffs.contains(&(x, y)) {
             continue;
@@ -136,8 +137,9 @@ pub fn policy_map(p: &PolicyMap) -> String {
         } else {
             cell * 0.4
         };
-        arrows(&mut s, mx, my, &dirs, len, "#0072B2");
+        arrows(&mut shafts, &mut heads, mx, my, &dirs, len);
     }
+    super::q_grid::arrow_groups(&mut s, shafts, heads, "#0072B2");
     let every = (30.0 / cell).ceil().max(1.0) as usize;
     for x in (0..w).step_by(every) {
         s.text(
@@ -194,11 +196,7 @@ mod tests {
         });
         well_formed(&svg);
         // Two arrows at the start, one at (0, 1); none on the cliff or the goal.
-        assert_eq!(
-            svg.matches(r##"stroke="#0072B2" stroke-width="2""##)
-                .count(),
-            3
-        );
+        assert_eq!(super::super::tests::arrow_count(&svg, "#0072B2"), 3);
         assert!(svg.contains("dot: all actions tie") && svg.contains("orange: cliff"));
         // (2, 1) holds no state: drawn as a wall.
         assert!(svg.contains("dark grey: wall"));

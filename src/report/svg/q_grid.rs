@@ -54,7 +54,17 @@ enum Cell {
 
 /// Arrows from `(mx, my)` in the directions of `dirs`, `len` px long.
 /// A single arrow is centred on `(mx, my)` instead.
-pub(crate) fn arrows(s: &mut Svg, mx: f64, my: f64, dirs: &[(i32, i32)], len: f64, colour: &str) {
+///
+/// Shafts go to `lines`, heads to `heads`, both unstyled: the caller groups them
+/// (`Svg::group`) with the shafts' stroke and the heads' fill ([`arrow_groups`]).
+pub(crate) fn arrows(
+    lines: &mut Svg,
+    heads: &mut Svg,
+    mx: f64,
+    my: f64,
+    dirs: &[(i32, i32)],
+    len: f64,
+) {
     let single = dirs.iter().filter(|d| **d != (0, 0)).count() == 1;
     for &(dx, dy) in dirs {
         if (dx, dy) == (0, 0) {
@@ -68,25 +78,25 @@ pub(crate) fn arrows(s: &mut Svg, mx: f64, my: f64, dirs: &[(i32, i32)], len: f6
             (mx, my)
         };
         let (ex, ey) = (mx + ux * len, my + uy * len);
-        s.line(
-            mx,
-            my,
-            ex - ux * 3.0,
-            ey - uy * 3.0,
-            &format!(r#"stroke="{colour}" stroke-width="2""#),
-        );
+        lines.line(mx, my, ex - ux * 3.0, ey - uy * 3.0, "");
         let head = (len * 0.45).clamp(4.0, 7.0);
         let (px, py) = (-uy, ux);
         let hb = (ex - ux * head, ey - uy * head);
-        s.polygon(
+        heads.polygon(
             &[
                 (ex, ey),
                 (hb.0 + px * head * 0.55, hb.1 + py * head * 0.55),
                 (hb.0 - px * head * 0.55, hb.1 - py * head * 0.55),
             ],
-            &format!(r#"fill="{colour}""#),
+            "",
         );
     }
+}
+
+/// The arrows drawn into `lines` and `heads` ([`arrows`]) in `colour`, as two groups.
+pub(crate) fn arrow_groups(s: &mut Svg, lines: Svg, heads: Svg, colour: &str) {
+    s.group(&format!(r#"stroke="{colour}" stroke-width="2""#), lines);
+    s.group(&format!(r#"fill="{colour}""#), heads);
 }
 
 /// Per grid position `(x, y)`, the state there (row-major from the bottom).
@@ -189,6 +199,12 @@ pub fn q_grid(g: &QGrid) -> String {
         s.line(ml, yy, ml + gw, yy, r##"stroke="#999999""##);
     }
     let goal_at = |p: (usize, usize)| l.goals.iter().find(|(q, _)| *q == p).map(|q| q.1);
+    // Values, arrows and tie dots are grouped by style (`Svg::group`): a grid has
+    // hundreds of each.
+    let mut bold = Svg::new(0.0, 0.0);
+    let mut grey = Svg::new(0.0, 0.0);
+    let (mut shafts, mut heads) = (Svg::new(0.0, 0.0), Svg::new(0.0, 0.0));
+    let mut dots = Svg::new(0.0, 0.0);
     for (st, &(x, y)) in l.cells.iter().enumerate() {
         if x >= w || y >= h {
             continue;
@@ -256,40 +272,37 @@ pub fn q_grid(g: &QGrid) -> String {
                     _ if dx == 0 => my + 18.0,
                     _ => my + 4.0,
                 };
-                let is_g = greedy.contains(&a);
-                s.text(
+                let to = if greedy.contains(&a) {
+                    &mut bold
+                } else {
+                    &mut grey
+                };
+                to.text(
                     tx,
                     ty,
                     11.0,
                     anchor,
                     &value_text(g.q[st * g.n_actions + a]),
-                    if is_g {
-                        r##"font-weight="bold" fill="#000000""##
-                    } else {
-                        r##"fill="#555555""##
-                    },
+                    "",
                 );
             }
-            arrows(&mut s, mx, my, &dirs, cell * 0.15, "#D55E00");
+            arrows(&mut shafts, &mut heads, mx, my, &dirs, cell * 0.15);
         } else {
-            arrows(&mut s, mx, my, &dirs, cell * 0.38, "#D55E00");
+            arrows(&mut shafts, &mut heads, mx, my, &dirs, cell * 0.38);
             if cell >= 60.0
                 && let Some(v) = v_of(st)
             {
-                s.text(
-                    mx,
-                    y0 + cell - 5.0,
-                    11.0,
-                    "middle",
-                    &value_text(v),
-                    r#"font-weight="bold""#,
-                );
+                bold.text(mx, y0 + cell - 5.0, 11.0, "middle", &value_text(v), "");
             }
         }
         if g.n_actions > 1 && greedy.len() == g.n_actions {
-            s.rect(mx - 2.5, my - 2.5, 5.0, 5.0, r##"fill="#D55E00""##);
+            dots.rect(mx - 2.5, my - 2.5, 5.0, 5.0, "");
         }
     }
+    s.group(r#"font-weight="bold""#, bold);
+    s.group(r##"fill="#555555""##, grey);
+    arrow_groups(&mut s, shafts, heads, "#D55E00");
+    s.group(r##"fill="#D55E00""##, dots);
     // Column and row indices (every k-th when cells are small), wind strengths.
     let every = (30.0 / cell).ceil().max(1.0) as usize;
     for x in (0..w).step_by(every) {
@@ -418,7 +431,7 @@ pub(super) fn cell_marks(
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests::{svg_width, well_formed};
+    use super::super::tests::{arrow_count, group_of, svg_width, well_formed};
     use super::*;
 
     fn corridor() -> GridLayout {
@@ -463,7 +476,8 @@ mod tests {
         assert!(svg_width(&svg) >= super::super::bold_text_width(&g.title, 14.0) + 20.0);
         // No Q-values are drawn in the wall: one tie square (the start), none in the wall.
         assert_eq!(
-            svg.matches(r##"width="5" height="5" fill="#D55E00""##)
+            group_of(&svg, r##"fill="#D55E00""##)
+                .matches(r#"width="5" height="5" />"#)
                 .count(),
             1
         );
@@ -507,14 +521,10 @@ mod tests {
             "windiest column shaded"
         );
         // Greedy arrows: 2 in state 0, 1 in state 1, 1 in state 2; none in the goal.
-        assert_eq!(
-            svg.matches(r##"stroke="#D55E00" stroke-width="2""##)
-                .count(),
-            4
-        );
+        assert_eq!(arrow_count(&svg, "#D55E00"), 4);
         assert_eq!(greedy_actions(&q, 4, 0), vec![0, 1]);
         assert!(greedy_actions(&q, 4, 9).is_empty());
-        assert!(svg.contains(r##"font-weight="bold" fill="#000000">9.0</text>"##));
+        assert!(group_of(&svg, r#"font-weight="bold""#).contains(">9.0</text>"));
     }
 
     #[test]

@@ -133,7 +133,7 @@ pub fn dp_view(
     });
     let label = display_label(e, c, &[]);
     json!({
-        "label": c.label,
+        "label": label,
         "display": label,
         "display_md": md_text(&label),
         "v_start": f3(dp.v_start),

@@ -5,47 +5,7 @@
 use crate::analysis::{ConfigResult, ExperimentResult};
 use serde_json::Value;
 
-/// A parameter value as text: strings bare, numbers as JSON prints them.
-pub fn fmt_value(v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        Value::Null => "—".to_string(),
-        other => other.to_string(),
-    }
-}
-
-/// Short name of a parameter path for legends: the last segment, with the usual symbols.
-pub fn short_param(path: &str) -> String {
-    let last = path.rsplit('.').next().unwrap_or(path);
-    match last {
-        "learning_rate" | "alpha" => "α".into(),
-        "epsilon" => "ε".into(),
-        "tau" | "temperature" => "τ".into(),
-        "max_episode_length" => "T".into(),
-        "discount" | "gamma" => "γ".into(),
-        other => other.replace('_', " "),
-    }
-}
-
-/// The name of an algorithm, policy or environment kind for people.
-pub fn kind_name(kind: &str) -> String {
-    match kind {
-        "q_learning" => "Q-learning".into(),
-        "sarsa" => "SARSA".into(),
-        "expected_sarsa" => "Expected SARSA".into(),
-        "double_q_learning" => "Double Q-learning".into(),
-        "n_step_q_learning" => "n-step Q-learning".into(),
-        "monte_carlo" => "Monte Carlo".into(),
-        "q_value_iteration" => "Q-value iteration".into(),
-        "epsilon_greedy" => "ε-greedy".into(),
-        "softmax" => "softmax".into(),
-        "greedy" => "greedy".into(),
-        "ucb" => "UCB".into(),
-        "windy_gridworld" => "windy gridworld".into(),
-        "grid_map" => "grid map".into(),
-        other => other.replace('_', " "),
-    }
-}
+pub use crate::suite::label::{agent_command, fmt_value, kind_name, short_param};
 
 /// `ε = 0.05`, or the kind's name for a `*.kind` parameter.
 pub fn param_text(path: &str, v: &Value) -> String {
@@ -55,19 +15,8 @@ pub fn param_text(path: &str, v: &Value) -> String {
         // An external agent by its name (`q_learning.py`), as the grading table has it.
         crate::run::algo::external::agent_name(&command)
     } else {
-        format!("{} = {}", short_param(path), fmt_value(v))
+        crate::suite::label::assignment(path, v)
     }
-}
-
-/// The command of an external agent, when `path` sweeps agents.
-fn agent_command(path: &str, v: &Value) -> Option<Vec<String>> {
-    if path != "algorithm.command" {
-        return None;
-    }
-    v.as_array()?
-        .iter()
-        .map(|a| a.as_str().map(str::to_string))
-        .collect()
 }
 
 /// Parameters as `(path, value)`.
@@ -112,37 +61,30 @@ fn several_environments(e: &ExperimentResult) -> bool {
         .any(|c| c.environment != e.configs[0].environment)
 }
 
-/// A configuration's label for people: the environment's name when it varies, then its
-/// swept parameters (except `exclude`): kinds by name, numbers as `ε = 0.05`. Falls
-/// back to the generated label when nothing varies.
+/// A configuration's label for people, in the one style of `suite::label::readable`
+/// (the label results.json, `plan` and the console show): the environment's name when
+/// it varies, the algorithm and policy with their swept parameters, the other swept
+/// parameters; `exclude` leaves out what a panel, axis or column already says.
 pub fn display_label(e: &ExperimentResult, c: &ConfigResult, exclude: &[String]) -> String {
-    let (cat, ord) = varying(e, c, exclude);
-    let mut parts: Vec<String> = Vec::new();
-    if several_environments(e) && !exclude.iter().any(|x| x == "environment") {
-        parts.push(c.environment.clone());
-    }
-    parts.extend(cat.iter().map(|(p, v)| param_text(p, v)));
-    parts.extend(ord.iter().map(|(p, v)| param_text(p, v)));
-    if parts.is_empty() {
-        kind_of(c).unwrap_or_else(|| c.label.clone())
+    let by_name = several_environments(e);
+    let swept: Vec<String> = e
+        .swept
+        .iter()
+        .filter(|k| !by_name || !k.starts_with("environment."))
+        .cloned()
+        .collect();
+    let label = crate::suite::label::readable(
+        &c.params,
+        &crate::suite::label::algorithm_name(&c.params),
+        &swept,
+        by_name.then_some(c.environment.as_str()),
+        exclude,
+    );
+    if label.is_empty() {
+        c.label.clone()
     } else {
-        parts.join(", ")
+        label
     }
-}
-
-/// The algorithm's name (with its policy's) when nothing is swept; an external agent by
-/// its file's name (`q_learning.py`), as the grading table has it.
-fn kind_of(c: &ConfigResult) -> Option<String> {
-    if let Some(v) = c.params.get("algorithm.command")
-        && let Some(command) = agent_command("algorithm.command", v)
-    {
-        return Some(crate::run::algo::external::agent_name(&command));
-    }
-    let a = c.params.get("algorithm.kind").map(fmt_value)?;
-    Some(match c.params.get("policy.kind").map(fmt_value) {
-        Some(p) => format!("{}, {}", kind_name(&a), kind_name(&p)),
-        None => kind_name(&a),
-    })
 }
 
 #[cfg(test)]

@@ -30,6 +30,21 @@ use markdown::{md_block, md_code, md_fence, md_text};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 
+/// A summary table of more rows than this shows only its top [`SUMMARY_TOP`] rows where
+/// the section opens; every row is in the details.
+pub const SUMMARY_ROWS: usize = 40;
+/// The rows a cut summary shows.
+pub const SUMMARY_TOP: usize = 10;
+
+/// The command the README teaches for `command` (`rlsuite run X` is `cargo run -- run X`
+/// in a clone of the repository).
+pub fn cargo_command(command: &str) -> String {
+    match command.strip_prefix("rlsuite ") {
+        Some(rest) => format!("cargo run -- {rest}"),
+        None => command.to_string(),
+    }
+}
+
 /// Fixed three decimals, no negative zero.
 pub fn f3(x: f64) -> String {
     let s = format!("{x:.3}");
@@ -104,6 +119,112 @@ fn ranking_text(
     Some(t)
 }
 
+/// The one-line finding an experiment's section opens with: the ranking's outcome in
+/// words (the best, whether its lead is significant, how many are tied with it; the
+/// selected configuration on its fresh repetitions), or Q-value iteration's result.
+/// `name` escapes a label, `bold` wraps text in bold.
+fn finding(
+    e: &crate::analysis::ExperimentResult,
+    by_id: &BTreeMap<&str, (usize, &ConfigResult)>,
+    name: &dyn Fn(&str) -> String,
+    bold: &dyn Fn(&str) -> String,
+) -> Option<String> {
+    use crate::report::stats_view::{metric_words, ranked, repetition_spread};
+    let label_of = |id: &str| {
+        by_id
+            .get(id)
+            .map(|(_, c)| name(&display_label(e, c, &[])))
+            .unwrap_or_default()
+    };
+    let failed = e.configs.iter().filter(|c| c.failure.is_some()).count();
+    let failed_words = match failed {
+        0 => String::new(),
+        1 => " One configuration failed (below).".to_string(),
+        n => format!(" {n} configurations failed (below)."),
+    };
+    let Some(r) = &e.ranking else {
+        // Q-value iteration: its result.
+        let (c, d) = e
+            .configs
+            .iter()
+            .find_map(|c| c.dp.as_ref().map(|d| (c, d)))?;
+        let optimum = match d.avg_reward_per_step {
+            Some(v) => format!(
+                "the optimal policy earns {} reward per timestep",
+                bold(&f3(v))
+            ),
+            None => "its greedy policy does not reach a terminal state".to_string(),
+        };
+        let converged = if d.converged {
+            format!("converged in {} sweeps", d.sweeps)
+        } else {
+            format!("did not converge in {} sweeps", d.sweeps)
+        };
+        return Some(format!(
+            "{} {converged}: {optimum} (V*(start) = {}).{failed_words}",
+            name(&display_label(e, c, &[])),
+            f3(d.v_start)
+        ));
+    };
+    let metric = if r.metric.is_empty() {
+        "final_mean"
+    } else {
+        r.metric.as_str()
+    };
+    let (value, interval) = by_id
+        .get(r.best.as_str())
+        .and_then(|(_, c)| c.metrics.as_ref())
+        .map(|m| ranked(m, metric))
+        .unwrap_or((0.0, None));
+    let (most, fewer) = repetition_spread(e);
+    let among = if fewer {
+        format!(" (among the configurations with {most} repetitions)")
+    } else {
+        String::new()
+    };
+    let mut t = format!(
+        "{} has the highest {}{among}: {} {}.",
+        bold(&label_of(&r.best)),
+        metric_words(metric),
+        bold(&f3(value)),
+        ci(&interval)
+    );
+    let n = r.comparisons.len();
+    let tied = r.tied_for_best.len().saturating_sub(1);
+    if n > 0 && tied == 0 {
+        t.push_str(&format!(
+            " It is significantly ahead of {} (Welch's t-test, Holm-corrected, p < 0.05).",
+            if n == 1 {
+                "the other configuration".to_string()
+            } else {
+                format!("each of the other {n}")
+            }
+        ));
+    } else if n > 0 {
+        let ahead = n - tied;
+        t.push_str(&format!(
+            " Its lead is not significant over {tied} other{} (tied for best){}.",
+            if tied == 1 { "" } else { "s" },
+            if ahead > 0 {
+                format!("; it is significantly ahead of the remaining {ahead}")
+            } else {
+                String::new()
+            }
+        ));
+    }
+    if let Some(ev) = &e.evaluation
+        && let Some(v) = ev.evaluation_value
+    {
+        t.push_str(&format!(
+            " Rerun on {} fresh repetitions, the configuration selected by tuning scores {}.",
+            ev.repetitions,
+            f3(v)
+        ));
+    }
+    t.push_str(&failed_words);
+    Some(t)
+}
+
 /// The template context.
 /// The kind of the bands of an experiment's curves, in words: Student-t or percentile
 /// bootstrap (and the configurations over the bootstrap's size limit, if any).
@@ -150,10 +271,30 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             .enumerate()
             .filter_map(|(i, c)| Some(dp::dp_view(e, c, i, c.dp.as_ref()?, figs)))
             .collect();
+        let fig_json = |f: &Figure| json!({"path": f.path, "title": f.title, "title_md": md_text(&f.title), "svg": f.svg});
         let curve_figs: Vec<Value> = figs
             .iter()
-            .filter(|f| matches!(f.kind, FigureKind::Curves | FigureKind::Learned))
-            .map(|f| json!({"path": f.path, "title": f.title, "title_md": md_text(&f.title), "svg": f.svg}))
+            .filter(|f| f.kind == FigureKind::Curves)
+            .map(fig_json)
+            .collect();
+        let learned_figs: Vec<Value> = figs
+            .iter()
+            .filter(|f| f.kind == FigureKind::Learned)
+            .map(fig_json)
+            .collect();
+        let finding_md = finding(e, &by_id, &|s| md_text(s), &|s| format!("**{s}**"));
+        let finding_html = finding(e, &by_id, &|s| esc(s), &|s| format!("<strong>{s}</strong>"));
+        let finding_plain = finding(e, &by_id, &|s| s.to_string(), &|s| s.to_string());
+        // A summary of more than SUMMARY_ROWS rows shows its top rows; the rest go to the details.
+        let summary_cut = summary.len() > SUMMARY_ROWS;
+        let summary_top: Vec<Value> = summary
+            .iter()
+            .take(if summary_cut {
+                SUMMARY_TOP
+            } else {
+                summary.len()
+            })
+            .cloned()
             .collect();
         // The notes describe the figures drawn (a figure spec selecting nothing draws none).
         let metrics: Vec<CurveMetric> = figs.iter().filter_map(|f| f.metric).collect();
@@ -176,11 +317,11 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
                 "Bands wider than a fifth of the axis (few repetitions) are drawn lighter and cut at the axis.".to_string(),
             );
         }
-        if figs.iter().any(|f| f.kind == FigureKind::Learned) {
-            figures_note.push(
-                "Learned policies: the final Q-table of one repetition of each configuration; arrows: its greedy action(s).".to_string(),
-            );
-        }
+        // The learned policies are drawn in the details, with their own note.
+        let learned_note = figs
+            .iter()
+            .any(|f| f.kind == FigureKind::Learned)
+            .then_some("Learned policies: the final Q-table of one repetition of each configuration; arrows: its greedy action(s).");
         if figs.iter().any(|f| f.dp_line) {
             figures_note
                 .push("Dashed line: the DP optimum's average reward per timestep.".to_string());
@@ -198,8 +339,8 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             .map(|(c, f)| {
                 let stderr = f.stderr.trim_end();
                 json!({
-                    "label": c.label,
-                    "label_md": md_text(&c.label),
+                    "label": display_label(e, c, &[]),
+                    "label_md": md_text(&display_label(e, c, &[])),
                     "repetition": f.repetition,
                     "step": f.step,
                     "phase": f.phase,
@@ -245,6 +386,14 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
                 h
             }).collect::<Vec<_>>(),
             "summary": summary,
+            "summary_top": summary_top,
+            "summary_cut": summary_cut,
+            "finding": finding_plain,
+            "finding_md": finding_md,
+            "finding_html": finding_html,
+            "learned_figures": learned_figs,
+            "learned_note": learned_note,
+            "dp_details": figs.iter().any(|f| f.kind == FigureKind::QGrid),
             "pivot": tables::pivot(e),
             "learned": learned::rows(e),
             "ranking_text_html": ranking_html,
@@ -281,7 +430,8 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
         "overrides": results.overrides,
         "overrides_md": results.overrides.iter().map(|o| md_code(o)).collect::<Vec<_>>().join(", "),
         "command": results.command,
-        "command_fence": md_fence(&results.command),
+        "command_cargo": cargo_command(&results.command),
+        "command_fence": md_fence(&format!("{}\n{}", results.command, cargo_command(&results.command))),
         "final_percent": format!("{}", (results.final_fraction * 1000.0).round() / 10.0),
         "ranking_test": crate::analysis::RANKING_TEST,
         "intervals": crate::report::stats_view::intervals_words(&results.statistics),

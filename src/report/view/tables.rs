@@ -134,8 +134,8 @@ pub fn summary_rows(
         summary.push(json!({
             "rank": rank + 1,
             "id": c.id,
-            "label": c.label,
-            "label_md": md_cell(&c.label),
+            "label": display,
+            "label_md": md_cell(&display),
             "display": display,
             "display_md": md_cell(&display),
             // "best" only when its lead over every other is significant.

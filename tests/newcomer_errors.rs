@@ -3,7 +3,7 @@
 //! same seeds as the integer written out, while a fraction stays a located error in the
 //! same pass as the rest; an unknown key of a flow mapping is pointed at where the key
 //! is; a `--set` that collapses a sweep says which sweep it replaced; listing figures
-//! keeps the default learning-curve figure unless one of them plots reward curves or
+//! keeps the default learning-curve figure unless one of them plots curves or
 //! `default_figure: false`.
 
 mod common;
@@ -312,9 +312,15 @@ fn listing_figures_keeps_the_default_curves_unless_told() {
         figure_kinds(&exp(&format!("    figures:\n{sens}"))),
         ["curves", "sensitivity"]
     );
-    // A listed curves figure replaces the default...
+    // A listed curves figure, of any metric, replaces the default...
     assert_eq!(
         figure_kinds(&exp(&format!("    figures:\n{curves}{sens}"))),
+        ["curves", "sensitivity"]
+    );
+    assert_eq!(
+        figure_kinds(&exp(&format!(
+            "    figures:\n      - {{metric: episodes}}\n{sens}"
+        ))),
         ["curves", "sensitivity"]
     );
     // ... unless asked for; and `default_figure: false` never draws it.

@@ -414,10 +414,15 @@ fn report_snapshot() {
     );
     assert!(md.contains("| optimal average reward per timestep, exact | 2.667 |"));
     // The contents list names every section, as in the HTML.
-    assert!(md.contains("- [Reproducibility](#reproducibility)\n- [Checks](#checks)\n"));
-    // Labels for people, fixed parameters left out.
+    assert!(md.contains(
+        "- [Checks](#checks)\n- [Metrics](#metrics)\n- [Reproducibility](#reproducibility)\n"
+    ));
+    // Labels in the one readable style: the algorithm, the policy, the swept parameters.
     // (Nothing is marked best here: the lead is not significant, see above.)
-    assert!(md.contains("| α = 0.5, repetitions = 3 |"), "{md}");
+    assert!(
+        md.contains("| Q-learning, ε-greedy, α = 0.5, repetitions = 3 |"),
+        "{md}"
+    );
 
     // HTML: self-contained, inline figures, table of contents.
     let html = read(d.path(), "report.html");
@@ -499,7 +504,10 @@ fn templates_folder_overrides_by_name() {
     let d = tempfile::tempdir().unwrap();
     write_outputs(&r, d.path(), Some(t.path())).unwrap();
     let md = read(d.path(), "report.md");
-    assert!(md.contains("* q_learning, epsilon_greedy epsilon=0.1, alpha=0.5, repetitions=3: "));
+    assert!(
+        md.contains("* Q-learning, ε-greedy, α = 0.5, repetitions = 3: "),
+        "{md}"
+    );
     assert!(!md.contains("| rank | configuration |"));
     // The rest is the built-in template.
     assert!(md.contains("## Reproducibility"));

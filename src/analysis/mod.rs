@@ -141,13 +141,11 @@ pub fn assemble_staged(
         }
         let has_learners = results.iter().any(|r| !r.curves.is_empty());
         // The default figure (every configuration's reward curves) comes first unless a
-        // listed figure plots reward curves already, or the suite says otherwise.
-        let listed_curves = pe.figures.iter().any(|f| {
-            f.sensitivity.is_none()
-                && !f.performance_profile
-                && !f.learned_policy
-                && f.metric == crate::suite::model::CurveMetric::Reward
-        });
+        // listed figure plots curves already, or the suite says otherwise.
+        let listed_curves = pe
+            .figures
+            .iter()
+            .any(|f| f.sensitivity.is_none() && !f.performance_profile && !f.learned_policy);
         let mut figures = pe.figures.clone();
         if has_learners && pe.default_figure.unwrap_or(!listed_curves) {
             figures.insert(0, FigureSpec::default());

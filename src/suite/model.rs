@@ -114,13 +114,13 @@ pub struct ExperimentDef {
     #[serde(default)]
     pub grid: Option<Grid>,
     /// Figures of this experiment. The default figure (every configuration's reward
-    /// curves in one panel) comes first unless a listed figure already plots reward
-    /// curves: listing only sensitivity, profile or learned-policy figures keeps it.
+    /// curves in one panel) comes first unless a listed figure already plots curves:
+    /// listing only sensitivity, profile or learned-policy figures keeps it.
     #[serde(default)]
     pub figures: Vec<FigureSpec>,
     /// Whether to draw the default figure (every configuration's reward curves in one
     /// panel) besides `figures`: `true` always, `false` never; unset, it is drawn unless
-    /// a listed figure plots reward curves.
+    /// a listed figure plots curves (of any metric).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub default_figure: Option<bool>,
     /// Overrides the suite's smoothing for this experiment's figures.

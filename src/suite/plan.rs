@@ -50,7 +50,7 @@ pub struct PlannedExperiment {
     pub fixed: BTreeMap<String, serde_json::Value>,
     pub figures: Vec<FigureSpec>,
     /// The suite's `default_figure` (see `ExperimentDef`): whether the default figure
-    /// comes before `figures`; unset, it does unless one of them plots reward curves.
+    /// comes before `figures`; unset, it does unless one of them plots curves.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub default_figure: Option<bool>,
     pub smoothing: Smoothing,

@@ -1,4 +1,4 @@
-# expect: checks[0].metric: `sweeps` is a Q-value iteration metric, but `q_learning, greedy` learns
+# expect: checks[0].metric: `sweeps` is a Q-value iteration metric, but `Q-learning, greedy` learns
 name: broken
 seed: 1
 environments:

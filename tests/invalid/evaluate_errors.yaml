@@ -1,6 +1,6 @@
 # expect: experiments[0].evaluate.select_by: unknown metric `final_maen` (did you mean `final_mean`?); expected one of final_mean, final_median
 # expect: experiments[0].evaluate.repetitions: expected at least 2 evaluation repetitions (an interval needs two), found 1
-# expect: experiments[1].evaluate.select_by: `return_final_mean` needs an episode budget (`episodes: N`), but `q_learning, epsilon_greedy, alpha=0.1` has a timestep budget
+# expect: experiments[1].evaluate.select_by: `return_final_mean` needs an episode budget (`episodes: N`), but `Q-learning, ε-greedy, α = 0.1` has a timestep budget
 # expect: experiments[2].evaluate: an evaluation stage selects among learning configurations, but every configuration of this experiment is a Q-value iteration
 # expect: experiments[3].evaluate.select_by: `gap_to_optimum` cannot select a configuration
 # absent: experiments[4]

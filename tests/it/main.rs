@@ -23,6 +23,8 @@ mod gradescope_autograder;
 mod hostile;
 mod large_tables;
 mod layers;
+mod newcomer_errors;
+mod report_layout;
 mod report_snapshot;
 mod runner;
 mod safety;

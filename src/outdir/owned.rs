@@ -194,6 +194,18 @@ fn claim(out: &Path) -> Result<Vec<String>, String> {
     let results: crate::analysis::Results = serde_json::from_reader(std::io::BufReader::new(f))
         .map_err(|e| format!("invalid results file: {e}"))?;
     let mut files: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
+    // Every file rlsuite writes from these results with its own templates: figures,
+    // grade files, feedback pages and their figures, large DP tables.
+    if let Ok(rendered) = crate::report::render_outputs(&results, None) {
+        files.extend(
+            rendered
+                .into_iter()
+                .map(|(p, _)| p.to_string_lossy().into_owned()),
+        );
+        files.sort();
+        files.dedup();
+        return Ok(files);
+    }
     for f in crate::report::build_figures(&results).iter().flatten() {
         files.push(f.path.clone());
     }

@@ -115,13 +115,21 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
             ci(bci)
         );
         let testable = r.comparisons.iter().filter(|c| c.p_holm.is_some()).count();
+        let paired = r.comparisons.iter().filter(|c| c.test == "paired").count();
+        let test = if paired == 0 {
+            "Welch's t-test"
+        } else if paired == r.comparisons.len() {
+            "the paired t-test: the configurations share their problems, repetition by repetition"
+        } else {
+            "the paired t-test where the configurations share their problems, Welch's otherwise"
+        };
         if r.comparisons.is_empty() {
             text.push_str(
                 " There is no other configuration with as many repetitions to compare it with.",
             );
         } else if r.tied_for_best.len() == 1 {
             text.push_str(&format!(
-                " It is significantly better than each of the other {} configurations with as many repetitions (Welch's t-test, Holm-corrected p < 0.05 for all {} comparisons), so it is the best.",
+                " It is significantly better than each of the other {} configurations with as many repetitions ({test}; Holm-corrected p < 0.05 for all {} comparisons), so it is the best.",
                 r.comparisons.len(),
                 testable
             ));
@@ -131,7 +139,7 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
                 .map(|id| format!("**{}**", marked(id)))
                 .collect();
             text.push_str(&format!(
-                " Its lead is not significant over {} (Welch's t-test, Holm-corrected over {} comparisons, p >= 0.05 or untestable): these {} configurations are **tied for best**.",
+                " Its lead is not significant over {} ({test}; Holm-corrected over {} comparisons, p >= 0.05 or untestable): these {} configurations are **tied for best**.",
                 others.join(", "),
                 testable,
                 r.tied_for_best.len()

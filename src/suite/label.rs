@@ -2,7 +2,7 @@
 //! configurations, and the one label style for people that results.json, `plan`, the
 //! console, check evidence and the report all use: the algorithm with its swept
 //! parameters, the policy with its, then the other swept parameters, in readable names
-//! (`Q-learning, ε-greedy ε = 0.05, α = 0.2`; `docs/reports.md`). The report's legends
+//! (`Q-learning, ε-greedy ε = 0.05, α = 0.2`; `docs/src/reports.md`). The report's legends
 //! drop what a panel or axis already says (`report::view::labels`), in the same style.
 
 use crate::suite::plan::RunConfig;

@@ -429,3 +429,39 @@ fn figures_of_configurations_that_no_longer_exist_are_removed() {
     std::fs::remove_file(out.join("figures/mine.svg")).unwrap();
     assert_eq!(files(&fresh), files(&out));
 }
+
+/// A fresh clone has the committed reports without rlsuite's manifest (`.rlsuite/` is
+/// not tracked): rlsuite knows its own files from `results.json` alone (grade files and
+/// feedback pages included), so re-rendering such a folder succeeds and reproduces every
+/// committed byte.
+#[test]
+fn committed_reports_without_a_manifest_are_rlsuites_own_and_rerender_byte_for_byte() {
+    for name in ["assignment1", "assignment1_external"] {
+        let from = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("reports")
+            .join(name);
+        let d = tempfile::tempdir().unwrap();
+        let to = d.path().join(name);
+        let committed = crate::common::outputs(&from);
+        for (rel, bytes) in &committed {
+            let p = to.join(rel);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, bytes).unwrap();
+        }
+        let o = crate::common::rlsuite(d.path(), &["report", name]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let again = crate::common::outputs(&to);
+        let names = |v: &[(String, Vec<u8>)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&committed), names(&again), "{name}");
+        for ((n, a), (_, b)) in committed.iter().zip(&again) {
+            assert!(
+                a == b,
+                "{name}/{n} differs when re-rendered from results.json"
+            );
+        }
+    }
+}

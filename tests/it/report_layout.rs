@@ -1,4 +1,4 @@
-//! The report's layout (`docs/reports.md`), on the assignment's committed results
+//! The report's layout (`docs/src/reports.md`), on the assignment's committed results
 //! re-rendered by `rlsuite report`: each experiment section opens with its finding, then
 //! its figures, then its summary table, and the details follow collapsed; no table
 //! outside the details has more than 40 rows; one label style; both commands under

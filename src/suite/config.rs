@@ -203,7 +203,7 @@ pub(crate) fn build_config(
                     "no budget: set `timesteps` or `episodes` (in the experiment or in `defaults`)"
                         .into(),
             }),
-            (None, Some(_)) if !ints.contains_key("max_episode_length") => missing(problems, "max_episode_length", Problem {
+            (None, Some(_)) if !ints.contains_key("max_episode_length") && env.as_ref().and_then(EnvSpec::default_max_episode_length).is_none() => missing(problems, "max_episode_length", Problem {
                 path: prov.map(&[Seg::Key("episodes".into())], exp_path),
                 message: "an episode budget needs `max_episode_length` too: an episode that never reaches a terminal state would otherwise run forever".into(),
             }),
@@ -248,8 +248,11 @@ pub(crate) fn build_config(
         } else {
             None
         },
+        // Without one, the environment's own cap (Gymnasium's time limit), if it has one.
         max_episode_length: if needs_budget {
-            ints.get("max_episode_length").copied()
+            ints.get("max_episode_length")
+                .copied()
+                .or_else(|| env.default_max_episode_length())
         } else {
             None
         },

@@ -317,6 +317,14 @@ pub fn sweep_cost(env: &EnvSpec) -> (u64, u64) {
             p.n_actions,
         ),
         EnvSpec::Bandit(p) => bound(p.arms as u64, p.arms),
+        // The intended move and the two to its sides.
+        EnvSpec::FrozenLake(p) => {
+            let rows = p.rows();
+            let width = rows.iter().map(|r| r.chars().count()).max().unwrap_or(0);
+            bound(m(rows.len().saturating_mul(width), 4).saturating_mul(3), 4)
+        }
+        EnvSpec::CliffWalking(_) => bound(48 * 4 * 3, 4),
+        EnvSpec::Taxi(_) => bound(500 * 6 * 3, 6),
     }
 }
 

@@ -10,10 +10,13 @@
 //! list` and the validation follow from the types.
 
 pub mod bandit;
+pub mod cliff_walking;
+pub mod frozen_lake;
 pub mod grid_map;
 pub mod random_mdp;
 pub mod tables;
 pub mod tabular_mdp;
+pub mod taxi;
 pub mod windy;
 
 use crate::run::rng::RunRng;
@@ -251,6 +254,12 @@ pub enum EnvSpec {
     RandomMdp(random_mdp::RandomMdpParams),
     /// A k-armed bandit: one state, episodes of one step (Sutton & Barto, chapter 2).
     Bandit(bandit::BanditParams),
+    /// Gymnasium's FrozenLake-v1 / FrozenLake8x8-v1 (gymnasium 1.4.0), its numbering and exact model.
+    FrozenLake(frozen_lake::FrozenLakeParams),
+    /// Gymnasium's CliffWalking-v1 / CliffWalkingSlippery-v1 (gymnasium 1.4.0), its numbering and exact model.
+    CliffWalking(cliff_walking::CliffWalkingParams),
+    /// Gymnasium's Taxi-v4 (gymnasium 1.4.0): 500 states encoded as Gymnasium does, 6 actions.
+    Taxi(taxi::TaxiParams),
 }
 
 /// A computation generic over the concrete environment type (monomorphised).
@@ -268,6 +277,9 @@ impl EnvSpec {
             EnvSpec::TabularMdp(p) => p.problems(),
             EnvSpec::RandomMdp(p) => p.problems(),
             EnvSpec::Bandit(p) => p.problems(),
+            EnvSpec::FrozenLake(p) => p.problems(),
+            EnvSpec::CliffWalking(p) => p.problems(),
+            EnvSpec::Taxi(p) => p.problems(),
         }
     }
 
@@ -290,6 +302,16 @@ impl EnvSpec {
                 Cow::Owned(EnvSpec::Bandit(p))
             }
             _ => Cow::Borrowed(self),
+        }
+    }
+
+    /// The episode cap used when a suite gives no `max_episode_length`: the time limit
+    /// Gymnasium registers for the environments that match one of its own, else none.
+    pub fn default_max_episode_length(&self) -> Option<u64> {
+        match self {
+            EnvSpec::FrozenLake(p) => Some(p.default_max_episode_length()),
+            EnvSpec::Taxi(_) => Some(200),
+            _ => None,
         }
     }
 
@@ -325,6 +347,9 @@ impl EnvSpec {
             EnvSpec::TabularMdp(p) => v.visit(&tabular_mdp::TabularMdp::new(p)),
             EnvSpec::RandomMdp(p) => v.visit(&random_mdp::RandomMdp::new(p)),
             EnvSpec::Bandit(p) => v.visit(&bandit::Bandit::new(p)),
+            EnvSpec::FrozenLake(p) => v.visit(&frozen_lake::FrozenLake::new(p)),
+            EnvSpec::CliffWalking(p) => v.visit(&cliff_walking::CliffWalking::new(p)),
+            EnvSpec::Taxi(p) => v.visit(&taxi::Taxi::new(p)),
         }
     }
 

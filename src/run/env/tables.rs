@@ -56,6 +56,56 @@ impl Tables {
         }
     }
 
+    /// The tables of an environment whose states all have `n_actions` actions and fixed
+    /// rewards, from its outcomes `(probability, next, reward)` listed per non-terminal
+    /// `(s, a)` in `outcomes` (Gymnasium's `P[s][a]` order): outcomes with the same next
+    /// state and reward are merged, their probabilities added in the order listed (as
+    /// [`Model`] does, so the model's floats are those of the sum in that order), outcomes
+    /// of probability 0 dropped. `start` lists `(state, probability)`.
+    pub fn from_outcomes(
+        n_actions: usize,
+        terminal: Vec<bool>,
+        start: &[(usize, f64)],
+        mut outcomes: impl FnMut(usize, usize, &mut Vec<(f64, usize, f64)>),
+    ) -> Self {
+        let n = terminal.len();
+        let mut t = Tables::new(vec![n_actions; n], terminal);
+        let mut buf = Vec::new();
+        let mut merged: Vec<(usize, f64, RewardDist)> = Vec::new();
+        for s in 0..n {
+            for a in 0..n_actions {
+                merged.clear();
+                if !t.terminal[s] {
+                    buf.clear();
+                    outcomes(s, a, &mut buf);
+                    for &(p, next, r) in &buf {
+                        if p == 0.0 {
+                            continue;
+                        }
+                        match merged.iter_mut().find(|m| {
+                            m.0 == next
+                                && matches!(m.2, RewardDist::Fixed(x) if x.to_bits() == r.to_bits())
+                        }) {
+                            Some(m) => m.1 += p,
+                            None => merged.push((next, p, RewardDist::Fixed(r))),
+                        }
+                    }
+                }
+                t.push(merged.iter().copied());
+            }
+        }
+        let mut cum = 0.0;
+        t.start = start
+            .iter()
+            .filter(|(_, p)| *p > 0.0)
+            .map(|&(s, p)| {
+                cum += p;
+                (s, cum)
+            })
+            .collect();
+        t
+    }
+
     /// Add the outcomes `(next, probability, reward)` of the next `(s, a)` in row-major
     /// order (call once per dense entry, with no outcomes for the padding).
     pub fn push(&mut self, outcomes: impl IntoIterator<Item = (usize, f64, RewardDist)>) {

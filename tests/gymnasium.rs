@@ -406,3 +406,170 @@ fn value_iteration_on_frozen_lake_matches_numpy() {
     // The value tutorials quote for this problem.
     assert!((v0 - 0.542).abs() < 0.001, "{v0}");
 }
+
+// Blackjack: no P in Gymnasium; its seeded episodes under fixed policies against the exact
+// model, and the optimal policy against Sutton & Barto's Figure 5.2.
+
+use rlsuite::run::env::blackjack::{self, Blackjack, BlackjackParams};
+
+/// The distribution of the return `[-1, 0, 1, 1.5]` from `s` under `policy` (acyclic:
+/// every HIT raises the sum or ends the game).
+fn returns(
+    m: &Model,
+    s: usize,
+    policy: &dyn Fn(usize) -> usize,
+    memo: &mut BTreeMap<usize, [f64; 4]>,
+) -> [f64; 4] {
+    if let Some(d) = memo.get(&s) {
+        return *d;
+    }
+    let mut out = [0.0; 4];
+    for t in m.outcomes(s, policy(s)) {
+        if m.is_terminal(t.next) {
+            let k = [-1.0, 0.0, 1.0, 1.5]
+                .iter()
+                .position(|&r| r == t.reward)
+                .unwrap();
+            out[k] += t.prob;
+        } else {
+            let d = returns(m, t.next, policy, memo);
+            for k in 0..4 {
+                out[k] += t.prob * d[k];
+            }
+        }
+    }
+    memo.insert(s, out);
+    out
+}
+
+#[test]
+fn blackjack_model_agrees_with_gymnasium_episodes() {
+    for case in fixtures()["blackjack"].as_array().unwrap() {
+        let params: BlackjackParams = serde_json::from_value(case["kwargs"].clone()).unwrap();
+        let env = Blackjack::new(&params);
+        let m = rlsuite::run::env::Environment::model(&env);
+        let starts = rlsuite::run::env::Environment::starts(&env);
+        let stick_at = match case["policy"].as_str().unwrap() {
+            "stick_20" => 20,
+            "stick_17" => 17,
+            p => panic!("{p}"),
+        };
+        let policy = move |s: usize| usize::from(blackjack::observation(s).0 < stick_at);
+        let n = case["episodes"].as_u64().unwrap() as f64;
+        // Expected count of each (start state, return) cell.
+        let mut memo = BTreeMap::new();
+        let mut expected: BTreeMap<(usize, usize), f64> = BTreeMap::new();
+        for &(s, p) in &starts {
+            let d = returns(&m, s, &policy, &mut memo);
+            for (k, q) in d.iter().enumerate() {
+                if *q > 0.0 {
+                    expected.insert((s, k), n * p * q);
+                }
+            }
+        }
+        let mut observed: BTreeMap<(usize, usize), f64> = BTreeMap::new();
+        for c in case["counts"].as_array().unwrap() {
+            let (pl, d, a) = (
+                c[0].as_u64().unwrap() as usize,
+                c[1].as_u64().unwrap() as usize,
+                c[2].as_u64().unwrap() as usize,
+            );
+            let s = if pl == 21 {
+                blackjack::NATURAL + d - 1
+            } else {
+                blackjack::state(pl, d, a)
+            };
+            let k = [-1.0, 0.0, 1.0, 1.5]
+                .iter()
+                .position(|&r| r == c[3].as_f64().unwrap())
+                .unwrap();
+            assert!(
+                expected.contains_key(&(s, k)),
+                "{case:?}: ({pl}, {d}, {a}) -> return {k} has probability 0"
+            );
+            *observed.entry((s, k)).or_default() += c[4].as_f64().unwrap();
+        }
+        // Cells expected at least 5 times on their own, the rest pooled into one.
+        let (mut x, mut cells, mut rest_o, mut rest_e) = (0.0, 0usize, 0.0, 0.0);
+        for (key, &e) in &expected {
+            let o = observed.get(key).copied().unwrap_or(0.0);
+            if e >= 5.0 {
+                x += (o - e) * (o - e) / e;
+                cells += 1;
+            } else {
+                rest_o += o;
+                rest_e += e;
+            }
+        }
+        if rest_e > 0.0 {
+            x += (rest_o - rest_e) * (rest_o - rest_e) / rest_e;
+            cells += 1;
+        }
+        let df = (cells - 1) as f64;
+        assert!(cells > 100, "{cells}");
+        assert!(
+            x < critical(df),
+            "{:?} {:?}: chi-square {x} on {df} df",
+            case["rules"],
+            case["policy"]
+        );
+        // The mean return agrees too (40 000 episodes: standard error below 0.005).
+        let mean_model: f64 = expected
+            .iter()
+            .map(|(&(_, k), &e)| e * [-1.0, 0.0, 1.0, 1.5][k])
+            .sum::<f64>()
+            / n;
+        let mean_gym: f64 = observed
+            .iter()
+            .map(|(&(_, k), &o)| o * [-1.0, 0.0, 1.0, 1.5][k])
+            .sum::<f64>()
+            / n;
+        assert!(
+            (mean_model - mean_gym).abs() < 0.02,
+            "{mean_model} vs {mean_gym}"
+        );
+    }
+}
+
+/// Sutton & Barto (2018) Figure 5.2, the optimal policy under their rules (`sab`): with
+/// a usable ace stick on 19 or more, and on 18 against a dealer's 2-8; without one
+/// stick on 17 or more, on 13-16 against 2-6, on 12 against 4-6; hit otherwise.
+#[test]
+fn blackjack_optimal_policy_is_sutton_and_barto_figure_5_2() {
+    let env = Blackjack::new(&BlackjackParams::default());
+    let m = rlsuite::run::env::Environment::model(&env);
+    let p = ValueIterationParams {
+        gamma: 1.0,
+        threshold: 1e-14,
+        max_sweeps: 1000,
+        ..ValueIterationParams::default()
+    };
+    let sol = value_iteration::solve(&m, &p, u32::MAX, |_, _| {});
+    assert!(sol.converged);
+    for d in 1..=10usize {
+        for ace in 0..2usize {
+            for pl in (if ace == 1 { 12 } else { 11 })..=21usize {
+                let s = blackjack::state(pl, d, ace);
+                let (stick, hit) = (sol.q[2 * s], sol.q[2 * s + 1]);
+                let book_sticks = if ace == 1 {
+                    pl >= 19 || (pl == 18 && (2..=8).contains(&d))
+                } else {
+                    pl >= 17
+                        || ((13..=16).contains(&pl) && (2..=6).contains(&d))
+                        || (pl == 12 && (4..=6).contains(&d))
+                };
+                assert!((stick - hit).abs() > 1e-9, "a tie at ({pl}, {d}, {ace})");
+                assert_eq!(
+                    stick > hit,
+                    book_sticks,
+                    "({pl}, {d}, {ace}): stick {stick}, hit {hit}"
+                );
+            }
+        }
+    }
+    // A natural is worth more than any other 21 under these rules (it cannot lose).
+    for d in 1..=10 {
+        let nat = blackjack::NATURAL + d - 1;
+        assert!(sol.q[2 * nat] >= sol.q[2 * blackjack::state(21, d, 1)]);
+    }
+}

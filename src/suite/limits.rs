@@ -325,6 +325,7 @@ pub fn sweep_cost(env: &EnvSpec) -> (u64, u64) {
         }
         EnvSpec::CliffWalking(_) => bound(48 * 4 * 3, 4),
         EnvSpec::Taxi(_) => bound(500 * 6 * 3, 6),
+        EnvSpec::Blackjack(_) => bound(715 * 2 * 10, 2),
     }
 }
 

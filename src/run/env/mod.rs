@@ -10,6 +10,7 @@
 //! list` and the validation follow from the types.
 
 pub mod bandit;
+pub mod blackjack;
 pub mod cliff_walking;
 pub mod frozen_lake;
 pub mod grid_map;
@@ -260,6 +261,8 @@ pub enum EnvSpec {
     CliffWalking(cliff_walking::CliffWalkingParams),
     /// Gymnasium's Taxi-v4 (gymnasium 1.4.0): 500 states encoded as Gymnasium does, 6 actions.
     Taxi(taxi::TaxiParams),
+    /// Gymnasium's Blackjack-v1 (gymnasium 1.4.0) with an exact model (infinite deck); states are the flattened observation.
+    Blackjack(blackjack::BlackjackParams),
 }
 
 /// A computation generic over the concrete environment type (monomorphised).
@@ -280,6 +283,7 @@ impl EnvSpec {
             EnvSpec::FrozenLake(p) => p.problems(),
             EnvSpec::CliffWalking(p) => p.problems(),
             EnvSpec::Taxi(p) => p.problems(),
+            EnvSpec::Blackjack(p) => p.problems(),
         }
     }
 
@@ -311,6 +315,7 @@ impl EnvSpec {
         match self {
             EnvSpec::FrozenLake(p) => Some(p.default_max_episode_length()),
             EnvSpec::Taxi(_) => Some(200),
+            EnvSpec::Blackjack(_) => Some(blackjack::MAX_STEPS),
             _ => None,
         }
     }
@@ -350,6 +355,7 @@ impl EnvSpec {
             EnvSpec::FrozenLake(p) => v.visit(&frozen_lake::FrozenLake::new(p)),
             EnvSpec::CliffWalking(p) => v.visit(&cliff_walking::CliffWalking::new(p)),
             EnvSpec::Taxi(p) => v.visit(&taxi::Taxi::new(p)),
+            EnvSpec::Blackjack(p) => v.visit(&blackjack::Blackjack::new(p)),
         }
     }
 

@@ -152,9 +152,10 @@ impl Tables {
             return self.start[0].0;
         }
         let u = rng.uniform();
+        // The first entry with `u < c` (cumulative probabilities do not decrease).
+        let i = self.start.partition_point(|&(_, c)| c <= u);
         self.start
-            .iter()
-            .find(|&&(_, c)| u < c)
+            .get(i)
             .or(self.start.last())
             .map_or(0, |&(s, _)| s)
     }

@@ -2,6 +2,9 @@
 //! course's windy gridworld (50 000 steps per iteration, reported as throughput), and
 //! Q-value iteration to threshold 0.001.
 //!
+//! `environments/*`: Q-learning with epsilon-greedy (epsilon 0.05) on each grid and
+//! Gymnasium environment, so their cost per step can be compared (`-- environments`).
+//!
 //! Run with `cargo bench --bench steps` (optionally a filter, e.g. `-- q_learning`).
 //! Measurement is kept short (2 s per benchmark) because the machine is shared.
 
@@ -113,6 +116,75 @@ fn steps(c: &mut Criterion) {
     group.finish();
 }
 
+/// Q-learning with epsilon-greedy on each environment, `STEPS` steps per iteration.
+fn environments(c: &mut Criterion) {
+    let spec = |v: serde_json::Value| -> EnvSpec { serde_json::from_value(v).unwrap() };
+    let envs = [
+        (
+            "windy_gridworld",
+            spec(serde_json::json!({ "kind": "windy_gridworld" })),
+        ),
+        (
+            "grid_map_cliff",
+            spec(serde_json::json!({ "kind": "grid_map", "rows": [
+                "............", "............", "............", "SCCCCCCCCCCG"],
+                "goal_reward": -1 })),
+        ),
+        (
+            "grid_map_lake_slippery",
+            spec(
+                serde_json::json!({ "kind": "grid_map", "rows": ["S...", ".C.C", "...C", "C..G"],
+                "slip_probability": 1.0, "slip_mode": "uniform_of_three" }),
+            ),
+        ),
+        (
+            "frozen_lake_4x4",
+            spec(serde_json::json!({ "kind": "frozen_lake" })),
+        ),
+        (
+            "frozen_lake_8x8",
+            spec(serde_json::json!({ "kind": "frozen_lake", "map_name": "8x8" })),
+        ),
+        (
+            "cliff_walking",
+            spec(serde_json::json!({ "kind": "cliff_walking" })),
+        ),
+        ("taxi", spec(serde_json::json!({ "kind": "taxi" }))),
+        (
+            "taxi_rainy",
+            spec(serde_json::json!({ "kind": "taxi", "is_rainy": true })),
+        ),
+        (
+            "blackjack",
+            spec(serde_json::json!({ "kind": "blackjack" })),
+        ),
+    ];
+    let algo = AlgorithmSpec::QLearning(QLearningParams {
+        learning_rate: (0.25).into(),
+        gamma: 0.99,
+    });
+    let policy = PolicySpec::EpsilonGreedy(EpsilonGreedyParams { epsilon: 0.05 });
+    let budget = Budget {
+        timesteps: Some(STEPS),
+        episodes: None,
+        max_episode_length: Some(200),
+    };
+    let mut group = c.benchmark_group("environments");
+    group.throughput(Throughput::Elements(STEPS));
+    for (name, env) in &envs {
+        assert!(env.problems().is_empty(), "{name}");
+        let mut seed = 0;
+        group.bench_function(*name, |b| {
+            b.iter(|| {
+                seed += 1;
+                let mut rng = RunRng::seed_from_u64(seed);
+                black_box(algo.run(env, Some(&policy), &budget, &mut rng))
+            })
+        });
+    }
+    group.finish();
+}
+
 fn value_iteration(c: &mut Criterion) {
     let env = WindyGridworld::new(&WindyParams::default());
     let model = env.model();
@@ -146,6 +218,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = steps, value_iteration
+    targets = steps, environments, value_iteration
 }
 criterion_main!(benches);

@@ -120,10 +120,19 @@ pub fn greedy_sets(model: &Model, q: &[f64]) -> Option<Vec<Vec<usize>>> {
 /// reached with probability 1 from some start.
 pub fn learned(model: &Model, q: &[f64], starts: &[(usize, f64)]) -> Option<(f64, f64)> {
     let greedy = greedy_sets(model, q)?;
+    exact_over(model, &greedy, starts)
+}
+
+/// As [`exact`], from the start distribution `starts` (the expectation over it).
+pub fn exact_over(
+    model: &Model,
+    greedy: &[Vec<usize>],
+    starts: &[(usize, f64)],
+) -> Option<(f64, f64)> {
     let (mut r, mut l) = (0.0, 0.0);
     for &(s, p) in starts {
         if p > 0.0 {
-            let (rs, ls) = exact(model, &greedy, s)?;
+            let (rs, ls) = exact(model, greedy, s)?;
             r += p * rs;
             l += p * ls;
         }
@@ -199,17 +208,19 @@ fn iterate(p_rows: &[Vec<(usize, f64)>], b: &[(f64, f64)]) -> Vec<(f64, f64)> {
 }
 
 /// Greedy episodes in the environment: the ratio estimate of the average reward per step.
+/// Each episode starts in `start`, or, when it is `None`, where a reset puts it.
 pub fn rollouts<E: Environment>(
     env: &E,
     greedy: &[Vec<usize>],
-    start: usize,
+    start: Option<usize>,
     episodes: u64,
     max_length: u64,
     rng: &mut RunRng,
 ) -> RolloutEstimate {
     let mut eps: Vec<(f64, f64)> = Vec::with_capacity(episodes.min(1 << 16) as usize);
     for _ in 0..episodes {
-        let (mut s, mut ret, mut len) = (start, 0.0, 0u64);
+        let s0 = start.unwrap_or_else(|| env.reset(rng));
+        let (mut s, mut ret, mut len) = (s0, 0.0, 0u64);
         while len < max_length && !env.is_terminal(s) {
             let g = &greedy[s];
             let st = env.step(s, g[rng.below(g.len())], rng);

@@ -259,12 +259,40 @@ pub fn run<E: Environment>(p: &ValueIterationParams, env: &E, rng: &mut RunRng) 
         })
         .collect();
     let start = env.reset(rng);
-    let q_start = sol.q[start * na..start * na + model.actions(start)].to_vec();
-    let exact = greedy_eval::exact(&model, &greedy, start);
+    // With a start distribution of more than one state (Taxi, Blackjack), the values,
+    // the exact evaluation and the rollouts are over the distribution: `q_start` is the
+    // expectation of `Q(s, a)` over the starts (for the actions every start has).
+    let starts = env.starts();
+    let many = starts.len() > 1;
+    let q_start = if many {
+        let width = starts
+            .iter()
+            .map(|&(s, _)| model.actions(s))
+            .min()
+            .unwrap_or(1);
+        (0..width)
+            .map(|a| starts.iter().map(|&(s, p)| p * sol.q[s * na + a]).sum())
+            .collect()
+    } else {
+        sol.q[start * na..start * na + model.actions(start)].to_vec()
+    };
+    let v_start = if many {
+        starts
+            .iter()
+            .map(|&(s, p)| p * max_value(&sol.q[s * na..s * na + model.actions(s)]))
+            .sum()
+    } else {
+        max_value(&q_start)
+    };
+    let exact = if many {
+        greedy_eval::exact_over(&model, &greedy, &starts)
+    } else {
+        greedy_eval::exact(&model, &greedy, start)
+    };
     let rollouts = greedy_eval::rollouts(
         env,
         &greedy,
-        start,
+        (!many).then_some(start),
         p.rollout_episodes,
         p.rollout_max_length,
         rng,
@@ -275,7 +303,7 @@ pub fn run<E: Environment>(p: &ValueIterationParams, env: &E, rng: &mut RunRng) 
         final_delta: sol.final_delta,
         converged: sol.converged,
         snapshots,
-        v_start: max_value(&q_start),
+        v_start,
         q_start,
         greedy,
         expected_return: exact.map(|e| e.0),

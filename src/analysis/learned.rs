@@ -213,7 +213,7 @@ mod tests {
         assert_eq!(l.table.as_ref().unwrap().repetition, 0);
         assert!(l.table.unwrap().layout.is_some());
 
-        let large = grid(30, 20);
+        let large = grid(40, 30);
         assert!(large.n_states() > MAX_STATES);
         let mut acc = LearnedAcc::new(&large, true);
         acc.push(0, &vec![0.0; large.n_states() * 4]);

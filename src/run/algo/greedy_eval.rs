@@ -94,7 +94,7 @@ pub fn exact(model: &Model, greedy: &[Vec<usize>], start: usize) -> Option<(f64,
 
 /// The most states of an environment whose learners' final tables are evaluated (once
 /// per repetition; a dense solve of at most this many states takes a few milliseconds).
-pub const MAX_LEARNED_STATES: usize = 500;
+pub const MAX_LEARNED_STATES: usize = 1000;
 
 /// The greedy actions of every state of `q` (`q[s * n_actions + a]`): all actions of
 /// exactly maximal value among the state's own; `None` if a value is not finite or the

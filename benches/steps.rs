@@ -2,6 +2,11 @@
 //! course's windy gridworld (50 000 steps per iteration, reported as throughput), and
 //! Q-value iteration to threshold 0.001.
 //!
+//! Prediction learners: nanoseconds per step on the 19-state random walk (Example 7.1)
+//! evaluating its own policy, 50 000 steps per iteration (RMS error recorded after every
+//! episode, the true values solved once per repetition); control learners with traces
+//! (`sarsa_lambda`, `q_lambda`) on the windy gridworld with epsilon-greedy.
+//!
 //! Run with `cargo bench --bench steps` (optionally a filter, e.g. `-- q_learning`).
 //! Measurement is kept short (2 s per benchmark) because the machine is shared.
 
@@ -136,6 +141,103 @@ fn value_iteration(c: &mut Criterion) {
     group.finish();
 }
 
+fn prediction_learners() -> Vec<(&'static str, AlgorithmSpec)> {
+    let a = |v: serde_json::Value| -> AlgorithmSpec { serde_json::from_value(v).unwrap() };
+    use serde_json::json;
+    vec![
+        ("td0", a(json!({"kind": "td0", "alpha": 0.1}))),
+        (
+            "mc_prediction",
+            a(json!({"kind": "mc_prediction", "alpha": 0.02})),
+        ),
+        (
+            "n_step_td_n4",
+            a(json!({"kind": "n_step_td", "alpha": 0.4, "n": 4})),
+        ),
+        (
+            "n_step_td_n64",
+            a(json!({"kind": "n_step_td", "alpha": 0.1, "n": 64})),
+        ),
+        (
+            "td_lambda_0.8",
+            a(json!({"kind": "td_lambda", "alpha": 0.3, "lambda": 0.8})),
+        ),
+        (
+            "td_lambda_0.8_replacing",
+            a(json!({"kind": "td_lambda", "alpha": 0.3, "lambda": 0.8, "trace": "replacing"})),
+        ),
+        (
+            "true_online_td_lambda_0.8",
+            a(json!({"kind": "true_online_td_lambda", "alpha": 0.4, "lambda": 0.8})),
+        ),
+        (
+            "offline_lambda_return_0.8",
+            a(json!({"kind": "offline_lambda_return", "alpha": 0.4, "lambda": 0.8})),
+        ),
+    ]
+}
+
+fn prediction_steps(c: &mut Criterion) {
+    let env = EnvSpec::RandomWalk(rlsuite::run::env::random_walk::RandomWalkParams {
+        states: 19,
+        left_reward: -1.0,
+        ..Default::default()
+    });
+    let budget = Budget {
+        timesteps: Some(STEPS),
+        episodes: None,
+        max_episode_length: Some(100_000),
+    };
+    let mut group = c.benchmark_group("prediction_steps");
+    group.throughput(Throughput::Elements(STEPS));
+    for (name, algo) in prediction_learners() {
+        let mut seed = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                seed += 1;
+                let mut rng = RunRng::seed_from_u64(seed);
+                black_box(algo.run(&env, None, &budget, &mut rng))
+            })
+        });
+    }
+    group.finish();
+    // Control with traces, beside `steps/sarsa/epsilon_greedy`.
+    let env = EnvSpec::WindyGridworld(WindyParams::default());
+    let budget = Budget {
+        timesteps: Some(STEPS),
+        episodes: None,
+        max_episode_length: Some(1000),
+    };
+    let policy = PolicySpec::EpsilonGreedy(EpsilonGreedyParams { epsilon: 0.05 });
+    let a = |v: serde_json::Value| -> AlgorithmSpec { serde_json::from_value(v).unwrap() };
+    let mut group = c.benchmark_group("trace_steps");
+    group.throughput(Throughput::Elements(STEPS));
+    for (name, algo) in [
+        (
+            "sarsa_lambda_0.9",
+            a(serde_json::json!({"kind": "sarsa_lambda", "lambda": 0.9})),
+        ),
+        (
+            "sarsa_lambda_0.9_dutch",
+            a(serde_json::json!({"kind": "sarsa_lambda", "lambda": 0.9, "trace": "dutch"})),
+        ),
+        (
+            "q_lambda_0.9",
+            a(serde_json::json!({"kind": "q_lambda", "lambda": 0.9})),
+        ),
+    ] {
+        let mut seed = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                seed += 1;
+                let mut rng = RunRng::seed_from_u64(seed);
+                black_box(algo.run(&env, Some(&policy), &budget, &mut rng))
+            })
+        });
+    }
+    group.finish();
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .warm_up_time(Duration::from_millis(500))
@@ -146,6 +248,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = steps, value_iteration
+    targets = steps, value_iteration, prediction_steps
 }
 criterion_main!(benches);

@@ -125,6 +125,7 @@ fn plan() -> Plan {
                 smoothing: smoothing.clone(),
                 indicators: vec![],
                 evaluate: None,
+                rms_episodes: None,
                 configs: vec![dp_config()],
             },
             PlannedExperiment {
@@ -161,6 +162,7 @@ fn plan() -> Plan {
                 indicators: vec![],
                 configs: learners,
                 evaluate: None,
+                rms_episodes: None,
             },
         ],
         checks: vec![

@@ -18,6 +18,11 @@ struct LearningAcc {
     returns: Option<CurveAcc>,
     /// One per indicator of the experiment, created at the first repetition.
     indicators: Vec<Option<CurveAcc>>,
+    /// Prediction learners: the RMS error curve, and per repetition its average over
+    /// the range of episodes and its last value.
+    rms: Option<CurveAcc>,
+    rms_avg: Vec<f64>,
+    rms_final: Vec<f64>,
     buf: Vec<f64>,
     finals: Vec<f64>,
     aucs: Vec<f64>,
@@ -50,6 +55,7 @@ pub struct ConfigAccumulator {
     smoothing: Smoothing,
     layout: Option<GridLayout>,
     indicators: Vec<crate::run::indicator::IndicatorSpec>,
+    rms_episodes: Option<[u64; 2]>,
     pushed: u32,
     bands: band::BandOrigin,
     learning: LearningAcc,
@@ -96,6 +102,7 @@ impl ConfigAccumulator {
             smoothing: experiment.smoothing.clone(),
             layout,
             indicators: experiment.indicators.clone(),
+            rms_episodes: experiment.rms_episodes,
             pushed: 0,
             bands: band::BandOrigin::new(plan, experiment, config),
             learning: LearningAcc {
@@ -103,6 +110,9 @@ impl ConfigAccumulator {
                 episodes_curve: None,
                 returns: None,
                 indicators: Vec::new(),
+                rms: None,
+                rms_avg: Vec::new(),
+                rms_final: Vec::new(),
                 buf: Vec::new(),
                 finals: Vec::new(),
                 aucs: Vec::new(),
@@ -116,7 +126,10 @@ impl ConfigAccumulator {
                 final_episodes: 0,
             },
             dp: None,
-            learned: (!matches!(config.algorithm, AlgorithmSpec::QValueIteration(_))).then(|| {
+            // A prediction learner's table holds state values: no greedy policy.
+            learned: (!matches!(config.algorithm, AlgorithmSpec::QValueIteration(_))
+                && !config.algorithm.predicts())
+            .then(|| {
                 // Repetition 1's table is kept for the configurations a learned-policy
                 // figure draws, and for external agents (their feedback pages draw it).
                 let keep = config.agent.is_some()
@@ -237,6 +250,27 @@ impl ConfigAccumulator {
             returns.push(&rets);
         }
 
+        // RMS error curve and scalars (prediction learners).
+        if !o.rms.is_empty() {
+            let n = o.rms.len();
+            let rms = l.rms.get_or_insert_with(|| {
+                CurveAcc::new(
+                    CurveMetric::RmsError,
+                    self.budget_episodes.map_or(n, |e| e as usize),
+                    self.points,
+                    &self.smoothing,
+                )
+                .with_band(self.bands.spec("rms_error"), self.bands.repetitions)
+            });
+            rms.push(&o.rms);
+            let [first, last] = self.rms_episodes.unwrap_or([1, n as u64]);
+            let lo = (first.max(1) as usize - 1).min(n - 1);
+            let hi = (last as usize).clamp(lo + 1, n);
+            let part = &o.rms[lo..hi];
+            l.rms_avg.push(part.iter().sum::<f64>() / part.len() as f64);
+            l.rms_final.push(o.rms[n - 1]);
+        }
+
         // Indicator curves.
         l.indicators.resize_with(self.indicators.len(), || None);
         for ((spec, acc), series) in self
@@ -294,7 +328,8 @@ impl ConfigAccumulator {
             // No metrics or curves from a configuration that did not run to the end.
             let l = &mut self.learning;
             l.finals.clear();
-            (l.reward, l.episodes_curve, l.returns) = (None, None, None);
+            (l.reward, l.episodes_curve, l.returns, l.rms) = (None, None, None, None);
+            l.rms_avg.clear();
         }
         let l = &self.learning;
         let metrics = (!l.finals.is_empty()).then(|| {
@@ -318,7 +353,22 @@ impl ConfigAccumulator {
                     sd: ra.variance().map(f64::sqrt),
                 }
             });
+            let rms = (!l.rms_avg.is_empty()).then(|| {
+                let a = stats::summarize(&l.rms_avg);
+                let f = stats::summarize(&l.rms_final);
+                RmsMetrics {
+                    episodes: self
+                        .rms_episodes
+                        .unwrap_or([1, self.budget_episodes.unwrap_or(0).max(1)]),
+                    mean: a.mean(),
+                    ci95: self.interval(&l.rms_avg, "rms_error"),
+                    sd: a.variance().map(f64::sqrt),
+                    final_mean: f.mean(),
+                    final_ci95: self.interval(&l.rms_final, "rms_error_final"),
+                }
+            });
             Metrics {
+                rms,
                 final_mean: f.mean(),
                 final_ci95: self.interval(&l.finals, "final"),
                 final_sd: f.variance().map(f64::sqrt),
@@ -343,6 +393,7 @@ impl ConfigAccumulator {
                     episode_length: l.lengths.clone(),
                     return_final: l.return_final.clone(),
                     return_all: l.return_all.clone(),
+                    rms_error: l.rms_avg.clone(),
                 },
             }
         });
@@ -359,6 +410,9 @@ impl ConfigAccumulator {
             curves.push(c.finish());
         }
         if let Some(c) = l.returns {
+            curves.push(c.finish());
+        }
+        if let Some(c) = l.rms {
             curves.push(c.finish());
         }
         curves.extend(l.indicators.into_iter().flatten().map(CurveAcc::finish));

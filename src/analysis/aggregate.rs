@@ -103,6 +103,7 @@ pub fn stratified_interval(
 /// The per-repetition values of the ranked metric.
 fn values<'a>(m: &'a Metrics, metric: &str) -> &'a [f64] {
     match (metric, &m.returns) {
+        ("rms_error_mean", _) if m.rms.is_some() => &m.per_repetition.rms_error,
         ("return_final_mean", Some(_)) => &m.per_repetition.return_final,
         _ => &m.per_repetition.final_,
     }

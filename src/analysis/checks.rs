@@ -107,6 +107,10 @@ pub fn metric(c: &ConfigResult, name: &str) -> Option<f64> {
         "greedy_return" => g?.return_mean,
         "greedy_optimal" => g?.optimal_fraction,
         "greedy_gap_to_optimum" => g?.gap_to_optimum,
+        "rms_error_mean" => m?.rms.as_ref().map(|r| r.mean),
+        "rms_error_ci95_low" => lo(m?.rms.as_ref()?.ci95),
+        "rms_error_ci95_high" => hi(m?.rms.as_ref()?.ci95),
+        "rms_error_final" => m?.rms.as_ref().map(|r| r.final_mean),
         "sweeps" => dp.map(|d| d.sweeps as f64),
         "v_start" => dp.map(|d| d.v_start),
         "avg_reward_per_step" => dp.and_then(|d| d.avg_reward_per_step),
@@ -128,6 +132,7 @@ fn samples(c: &ConfigResult, name: &str) -> Option<(Vec<f64>, Option<[f64; 2]>)>
         "episode_length_mean" => (p.episode_length.clone(), m.episode_length_ci95),
         "return_final_mean" => (p.return_final.clone(), r?.final_ci95),
         "return_mean" => (p.return_all.clone(), r?.ci95),
+        "rms_error_mean" => (p.rms_error.clone(), m.rms.as_ref()?.ci95),
         _ => return None,
     })
 }
@@ -370,7 +375,8 @@ fn evaluate_inner(
             };
             ev.threshold = Some(w);
             let theirs = samples(other, name);
-            passed &= v > w;
+            let lower = crate::suite::check_form::lower_is_better(name);
+            passed &= if lower { v < w } else { v > w };
             let mut part = format!(
                 "{name}: {} = {shown} against {} = {}",
                 cfg.label,

@@ -141,7 +141,20 @@ pub fn assemble_staged(
         }
         let has_learners = results.iter().any(|r| !r.curves.is_empty());
         let figures = if pe.figures.is_empty() && has_learners {
-            vec![FigureSpec::default()]
+            // Prediction experiments plot their RMS error by default.
+            let predicts = results.iter().any(|r| {
+                r.curves
+                    .iter()
+                    .any(|c| c.metric == crate::suite::model::CurveMetric::RmsError)
+            });
+            vec![FigureSpec {
+                metric: if predicts {
+                    crate::suite::model::CurveMetric::RmsError
+                } else {
+                    Default::default()
+                },
+                ..FigureSpec::default()
+            }]
         } else {
             pe.figures.clone()
         };

@@ -21,7 +21,9 @@ pub const RANKING_TEST: &str = "Welch's two-sample t-test (unequal variances, tw
 /// The ranked metric of an experiment: `return_final_mean` when every learner has
 /// returns (episode budgets), otherwise `final_mean`.
 pub fn ranked_metric(learners: &[&Metrics]) -> &'static str {
-    if !learners.is_empty() && learners.iter().all(|m| m.returns.is_some()) {
+    if !learners.is_empty() && learners.iter().all(|m| m.rms.is_some()) {
+        "rms_error_mean"
+    } else if !learners.is_empty() && learners.iter().all(|m| m.returns.is_some()) {
         "return_final_mean"
     } else {
         "final_mean"
@@ -30,8 +32,9 @@ pub fn ranked_metric(learners: &[&Metrics]) -> &'static str {
 
 /// The value and per-repetition values of the ranked metric.
 fn values<'a>(m: &'a Metrics, metric: &str) -> (f64, &'a [f64]) {
-    match (metric, &m.returns) {
-        ("return_final_mean", Some(r)) => (r.final_mean, &m.per_repetition.return_final),
+    match (metric, &m.returns, &m.rms) {
+        ("rms_error_mean", _, Some(r)) => (r.mean, &m.per_repetition.rms_error),
+        ("return_final_mean", Some(r), _) => (r.final_mean, &m.per_repetition.return_final),
         _ => (m.final_mean, &m.per_repetition.final_),
     }
 }
@@ -54,6 +57,12 @@ pub fn rank(
     }
     let ms: Vec<&Metrics> = learners.iter().map(|(_, m)| *m).collect();
     let metric = ranked_metric(&ms);
+    // Lower is better for an error: ranked by the negated values.
+    let sign = if crate::suite::check_form::lower_is_better(metric) {
+        -1.0
+    } else {
+        1.0
+    };
     let most = learners
         .iter()
         .map(|(r, _)| r.repetitions)
@@ -62,7 +71,7 @@ pub fn rank(
     learners.sort_by(|a, b| {
         (b.0.repetitions == most)
             .cmp(&(a.0.repetitions == most))
-            .then(values(b.1, metric).0.total_cmp(&values(a.1, metric).0))
+            .then((sign * values(b.1, metric).0).total_cmp(&(sign * values(a.1, metric).0)))
     });
     let fewer = learners.iter().any(|(r, _)| r.repetitions < most);
     let best = learners[0];
@@ -87,9 +96,10 @@ pub fn rank(
     for ((r, m), test) in peers.iter().zip(&tests) {
         let (v, xs) = values(m, metric);
         let p_holm = test.map(|_| holm.next().unwrap_or(1.0));
+        let signed = |v: &[f64]| v.iter().map(|x| sign * x).collect::<Vec<f64>>();
         let poi = compare::probability_of_improvement_ci(
-            best_xs,
-            xs,
+            &signed(best_xs),
+            &signed(xs),
             seed,
             &format!("{experiment}/{}/poi/{}", best.0.id, r.id),
             resamples,
@@ -113,19 +123,26 @@ pub fn rank(
             .filter(|c| c.significant != Some(true))
             .map(|c| c.config.clone()),
     );
-    let what = if metric == "return_final_mean" {
+    let what = if metric == "rms_error_mean" {
+        "rms_error_mean (RMS error against the true values, averaged over the experiment's episodes)"
+    } else if metric == "return_final_mean" {
         "return_final_mean (mean return per episode over the final episodes)"
     } else {
         "final_mean (mean reward per timestep over the final segment)"
     };
     let runner = comparisons.first();
+    let order = if sign < 0.0 {
+        "lowest first"
+    } else {
+        "highest first"
+    };
     Some(Ranking {
         criterion: if fewer {
             format!(
-                "{what}, highest first, among the configurations with {most} repetitions; those with fewer follow"
+                "{what}, {order}, among the configurations with {most} repetitions; those with fewer follow"
             )
         } else {
-            format!("{what}, highest first")
+            format!("{what}, {order}")
         },
         order: learners.iter().map(|(r, _)| r.id.clone()).collect(),
         best: best.0.id.clone(),

@@ -150,6 +150,9 @@ pub struct Metrics {
     /// Return per episode (episode budgets only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub returns: Option<ReturnMetrics>,
+    /// The RMS error against the true values (prediction learners only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rms: Option<RmsMetrics>,
     /// Per-repetition values, in repetition order.
     pub per_repetition: PerRepetition,
 }
@@ -173,6 +176,22 @@ pub struct ReturnMetrics {
     pub sd: Option<f64>,
 }
 
+/// The RMS error of a prediction learner's estimates against the true values, over the
+/// non-terminal states, unweighted: each repetition's errors after the episodes
+/// `episodes[0] ..= episodes[1]` averaged (`mean`), and its error after the last episode
+/// (`final_mean`); then the mean across repetitions with an interval. Lower is better.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RmsMetrics {
+    /// The episodes averaged, 1-based, inclusive.
+    pub episodes: [u64; 2],
+    pub mean: f64,
+    pub ci95: Option<[f64; 2]>,
+    pub sd: Option<f64>,
+    /// After the last episode.
+    pub final_mean: f64,
+    pub final_ci95: Option<[f64; 2]>,
+}
+
 /// Per-repetition scalar summaries, in repetition order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PerRepetition {
@@ -194,6 +213,9 @@ pub struct PerRepetition {
     /// Mean return per episode over all episodes (episode budgets).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub return_all: Vec<f64>,
+    /// Prediction learners: the RMS error averaged over the experiment's `rms_episodes`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rms_error: Vec<f64>,
 }
 
 /// A curve at its plotted points.

@@ -61,6 +61,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             smoothing,
             indicators: vec![],
             evaluate: None,
+            rms_episodes: None,
             configs,
         }],
         checks: vec![],
@@ -278,6 +279,7 @@ fn rle_final_segment_spans_runs() {
         }],
         q: vec![],
         indicators: vec![],
+        rms: vec![],
     };
     acc.push(&Outcome::Learning(o));
     let m = acc.finish().metrics.unwrap();
@@ -407,6 +409,7 @@ fn full_size_configuration_is_fast() {
             episodes: vec![],
             q: vec![],
             indicators: vec![],
+            rms: vec![],
         }));
     }
     let r = acc.finish();

@@ -519,6 +519,7 @@ mod tests {
             n_states: q_len,
             n_actions: 1,
             max_sweeps: u32::MAX,
+            predicts: false,
         }
     }
 

@@ -39,6 +39,9 @@ pub struct Limits {
     pub(crate) n_actions: usize,
     /// Q-value iteration's `max_sweeps`.
     pub(crate) max_sweeps: u32,
+    /// A prediction learner: its table is `V` (one value per state) and it records one
+    /// RMS error per episode.
+    pub(crate) predicts: bool,
 }
 
 impl Limits {
@@ -53,7 +56,12 @@ impl Limits {
             budget: *b,
             dp: matches!(c.algorithm, AlgorithmSpec::QValueIteration(_)),
             max_steps: b.timesteps.unwrap_or(u64::MAX).min(by_episodes),
-            q_len: n_states.saturating_mul(n_actions),
+            q_len: if c.algorithm.predicts() {
+                n_states
+            } else {
+                n_states.saturating_mul(n_actions)
+            },
+            predicts: c.algorithm.predicts(),
             q_optional: c.algorithm.external().is_some(),
             indicators: Vec::new(),
             n_states,
@@ -82,7 +90,10 @@ impl Limits {
         } else {
             // At most a run and an episode per step (about 60 bytes in the worst form),
             // and a run per step of each indicator (a varint each).
-            let per_step = 60u64.saturating_add(10u64.saturating_mul(self.indicators.len() as u64));
+            // A prediction learner adds an RMS error (8 bytes) per episode.
+            let per_step = 60u64
+                .saturating_add(10u64.saturating_mul(self.indicators.len() as u64))
+                .saturating_add(if self.predicts { 8 } else { 0 });
             self.max_steps
                 .saturating_mul(per_step)
                 .saturating_add(q.saturating_mul(9))
@@ -124,6 +135,12 @@ impl Limits {
                         "a Q-table of {} values, expected {}",
                         l.q.len(),
                         self.q_len
+                    ))
+                } else if l.rms.len() as u64 != if self.predicts { e } else { 0 } {
+                    Some(format!(
+                        "{} RMS errors, expected {}",
+                        l.rms.len(),
+                        if self.predicts { e } else { 0 }
                     ))
                 } else if l.indicators.len() != self.indicators.len() {
                     Some(format!(

@@ -132,7 +132,7 @@ fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<
     values.sort_by(f64::total_cmp);
     values.dedup();
     let (lo, hi) = (values[0], values[values.len() - 1]);
-    let log = lo > 0.0 && hi / lo >= 8.0;
+    let log = lo > 0.0 && f.log_scale.unwrap_or(hi / lo >= 8.0);
     let tx = |x: f64| if log { x.log10() } else { x };
     let x_ticks: Vec<(f64, String)> = if log {
         values

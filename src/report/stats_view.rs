@@ -52,13 +52,19 @@ fn opt3(v: Option<f64>) -> String {
 /// The ranked metric's value and interval of a configuration.
 pub(crate) fn ranked(m: &Metrics, metric: &str) -> (f64, Option<[f64; 2]>) {
     match (metric, &m.returns) {
+        ("rms_error_mean", _) if m.rms.is_some() => {
+            let r = m.rms.as_ref().map(|r| (r.mean, r.ci95));
+            r.unwrap_or((m.final_mean, m.final_ci95))
+        }
         ("return_final_mean", Some(r)) => (r.final_mean, r.final_ci95),
         _ => (m.final_mean, m.final_ci95),
     }
 }
 
 pub(crate) fn metric_words(metric: &str) -> &'static str {
-    if metric == "return_final_mean" {
+    if metric == "rms_error_mean" {
+        "RMS error averaged over episodes"
+    } else if metric == "return_final_mean" {
         "return per episode over the final episodes"
     } else {
         "final mean reward per timestep"
@@ -250,6 +256,8 @@ fn ranking_criterion_note(e: &ExperimentResult) -> String {
         format!(
             "among the configurations with {most} repetitions; those with fewer are ranked after them and not compared, their means being too uncertain"
         )
+    } else if crate::suite::check_form::lower_is_better(&experiment_metric(e)) {
+        "lowest first".into()
     } else {
         "highest first".into()
     }

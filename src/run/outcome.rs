@@ -63,6 +63,8 @@ pub struct Recorder {
     /// Compiled indicators (usually none) and the table width they index with.
     indicators: Vec<Compiled>,
     n_actions: usize,
+    /// Prediction learners: the RMS error after every episode.
+    rms: Vec<f64>,
 }
 
 impl Recorder {
@@ -128,6 +130,24 @@ impl Recorder {
         self.ep_len = 0;
     }
 
+    /// As [`Self::end_episode`] for a prediction learner: the episode's end and the RMS
+    /// error of the estimates after it, recorded together (nothing for an empty episode).
+    pub fn end_episode_rms(&mut self, terminated: bool, rms: f64) {
+        let before = self.episodes.len();
+        self.end_episode(terminated);
+        if self.episodes.len() > before {
+            self.rms.push(rms);
+        }
+    }
+
+    /// Record the RMS error after the episode last closed (a prediction learner that
+    /// closes its episodes itself, e.g. through `Episode::collect`).
+    pub fn push_rms(&mut self, rms: f64) {
+        if self.rms.len() < self.episodes.len() {
+            self.rms.push(rms);
+        }
+    }
+
     /// Environment steps recorded so far.
     #[inline(always)]
     pub fn timesteps(&self) -> u64 {
@@ -147,7 +167,15 @@ impl Recorder {
             episodes: self.episodes,
             q,
             indicators: self.indicators.into_iter().map(Compiled::finish).collect(),
+            rms: self.rms,
         }
+    }
+
+    /// Finish a prediction learner's repetition: the estimates `v` (one per state) and
+    /// the RMS error `rms` they have now, recorded for a trailing partial episode.
+    pub fn finish_prediction(mut self, v: Vec<f64>, rms: f64) -> LearningOutcome {
+        self.end_episode_rms(false, rms);
+        self.finish(v)
     }
 }
 
@@ -158,11 +186,16 @@ pub struct LearningOutcome {
     pub rewards: RewardRuns,
     /// Every episode, in order.
     pub episodes: Vec<EpisodeRecord>,
-    /// The final Q-table, `q[s * n_actions + a]`.
+    /// The final Q-table, `q[s * n_actions + a]` (a prediction learner's: its state
+    /// values, `v[s]`).
     pub q: Vec<f64>,
     /// The suite's indicators, in their order: per timestep or per episode.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub indicators: Vec<IndicatorSeries>,
+    /// Prediction learners: the RMS error of the estimates against the true values
+    /// after every episode (one per episode; empty for control learners).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rms: Vec<f64>,
 }
 
 /// The Q-table at one sweep of value iteration.

@@ -8,7 +8,7 @@ use crate::suite::model::CheckSpec;
 use std::collections::BTreeMap;
 
 /// The metrics of learning configurations.
-pub const LEARNING_METRICS: [&str; 28] = [
+pub const LEARNING_METRICS: [&str; 32] = [
     "final_mean",
     "final_ci95_low",
     "final_ci95_high",
@@ -37,6 +37,10 @@ pub const LEARNING_METRICS: [&str; 28] = [
     "greedy_return",
     "greedy_optimal",
     "greedy_gap_to_optimum",
+    "rms_error_mean",
+    "rms_error_ci95_low",
+    "rms_error_ci95_high",
+    "rms_error_final",
 ];
 /// The metrics of Q-value iteration.
 pub const DP_METRICS: [&str; 4] = [
@@ -61,14 +65,21 @@ pub const METRICS: [&str; LEARNING_METRICS.len() + DP_METRICS.len()] = {
     out
 };
 /// The metrics with per-repetition values (so `significance` can test them).
-pub const TESTABLE_METRICS: [&str; 6] = [
+pub const TESTABLE_METRICS: [&str; 7] = [
     "final_mean",
     "auc_mean",
     "episodes_mean",
     "episode_length_mean",
     "return_final_mean",
     "return_mean",
+    "rms_error_mean",
 ];
+
+/// Whether lower values of metric `name` are better (the RMS errors of prediction): a
+/// check's `beats` then passes when the value is lower, and rankings put the lowest first.
+pub fn lower_is_better(name: &str) -> bool {
+    name.starts_with("rms_error")
+}
 
 /// Problems with a check's form that do not need results: `(field, message)`.
 pub fn form_problems(c: &CheckSpec) -> Vec<(String, String)> {

@@ -172,6 +172,8 @@ pub(crate) fn build_config(
         }
         Some(a) if a.needs_policy() => match pol_v {
             Some(v) => policy = Some(typed(v, "policy", prov, exp_path, problems)?),
+            // A prediction learner without a policy evaluates the uniformly random one.
+            None if a.predicts() => {}
             None => missing(problems, "policy", Problem { path: prov.map(&[Seg::Key("algorithm".into())], exp_path), message: "this algorithm learns from a behaviour policy: set `policy` (e.g. `{kind: epsilon_greedy, epsilon: 0.1}`)".into() }),
         },
         Some(a) => {
@@ -231,6 +233,17 @@ pub(crate) fn build_config(
     }
     if let Some(p) = &policy {
         relative_problems(p.problems(), "policy", prov, exp_path, problems);
+    }
+    // A prediction learner: a fixed policy whose true values the model determines.
+    if problems.len() == before
+        && let (Some(env), Some(a)) = (&env, &algorithm)
+        && a.predicts()
+    {
+        for (setting, rel, message) in
+            crate::run::algo::prediction::problems(env, policy.as_ref(), a.gamma())
+        {
+            relative_problems(vec![(rel, message)], &setting, prov, exp_path, problems);
+        }
     }
     if problems.len() > before {
         return None;

@@ -317,6 +317,7 @@ pub fn sweep_cost(env: &EnvSpec) -> (u64, u64) {
             p.n_actions,
         ),
         EnvSpec::Bandit(p) => bound(p.arms as u64, p.arms),
+        EnvSpec::RandomWalk(p) => bound(m(p.states, 2), 1),
     }
 }
 

@@ -352,7 +352,32 @@ pub fn load_plan_in(
         if let Some(spec) = &def.evaluate {
             problems.extend(evaluate::problems(spec, i, &configs));
         }
+        if let Some([first, last]) = def.rms_episodes {
+            let at = Path::root().key("experiments").index(i).key("rms_episodes");
+            let fewest = configs.iter().filter_map(|c| c.budget.episodes).min();
+            if first == 0 || first > last {
+                problems.push(Problem {
+                    path: at,
+                    message: format!(
+                        "expected episodes [first, last] with 1 <= first <= last, found [{first}, {last}]"
+                    ),
+                });
+            } else if let Some(n) = fewest.filter(|&n| last > n) {
+                problems.push(Problem {
+                    path: at,
+                    message: format!(
+                        "the last episode ({last}) is beyond the experiment's budget of {n} episodes"
+                    ),
+                });
+            } else if !configs.iter().any(|c| c.algorithm.predicts()) {
+                problems.push(Problem {
+                    path: at,
+                    message: "`rms_episodes` applies to prediction learners (td0, mc_prediction, n_step_td, td_lambda, true_online_td_lambda, offline_lambda_return), and this experiment has none".into(),
+                });
+            }
+        }
         experiments.push(PlannedExperiment {
+            rms_episodes: def.rms_episodes,
             evaluate: def.evaluate.clone(),
             indicators: def.indicators.clone(),
             id: def.id.clone(),

@@ -129,6 +129,12 @@ pub struct ExperimentDef {
     /// free of the selection's optimism.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evaluate: Option<EvaluateSpec>,
+    /// Prediction experiments: the episodes `[first, last]` (1-based, inclusive) whose
+    /// RMS errors each repetition averages for the `rms_error_mean` metric, its checks,
+    /// rankings and sensitivity figures (the book's Figures 7.2 and 12.3 to 12.8 average
+    /// the first 10: `[1, 10]`). Default: every episode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rms_episodes: Option<[u64; 2]>,
 }
 
 /// The evaluation stage of an experiment (tune, then evaluate).
@@ -175,6 +181,11 @@ pub struct FigureSpec {
     /// combination of the other swept parameters.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensitivity: Option<String>,
+    /// A sensitivity figure's x axis: logarithmic (`true`) or linear (`false`, as the
+    /// book's step-size figures). Default: logarithmic for a geometric sweep (positive
+    /// values spanning a factor of 8 or more), else linear.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_scale: Option<bool>,
     /// A performance profile instead of curves (Agarwal et al. 2021): for each threshold,
     /// the fraction of repetitions whose summary metric exceeds it, one line per
     /// configuration (those with the most repetitions, after `filter`).
@@ -204,6 +215,9 @@ pub enum CurveMetric {
     /// The fraction of repetitions in which an indicator (named by the figure's
     /// `indicator`) holds, against timesteps or episodes (Figures 2.2 and 6.5).
     Indicator,
+    /// Prediction learners: the RMS error of the estimated state values against the true
+    /// values, over the non-terminal states, after every episode (Example 6.2).
+    RmsError,
 }
 
 /// Smoothing of the plotted mean curves (the raw mean stays in the results).
@@ -384,7 +398,11 @@ pub struct CheckSpec {
     /// `greedy_optimal` (the fraction earning at least the DP optimum's average reward
     /// per timestep) and `greedy_gap_to_optimum`; or for Q-value iteration `sweeps`,
     /// `v_start`, `avg_reward_per_step`, `avg_reward_per_step_rollouts` (the greedy
-    /// rollouts' mean); the error of an unknown metric lists them all.
+    /// rollouts' mean); for prediction learners `rms_error_mean` (each repetition's RMS
+    /// error averaged over the experiment's `rms_episodes`), `rms_error_ci95_low`,
+    /// `rms_error_ci95_high` and `rms_error_final` (after the last episode), lower being
+    /// better (`beats` passes when the error is lower); the error of an unknown metric
+    /// lists them all.
     #[serde(default)]
     pub metric: Option<String>,
     /// Passes when the metric is strictly below this.

@@ -53,6 +53,9 @@ pub struct PlannedExperiment {
     /// The evaluation stage (tune, then evaluate), when the experiment asks for one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evaluate: Option<crate::suite::model::EvaluateSpec>,
+    /// Prediction experiments: the episodes whose RMS errors `rms_error_mean` averages.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rms_episodes: Option<[u64; 2]>,
 }
 
 /// One configuration: everything that determines its numbers, plus its labels.

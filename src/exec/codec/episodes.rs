@@ -278,6 +278,7 @@ pub(super) fn decode_shaped(r: &mut Reader, max_steps: u64) -> Option<LearningOu
         episodes,
         q: Vec::new(),
         indicators: Vec::new(),
+        rms: Vec::new(),
     })
 }
 
@@ -336,5 +337,6 @@ pub(super) fn decode_generic(r: &mut Reader, max_steps: u64) -> Option<LearningO
         episodes,
         q: Vec::new(),
         indicators: Vec::new(),
+        rms: Vec::new(),
     })
 }

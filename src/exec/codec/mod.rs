@@ -22,7 +22,10 @@
 //! control byte (dictionary index, bit 7 set when the low 48 bits are zero) and the low 6
 //! bytes, or `0xFF` and the 8 raw bytes. They end with the indicator series when the
 //! experiment records any (nothing at all otherwise): their count, then per series its
-//! run-length encoding ([`IndicatorSeries`]) as a count and varint run lengths.
+//! run-length encoding ([`IndicatorSeries`]) as a count and varint run lengths. A
+//! prediction learner's outcome continues with its RMS errors, one per episode: the
+//! indicator count (possibly 0) and series, then the RMS count and each value's 8 raw
+//! bytes.
 //!
 //! Decoding never trusts the bytes: every count is checked against the bytes left and
 //! against the step limit the caller derives from the configuration's budget, so a
@@ -49,7 +52,7 @@ pub fn encode(outcome: &Outcome) -> Vec<u8> {
                 encode_generic(l, &mut out);
             }
             encode_q(&l.q, &mut out);
-            encode_indicators(&l.indicators, &mut out);
+            encode_indicators(&l.indicators, &l.rms, &mut out);
             out
         }
         other => {
@@ -74,13 +77,30 @@ pub fn decode(payload: &[u8], max_steps: u64, max_q: usize) -> Option<Outcome> {
     };
     let q = decode_q(&mut r, max_q)?;
     let indicators = decode_indicators(&mut r, max_steps)?;
-    r.0.is_empty()
-        .then_some(Outcome::Learning(LearningOutcome { q, indicators, ..l }))
+    let rms = if r.0.is_empty() {
+        Vec::new()
+    } else {
+        let n = r.count(8)?;
+        if n == 0 || n as u64 > max_steps {
+            return None;
+        }
+        (0..n)
+            .map(|_| r.u64().map(f64::from_bits))
+            .collect::<Option<Vec<f64>>>()?
+    };
+    r.0.is_empty().then_some(Outcome::Learning(LearningOutcome {
+        q,
+        indicators,
+        rms,
+        ..l
+    }))
 }
 
-/// The indicator series, if any: count, then per series its run count and runs.
-fn encode_indicators(series: &[IndicatorSeries], out: &mut Vec<u8>) {
-    if series.is_empty() {
+/// The indicator series, if any: count, then per series its run count and runs; then
+/// the RMS errors, if any (their count and raw bytes, after an indicator count of 0 when
+/// there are no series).
+fn encode_indicators(series: &[IndicatorSeries], rms: &[f64], out: &mut Vec<u8>) {
+    if series.is_empty() && rms.is_empty() {
         return;
     }
     varint(out, series.len() as u64);
@@ -88,6 +108,12 @@ fn encode_indicators(series: &[IndicatorSeries], out: &mut Vec<u8>) {
         varint(out, s.runs.len() as u64);
         for &n in &s.runs {
             varint(out, n);
+        }
+    }
+    if !rms.is_empty() {
+        varint(out, rms.len() as u64);
+        for &x in rms {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
     }
 }
@@ -100,7 +126,8 @@ fn decode_indicators(r: &mut Reader, max_steps: u64) -> Option<Vec<IndicatorSeri
     }
     let k = r.count(1)?;
     if k == 0 {
-        return None;
+        // No series: the RMS errors must follow.
+        return (!r.0.is_empty()).then(Vec::new);
     }
     let mut out = Vec::with_capacity(k);
     for _ in 0..k {
@@ -172,6 +199,7 @@ mod tests {
             }],
             q: (0..300).map(|i| (i as f64).sqrt() * 1e-3 - 0.1).collect(),
             indicators: Vec::new(),
+            rms: Vec::new(),
         });
         let bytes = encode(&o);
         assert_eq!(bytes[0], b'G');
@@ -195,6 +223,25 @@ mod tests {
             );
         }
         assert!(decode(b"Zxyz", 10, 10).is_none());
+    }
+
+    #[test]
+    fn rms_errors_round_trip_with_and_without_indicators() {
+        let steps: Vec<(f64, bool)> = (0..30).map(|i| (0.0, i % 3 == 2)).collect();
+        let Outcome::Learning(mut l) = Outcome::Learning(recorded(&steps, vec![0.5; 7])) else {
+            unreachable!()
+        };
+        l.rms = (0..10).map(|i| 0.3 / (i as f64 + 1.0)).collect();
+        let o = Outcome::Learning(l.clone());
+        let bytes = encode(&o);
+        assert_eq!(decode(&bytes, 30, 7), Some(o));
+        assert!(decode(&bytes, 9, 7).is_none(), "more errors than steps");
+        for cut in 1..bytes.len() {
+            assert!(decode(&bytes[..cut], 30, 7) != Some(Outcome::Learning(l.clone())));
+        }
+        l.indicators = vec![IndicatorSeries { runs: vec![30] }];
+        let o = Outcome::Learning(l);
+        assert_eq!(round_trip(&o), o);
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub fn metric_name(m: CurveMetric) -> &'static str {
         CurveMetric::Episodes => "episodes",
         CurveMetric::Return => "return",
         CurveMetric::Indicator => "indicator",
+        CurveMetric::RmsError => "rms_error",
     }
 }
 

@@ -242,11 +242,13 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
         CurveMetric::Return => ("episode", "return per episode"),
         CurveMetric::Indicator if per_episode => ("episode", indicator_y.as_str()),
         CurveMetric::Indicator => ("timestep", indicator_y.as_str()),
+        CurveMetric::RmsError => ("episode", "RMS error (non-terminal states)"),
     };
     let title = f.title.clone().unwrap_or_else(|| match f.metric {
         CurveMetric::Reward => format!("{}: learning curves", e.title),
         CurveMetric::Episodes => format!("{}: episodes completed", e.title),
         CurveMetric::Return => format!("{}: return per episode", e.title),
+        CurveMetric::RmsError => format!("{}: RMS error", e.title),
         CurveMetric::Indicator => format!(
             "{}: {}",
             e.title,

@@ -17,11 +17,20 @@ pub mod double_q;
 pub mod expected_sarsa;
 pub mod external;
 pub mod greedy_eval;
+pub mod lambda_return;
+pub mod mc_prediction;
 pub mod monte_carlo;
 pub mod n_step;
+pub mod n_step_td;
+pub mod prediction;
+pub mod q_lambda;
 pub mod q_learning;
 pub mod sarsa;
+pub mod sarsa_lambda;
 pub mod step_size;
+pub mod td0;
+pub mod td_lambda;
+pub mod true_online_td_lambda;
 pub mod value_iteration;
 
 use crate::run::agent::{self, Agent, AgentFailure};
@@ -95,6 +104,22 @@ pub enum AlgorithmSpec {
     NStepQLearning(n_step::NStepParams),
     /// Monte Carlo control (n-step with the bootstrap removed).
     MonteCarlo(monte_carlo::MonteCarloParams),
+    /// Sarsa(lambda): SARSA with eligibility traces (accumulating, replacing or dutch).
+    SarsaLambda(sarsa_lambda::SarsaLambdaParams),
+    /// Watkins's Q(lambda): Q-learning with traces cut after an exploratory action.
+    QLambda(q_lambda::QLambdaParams),
+    /// Prediction: TD(0) estimates of a fixed policy's state values (optionally batch).
+    Td0(td0::Td0Params),
+    /// Prediction: constant-alpha Monte Carlo, every-visit or first-visit (optionally batch).
+    McPrediction(mc_prediction::McPredictionParams),
+    /// Prediction: n-step TD.
+    NStepTd(n_step_td::NStepTdParams),
+    /// Prediction: TD(lambda) with accumulating or replacing traces.
+    TdLambda(td_lambda::TdLambdaParams),
+    /// Prediction: true online TD(lambda) (dutch traces).
+    TrueOnlineTdLambda(true_online_td_lambda::TrueOnlineTdLambdaParams),
+    /// Prediction: the offline lambda-return algorithm.
+    OfflineLambdaReturn(lambda_return::LambdaReturnParams),
     /// A program of yours speaking the agent protocol (docs/agent-protocol.md); it chooses
     /// its own actions, so it takes no `policy`.
     External(external::ExternalParams),
@@ -126,6 +151,20 @@ impl AlgorithmSpec {
         !matches!(self, AlgorithmSpec::QValueIteration(_))
     }
 
+    /// Whether this algorithm is a prediction learner: it estimates the state values of a
+    /// fixed policy and is scored by its RMS error against the true values.
+    pub fn predicts(&self) -> bool {
+        matches!(
+            self,
+            AlgorithmSpec::Td0(_)
+                | AlgorithmSpec::McPrediction(_)
+                | AlgorithmSpec::NStepTd(_)
+                | AlgorithmSpec::TdLambda(_)
+                | AlgorithmSpec::TrueOnlineTdLambda(_)
+                | AlgorithmSpec::OfflineLambdaReturn(_)
+        )
+    }
+
     /// The parameters of an external agent, if this is one.
     pub fn external(&self) -> Option<&external::ExternalParams> {
         match self {
@@ -155,6 +194,14 @@ impl AlgorithmSpec {
             }
             AlgorithmSpec::MonteCarlo(p) => rate_and_discount(&p.learning_rate, p.gamma, &mut out),
             AlgorithmSpec::External(p) => p.problems(&mut out),
+            AlgorithmSpec::SarsaLambda(p) => p.problems(&mut out),
+            AlgorithmSpec::QLambda(p) => p.problems(&mut out),
+            AlgorithmSpec::Td0(p) => p.problems(&mut out),
+            AlgorithmSpec::McPrediction(p) => p.problems(&mut out),
+            AlgorithmSpec::NStepTd(p) => p.problems(&mut out),
+            AlgorithmSpec::TdLambda(p) => p.problems(&mut out),
+            AlgorithmSpec::TrueOnlineTdLambda(p) => p.problems(&mut out),
+            AlgorithmSpec::OfflineLambdaReturn(p) => p.problems(&mut out),
         }
         out
     }
@@ -170,10 +217,19 @@ impl AlgorithmSpec {
             AlgorithmSpec::NStepQLearning(p) => p.gamma,
             AlgorithmSpec::MonteCarlo(p) => p.gamma,
             AlgorithmSpec::External(p) => p.gamma.unwrap_or(1.0),
+            AlgorithmSpec::SarsaLambda(p) => p.gamma,
+            AlgorithmSpec::QLambda(p) => p.gamma,
+            AlgorithmSpec::Td0(p) => p.gamma,
+            AlgorithmSpec::McPrediction(p) => p.gamma,
+            AlgorithmSpec::NStepTd(p) => p.gamma,
+            AlgorithmSpec::TdLambda(p) => p.gamma,
+            AlgorithmSpec::TrueOnlineTdLambda(p) => p.gamma,
+            AlgorithmSpec::OfflineLambdaReturn(p) => p.gamma,
         }
     }
 
-    /// Run one repetition. `policy` is `Some` exactly when [`Self::needs_policy`].
+    /// Run one repetition. `policy` is `Some` when [`Self::needs_policy`] (a prediction
+    /// learner without one evaluates the uniformly random policy).
     /// All specs must be free of problems. An external agent runs through
     /// [`crate::run::agent::run`] instead (its process lives in `exec::agent`); here it
     /// yields a failed outcome saying so.
@@ -217,7 +273,12 @@ impl AlgorithmSpec {
                 stderr: String::new(),
             }),
             _ => {
-                let policy = policy.expect("a learning algorithm needs a behaviour policy");
+                // A prediction learner without a policy evaluates the uniformly random one.
+                let random = PolicySpec::Random(crate::run::policy::random::RandomParams {});
+                let policy = match policy {
+                    None if self.predicts() => &random,
+                    p => p.expect("a learning algorithm needs a behaviour policy"),
+                };
                 env.visit(LearnEnv {
                     algo: self,
                     policy,
@@ -268,6 +329,18 @@ impl AlgorithmSpec {
             AlgorithmSpec::DoubleQLearning(p) => double_q::run(p, env, policy, budget, rec, rng),
             AlgorithmSpec::NStepQLearning(p) => n_step::run(p, env, policy, budget, rec, rng),
             AlgorithmSpec::MonteCarlo(p) => monte_carlo::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::SarsaLambda(p) => sarsa_lambda::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::QLambda(p) => q_lambda::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::Td0(p) => td0::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::McPrediction(p) => mc_prediction::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::NStepTd(p) => n_step_td::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::TdLambda(p) => td_lambda::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::TrueOnlineTdLambda(p) => {
+                true_online_td_lambda::run(p, env, policy, budget, rec, rng)
+            }
+            AlgorithmSpec::OfflineLambdaReturn(p) => {
+                lambda_return::run(p, env, policy, budget, rec, rng)
+            }
         }
     }
 }

@@ -12,6 +12,7 @@
 pub mod bandit;
 pub mod grid_map;
 pub mod random_mdp;
+pub mod random_walk;
 pub mod tables;
 pub mod tabular_mdp;
 pub mod windy;
@@ -251,6 +252,8 @@ pub enum EnvSpec {
     RandomMdp(random_mdp::RandomMdpParams),
     /// A k-armed bandit: one state, episodes of one step (Sutton & Barto, chapter 2).
     Bandit(bandit::BanditParams),
+    /// A random walk with rewards at both ends (Sutton & Barto, Examples 6.2 and 7.1).
+    RandomWalk(random_walk::RandomWalkParams),
 }
 
 /// A computation generic over the concrete environment type (monomorphised).
@@ -268,6 +271,7 @@ impl EnvSpec {
             EnvSpec::TabularMdp(p) => p.problems(),
             EnvSpec::RandomMdp(p) => p.problems(),
             EnvSpec::Bandit(p) => p.problems(),
+            EnvSpec::RandomWalk(p) => p.problems(),
         }
     }
 
@@ -325,6 +329,7 @@ impl EnvSpec {
             EnvSpec::TabularMdp(p) => v.visit(&tabular_mdp::TabularMdp::new(p)),
             EnvSpec::RandomMdp(p) => v.visit(&random_mdp::RandomMdp::new(p)),
             EnvSpec::Bandit(p) => v.visit(&bandit::Bandit::new(p)),
+            EnvSpec::RandomWalk(p) => v.visit(&random_walk::RandomWalk::new(p)),
         }
     }
 

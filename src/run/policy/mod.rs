@@ -9,7 +9,9 @@
 //! variant in [`PolicySpec`].
 
 pub mod epsilon_greedy;
+pub mod fixed;
 pub mod greedy;
+pub mod random;
 pub mod softmax;
 pub mod ucb;
 
@@ -113,6 +115,11 @@ pub enum PolicySpec {
     Greedy(greedy::GreedyParams),
     /// Upper Confidence Bound: `argmax_a Q(s,a) + c * sqrt(ln N(s) / N(s,a))`.
     Ucb(ucb::UcbParams),
+    /// Every action of the state with equal probability (a fixed policy, for prediction).
+    Random(random::RandomParams),
+    /// A fixed policy given state by state (for prediction): an action or the
+    /// probabilities of the state's actions.
+    Fixed(fixed::FixedParams),
 }
 
 /// A computation generic over the concrete policy type (monomorphised).
@@ -122,6 +129,11 @@ pub trait PolicyVisitor {
 }
 
 impl PolicySpec {
+    /// Whether the policy ignores the values (so a prediction learner can evaluate it).
+    pub fn is_fixed(&self) -> bool {
+        matches!(self, PolicySpec::Random(_) | PolicySpec::Fixed(_))
+    }
+
     /// Semantic problems of the parameters: `(path relative to the spec, message)`.
     pub fn problems(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();
@@ -142,7 +154,8 @@ impl PolicySpec {
                     ));
                 }
             }
-            PolicySpec::Greedy(_) => {}
+            PolicySpec::Greedy(_) | PolicySpec::Random(_) => {}
+            PolicySpec::Fixed(p) => p.problems(&mut out),
             PolicySpec::Ucb(p) => {
                 if !(p.c.is_finite() && p.c >= 0.0) {
                     out.push((
@@ -164,6 +177,8 @@ impl PolicySpec {
             PolicySpec::Softmax(p) => v.visit(softmax::Softmax::new(p.tau, n_actions)),
             PolicySpec::Greedy(_) => v.visit(greedy::Greedy),
             PolicySpec::Ucb(p) => v.visit(ucb::Ucb::new(p.c, n_states, n_actions)),
+            PolicySpec::Random(_) => v.visit(random::Random),
+            PolicySpec::Fixed(p) => v.visit(fixed::Fixed::new(p, n_actions)),
         }
     }
 }

@@ -68,11 +68,13 @@ experiments:
   - id: figure_7_2
     title: "Figure 7.2: n-step TD on the 19-state walk"
     description: |
-      The RMS error averaged over the first 10 episodes and 100 repetitions, against
-      alpha, one line per n. Intermediate n learn fastest.
+      The RMS error averaged over the first 10 episodes, against alpha, one line per n.
+      Intermediate n learn fastest. 50 repetitions (the book: 100) here and in the
+      chapter-12 sweeps keep the suite within the default limit of 20 000 runs.
     environment: walk19
     algorithm: { kind: n_step_td, n: 1, alpha: 0.1 }
     episodes: 10
+    repetitions: 50
     rms_episodes: [1, 10]
     grid:
       algorithm.n: [1, 2, 4, 8, 16, 32, 64, 128, 256, 512]
@@ -89,6 +91,7 @@ experiments:
     environment: walk19
     algorithm: { kind: offline_lambda_return, lambda: 0, alpha: 0.1 }
     episodes: 10
+    repetitions: 50
     rms_episodes: [1, 10]
     grid: &lambda_grid
       - { algorithm.lambda: [0, 0.4], algorithm.alpha: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0] }
@@ -108,6 +111,7 @@ experiments:
     environment: walk19
     algorithm: { kind: td_lambda, lambda: 0, alpha: 0.1 }
     episodes: 10
+    repetitions: 50
     rms_episodes: [1, 10]
     grid: *lambda_grid
     figures:
@@ -120,6 +124,7 @@ experiments:
     environment: walk19
     algorithm: { kind: true_online_td_lambda, lambda: 0, alpha: 0.1 }
     episodes: 10
+    repetitions: 50
     rms_episodes: [1, 10]
     grid: *lambda_grid
     figures:

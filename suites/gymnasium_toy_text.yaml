@@ -2,7 +2,7 @@
 #
 # Gymnasium's toy-text environments (gymnasium 1.4.0) with their own state and action
 # numbers: a Q-table learned here is indexed as one learned with Gymnasium, and back
-# (docs/gymnasium.md). Run with `cargo run --release -- run suites/gymnasium_toy_text.yaml`.
+# (docs/src/gymnasium.md). Run with `cargo run --release -- run suites/gymnasium_toy_text.yaml`.
 name: gymnasium_toy_text
 title: "Gymnasium's toy-text tasks: FrozenLake, CliffWalking, Taxi and Blackjack"
 description: |

@@ -141,15 +141,31 @@ pub fn assemble_staged(
             }
         }
         let has_learners = results.iter().any(|r| !r.curves.is_empty());
-        // The default figure (every configuration's reward curves) comes first unless a
-        // listed figure plots curves already, or the suite says otherwise.
+        // The default figure (every configuration's curves: the RMS error of prediction
+        // experiments, the reward otherwise) comes first unless a listed figure plots
+        // curves already, or the suite says otherwise.
         let listed_curves = pe
             .figures
             .iter()
             .any(|f| f.sensitivity.is_none() && !f.performance_profile && !f.learned_policy);
         let mut figures = pe.figures.clone();
         if has_learners && pe.default_figure.unwrap_or(!listed_curves) {
-            figures.insert(0, FigureSpec::default());
+            let predicts = results.iter().any(|r| {
+                r.curves
+                    .iter()
+                    .any(|c| c.metric == crate::suite::model::CurveMetric::RmsError)
+            });
+            figures.insert(
+                0,
+                FigureSpec {
+                    metric: if predicts {
+                        crate::suite::model::CurveMetric::RmsError
+                    } else {
+                        Default::default()
+                    },
+                    ..FigureSpec::default()
+                },
+            );
         }
         let ranking = ranking::rank(
             &results,

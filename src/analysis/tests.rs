@@ -63,6 +63,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             indicators: vec![],
             evaluate: None,
             default_figure: None,
+            rms_episodes: None,
             configs,
         }],
         checks: vec![],
@@ -280,6 +281,7 @@ fn rle_final_segment_spans_runs() {
         }],
         q: vec![],
         indicators: vec![],
+        rms: vec![],
     };
     acc.push(&Outcome::Learning(o));
     let m = acc.finish().metrics.unwrap();
@@ -409,6 +411,7 @@ fn full_size_configuration_is_fast() {
             episodes: vec![],
             q: vec![],
             indicators: vec![],
+            rms: vec![],
         }));
     }
     let r = acc.finish();

@@ -127,6 +127,7 @@ fn plan() -> Plan {
                 indicators: vec![],
                 evaluate: None,
                 default_figure: None,
+                rms_episodes: None,
                 configs: vec![dp_config()],
             },
             PlannedExperiment {
@@ -164,6 +165,7 @@ fn plan() -> Plan {
                 configs: learners,
                 evaluate: None,
                 default_figure: None,
+                rms_episodes: None,
             },
         ],
         checks: vec![

@@ -10,7 +10,7 @@
 //! `is_slippery` action `a` moves in direction `a - 1`, `a`, `a + 1` (mod 4), each with
 //! probability `1 / 3` (Gymnasium's `P[s][a]` order). Gymnasium registers no time
 //! limit, so there is no default episode cap. How this differs from a `grid_map` cliff:
-//! `docs/gymnasium.md`.
+//! `docs/src/gymnasium.md`.
 //!
 //! Random numbers per step: one `uniform()` when `(s, a)` has more than one distinct
 //! outcome (slippery only).

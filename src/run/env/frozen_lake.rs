@@ -9,7 +9,7 @@
 //! moves in direction `a - 1`, `a`, `a + 1` (mod 4) with probabilities
 //! `(1 - success_rate) / 2`, `success_rate`, `(1 - success_rate) / 2` (Gymnasium's
 //! `P[s][a]` order; default `success_rate` 1/3). Episodes start uniformly on the `S`
-//! cells. The exact model is Gymnasium's `P` with duplicate outcomes merged (`docs/gymnasium.md`);
+//! cells. The exact model is Gymnasium's `P` with duplicate outcomes merged (`docs/src/gymnasium.md`);
 //! the default episode cap is Gymnasium's time limit, 100 steps (200 for the 8x8 map).
 //!
 //! Random numbers per step: one `uniform()` when `(s, a)` has more than one distinct

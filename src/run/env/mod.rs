@@ -15,6 +15,7 @@ pub mod cliff_walking;
 pub mod frozen_lake;
 pub mod grid_map;
 pub mod random_mdp;
+pub mod random_walk;
 pub mod tables;
 pub mod tabular_mdp;
 pub mod taxi;
@@ -263,6 +264,8 @@ pub enum EnvSpec {
     Taxi(taxi::TaxiParams),
     /// Gymnasium's Blackjack-v1 (gymnasium 1.4.0) with an exact model (infinite deck); states are the flattened observation.
     Blackjack(blackjack::BlackjackParams),
+    /// A random walk with rewards at both ends (Sutton & Barto, Examples 6.2 and 7.1).
+    RandomWalk(random_walk::RandomWalkParams),
 }
 
 /// A computation generic over the concrete environment type (monomorphised).
@@ -284,6 +287,7 @@ impl EnvSpec {
             EnvSpec::CliffWalking(p) => p.problems(),
             EnvSpec::Taxi(p) => p.problems(),
             EnvSpec::Blackjack(p) => p.problems(),
+            EnvSpec::RandomWalk(p) => p.problems(),
         }
     }
 
@@ -356,6 +360,7 @@ impl EnvSpec {
             EnvSpec::CliffWalking(p) => v.visit(&cliff_walking::CliffWalking::new(p)),
             EnvSpec::Taxi(p) => v.visit(&taxi::Taxi::new(p)),
             EnvSpec::Blackjack(p) => v.visit(&blackjack::Blackjack::new(p)),
+            EnvSpec::RandomWalk(p) => v.visit(&random_walk::RandomWalk::new(p)),
         }
     }
 

@@ -129,7 +129,14 @@ mod tests {
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         assert!(write(&dir.path().join("missing/a.txt"), b"x", true).is_err());
-        assert!(IN_FLIGHT.lock().unwrap().is_empty());
+        // No temporary of this test is still registered (other tests write beside it).
+        assert!(
+            !IN_FLIGHT
+                .lock()
+                .unwrap()
+                .iter()
+                .any(|t| t.starts_with(dir.path()))
+        );
     }
 
     #[test]

@@ -179,6 +179,23 @@ enum Command {
         #[command(flatten)]
         args: SuiteArgs,
     },
+    /// Write a suite environment's exact model on stdout: Gymnasium's `P` table as JSON
+    /// (`gymnasium-json`) or one line per outcome (`csv`:
+    /// state,action,probability,next_state,reward,terminal), to check your own code against
+    /// the model rlsuite uses.
+    #[command(name = "export-model", after_help = EXIT_CODES)]
+    ExportModel {
+        /// The suite file.
+        suite: String,
+        /// The environment's name in the suite (under `environments:`).
+        #[arg(long, value_name = "NAME")]
+        environment: String,
+        /// The format.
+        #[arg(long, value_enum, default_value = "gymnasium-json")]
+        format: rlsuite::cli::export::ModelFormat,
+        #[command(flatten)]
+        args: SuiteArgs,
+    },
     /// List environments, algorithms and policies with their parameters and defaults.
     #[command(after_help = EXIT_CODES)]
     List {
@@ -291,6 +308,7 @@ fn main() -> ExitCode {
     let suite_file = match &cli.command {
         Command::Run { suite, .. }
         | Command::Plan { suite, .. }
+        | Command::ExportModel { suite, .. }
         | Command::Verify { suite, .. } => Some(suite.clone()),
         _ => None,
     };
@@ -329,6 +347,19 @@ fn dispatch(command: Command) -> Result<i32, Error> {
     match command {
         Command::Schema => {
             print!("{}", suite::schema::suite_schema_text());
+            Ok(EXIT_OK)
+        }
+        Command::ExportModel {
+            suite: s,
+            environment,
+            format,
+            args,
+        } => {
+            let plan = load_plan_noted(&s, &args.load(&s)?)?;
+            print!(
+                "{}",
+                rlsuite::cli::export::export_model(&plan, &environment, format)?
+            );
             Ok(EXIT_OK)
         }
         Command::List { markdown } => {

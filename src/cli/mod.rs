@@ -2,6 +2,7 @@
 //! the checks the commands make before any work ([`guard`]), and what `run` says after
 //! it ([`outcome`]).
 
+pub mod export;
 pub mod guard;
 pub mod outcome;
 pub mod reference;

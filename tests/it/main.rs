@@ -17,6 +17,7 @@ mod browser;
 mod cli_outputs;
 mod docs;
 mod evaluate;
+mod export_model;
 mod first_contact;
 mod grades;
 mod gradescope_autograder;

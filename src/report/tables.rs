@@ -21,6 +21,10 @@ use crate::run::outcome::QSnapshot;
 /// The folder of the output folder the sidecar files are written in.
 pub const FOLDER: &str = "tables";
 
+/// The largest sidecar `rlsuite report` reads (a size named in a results file is checked
+/// against it before anything is allocated).
+pub const MAX_TABLE_BYTES: u64 = 8 << 30;
+
 /// The sidecar file of configuration `ci` (0-based) of experiment `experiment`.
 pub fn file_name(experiment: &str, ci: usize) -> String {
     format!("{FOLDER}/{experiment}-c{}-q.npy", ci + 1)
@@ -116,6 +120,12 @@ pub fn load(dir: &Path, results: &mut Results) -> Result<()> {
                 return Err(bad(format!("a table shape it cannot have: {:?}", t.shape)));
             }
             let size = header(t.shape).len() as u64 + (k * states * actions * 8) as u64;
+            if size > MAX_TABLE_BYTES {
+                return Err(bad(format!(
+                    "its shape {:?} implies {size} bytes, more than the {MAX_TABLE_BYTES} a table file may have",
+                    t.shape
+                )));
+            }
             let bytes = read_own(dir, &t.file, size).map_err(&bad)?;
             if crate::suite::seed::sha256_hex(&bytes) != t.sha256 {
                 return Err(bad(format!("`{}` does not match its SHA-256", t.file)));

@@ -150,6 +150,16 @@ fn large_tables_go_to_a_sidecar_that_report_reads_back_and_checks() {
         err.contains("expected the file `tables/dp-c1-q.npy`"),
         "{err}"
     );
+    // A shape implying a huge file is refused before anything is read or allocated.
+    std::fs::write(
+        out.join("results.json"),
+        text.replace("\"shape\": [2, 40000, 4]", "\"shape\": [2, 1000000000, 4]"),
+    )
+    .unwrap();
+    let o = rlsuite(d.path(), &["report", "out", "--force"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("a table file may have"), "{err}");
 }
 
 #[test]

@@ -172,46 +172,90 @@ pub fn rate(steps_per_sec: f64) -> String {
     }
 }
 
-/// `rlsuite list`: environments, algorithms and policies with their parameters and
-/// defaults, read from the same schema the suite files are checked against.
-pub fn list_text() -> String {
+/// One `kind:` of a section of the schema (an environment, algorithm or policy).
+pub(crate) struct Kind {
+    pub kind: String,
+    /// Its doc comment on one line.
+    pub doc: String,
+    pub params: Vec<Param>,
+}
+
+/// One parameter of a [`Kind`].
+pub(crate) struct Param {
+    pub name: String,
+    /// Its type in words (`number`, `standard|king`, `list of integer`).
+    pub ty: String,
+    pub default: Option<Value>,
+    /// Its doc comment on one line.
+    pub doc: String,
+}
+
+/// The environments, algorithms and policies of the suite schema, by section (titles
+/// in lower case), each with its parameters: what `rlsuite list` and the book's
+/// reference chapter show.
+pub(crate) fn kinds() -> Vec<(&'static str, Vec<Kind>)> {
     let root = suite_schema();
-    let mut s = String::new();
-    for (title, def) in [
+    [
         ("environments", "EnvSpec"),
         ("algorithms", "AlgorithmSpec"),
         ("policies", "PolicySpec"),
-    ] {
-        let _ = writeln!(s, "{title}:");
+    ]
+    .into_iter()
+    .map(|(title, def)| {
         let alts = definition(&root, def)
             .and_then(|d| d.get("oneOf"))
             .and_then(Value::as_array)
             .cloned()
             .unwrap_or_default();
-        for alt in alts {
-            let kind = alt
-                .pointer("/properties/kind/const")
-                .and_then(Value::as_str)
-                .unwrap_or("?");
-            let doc = alt.get("description").and_then(Value::as_str).unwrap_or("");
-            let _ = writeln!(s, "  {kind}: {}", first_line(doc));
-            if let Some(props) = alt.get("properties").and_then(Value::as_object) {
-                for (name, p) in props {
-                    if name == "kind" {
-                        continue;
-                    }
-                    let ty = type_name(p, &root);
-                    let default = p
-                        .get("default")
-                        .map(|d| format!(" = {}", d))
-                        .unwrap_or_default();
-                    let doc = p
-                        .get("description")
+        let kinds = alts
+            .iter()
+            .map(|alt| {
+                let doc = |v: &Value| {
+                    v.get("description")
                         .and_then(Value::as_str)
                         .map(first_line)
-                        .unwrap_or_default();
-                    let _ = writeln!(s, "      {name} ({ty}){default}  {doc}");
+                        .unwrap_or_default()
+                };
+                let params = alt
+                    .get("properties")
+                    .and_then(Value::as_object)
+                    .into_iter()
+                    .flatten()
+                    .filter(|(name, _)| *name != "kind")
+                    .map(|(name, p)| Param {
+                        name: name.clone(),
+                        ty: type_name(p, &root),
+                        default: p.get("default").cloned(),
+                        doc: doc(p),
+                    })
+                    .collect();
+                Kind {
+                    kind: alt
+                        .pointer("/properties/kind/const")
+                        .and_then(Value::as_str)
+                        .unwrap_or("?")
+                        .to_string(),
+                    doc: doc(alt),
+                    params,
                 }
+            })
+            .collect();
+        (title, kinds)
+    })
+    .collect()
+}
+
+/// `rlsuite list`: environments, algorithms and policies with their parameters and
+/// defaults, read from the same schema the suite files are checked against.
+pub fn list_text() -> String {
+    let mut s = String::new();
+    for (title, kinds) in kinds() {
+        let _ = writeln!(s, "{title}:");
+        for k in kinds {
+            let _ = writeln!(s, "  {}: {}", k.kind, k.doc);
+            for p in k.params {
+                let default = p.default.map(|d| format!(" = {d}")).unwrap_or_default();
+                let _ = writeln!(s, "      {} ({}){default}  {}", p.name, p.ty, p.doc);
             }
         }
         s.push('\n');
@@ -223,11 +267,11 @@ pub fn list_text() -> String {
 }
 
 /// A doc comment on one line (its lines joined).
-pub(crate) fn first_line(s: &str) -> String {
+fn first_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-pub(crate) fn type_name(p: &Value, root: &Value) -> String {
+fn type_name(p: &Value, root: &Value) -> String {
     if let Some(r) = p.get("$ref").and_then(Value::as_str) {
         let name = r.rsplit('/').next().unwrap_or(r);
         if let Some(d) = definition(root, name) {

@@ -58,6 +58,12 @@ pub fn quantile_sorted(sorted: &[f64], p: f64) -> f64 {
     sorted[lo] + frac * (sorted[lo + 1] - sorted[lo])
 }
 
+/// The 95% percentile interval of a bootstrap distribution (sorted in place).
+pub fn percentile_95(dist: &mut [f64]) -> [f64; 2] {
+    dist.sort_by(f64::total_cmp);
+    [quantile_sorted(dist, 0.025), quantile_sorted(dist, 0.975)]
+}
+
 /// The two-sided interval at `confidence` from a bootstrap distribution `dist` of the
 /// statistic `stat` of `data`: the percentile interval, or BCa (bias correction from the
 /// share of resamples below the estimate, acceleration from the jackknife). `None` when

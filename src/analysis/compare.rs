@@ -142,10 +142,7 @@ pub fn probability_of_improvement_ci(
         }
         dist.push(twice_wins as f64 / (2.0 * n as f64 * m as f64));
     }
-    dist.sort_by(f64::total_cmp);
-    let lo = bootstrap::quantile_sorted(&dist, 0.025);
-    let hi = bootstrap::quantile_sorted(&dist, 0.975);
-    Some((p, Some([lo, hi])))
+    Some((p, Some(bootstrap::percentile_95(&mut dist))))
 }
 
 /// The probability of improvement over pairs (`x[i]` against `y[i]`: the repetitions
@@ -183,10 +180,7 @@ pub fn paired_probability_of_improvement_ci(
         let twice: u64 = (0..n).map(|_| score[rng.below(n)]).sum();
         dist.push(twice as f64 / (2.0 * n as f64));
     }
-    dist.sort_by(f64::total_cmp);
-    let lo = bootstrap::quantile_sorted(&dist, 0.025);
-    let hi = bootstrap::quantile_sorted(&dist, 0.975);
-    Some((p, Some([lo, hi])))
+    Some((p, Some(bootstrap::percentile_95(&mut dist))))
 }
 
 /// Holm's step-down adjustment of `p` (in the given order): the `i`-th smallest becomes

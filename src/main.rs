@@ -453,11 +453,13 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             let st = status::scan(&plan, &cache, &counts);
             let rerun = guard::rerun_prefix(&s, &args.set, args.allow_large, cache.dir());
             print!("{}", st.text(cache.dir(), &rerun));
+            let batches = rlsuite::exec::adaptive::scan(&plan, &cache, &counts)?;
+            print!("{}", batches.text(&rerun));
             let stages = rlsuite::exec::evaluate::scan(&plan, &cache, &counts)?;
             print!("{}", stages.text(&rerun));
             let (files, bytes) = status::size_of(cache.dir());
             println!("cache size: {files} files, {bytes} bytes");
-            Ok(if st.complete() && stages.complete() {
+            Ok(if st.complete() && batches.complete() && stages.complete() {
                 EXIT_OK
             } else {
                 EXIT_CHECK_FAILED

@@ -12,6 +12,7 @@ use crate::suite::model::{CurveMetric, IntervalMethod, Smoothing, StatisticsOpti
 use crate::suite::plan::{Plan, PlannedExperiment, RunConfig};
 use std::collections::BTreeMap;
 
+#[derive(Clone)]
 struct LearningAcc {
     reward: Option<CurveAcc>,
     episodes_curve: Option<EpisodesAcc>,
@@ -37,6 +38,7 @@ struct LearningAcc {
 }
 
 /// Aggregates one configuration's repetitions online, in repetition order.
+#[derive(Clone)]
 pub struct ConfigAccumulator {
     id: String,
     /// The configuration's identity in bootstrap seeds (`<id>/evaluation` for the

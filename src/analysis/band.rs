@@ -167,6 +167,7 @@ impl BandSamples {
 /// Where a configuration's curve bands come from: Student-t, or a bootstrap seeded by
 /// `"<experiment>/<config id>/band/<curve>"` (`<config id>/evaluation` for an evaluation
 /// stage; `<curve>`: `reward`, `episodes`, `return`, `indicator/<name>`).
+#[derive(Clone)]
 pub(crate) struct BandOrigin {
     bootstrap: bool,
     seed: u64,

@@ -28,6 +28,7 @@ pub fn plot_indices(len: usize, points: usize) -> Vec<usize> {
 
 /// Accumulates one curve: per-index running sums and counts (repetition order) plus a
 /// Welford accumulator of the smoothed values at each plotted point.
+#[derive(Clone)]
 pub(super) struct CurveAcc {
     pub(super) metric: CurveMetric,
     pub(super) indicator: Option<CurveIndicator>,
@@ -251,6 +252,7 @@ impl CurveAcc {
 }
 
 /// Episodes completed by each plotted timestep: Welford per point.
+#[derive(Clone)]
 pub(super) struct EpisodesAcc {
     pub(super) x: Vec<u64>,
     pub(super) points: Vec<Welford>,

@@ -79,6 +79,7 @@ pub struct LearnedTable {
 }
 
 /// Evaluates each repetition's final table as it arrives, in repetition order.
+#[derive(Clone)]
 pub struct LearnedAcc {
     /// `None` when the environment is too large to evaluate.
     env: Option<EnvSpec>,

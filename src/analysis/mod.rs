@@ -42,6 +42,7 @@ pub mod evaluation;
 pub mod grading;
 pub mod learned;
 pub mod ranking;
+pub mod sequential;
 pub mod results;
 pub mod smoothing;
 pub mod stats;
@@ -202,6 +203,7 @@ pub fn assemble_staged(
             smoothing: pe.smoothing.clone(),
             configs: results,
             ranking,
+            adaptive: None,
         });
     }
     let check_results =

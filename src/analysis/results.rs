@@ -70,6 +70,10 @@ pub struct ExperimentResult {
     /// group of configurations that differ only in their environment.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub aggregates: Vec<crate::analysis::aggregate::Aggregate>,
+    /// Repetitions decided by the evidence: every look's tests, and why each
+    /// configuration stopped (when the experiment is adaptive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<crate::analysis::sequential::Sequential>,
 }
 
 /// One configuration's results.

@@ -53,6 +53,7 @@ fn plan(configs: Vec<RunConfig>, smoothing: Smoothing, points: usize) -> Plan {
             statistics: Default::default(),
         },
         experiments: vec![PlannedExperiment {
+            adaptive: None,
             id: "e".into(),
             title: "E".into(),
             description: String::new(),
@@ -665,6 +666,7 @@ fn checks_require_significance_and_read_interval_bounds() {
         ranking: None,
         evaluation: None,
         aggregates: vec![],
+        adaptive: None,
     };
     let exps = [ex];
     let beats = |level: Option<f64>| {

@@ -8,7 +8,7 @@ use crate::exec::cache::Cache;
 use crate::exec::status;
 use crate::suite::plan::Plan;
 
-/// `--merge N`: whether every tuning and evaluation repetition of `plan` is in `cache`.
+/// `--merge N`: whether every tuning (with every adaptive batch) and evaluation repetition of `plan` is in `cache`.
 /// If not, says on stderr which shards miss which (with `rerun`, the command line that
 /// computes them) and that no report is written.
 pub fn merge_complete(plan: &Plan, cache: &Cache, n: u32, rerun: &str) -> Result<bool> {
@@ -21,6 +21,16 @@ pub fn merge_complete(plan: &Plan, cache: &Cache, n: u32, rerun: &str) -> Result
             "error: cannot merge: {} of {} repetitions are missing from {}; no report written",
             st.total() - st.done(),
             st.total(),
+            cache.dir().display()
+        );
+        return Ok(false);
+    }
+    // Adaptive experiments: every batch their tests asked for.
+    let batches = crate::exec::adaptive::scan(plan, cache, &[n])?;
+    if !batches.complete() {
+        eprint!("{}", batches.text(rerun));
+        eprintln!(
+            "error: cannot merge: an adaptive experiment's later batches are missing from {} (each depends on the tests of the one before: run the shards again to compute them); no report written",
             cache.dir().display()
         );
         return Ok(false);

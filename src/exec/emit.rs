@@ -3,10 +3,11 @@
 //!
 //! Both run `rlsuite run SUITE --shard I/N --cache DIR` for every shard and then
 //! `rlsuite run SUITE --cache DIR --merge N`, which computes nothing, fails naming any
-//! shard whose repetitions are missing, and writes the report. A suite with evaluation
-//! stages (tune, then evaluate) runs the shards twice: the second pass finds every
-//! tuning repetition in the cache and computes the evaluation repetitions
-//! ([`crate::exec::evaluate`]).
+//! shard whose repetitions are missing, and writes the report. A suite with adaptive
+//! experiments or evaluation stages runs the shards several times ([`passes`]): each
+//! pass finds what the one before computed in the cache and computes what it decides
+//! (an adaptive experiment's next batch, [`crate::exec::adaptive`]; the evaluation
+//! repetitions, [`crate::exec::evaluate`]).
 
 use crate::suite::plan::Plan;
 use std::path::Path;
@@ -122,19 +123,18 @@ echo "submitted shards: job array $array (0-{last}){second_note}; merge: job ${{
             last = last,
             threads = self.threads,
             merge = self.merge_args(),
-            second_note = if crate::exec::evaluate::has_stages(plan) {
-                ", the second pass (evaluation stages) after job array $first"
-            } else {
-                ""
+            second_note = match passes(plan) {
+                1 => String::new(),
+                k => format!(", then {} more passes, each after the one before (later batches of adaptive experiments, evaluation stages)", k - 1),
             },
-            second = if crate::exec::evaluate::has_stages(plan) {
-                format!(
+            second = (2..=passes(plan))
+                .map(|pass| format!(
                     r#"
-# Tune, then evaluate: a second pass of the shards, once the first has finished, computes
-# the evaluation repetitions (the tuning ones come from the cache).
-first=$array
+# Pass {pass}: the shards again, once the pass before has finished: each computes its share
+# of what the repetitions before it decide (an adaptive experiment's next batch, an
+# evaluation stage); the repetitions already computed come from the cache.
 # shellcheck disable=SC2086
-array=$(sbatch --parsable $SBATCH_ARGS --job-name={name}-evaluate --array=0-{last} --dependency=afterok:$array \
+array=$(sbatch --parsable $SBATCH_ARGS --job-name={name}-pass{pass} --array=0-{last} --dependency=afterok:$array \
   --cpus-per-task={threads} --output=logs/%x-%A_%a.out <<'EOF'
 #!/usr/bin/env bash
 exec "${{RLSUITE:-rlsuite}}" run {suite_args} --shard slurm --cache {cache} --threads {threads} --quiet
@@ -147,16 +147,14 @@ array=${{array%%;*}}
                     threads = self.threads,
                     suite_args = self.suite_args(),
                     cache = self.cache(),
-                )
-            } else {
-                String::new()
-            },
+                ))
+                .collect::<String>(),
         )
     }
 
     /// A GNU parallel command line (one job per shard on this machine; add
     /// `--sshlogin` for several machines sharing the cache folder) and the merge.
-    /// With evaluation stages the shards run twice (the second pass computes them).
+    /// The shards run [`passes`] times.
     pub fn parallel(&self, plan: &Plan) -> String {
         let shards = format!(
             "parallel --halt now,fail=1 rlsuite run {suite} --shard {{}}/{n} --cache {cache} --threads {threads} --quiet ::: $(seq 0 {last}) \\\n",
@@ -167,13 +165,27 @@ array=${{array%%;*}}
             last = self.shards.saturating_sub(1),
         );
         let mut s = shards.clone();
-        if crate::exec::evaluate::has_stages(plan) {
+        for _ in 1..passes(plan) {
             s.push_str("  && ");
             s.push_str(&shards);
         }
         s.push_str(&format!("  && rlsuite {}\n", self.merge_args()));
         s
     }
+}
+
+/// How many passes of the shard commands a plan needs: one, plus one per later batch of
+/// its longest adaptive experiment (each batch depends on the tests of the one before),
+/// plus one for evaluation stages (they depend on every tuning repetition).
+pub fn passes(plan: &Plan) -> u32 {
+    let batches = plan
+        .experiments
+        .iter()
+        .filter_map(|e| e.adaptive.as_ref())
+        .map(|a| crate::analysis::sequential::Design::new(a).looks() - 1)
+        .max()
+        .unwrap_or(0);
+    1 + batches + u32::from(crate::exec::evaluate::has_stages(plan))
 }
 
 #[cfg(test)]

@@ -129,16 +129,16 @@ fn execute_counted(
         .map(|s| u64::from(s.repetitions))
         .sum();
     progress.set_total(all.len() as u64 + stage_reps);
-    let (results, mut stats) = run_units_with(plan, &units, &all, opts, Sink::Analyse, progress)?;
-    let mut grouped = Vec::with_capacity(plan.experiments.len());
-    let mut it = results.into_iter();
-    for e in &plan.experiments {
-        grouped.push(it.by_ref().take(e.configs.len()).collect());
-    }
+    // Adaptive experiments go on in batches until their tests are over.
+    let (grouped, sequential, mut stats) =
+        crate::exec::adaptive::run_tuning(plan, opts, progress)?;
     // Tune, then evaluate: the selected configurations on fresh repetitions.
     let (evaluated, more) = crate::exec::evaluate::run_stages(plan, &grouped, opts, progress)?;
     stats.add(&more);
     let mut results = analysis::assemble_staged(plan, grouped, evaluated);
+    for (e, s) in results.experiments.iter_mut().zip(sequential) {
+        e.adaptive = s;
+    }
     crate::exec::agent::sandbox::record(plan, &mut results);
     Ok((results, stats))
 }
@@ -183,6 +183,14 @@ pub fn compute_shard(plan: &Plan, opts: &RunOptions, shard: Shard) -> Result<Run
         .filter(|&i| of[i] == shard.index && seen.insert(units[i].key.as_str()))
         .collect();
     let mut stats = run_units(plan, &units, &mine, opts, Sink::CacheOnly)?.1;
+    // The adaptive experiments' later batches the cache now determines.
+    let (more, pending) = crate::exec::adaptive::compute_shard_batches(plan, opts, shard)?;
+    stats.add(&more);
+    for id in pending {
+        eprintln!(
+            "shard {shard}: the next batch of the adaptive experiment `{id}` waits for repetitions of other shards (its tests decide it); run this shard again once every shard has finished"
+        );
+    }
     // The evaluation stages whose selection the cache now determines.
     let (more, pending) = crate::exec::evaluate::compute_shard_stages(plan, opts, shard)?;
     stats.add(&more);
@@ -242,6 +250,27 @@ pub(crate) fn run_units_with(
     sink: Sink,
     progress: &Reporter,
 ) -> Result<(Vec<ConfigResult>, RunStats)> {
+    let (results, _, stats) = run_units_carrying(plan, units, todo, opts, sink, progress, None)?;
+    Ok((results, stats))
+}
+
+/// Accumulators carried from one batch of repetitions to the next (adaptive
+/// experiments, `exec::adaptive`): per configuration in plan order, the accumulator
+/// that has taken repetitions `0..next` and goes on with `next`.
+pub(crate) type Carry = Vec<Option<(u32, ConfigAccumulator)>>;
+
+/// As [`run_units_with`]; configurations with a `carry` entry resume its accumulator
+/// (their units in `todo` start at its `next`), and the accumulators are handed back
+/// after their results are taken, to go on with the next batch.
+pub(crate) fn run_units_carrying(
+    plan: &Plan,
+    units: &[Unit],
+    todo: &[usize],
+    opts: &RunOptions,
+    sink: Sink,
+    progress: &Reporter,
+    carry: Option<Carry>,
+) -> Result<(Vec<ConfigResult>, Carry, RunStats)> {
     let threads = thread_count(opts).min(todo.len().max(1));
     let start = Instant::now();
     let n_jobs = plan
@@ -271,8 +300,28 @@ pub(crate) fn run_units_with(
         window: 2 * threads + 2,
         claim: Mutex::new(Claim::default()),
         wake: Condvar::new(),
-        jobs: (0..n_jobs)
-            .map(|_| Mutex::new(JobState::default()))
+        keep: carry
+            .iter()
+            .flatten()
+            .map(|c| c.is_some())
+            .chain(std::iter::repeat(false))
+            .take(n_jobs)
+            .collect(),
+        jobs: carry
+            .unwrap_or_default()
+            .into_iter()
+            .chain(std::iter::repeat_with(|| None))
+            .take(n_jobs)
+            .map(|c| {
+                Mutex::new(match c {
+                    Some((next_rep, acc)) => JobState {
+                        next_rep,
+                        acc: Some(acc),
+                        ..JobState::default()
+                    },
+                    None => JobState::default(),
+                })
+            })
             .collect(),
         counters: Counters::default(),
         progress,
@@ -300,16 +349,21 @@ pub(crate) fn run_units_with(
         return Err(Error::Internal(why));
     }
     let mut results = Vec::new();
+    let mut carried: Carry = Vec::new();
     if sink == Sink::Analyse {
         let mut job = 0;
         for e in &plan.experiments {
             for c in &e.configs {
-                let st = jobs[job]
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .result
-                    .take();
-                results.push(match st {
+                let mut st = jobs[job].lock().unwrap_or_else(|e| e.into_inner());
+                let (taken, acc, next) = (st.result.take(), st.acc.take(), st.next_rep);
+                drop(st);
+                let carried_result = match (&taken, &acc) {
+                    // A carried configuration without new repetitions in this batch.
+                    (None, Some(a)) if next == c.repetitions => Some(a.clone().finish()),
+                    _ => None,
+                };
+                carried.push(acc.map(|a| (next, a)));
+                results.push(match taken.or(carried_result) {
                     Some(r) => r,
                     // A configuration without repetitions.
                     None if c.repetitions == 0 => ConfigAccumulator::new(plan, e, c).finish(),
@@ -332,7 +386,7 @@ pub(crate) fn run_units_with(
         wall: start.elapsed(),
         threads,
     };
-    Ok((results, stats))
+    Ok((results, carried, stats))
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -370,6 +424,9 @@ struct Pipeline<'a> {
     claim: Mutex<Claim>,
     wake: Condvar,
     jobs: Vec<Mutex<JobState>>,
+    /// Per configuration: keep its accumulator after its result is taken (carried to a
+    /// next batch).
+    keep: Vec<bool>,
     counters: Counters,
     progress: &'a Reporter,
     warnings: Mutex<Vec<String>>,
@@ -501,7 +558,12 @@ impl Pipeline<'_> {
             self.consumed(1);
             st = lock(job);
             if st.next_rep == u.config.repetitions {
-                st.result = Some(acc.finish());
+                if self.keep[u.job] {
+                    st.result = Some(acc.clone().finish());
+                    st.acc = Some(acc);
+                } else {
+                    st.result = Some(acc.finish());
+                }
             } else {
                 st.acc = Some(acc);
             }

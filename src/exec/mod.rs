@@ -9,6 +9,8 @@
 //! * [`shard`] — the plan as work units and their balanced division into shards.
 //! * [`evaluate`] — the evaluation stage of tune-then-evaluate experiments, planned from
 //!   the tuning results and run after them (also in shards, `status` and `--merge`).
+//! * [`adaptive`] — adaptive experiments' batches of repetitions, each decided by the
+//!   tests of the one before (run, in shards, `status` and `--merge`).
 //! * [`cache`] — the per-repetition, content-addressed cache; [`pack`] the files its
 //!   entries live in, [`codec`] their compact encoding.
 //! * [`agent`] — external agents: their processes and the line protocol.
@@ -18,6 +20,7 @@
 //!
 //! Imports run one way: `exec` uses `suite`, `run` and `analysis`; `run` uses none of them.
 
+pub mod adaptive;
 pub mod agent;
 pub mod cache;
 pub mod codec;
@@ -26,7 +29,7 @@ pub mod evaluate;
 pub mod executor;
 pub mod limits;
 pub mod pack;
-mod progress;
+pub(crate) mod progress;
 pub mod prune;
 pub mod shard;
 pub mod status;

@@ -46,8 +46,12 @@ pub fn prune(dir: &Path, plans: &[&Plan], dry_run: bool) -> std::io::Result<Prun
         for u in shard::units(p) {
             keep.extend(cache::raw_key(&u.key));
         }
-        // Evaluation stages' entries, whatever they select.
-        for k in crate::exec::evaluate::possible_keys(p) {
+        // Evaluation stages' entries, whatever they select; adaptive experiments' later
+        // batches, whatever their tests decide.
+        for k in crate::exec::evaluate::possible_keys(p)
+            .into_iter()
+            .chain(crate::exec::adaptive::possible_keys(p))
+        {
             keep.extend(cache::raw_key(&k));
         }
         marks.insert(plan_id(p));

@@ -28,7 +28,7 @@ pub struct Unit<'a> {
     pub key: String,
 }
 
-/// Every unit of the plan, in plan order.
+/// Every unit of the plan, in plan order (of an adaptive experiment, the first batch).
 pub fn units(plan: &Plan) -> Vec<Unit<'_>> {
     let mut out = Vec::new();
     let mut job = 0;
@@ -41,7 +41,13 @@ pub fn units(plan: &Plan) -> Vec<Unit<'_>> {
                 Some(ind) => format!("{}\nindicators={ind}", c.cache_identity()),
                 None => c.cache_identity().into_owned(),
             };
-            for rep in 0..c.repetitions {
+            // An adaptive experiment's later batches depend on its tests
+            // (`exec::adaptive`): the plan's units are its first batch.
+            let reps = match &e.adaptive {
+                Some(a) if c.algorithm.learns() => c.repetitions.min(a.min),
+                _ => c.repetitions,
+            };
+            for rep in 0..reps {
                 out.push(Unit {
                     job,
                     experiment: e,

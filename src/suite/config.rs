@@ -343,10 +343,7 @@ pub(crate) fn build_config(
         .and_then(Value::as_str)
         .unwrap_or_default()
         .to_string();
-    let id = format!(
-        "c{}",
-        &sha256_hex(format!("{canonical}\nrepetitions={repetitions}").as_bytes())[..10]
-    );
+    let id = config_id(&canonical, repetitions);
     Some(RunConfig {
         id,
         label: String::new(),
@@ -406,3 +403,12 @@ fn typed<T: serde::de::DeserializeOwned>(
         }
     }
 }
+
+/// A configuration's id: from its canonical parameters and its repetition count.
+pub(crate) fn config_id(canonical: &str, repetitions: u32) -> String {
+    format!(
+        "c{}",
+        &sha256_hex(format!("{canonical}\nrepetitions={repetitions}").as_bytes())[..10]
+    )
+}
+

@@ -7,6 +7,7 @@
 //! file, the line and column where it has one ([`path::locate`]) and the path inside the
 //! suite.
 
+pub mod adaptive;
 pub mod agent;
 pub mod agent_folder;
 pub mod check_form;
@@ -358,6 +359,37 @@ pub fn load_plan_in(
         if let Some(spec) = &def.evaluate {
             problems.extend(evaluate::problems(spec, i, &configs));
         }
+        // `--set repetitions=N` on an adaptive experiment: N fixed repetitions instead.
+        let forced_reps = forced.iter().find(|(scope, path, _, _)| {
+            scope.is_none_or(|s| s == i) && path.0 == [Seg::Key("repetitions".into())]
+        });
+        let adaptive_spec = match (&def.adaptive, forced_reps) {
+            (Some(_), Some((_, _, _, text))) => {
+                notes.push(format!(
+                    "`--set {text}` replaces the adaptive repetitions of experiment `{}`: it runs the repetitions set, fixed",
+                    def.id
+                ));
+                None
+            }
+            (spec, _) => spec.clone(),
+        };
+        if let Some(spec) = &adaptive_spec {
+            let own = if doc.pointer(&format!("/experiments/{i}/repetitions")).is_some() {
+                Some(at("experiments").index(i).key("repetitions"))
+            } else if grid_keys.iter().any(|k| k == "repetitions") {
+                Some(at("experiments").index(i).key("grid"))
+            } else {
+                None
+            };
+            problems.extend(adaptive::problems(
+                spec,
+                i,
+                &configs,
+                own,
+                def.evaluate.is_some(),
+            ));
+            adaptive::apply(spec, &mut configs);
+        }
         if let Some([first, last]) = def.rms_episodes {
             let at = Path::root().key("experiments").index(i).key("rms_episodes");
             let fewest = configs.iter().filter_map(|c| c.budget.episodes).min();
@@ -383,6 +415,7 @@ pub fn load_plan_in(
             }
         }
         experiments.push(PlannedExperiment {
+            adaptive: adaptive_spec,
             rms_episodes: def.rms_episodes,
             evaluate: def.evaluate.clone(),
             indicators: def.indicators.clone(),

@@ -136,12 +136,44 @@ pub struct ExperimentDef {
     /// free of the selection's optimism.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evaluate: Option<EvaluateSpec>,
+    /// Repetitions decided by the evidence: the configurations run in batches, and after
+    /// each batch every pair not yet told apart is tested (a group-sequential procedure,
+    /// `docs/src/statistics.md#repetitions-decided-by-the-evidence`); a configuration stops
+    /// when all its comparisons are decided, the experiment when all are or every
+    /// configuration has `max` repetitions. Replaces `repetitions` (the experiment and its
+    /// grid may not set them; the suite's `defaults` are overridden).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<AdaptiveSpec>,
     /// Prediction experiments: the episodes `[first, last]` (1-based, inclusive) whose
     /// RMS errors each repetition averages for the `rms_error_mean` metric, its checks,
     /// rankings and sensitivity figures (the book's Figures 7.2 and 12.3 to 12.8 average
     /// the first 10: `[1, 10]`). Default: every episode.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rms_episodes: Option<[u64; 2]>,
+}
+
+/// Repetitions decided by the evidence (see `ExperimentDef::adaptive`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveSpec {
+    /// Repetitions of every configuration before the first test (at least 2).
+    pub min: u32,
+    /// The most repetitions of any configuration.
+    pub max: u32,
+    /// Repetitions added to each undecided configuration after each test.
+    pub batch: u32,
+    /// The family-wise error rate over all pairs and all looks (default 0.05).
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// The per-repetition metric compared, higher or (for `rms_error_mean`) lower being
+    /// better: `final_mean`, `auc_mean`, `return_final_mean`, `return_mean`,
+    /// `rms_error_mean`. Default: the metric the experiment's ranking uses.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metric: Option<String>,
+}
+
+fn default_alpha() -> f64 {
+    0.05
 }
 
 /// The evaluation stage of an experiment (tune, then evaluate).

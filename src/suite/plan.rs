@@ -61,6 +61,11 @@ pub struct PlannedExperiment {
     /// The evaluation stage (tune, then evaluate), when the experiment asks for one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evaluate: Option<crate::suite::model::EvaluateSpec>,
+    /// Repetitions decided by the evidence: every learning configuration's `repetitions`
+    /// is the spec's `max`, of which the executor runs as many as the tests ask for
+    /// ([`crate::exec::adaptive`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<crate::suite::model::AdaptiveSpec>,
     /// Prediction experiments: the episodes whose RMS errors `rms_error_mean` averages.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rms_episodes: Option<[u64; 2]>,

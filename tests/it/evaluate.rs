@@ -315,7 +315,7 @@ fn emitted_scripts_run_the_shards_twice_before_the_merge() {
     let text = stdout(&o);
     assert_eq!(text.matches("--array=0-2").count(), 2, "{text}");
     assert!(
-        text.contains("-evaluate --array=0-2 --dependency=afterok:$array"),
+        text.contains("-pass2 --array=0-2 --dependency=afterok:$array"),
         "{text}"
     );
 }

@@ -459,11 +459,13 @@ fn dispatch(command: Command) -> Result<i32, Error> {
             print!("{}", stages.text(&rerun));
             let (files, bytes) = status::size_of(cache.dir());
             println!("cache size: {files} files, {bytes} bytes");
-            Ok(if st.complete() && batches.complete() && stages.complete() {
-                EXIT_OK
-            } else {
-                EXIT_CHECK_FAILED
-            })
+            Ok(
+                if st.complete() && batches.complete() && stages.complete() {
+                    EXIT_OK
+                } else {
+                    EXIT_CHECK_FAILED
+                },
+            )
         }
         Command::Cache {
             action:

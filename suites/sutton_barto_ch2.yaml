@@ -53,6 +53,18 @@ experiments:
         metric: indicator
         indicator: optimal_action
 
+  - id: testbed_adaptive
+    title: "Figure 2.2's comparison with repetitions decided by the evidence"
+    description: |
+      The same three methods, but instead of a fixed 2000 problems each, 50 at first and
+      50 more at a time while a pair is undecided, at most 2000. Every configuration runs
+      on the same problems (repetition r is problem r), so each pair is compared with the
+      paired t-test on the average reward over all 1000 steps; the error rate over every
+      pair and look is at most 5%.
+    adaptive: { min: 50, max: 2000, batch: 50, alpha: 0.05, metric: auc_mean }
+    grid:
+      policy.epsilon: [0.0, 0.01, 0.1]
+
 checks:
   - name: "epsilon 0.1 collects more reward than the greedy method"
     experiment: testbed

@@ -413,7 +413,10 @@ mod tests {
         t.look(&[Some(&a), Some(&b), None]);
         let s = t.finish(&[12, 12, 6]);
         assert_eq!(
-            s.configs.iter().map(|c| c.reason.as_str()).collect::<Vec<_>>(),
+            s.configs
+                .iter()
+                .map(|c| c.reason.as_str())
+                .collect::<Vec<_>>(),
             ["max", "max", "failed"]
         );
         let ends: Vec<(&str, Option<&str>)> = s

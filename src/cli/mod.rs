@@ -101,6 +101,18 @@ pub fn plan_text(plan: &Plan) -> String {
                 group(exp_transitions)
             );
         }
+        if let Some(a) = &e.adaptive {
+            let d = crate::analysis::sequential::Design::new(a);
+            let _ = writeln!(
+                s,
+                "  adaptive: {} repetitions of each, then {} more at a time while a comparison is undecided, at most {} (the runs and steps above); {} looks at error rate {}",
+                a.min,
+                a.batch,
+                a.max,
+                d.looks(),
+                a.alpha
+            );
+        }
         if let Some(spec) = &e.evaluate {
             let (_, steps, bound) = crate::suite::evaluate::bound(e);
             let _ = writeln!(

@@ -279,6 +279,10 @@ impl<'p> Walk<'p> {
     }
 }
 
+/// The tuning results by experiment (plan order), the adaptive experiments' records, and
+/// what was run.
+pub(crate) type Tuned = (Vec<Vec<ConfigResult>>, Vec<Option<Sequential>>, RunStats);
+
 /// Run every tuning repetition the plan needs: the whole plan, with each adaptive
 /// experiment's batches until its tests are over. Returns the results by experiment,
 /// the adaptive experiments' records, and what was run.
@@ -286,7 +290,7 @@ pub(crate) fn run_tuning(
     plan: &Plan,
     opts: &RunOptions,
     progress: &Reporter,
-) -> Result<(Vec<Vec<ConfigResult>>, Vec<Option<Sequential>>, RunStats)> {
+) -> Result<Tuned> {
     let mut walk = Walk::new(plan);
     let mut stats = RunStats::default();
     loop {
@@ -319,7 +323,13 @@ fn presence(cache: &Cache, units: &[shard::Unit], todo: &[usize]) -> Vec<bool> {
 }
 
 /// The units of `todo` that belong to plan experiment `x` (by the batch's `jobs`).
-fn of_experiment(walk: &Walk, units: &[shard::Unit], jobs: &[usize], todo: &[usize], x: usize) -> Vec<usize> {
+fn of_experiment(
+    walk: &Walk,
+    units: &[shard::Unit],
+    jobs: &[usize],
+    todo: &[usize],
+    x: usize,
+) -> Vec<usize> {
     let e = walk.plan.experiments.len();
     let mut first = 0;
     let mut bounds = Vec::with_capacity(e + 1);
@@ -372,7 +382,12 @@ impl AdaptiveStatus {
             return String::new();
         }
         let mut s = String::from("adaptive experiments (repetitions decided by the evidence):\n");
-        let w = self.experiments.iter().map(|e| e.0.len()).max().unwrap_or(0);
+        let w = self
+            .experiments
+            .iter()
+            .map(|e| e.0.len())
+            .max()
+            .unwrap_or(0);
         for (id, st) in &self.experiments {
             match st {
                 BatchState::Done { looks } => s.push_str(&format!(

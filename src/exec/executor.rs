@@ -130,8 +130,7 @@ fn execute_counted(
         .sum();
     progress.set_total(all.len() as u64 + stage_reps);
     // Adaptive experiments go on in batches until their tests are over.
-    let (grouped, sequential, mut stats) =
-        crate::exec::adaptive::run_tuning(plan, opts, progress)?;
+    let (grouped, sequential, mut stats) = crate::exec::adaptive::run_tuning(plan, opts, progress)?;
     // Tune, then evaluate: the selected configurations on fresh repetitions.
     let (evaluated, more) = crate::exec::evaluate::run_stages(plan, &grouped, opts, progress)?;
     stats.add(&more);

@@ -14,6 +14,7 @@
 //! custom templates stay simple. Nothing in the outputs depends on the clock, the
 //! machine or absolute paths.
 
+mod adaptive_view;
 mod aggregate_view;
 mod evaluation_view;
 pub mod feedback;
@@ -69,6 +70,14 @@ pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
     (
         "_evaluation.html.tera",
         include_str!("../../templates/_evaluation.html.tera"),
+    ),
+    (
+        "_adaptive.md.tera",
+        include_str!("../../templates/_adaptive.md.tera"),
+    ),
+    (
+        "_adaptive.html.tera",
+        include_str!("../../templates/_adaptive.html.tera"),
     ),
     (
         "report.html.tera",

@@ -126,7 +126,10 @@ pub fn problems(
         {
             bad(
                 at.key("metric"),
-                format!("`{m}` is a prediction learner's metric, and `{}` is not one", c.label),
+                format!(
+                    "`{m}` is a prediction learner's metric, and `{}` is not one",
+                    c.label
+                ),
             );
         }
     }

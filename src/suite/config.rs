@@ -411,4 +411,3 @@ pub(crate) fn config_id(canonical: &str, repetitions: u32) -> String {
         &sha256_hex(format!("{canonical}\nrepetitions={repetitions}").as_bytes())[..10]
     )
 }
-

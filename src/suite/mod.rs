@@ -374,7 +374,10 @@ pub fn load_plan_in(
             (spec, _) => spec.clone(),
         };
         if let Some(spec) = &adaptive_spec {
-            let own = if doc.pointer(&format!("/experiments/{i}/repetitions")).is_some() {
+            let own = if doc
+                .pointer(&format!("/experiments/{i}/repetitions"))
+                .is_some()
+            {
                 Some(at("experiments").index(i).key("repetitions"))
             } else if grid_keys.iter().any(|k| k == "repetitions") {
                 Some(at("experiments").index(i).key("grid"))

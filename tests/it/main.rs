@@ -9,6 +9,7 @@
 
 mod common;
 
+mod adaptive;
 mod agent_protocol;
 mod agents;
 mod aggregates;

@@ -128,6 +128,7 @@ fn plan() -> Plan {
                 evaluate: None,
                 default_figure: None,
                 rms_episodes: None,
+                adaptive: None,
                 configs: vec![dp_config()],
             },
             PlannedExperiment {
@@ -166,6 +167,7 @@ fn plan() -> Plan {
                 evaluate: None,
                 default_figure: None,
                 rms_episodes: None,
+                adaptive: None,
             },
         ],
         checks: vec![

@@ -404,6 +404,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "figures_note": note,
             "stats": crate::report::stats_view::experiment(results, e),
             "evaluation": crate::report::evaluation_view::experiment(e, figs),
+            "adaptive": crate::report::adaptive_view::experiment(e),
             "aggregates": crate::report::aggregate_view::experiment(e, results.statistics.resamples),
             "figures_note_md": md_text(&note),
         }));

@@ -183,6 +183,33 @@ pub fn paired_probability_of_improvement_ci(
     Some((p, Some(bootstrap::percentile_95(&mut dist))))
 }
 
+/// The 95% percentile bootstrap interval of the mean paired difference `mean(x - y)`:
+/// `resamples` resamples of whole pairs (as `scipy.stats.bootstrap((x, y), ...,
+/// paired=True, method="percentile")`), seeded by `seed` and `what`. `None` with fewer
+/// than two pairs, unequal lengths or no resamples.
+pub fn paired_difference_ci(
+    x: &[f64],
+    y: &[f64],
+    seed: u64,
+    what: &str,
+    resamples: u32,
+) -> Option<[f64; 2]> {
+    if x.len() != y.len() || x.len() < 2 || resamples == 0 {
+        return None;
+    }
+    let d: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - b).collect();
+    let n = d.len();
+    let mut rng = bootstrap::generator(seed, what);
+    let mut dist = Vec::with_capacity(resamples as usize);
+    let mut pick = Vec::with_capacity(n);
+    for _ in 0..resamples {
+        pick.clear();
+        pick.extend((0..n).map(|_| d[rng.below(n)]));
+        dist.push(crate::analysis::sum::mean(&pick));
+    }
+    Some(bootstrap::percentile_95(&mut dist))
+}
+
 /// Holm's step-down adjustment of `p` (in the given order): the `i`-th smallest becomes
 /// `max_{j <= i} min(1, (m - j + 1) p_(j))` (as `statsmodels`' `multipletests(method="holm")`).
 pub fn holm(p: &[f64]) -> Vec<f64> {

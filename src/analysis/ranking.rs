@@ -128,10 +128,29 @@ pub fn rank(
                 resamples,
             )
         };
+        let (difference_ci95, difference_bootstrap_ci95) = if paired(r) {
+            (
+                stats::paired_ci95(best_xs, xs),
+                compare::paired_difference_ci(
+                    best_xs,
+                    xs,
+                    seed,
+                    &format!("{experiment}/{}/difference/{}", best.0.id, r.id),
+                    resamples,
+                ),
+            )
+        } else {
+            (
+                stats::welch_ci95(&stats::summarize(best_xs), &stats::summarize(xs)),
+                None,
+            )
+        };
         comparisons.push(Comparison {
             config: r.id.clone(),
             test: if paired(r) { "paired" } else { "welch" }.to_string(),
             difference: best_v - v,
+            difference_ci95,
+            difference_bootstrap_ci95,
             t: test.map(|t| t.t).filter(|t| t.is_finite()),
             df: test.map(|t| t.df).filter(|d| d.is_finite()),
             p_value: test.map(|t| t.p_value),

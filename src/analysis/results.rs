@@ -374,6 +374,14 @@ pub struct Comparison {
     pub config: String,
     /// Best's mean minus the other's.
     pub difference: f64,
+    /// Its 95% interval from the test's own form: Welch's (independent repetitions) or the
+    /// paired t interval of the mean difference (paired).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub difference_ci95: Option<[f64; 2]>,
+    /// Paired comparisons: the 95% percentile bootstrap interval of the mean paired
+    /// difference (whole pairs resampled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub difference_bootstrap_ci95: Option<[f64; 2]>,
     pub t: Option<f64>,
     pub df: Option<f64>,
     /// Welch's two-sided p-value, uncorrected.

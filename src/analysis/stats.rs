@@ -446,6 +446,36 @@ pub fn welch_test(a: &Welford, b: &Welford) -> Option<WelchTest> {
     Some(WelchTest { t, df, p_value: p })
 }
 
+/// The 95% interval of `mean(a) - mean(b)` that goes with Welch's test: the difference
+/// plus or minus the 0.975 t quantile at the Welch-Satterthwaite degrees of freedom times
+/// its standard error (as `scipy.stats.ttest_ind(a, b, equal_var=False)
+/// .confidence_interval()`). `None` with fewer than two observations in either sample or
+/// zero spread in both.
+pub fn welch_ci95(a: &Welford, b: &Welford) -> Option<[f64; 2]> {
+    let (va, vb) = (a.variance()?, b.variance()?);
+    let (na, nb) = (a.count() as f64, b.count() as f64);
+    let (sa, sb) = (va / na, vb / nb);
+    let se2 = sa + sb;
+    if se2 <= 0.0 {
+        return None;
+    }
+    let df = se2 * se2 / (sa * sa / (na - 1.0) + sb * sb / (nb - 1.0));
+    let h = t_quantile_975(df) * se2.sqrt();
+    let d = a.mean() - b.mean();
+    Some([d - h, d + h])
+}
+
+/// The 95% interval of the mean paired difference `mean(a - b)` that goes with the
+/// paired t-test (as `scipy.stats.ttest_rel(a, b).confidence_interval()`). `None` with
+/// fewer than two pairs or unequal lengths.
+pub fn paired_ci95(a: &[f64], b: &[f64]) -> Option<[f64; 2]> {
+    if a.len() != b.len() {
+        return None;
+    }
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    summarize(&d).ci95()
+}
+
 /// The paired t-test of `mean(a - b) == 0`, two-sided, on equally many observations
 /// paired by index (as `scipy.stats.ttest_rel`). `None` with fewer than two pairs or
 /// unequal lengths; with zero spread of the differences, the p-value is 1 for a zero mean

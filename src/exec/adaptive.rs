@@ -286,11 +286,7 @@ pub(crate) type Tuned = (Vec<Vec<ConfigResult>>, Vec<Option<Sequential>>, RunSta
 /// Run every tuning repetition the plan needs: the whole plan, with each adaptive
 /// experiment's batches until its tests are over. Returns the results by experiment,
 /// the adaptive experiments' records, and what was run.
-pub(crate) fn run_tuning(
-    plan: &Plan,
-    opts: &RunOptions,
-    progress: &Reporter,
-) -> Result<Tuned> {
+pub(crate) fn run_tuning(plan: &Plan, opts: &RunOptions, progress: &Reporter) -> Result<Tuned> {
     let mut walk = Walk::new(plan);
     let mut stats = RunStats::default();
     loop {

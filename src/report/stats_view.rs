@@ -175,8 +175,15 @@ pub fn experiment(results: &Results, e: &ExperimentResult) -> Value {
                     "label_md": crate::report::view::markdown::md_text(&label(&c.config)),
                     "value": f3(v),
                     "ci": ci(vci),
-                    "difference": f3(c.difference),
-                    "p": p_text(c.p_value),
+                    "difference": match c.difference_ci95 {
+                        Some(i) => format!("{} {}", f3(c.difference), ci(Some(i))),
+                        None => f3(c.difference),
+                    },
+                    "p": match (c.p_value, c.test.as_str()) {
+                        (Some(_), "paired") => format!("{} (paired)", p_text(c.p_value)),
+                        (Some(_), _) => format!("{} (Welch)", p_text(c.p_value)),
+                        _ => p_text(c.p_value),
+                    },
                     "p_holm": p_text(c.p_holm),
                     "significant": match c.significant {
                         Some(true) => "yes",

@@ -167,6 +167,22 @@ fn paired_comparisons_match_scipy() {
         assert_eq!(poi, case["probability_of_improvement"].as_f64().unwrap());
         let [lo, hi] = ci.unwrap();
         assert!(lo <= poi && poi <= hi, "{name}: {poi} outside [{lo}, {hi}]");
+        // The intervals of the difference: the t forms exactly, the bootstrap of paired
+        // differences within its Monte Carlo error (20000 resamples each, other streams).
+        let pair = |k: &str| floats(&case[k]);
+        let [plo, phi] = stats::paired_ci95(&x, &y).unwrap();
+        close(plo, pair("paired_ci")[0], "paired CI low");
+        close(phi, pair("paired_ci")[1], "paired CI high");
+        let [wlo, whi] = stats::welch_ci95(&stats::summarize(&x), &stats::summarize(&y)).unwrap();
+        close(wlo, pair("welch_ci")[0], "Welch CI low");
+        close(whi, pair("welch_ci")[1], "Welch CI high");
+        let [blo, bhi] = compare::paired_difference_ci(&x, &y, 5, name, 20_000).unwrap();
+        let want = pair("bootstrap_ci");
+        let tol = 0.1 * (want[1] - want[0]);
+        assert!(
+            (blo - want[0]).abs() <= tol && (bhi - want[1]).abs() <= tol,
+            "{name}: bootstrap [{blo}, {bhi}] against scipy {want:?}"
+        );
     }
     assert!(stats::paired_test(&[1.0, 2.0], &[1.0]).is_none());
     assert!(stats::paired_test(&[1.0], &[0.0]).is_none());

@@ -278,3 +278,29 @@ fn set_repetitions_replaces_the_design_with_fixed_repetitions() {
         assert_eq!(c["repetitions"], 3);
     }
 }
+
+/// The error guarantee end to end: on the 10-armed testbed the discount does not matter
+/// (every episode is one step), so three configurations differing only in `gamma` are
+/// truly equal, with their own seeds on shared problems. Over 200 suite seeds, the
+/// procedure declares some pair of them different in at most about alpha of the runs.
+#[test]
+fn truly_equal_configurations_are_told_apart_in_at_most_alpha_of_suite_runs() {
+    let trials = 200;
+    let mut false_alarms = 0;
+    let mut looks = 0;
+    for seed in 0..trials {
+        let text = format!(
+            "name: equal\nseed: {seed}\nenvironments:\n  testbed: {{ kind: bandit, arms: 10, seed: {seed}, per_repetition: true }}\ndefaults:\n  environment: testbed\n  algorithm: {{ kind: q_learning, learning_rate: sample_average, gamma: 1.0 }}\n  policy: {{ kind: epsilon_greedy, epsilon: 0.1 }}\n  timesteps: 50\nreport:\n  smoothing: {{ method: none }}\n  points: 10\nexperiments:\n  - id: equal\n    adaptive: {{ min: 5, max: 60, batch: 5, metric: auc_mean }}\n    grid:\n      algorithm.gamma: [0.0, 0.5, 1.0]\n"
+        );
+        let plan = suite::load_plan_from_str("equal.yaml", &text, &LoadOptions::default()).unwrap();
+        let r = execute(&plan, 2);
+        let a = r.experiments[0].adaptive.as_ref().unwrap();
+        looks += a.looks.len();
+        false_alarms += usize::from(a.pairs.iter().any(|p| p.outcome == "different"));
+    }
+    // Every run went to the last look unless it (falsely) decided: 12 looks.
+    assert!(looks >= trials as usize * 10, "{looks}");
+    let rate = false_alarms as f64 / trials as f64;
+    let bound = 0.05 + 3.0 * (0.05f64 * 0.95 / trials as f64).sqrt();
+    assert!(rate <= bound, "{false_alarms} of {trials} runs declared a difference");
+}

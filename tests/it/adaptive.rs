@@ -302,5 +302,53 @@ fn truly_equal_configurations_are_told_apart_in_at_most_alpha_of_suite_runs() {
     assert!(looks >= trials as usize * 10, "{looks}");
     let rate = false_alarms as f64 / trials as f64;
     let bound = 0.05 + 3.0 * (0.05f64 * 0.95 / trials as f64).sqrt();
-    assert!(rate <= bound, "{false_alarms} of {trials} runs declared a difference");
+    assert!(
+        rate <= bound,
+        "{false_alarms} of {trials} runs declared a difference"
+    );
+}
+
+/// The committed suite's adaptive experiment (`suites/sutton_barto_ch2.yaml`,
+/// `testbed_adaptive`): Figure 2.2's order decided with far fewer than 2000 problems
+/// each, by paired tests, the same on 1 and 2 threads.
+#[test]
+fn the_ch2_suite_decides_figure_2_2_with_fewer_repetitions() {
+    let mut plan =
+        suite::load_plan("suites/sutton_barto_ch2.yaml", &LoadOptions::default()).unwrap();
+    plan.experiments.retain(|e| e.id == "testbed_adaptive");
+    let one = execute(&plan, 1);
+    let two = execute(&plan, 2);
+    assert_eq!(
+        serde_json::to_string(&one).unwrap(),
+        serde_json::to_string(&two).unwrap()
+    );
+    let e = &one.experiments[0];
+    let a = e.adaptive.as_ref().unwrap();
+    let id = |eps: f64| {
+        e.configs
+            .iter()
+            .find(|c| c.params["policy.epsilon"] == serde_json::json!(eps))
+            .unwrap()
+            .id
+            .clone()
+    };
+    let (g, s, l) = (id(0.0), id(0.01), id(0.1));
+    for (x, y, better) in [(&g, &s, &s), (&g, &l, &l), (&s, &l, &l)] {
+        let p = a
+            .pairs
+            .iter()
+            .find(|p| (&p.a, &p.b) == (x, y) || (&p.a, &p.b) == (y, x))
+            .unwrap();
+        assert_eq!(p.outcome, "different", "{p:?}");
+        assert_eq!(p.better.as_ref(), Some(better), "{p:?}");
+    }
+    assert!(
+        a.looks
+            .iter()
+            .all(|l| l.tests.iter().all(|t| t.test == "paired"))
+    );
+    for c in &a.configs {
+        assert_eq!(c.reason, "decided");
+        assert!(c.repetitions <= 500, "{c:?}");
+    }
 }

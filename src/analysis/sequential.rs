@@ -475,6 +475,7 @@ mod tests {
             .filter(|_| trial(&mut rng, d, &[0.0; 4]).0)
             .count();
         let rate = false_alarms as f64 / trials as f64;
+        eprintln!("{false_alarms} false alarms in {trials} trials ({rate})");
         // alpha plus three binomial standard errors.
         let bound = 0.05 + 3.0 * (0.05f64 * 0.95 / trials as f64).sqrt();
         assert!(rate <= bound, "false alarm rate {rate} > {bound}");
@@ -496,6 +497,7 @@ mod tests {
             used += u64::from(reps[0]);
         }
         let mean = used as f64 / trials as f64;
+        eprintln!("mean repetitions to tell 0 and 1 apart: {mean}");
         assert!(mean < 40.0, "mean repetitions {mean}");
     }
 }

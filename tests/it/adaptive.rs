@@ -32,6 +32,16 @@ fn execute(plan: &Plan, threads: usize) -> Results {
     executor::execute(plan, &opts).unwrap().0
 }
 
+/// The id of the experiment's configuration with `policy.epsilon = eps`.
+fn id_of(e: &rlsuite::analysis::ExperimentResult, eps: f64) -> String {
+    e.configs
+        .iter()
+        .find(|c| c.params["policy.epsilon"] == serde_json::json!(eps))
+        .unwrap()
+        .id
+        .clone()
+}
+
 #[test]
 fn batches_are_the_first_repetitions_and_looks_are_paired_tests_of_them() {
     let plan = plan();
@@ -88,14 +98,7 @@ fn batches_are_the_first_repetitions_and_looks_are_paired_tests_of_them() {
     }
     // The book's order at 500 steps: epsilon 0.1 ahead of both others, told apart early;
     // the greedy method and epsilon 0.01 are close (0.01 has barely explored yet).
-    let id = |eps: f64| {
-        e.configs
-            .iter()
-            .find(|c| c.params["policy.epsilon"] == serde_json::json!(eps))
-            .unwrap()
-            .id
-            .clone()
-    };
+    let id = |eps: f64| id_of(e, eps);
     let (g, s, l) = (id(0.0), id(0.01), id(0.1));
     let pair = |x: &str, y: &str| a.pairs.iter().find(|p| p.a == x && p.b == y).unwrap();
     for (x, y) in [(&g, &l), (&s, &l)] {
@@ -301,6 +304,7 @@ fn truly_equal_configurations_are_told_apart_in_at_most_alpha_of_suite_runs() {
     // Every run went to the last look unless it (falsely) decided: 12 looks.
     assert!(looks >= trials as usize * 10, "{looks}");
     let rate = false_alarms as f64 / trials as f64;
+    eprintln!("{false_alarms} of {trials} suite runs declared a difference");
     let bound = 0.05 + 3.0 * (0.05f64 * 0.95 / trials as f64).sqrt();
     assert!(
         rate <= bound,
@@ -324,14 +328,7 @@ fn the_ch2_suite_decides_figure_2_2_with_fewer_repetitions() {
     );
     let e = &one.experiments[0];
     let a = e.adaptive.as_ref().unwrap();
-    let id = |eps: f64| {
-        e.configs
-            .iter()
-            .find(|c| c.params["policy.epsilon"] == serde_json::json!(eps))
-            .unwrap()
-            .id
-            .clone()
-    };
+    let id = |eps: f64| id_of(e, eps);
     let (g, s, l) = (id(0.0), id(0.01), id(0.1));
     for (x, y, better) in [(&g, &s, &s), (&g, &l, &l), (&s, &l, &l)] {
         let p = a

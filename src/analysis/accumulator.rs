@@ -16,6 +16,9 @@ struct LearningAcc {
     reward: Option<CurveAcc>,
     episodes_curve: Option<EpisodesAcc>,
     returns: Option<CurveAcc>,
+    /// Steps per episode and cumulative reward, when a figure of the experiment plots them.
+    lengths_curve: Option<CurveAcc>,
+    cumulative: Option<CurveAcc>,
     /// One per indicator of the experiment, created at the first repetition.
     indicators: Vec<Option<CurveAcc>>,
     /// Prediction learners: the RMS error curve, and per repetition its average over
@@ -23,6 +26,10 @@ struct LearningAcc {
     rms: Option<CurveAcc>,
     rms_avg: Vec<f64>,
     rms_final: Vec<f64>,
+    /// Planning learners: per repetition, the planning updates and the updates until
+    /// optimal.
+    planning: Vec<u64>,
+    to_optimal: Vec<Option<u64>>,
     buf: Vec<f64>,
     finals: Vec<f64>,
     aucs: Vec<f64>,
@@ -56,6 +63,8 @@ pub struct ConfigAccumulator {
     layout: Option<GridLayout>,
     indicators: Vec<crate::run::indicator::IndicatorSpec>,
     rms_episodes: Option<[u64; 2]>,
+    /// Whether a figure plots steps per episode, cumulative reward.
+    wants: [bool; 2],
     pushed: u32,
     bands: band::BandOrigin,
     learning: LearningAcc,
@@ -105,16 +114,22 @@ impl ConfigAccumulator {
             layout,
             indicators: experiment.indicators.clone(),
             rms_episodes: experiment.rms_episodes,
+            wants: [CurveMetric::EpisodeLength, CurveMetric::CumulativeReward]
+                .map(|m| experiment.figures.iter().any(|f| f.metric == m)),
             pushed: 0,
             bands: band::BandOrigin::new(plan, experiment, config),
             learning: LearningAcc {
                 reward: None,
                 episodes_curve: None,
                 returns: None,
+                lengths_curve: None,
+                cumulative: None,
                 indicators: Vec::new(),
                 rms: None,
                 rms_avg: Vec::new(),
                 rms_final: Vec::new(),
+                planning: Vec::new(),
+                to_optimal: Vec::new(),
                 buf: Vec::new(),
                 finals: Vec::new(),
                 aucs: Vec::new(),
@@ -197,6 +212,10 @@ impl ConfigAccumulator {
             total as f64 / o.episodes.len() as f64
         });
         l.timesteps.push(len);
+        if let Some(p) = o.planning {
+            l.planning.push(p.updates);
+            l.to_optimal.push(p.updates_to_optimal);
+        }
         if self.budget_episodes.is_some() {
             // Return per episode: over the last `final_fraction` of this repetition's
             // episodes (at least one), and over all of them.
@@ -251,6 +270,44 @@ impl ConfigAccumulator {
             });
             let rets: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
             returns.push(&rets);
+        }
+
+        // Steps per episode (episode budgets), cumulative reward against timesteps.
+        if let (Some(n_ep), true) = (self.budget_episodes, self.wants[0]) {
+            let acc = l.lengths_curve.get_or_insert_with(|| {
+                CurveAcc::new(
+                    CurveMetric::EpisodeLength,
+                    n_ep as usize,
+                    self.points,
+                    &self.smoothing,
+                )
+                .with_band(self.bands.spec("episode_length"), self.bands.repetitions)
+            });
+            l.buf.clear();
+            l.buf.extend(o.episodes.iter().map(|e| e.length as f64));
+            acc.push(&l.buf);
+        }
+        if self.wants[1] {
+            let unsmoothed = Smoothing {
+                method: crate::suite::model::SmoothingMethod::None,
+                ..Smoothing::default()
+            };
+            let acc = l.cumulative.get_or_insert_with(|| {
+                CurveAcc::new(
+                    CurveMetric::CumulativeReward,
+                    axis,
+                    self.points,
+                    &unsmoothed,
+                )
+                .with_band(self.bands.spec("cumulative_reward"), self.bands.repetitions)
+            });
+            l.buf.clear();
+            let mut total = 0.0;
+            for r in o.rewards.iter().take(axis) {
+                total += r;
+                l.buf.push(total);
+            }
+            acc.push(&l.buf);
         }
 
         // RMS error curve and scalars (prediction learners).
@@ -332,6 +389,7 @@ impl ConfigAccumulator {
             let l = &mut self.learning;
             l.finals.clear();
             (l.reward, l.episodes_curve, l.returns, l.rms) = (None, None, None, None);
+            (l.lengths_curve, l.cumulative) = (None, None);
             l.rms_avg.clear();
         }
         let l = &self.learning;
@@ -370,8 +428,27 @@ impl ConfigAccumulator {
                     final_ci95: self.interval(&l.rms_final, "rms_error_final"),
                 }
             });
+            let planning = (!l.planning.is_empty()).then(|| {
+                let u: Vec<f64> = l.planning.iter().map(|&x| x as f64).collect();
+                let reached: Vec<f64> = l.to_optimal.iter().flatten().map(|&x| x as f64).collect();
+                let all = reached.len() == l.to_optimal.len();
+                PlanningMetrics {
+                    updates_total: l.planning.iter().sum(),
+                    updates_mean: stats::mean(&u),
+                    updates_ci95: self.interval(&u, "planning_updates"),
+                    optimal_reached: reached.len() as u32,
+                    updates_to_optimal_mean: all.then(|| stats::mean(&reached)),
+                    updates_to_optimal_ci95: if all {
+                        self.interval(&reached, "updates_to_optimal")
+                    } else {
+                        None
+                    },
+                    updates_to_optimal_median: if all { compare::median(&reached) } else { None },
+                }
+            });
             Metrics {
                 rms,
+                planning,
                 final_mean: f.mean(),
                 final_ci95: self.interval(&l.finals, "final"),
                 final_sd: f.variance().map(f64::sqrt),
@@ -397,6 +474,8 @@ impl ConfigAccumulator {
                     return_final: l.return_final.clone(),
                     return_all: l.return_all.clone(),
                     rms_error: l.rms_avg.clone(),
+                    planning_updates: l.planning.clone(),
+                    updates_to_optimal: l.to_optimal.clone(),
                 },
             }
         });
@@ -416,6 +495,12 @@ impl ConfigAccumulator {
             curves.push(c.finish());
         }
         if let Some(c) = l.rms {
+            curves.push(c.finish());
+        }
+        if let Some(c) = l.lengths_curve {
+            curves.push(c.finish());
+        }
+        if let Some(c) = l.cumulative {
             curves.push(c.finish());
         }
         curves.extend(l.indicators.into_iter().flatten().map(CurveAcc::finish));

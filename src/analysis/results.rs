@@ -159,6 +159,9 @@ pub struct Metrics {
     /// The RMS error against the true values (prediction learners only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rms: Option<RmsMetrics>,
+    /// Planning learners' model-based updates (Dyna-Q, Dyna-Q+, prioritized sweeping).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planning: Option<PlanningMetrics>,
     /// Per-repetition values, in repetition order.
     pub per_repetition: PerRepetition,
 }
@@ -198,6 +201,26 @@ pub struct RmsMetrics {
     pub final_ci95: Option<[f64; 2]>,
 }
 
+/// A planning learner's updates (`docs/src/planning.md`): the planning updates, counted
+/// apart from the environment steps of the budget, and the updates (real and planning)
+/// until the greedy path from the start first had the optimal length (Example 8.4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanningMetrics {
+    /// Planning updates over every repetition.
+    pub updates_total: u64,
+    /// Planning updates per repetition, with its interval.
+    pub updates_mean: f64,
+    pub updates_ci95: Option<[f64; 2]>,
+    /// Repetitions whose greedy path became optimal within the budget.
+    pub optimal_reached: u32,
+    /// Updates until optimal per repetition, mean and interval; `null` unless every
+    /// repetition reached it (a mean over those that did would flatter the learner).
+    pub updates_to_optimal_mean: Option<f64>,
+    pub updates_to_optimal_ci95: Option<[f64; 2]>,
+    /// Their median, under the same condition.
+    pub updates_to_optimal_median: Option<f64>,
+}
+
 /// Per-repetition scalar summaries, in repetition order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PerRepetition {
@@ -222,6 +245,12 @@ pub struct PerRepetition {
     /// Prediction learners: the RMS error averaged over the experiment's `rms_episodes`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub rms_error: Vec<f64>,
+    /// Planning learners: the planning updates.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub planning_updates: Vec<u64>,
+    /// Planning learners: the updates until optimal (`null`: not within the budget).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub updates_to_optimal: Vec<Option<u64>>,
 }
 
 /// A curve at its plotted points.

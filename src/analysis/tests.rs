@@ -282,6 +282,7 @@ fn rle_final_segment_spans_runs() {
         q: vec![],
         indicators: vec![],
         rms: vec![],
+        planning: None,
     };
     acc.push(&Outcome::Learning(o));
     let m = acc.finish().metrics.unwrap();
@@ -412,6 +413,7 @@ fn full_size_configuration_is_fast() {
             q: vec![],
             indicators: vec![],
             rms: vec![],
+            planning: None,
         }));
     }
     let r = acc.finish();

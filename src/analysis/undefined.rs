@@ -54,6 +54,23 @@ pub fn why_undefined(c: &ConfigResult, name: &str) -> String {
             "`{name}` is a return per episode, which needs an episode budget (`episodes:`)"
         );
     }
+    if name.starts_with("updates_to_optimal") || name == "planning_updates_mean" {
+        match c.metrics.as_ref().and_then(|m| m.planning.as_ref()) {
+            None => {
+                return format!(
+                    "`{}` does not plan from a model (dyna_q, dyna_q_plus, prioritized_sweeping do), so `{name}` is undefined",
+                    c.label
+                );
+            }
+            Some(p) if p.optimal_reached < reps => {
+                return format!(
+                    "the greedy path became optimal in {} of {reps} repetitions within the budget (or the environment is not deterministic), so `{name}` is undefined",
+                    p.optimal_reached
+                );
+            }
+            _ => {}
+        }
+    }
     if name.contains("_ci95_") && reps < 2 {
         return format!("`{name}` is an interval bound, and {reps} repetition gives no interval");
     }

@@ -263,6 +263,7 @@ fn curve_svg(agent: &str, c: &ConfigResult, r: Option<&ConfigResult>) -> Option<
             title: String::new(),
             series,
             hlines,
+            vlines: Vec::new(),
         }],
         note: String::new(),
         x_ticks: vec![],

@@ -104,6 +104,7 @@ fn profile_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<Figu
             title: String::new(),
             series,
             hlines: Vec::new(),
+            vlines: Vec::new(),
         }],
         note: format!("{most} repetitions per configuration"),
         ..Chart::default()
@@ -218,6 +219,7 @@ fn sensitivity_figure(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Option<
             title: String::new(),
             series,
             hlines: Vec::new(),
+            vlines: Vec::new(),
         }],
         note: "points: mean over repetitions; band: 95% CI of the mean".to_string(),
         x_ticks,

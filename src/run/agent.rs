@@ -130,7 +130,7 @@ pub fn run<E: Environment, A: Agent>(
         a = check(a, s, "start", t)?;
         let mut len = 0u64;
         loop {
-            let st = env.step(s, a, rng);
+            let st = env.step_at(s, a, rec.timesteps(), rng);
             rec.step(s, a, st.reward);
             len += 1;
             let t = rec.timesteps();

@@ -65,6 +65,8 @@ pub struct Recorder {
     n_actions: usize,
     /// Prediction learners: the RMS error after every episode.
     rms: Vec<f64>,
+    /// Planning learners: their model-based updates.
+    planning: Option<PlanningRecord>,
 }
 
 impl Recorder {
@@ -159,6 +161,11 @@ impl Recorder {
         self.episodes.len()
     }
 
+    /// Record a planning learner's counts (kept until [`Self::finish`]).
+    pub fn set_planning(&mut self, planning: PlanningRecord) {
+        self.planning = Some(planning);
+    }
+
     /// Finish: closes a trailing partial episode as truncated.
     pub fn finish(mut self, q: Vec<f64>) -> LearningOutcome {
         self.end_episode(false);
@@ -168,6 +175,7 @@ impl Recorder {
             q,
             indicators: self.indicators.into_iter().map(Compiled::finish).collect(),
             rms: self.rms,
+            planning: self.planning,
         }
     }
 
@@ -196,6 +204,21 @@ pub struct LearningOutcome {
     /// after every episode (one per episode; empty for control learners).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub rms: Vec<f64>,
+    /// Planning learners (Dyna-Q, Dyna-Q+, prioritized sweeping): their model-based
+    /// updates, counted apart from the environment steps of the budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planning: Option<PlanningRecord>,
+}
+
+/// What a planning learner counts in one repetition (`docs/src/planning.md`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlanningRecord {
+    /// Simulated (planning) updates of the Q-table from the learned model.
+    pub updates: u64,
+    /// Q-table updates (real and planning) made until the greedy path from the start
+    /// first had the optimal length (within the learner's tolerance); `None` when it never
+    /// did within the budget or the environment is not deterministic.
+    pub updates_to_optimal: Option<u64>,
 }
 
 /// The Q-table at one sweep of value iteration.

@@ -8,7 +8,7 @@ use crate::suite::model::CheckSpec;
 use std::collections::BTreeMap;
 
 /// The metrics of learning configurations.
-pub const LEARNING_METRICS: [&str; 32] = [
+pub const LEARNING_METRICS: [&str; 37] = [
     "final_mean",
     "final_ci95_low",
     "final_ci95_high",
@@ -41,6 +41,11 @@ pub const LEARNING_METRICS: [&str; 32] = [
     "rms_error_ci95_low",
     "rms_error_ci95_high",
     "rms_error_final",
+    "planning_updates_mean",
+    "updates_to_optimal_mean",
+    "updates_to_optimal_ci95_low",
+    "updates_to_optimal_ci95_high",
+    "updates_to_optimal_median",
 ];
 /// The metrics of Q-value iteration.
 pub const DP_METRICS: [&str; 4] = [
@@ -75,10 +80,11 @@ pub const TESTABLE_METRICS: [&str; 7] = [
     "rms_error_mean",
 ];
 
-/// Whether lower values of metric `name` are better (the RMS errors of prediction): a
+/// Whether lower values of metric `name` are better (the RMS errors of prediction, the
+/// updates until optimal of planning learners): a
 /// check's `beats` then passes when the value is lower, and rankings put the lowest first.
 pub fn lower_is_better(name: &str) -> bool {
-    name.starts_with("rms_error")
+    name.starts_with("rms_error") || name.starts_with("updates_to_optimal")
 }
 
 /// Problems with a check's form that do not need results: `(field, message)`.

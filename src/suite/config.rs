@@ -253,6 +253,21 @@ pub(crate) fn build_config(
     if let Some(a) = &algorithm {
         relative_problems(a.problems(), "algorithm", prov, exp_path, problems);
     }
+    // A change of the environment must happen within a timestep budget.
+    if let (Some(env), Some(a), Some(&t)) = (&env, &algorithm, ints.get("timesteps"))
+        && a.learns()
+    {
+        for (i, at) in env.change_steps().into_iter().enumerate() {
+            if at >= t {
+                let message = format!(
+                    "the change after {at} steps is beyond the budget of {t} timesteps: expected at most {}",
+                    t.saturating_sub(1)
+                );
+                let rel = vec![(format!("changes[{i}].at_step"), message)];
+                relative_problems(rel, "environment", prov, exp_path, problems);
+            }
+        }
+    }
     if let Some(p) = &policy {
         relative_problems(p.problems(), "policy", prov, exp_path, problems);
     }

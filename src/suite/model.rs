@@ -180,7 +180,8 @@ pub struct FigureSpec {
     #[serde(default)]
     pub filter: BTreeMap<String, serde_json::Value>,
     /// What to plot: `reward` per timestep (default), or `episodes` completed against
-    /// timesteps, or `return` per episode (episode-indexed), or `indicator`.
+    /// timesteps, or `return` per episode (episode-indexed), or `indicator`, or
+    /// `episode_length` (steps per episode), or `cumulative_reward` against timesteps.
     #[serde(default)]
     pub metric: CurveMetric,
     /// A sensitivity figure instead of curves: the experiment's summary metric (with its
@@ -225,6 +226,10 @@ pub enum CurveMetric {
     /// Prediction learners: the RMS error of the estimated state values against the true
     /// values, over the non-terminal states, after every episode (Example 6.2).
     RmsError,
+    /// Steps per episode, against episodes (episode budgets; Sutton & Barto, Figure 8.2).
+    EpisodeLength,
+    /// Cumulative reward, against timesteps, unsmoothed (Figures 8.4 and 8.5).
+    CumulativeReward,
 }
 
 /// Smoothing of the plotted mean curves (the raw mean stays in the results).

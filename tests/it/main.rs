@@ -16,6 +16,7 @@ mod bands;
 mod browser;
 mod cli_outputs;
 mod docs;
+mod dyna;
 mod evaluate;
 mod export_model;
 mod first_contact;

@@ -28,6 +28,8 @@ fn map(rows: &[&str], goal_reward: f64, cliff_reward: f64) -> GridMapParams {
         cliff_reward,
         slip_probability: 0.0,
         slip_mode: SlipMode::Perpendicular,
+        changes: Vec::new(),
+        scale: 1,
     }
 }
 

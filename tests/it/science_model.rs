@@ -170,6 +170,8 @@ fn slippery(mode: SlipMode) -> GridMap {
         cliff_reward: -100.0,
         slip_probability: 0.4,
         slip_mode: mode,
+        changes: Vec::new(),
+        scale: 1,
     })
 }
 
@@ -187,6 +189,8 @@ fn gymnasium_scheme_gives_one_third_each() {
         goal_rewards: vec![],
         step_reward: 0.0,
         cliff_reward: -1.0,
+        changes: Vec::new(),
+        scale: 1,
         slip_probability: 1.0,
         slip_mode: SlipMode::UniformOfThree,
     };
@@ -327,6 +331,8 @@ mod properties {
                 rows,
                 goal_reward: 3.0,
                 goal_rewards: vec![],
+                changes: Vec::new(),
+                scale: 1,
                 step_reward: -1.0,
                 cliff_reward: -10.0,
                 slip_probability: slip,

@@ -279,6 +279,7 @@ pub(super) fn decode_shaped(r: &mut Reader, max_steps: u64) -> Option<LearningOu
         q: Vec::new(),
         indicators: Vec::new(),
         rms: Vec::new(),
+        planning: None,
     })
 }
 
@@ -338,5 +339,6 @@ pub(super) fn decode_generic(r: &mut Reader, max_steps: u64) -> Option<LearningO
         q: Vec::new(),
         indicators: Vec::new(),
         rms: Vec::new(),
+        planning: None,
     })
 }

@@ -27,6 +27,10 @@
 //! indicator count (possibly 0) and series, then the RMS count and each value's 8 raw
 //! bytes.
 //!
+//! A planning learner's outcome (Dyna-Q, prioritized sweeping) is prefixed by `P`, its
+//! planning updates and its updates until optimal plus one (0: none) as varints, then
+//! the outcome without them in one of the forms above.
+//!
 //! Decoding never trusts the bytes: every count is checked against the bytes left and
 //! against the step limit the caller derives from the configuration's budget, so a
 //! forged entry can neither allocate nor loop beyond what an honest one would.
@@ -44,6 +48,21 @@ use qtable::{decode_q, encode_q};
 /// Encode an outcome.
 pub fn encode(outcome: &Outcome) -> Vec<u8> {
     match outcome {
+        Outcome::Learning(l) if l.planning.is_some() => {
+            let p = l.planning.unwrap_or_default();
+            let mut out = vec![b'P'];
+            varint(&mut out, p.updates);
+            varint(
+                &mut out,
+                p.updates_to_optimal.map_or(0, |u| u.saturating_add(1)),
+            );
+            let inner = Outcome::Learning(LearningOutcome {
+                planning: None,
+                ..l.clone()
+            });
+            out.extend(encode(&inner));
+            out
+        }
         Outcome::Learning(l) => {
             let mut out = Vec::with_capacity(64 + l.q.len() * 7 + l.episodes.len() * 2);
             out.push(b'E');
@@ -70,6 +89,23 @@ pub fn decode(payload: &[u8], max_steps: u64, max_q: usize) -> Option<Outcome> {
     let (&tag, rest) = payload.split_first()?;
     let mut r = Reader(rest);
     let l = match tag {
+        b'P' => {
+            let updates = r.varint()?;
+            let to_optimal = r.varint()?;
+            if r.0.first() == Some(&b'P') {
+                return None;
+            }
+            return match decode(r.0, max_steps, max_q)? {
+                Outcome::Learning(l) => Some(Outcome::Learning(LearningOutcome {
+                    planning: Some(crate::run::outcome::PlanningRecord {
+                        updates,
+                        updates_to_optimal: to_optimal.checked_sub(1),
+                    }),
+                    ..l
+                })),
+                _ => None,
+            };
+        }
         b'J' => return serde_json::from_slice(rest).ok(),
         b'E' => decode_shaped(&mut r, max_steps)?,
         b'G' => decode_generic(&mut r, max_steps)?,
@@ -188,6 +224,26 @@ mod tests {
     }
 
     #[test]
+    fn planning_counts_round_trip_behind_their_prefix() {
+        let steps = [(-1.0, false), (-1.0, false), (1.0, true)];
+        for to_optimal in [None, Some(0), Some(123_456_789)] {
+            let mut l = recorded(&steps, vec![0.5; 8]);
+            l.planning = Some(crate::run::outcome::PlanningRecord {
+                updates: 150,
+                updates_to_optimal: to_optimal,
+            });
+            let o = Outcome::Learning(l);
+            let bytes = encode(&o);
+            assert_eq!(bytes[0], b'P');
+            assert_eq!(round_trip(&o), o);
+            // a nested prefix is refused
+            let mut twice = vec![b'P', 0, 0];
+            twice.extend(&bytes);
+            assert_eq!(decode(&twice, u64::MAX, usize::MAX), None);
+        }
+    }
+
+    #[test]
     fn other_outcomes_use_the_generic_form_and_round_trip() {
         let o = Outcome::Learning(LearningOutcome {
             rewards: RewardRuns(vec![(1.0, 3), (2.0, 0), (f64::NAN, 2)]),
@@ -200,6 +256,7 @@ mod tests {
             q: (0..300).map(|i| (i as f64).sqrt() * 1e-3 - 0.1).collect(),
             indicators: Vec::new(),
             rms: Vec::new(),
+            planning: None,
         });
         let bytes = encode(&o);
         assert_eq!(bytes[0], b'G');

@@ -43,6 +43,8 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// Dashed horizontal lines `(y, label)`.
     pub hlines: Vec<(f64, String)>,
+    /// Dotted vertical lines `(x, label)`: the steps at which the environment changes.
+    pub vlines: Vec<(f64, String)>,
 }
 
 /// A chart of one or more panels sharing axes and a legend.
@@ -305,6 +307,27 @@ pub fn line_chart(c: &Chart) -> String {
             y: (yr.lo, yr.hi),
         };
         draw_curves(&mut s, c, p, &frame, &format!("c-{id}-{pi}"));
+        for (x, label) in &p.vlines {
+            if *x < xmin || *x > xmax {
+                continue;
+            }
+            let xx = ox + sx(*x);
+            s.line(
+                xx,
+                oy,
+                xx,
+                oy + plot_h,
+                r##"stroke="#333333" stroke-width="1.2" stroke-dasharray="2 3""##,
+            );
+            s.text(
+                xx + 4.0,
+                oy + 14.0,
+                11.0,
+                "start",
+                label,
+                r##"fill="#333333" stroke="#fbfbfb" stroke-width="3" paint-order="stroke""##,
+            );
+        }
         for (y, label) in &p.hlines {
             if *y < yr.lo || *y > yr.hi {
                 continue;
@@ -467,6 +490,7 @@ mod tests {
                         band: vec![(1.0, -1.2, -0.8), (500.0, 0.0, 0.4), (1000.0, 0.4, 0.6)],
                     }],
                     hlines: vec![(1.3, "DP optimum 1.300".into())],
+                    vlines: vec![],
                 },
                 Panel {
                     title: "50 repetitions".into(),
@@ -476,6 +500,7 @@ mod tests {
                         band: vec![],
                     }],
                     hlines: vec![],
+                    vlines: vec![],
                 },
             ],
             ..Chart::default()

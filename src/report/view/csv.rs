@@ -11,6 +11,8 @@ pub fn metric_name(m: CurveMetric) -> &'static str {
         CurveMetric::Return => "return",
         CurveMetric::Indicator => "indicator",
         CurveMetric::RmsError => "rms_error",
+        CurveMetric::EpisodeLength => "episode_length",
+        CurveMetric::CumulativeReward => "cumulative_reward",
     }
 }
 

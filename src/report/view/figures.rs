@@ -226,6 +226,17 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
             .iter()
             .map(|v| (*v, format!("DP optimum {}", super::f3(*v))))
             .collect();
+        if against_timesteps(f.metric) {
+            let mut steps: Vec<u64> = configs.iter().flat_map(|c| change_steps(c)).collect();
+            steps.sort_unstable();
+            steps.dedup();
+            // The curves' x is the step count after the step: a change after `t` steps
+            // falls between points t and t + 1.
+            p.vlines = steps
+                .into_iter()
+                .map(|t| (t as f64 + 0.5, format!("map changes ({t})")))
+                .collect();
+        }
         out_panels.push(p);
     }
     let per_episode = selected
@@ -243,12 +254,16 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
         CurveMetric::Indicator if per_episode => ("episode", indicator_y.as_str()),
         CurveMetric::Indicator => ("timestep", indicator_y.as_str()),
         CurveMetric::RmsError => ("episode", "RMS error (non-terminal states)"),
+        CurveMetric::EpisodeLength => ("episode", "steps per episode"),
+        CurveMetric::CumulativeReward => ("timestep", "cumulative reward"),
     };
     let title = f.title.clone().unwrap_or_else(|| match f.metric {
         CurveMetric::Reward => format!("{}: learning curves", e.title),
         CurveMetric::Episodes => format!("{}: episodes completed", e.title),
         CurveMetric::Return => format!("{}: return per episode", e.title),
         CurveMetric::RmsError => format!("{}: RMS error", e.title),
+        CurveMetric::EpisodeLength => format!("{}: steps per episode", e.title),
+        CurveMetric::CumulativeReward => format!("{}: cumulative reward", e.title),
         CurveMetric::Indicator => format!(
             "{}: {}",
             e.title,
@@ -264,6 +279,29 @@ fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> 
         panels: out_panels,
         ..Chart::default()
     })
+}
+
+/// Whether a figure of `metric` has timesteps on its x axis (where the environment's
+/// changes are marked).
+fn against_timesteps(metric: CurveMetric) -> bool {
+    matches!(
+        metric,
+        CurveMetric::Reward | CurveMetric::Episodes | CurveMetric::CumulativeReward
+    )
+}
+
+/// The real steps after which a configuration's environment changes (`grid_map`'s
+/// `changes`, read from its parameters).
+fn change_steps(c: &ConfigResult) -> Vec<u64> {
+    c.params
+        .get("environment.changes")
+        .and_then(Value::as_array)
+        .map(|a| {
+            a.iter()
+                .filter_map(|ch| ch.get("at_step")?.as_u64())
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// Whether a chart has bands wider than a fifth of its y-range (as drawn: outlines).

@@ -50,7 +50,7 @@ pub fn run<E: Environment, P: Policy>(
             *x = q1[s * na + a] + q2[s * na + a];
         }
         let a = policy.select(s, &sum[..k], rng);
-        let st = env.step(s, a, rng);
+        let st = env.step_at(s, a, rec.timesteps(), rng);
         rec.step(s, a, st.reward);
         let (upd, other, step) = if rng.bernoulli(0.5) {
             (&mut q1, &q2, &mut step1)

@@ -42,7 +42,7 @@ pub fn run<E: Environment, P: Policy>(
     let mut s = env.reset(rng);
     while !budget.spent(rec.timesteps(), episodes) {
         let a = policy.select(s, row_of(&q, env, s, na), rng);
-        let st = env.step(s, a, rng);
+        let st = env.step_at(s, a, rec.timesteps(), rng);
         rec.step(s, a, st.reward);
         let target = if st.terminal {
             st.reward

@@ -14,6 +14,8 @@
 //! [`Recorder::step`], every episode end to [`Recorder::end_episode`].
 
 pub mod double_q;
+pub mod dyna_q;
+pub mod dyna_q_plus;
 pub mod expected_sarsa;
 pub mod external;
 pub mod greedy_eval;
@@ -22,7 +24,9 @@ pub mod mc_prediction;
 pub mod monte_carlo;
 pub mod n_step;
 pub mod n_step_td;
+pub mod planning;
 pub mod prediction;
+pub mod prioritized_sweeping;
 pub mod q_lambda;
 pub mod q_learning;
 pub mod sarsa;
@@ -108,6 +112,13 @@ pub enum AlgorithmSpec {
     SarsaLambda(sarsa_lambda::SarsaLambdaParams),
     /// Watkins's Q(lambda): Q-learning with traces cut after an exploratory action.
     QLambda(q_lambda::QLambdaParams),
+    /// Dyna-Q: Q-learning plus `planning_steps` updates per step from a learned model.
+    DynaQ(dyna_q::DynaQParams),
+    /// Dyna-Q+: Dyna-Q with the exploration bonus `kappa * sqrt(tau)` in planning.
+    DynaQPlus(dyna_q_plus::DynaQPlusParams),
+    /// Prioritized sweeping: planning updates from a queue of pairs ordered by the size of
+    /// their update, with predecessors.
+    PrioritizedSweeping(prioritized_sweeping::PrioritizedSweepingParams),
     /// Prediction: TD(0) estimates of a fixed policy's state values (optionally batch).
     Td0(td0::Td0Params),
     /// Prediction: constant-alpha Monte Carlo, every-visit or first-visit (optionally batch).
@@ -196,6 +207,9 @@ impl AlgorithmSpec {
             AlgorithmSpec::External(p) => p.problems(&mut out),
             AlgorithmSpec::SarsaLambda(p) => p.problems(&mut out),
             AlgorithmSpec::QLambda(p) => p.problems(&mut out),
+            AlgorithmSpec::DynaQ(p) => p.problems(&mut out),
+            AlgorithmSpec::DynaQPlus(p) => p.problems(&mut out),
+            AlgorithmSpec::PrioritizedSweeping(p) => p.problems(&mut out),
             AlgorithmSpec::Td0(p) => p.problems(&mut out),
             AlgorithmSpec::McPrediction(p) => p.problems(&mut out),
             AlgorithmSpec::NStepTd(p) => p.problems(&mut out),
@@ -219,6 +233,9 @@ impl AlgorithmSpec {
             AlgorithmSpec::External(p) => p.gamma.unwrap_or(1.0),
             AlgorithmSpec::SarsaLambda(p) => p.gamma,
             AlgorithmSpec::QLambda(p) => p.gamma,
+            AlgorithmSpec::DynaQ(p) => p.gamma,
+            AlgorithmSpec::DynaQPlus(p) => p.gamma,
+            AlgorithmSpec::PrioritizedSweeping(p) => p.gamma,
             AlgorithmSpec::Td0(p) => p.gamma,
             AlgorithmSpec::McPrediction(p) => p.gamma,
             AlgorithmSpec::NStepTd(p) => p.gamma,
@@ -331,6 +348,11 @@ impl AlgorithmSpec {
             AlgorithmSpec::MonteCarlo(p) => monte_carlo::run(p, env, policy, budget, rec, rng),
             AlgorithmSpec::SarsaLambda(p) => sarsa_lambda::run(p, env, policy, budget, rec, rng),
             AlgorithmSpec::QLambda(p) => q_lambda::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::DynaQ(p) => dyna_q::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::DynaQPlus(p) => dyna_q_plus::run(p, env, policy, budget, rec, rng),
+            AlgorithmSpec::PrioritizedSweeping(p) => {
+                prioritized_sweeping::run(p, env, policy, budget, rec, rng)
+            }
             AlgorithmSpec::Td0(p) => td0::run(p, env, policy, budget, rec, rng),
             AlgorithmSpec::McPrediction(p) => mc_prediction::run(p, env, policy, budget, rec, rng),
             AlgorithmSpec::NStepTd(p) => n_step_td::run(p, env, policy, budget, rec, rng),
@@ -508,7 +530,7 @@ impl Episode {
         let mut s = env.reset(rng);
         while (self.rewards.len() as u64) < max_len && !budget.spent(rec.timesteps(), episodes) {
             let a = policy.select(s, row_of(q, env, s, na), rng);
-            let st = env.step(s, a, rng);
+            let st = env.step_at(s, a, rec.timesteps(), rng);
             rec.step(s, a, st.reward);
             self.states.push(s);
             self.actions.push(a);

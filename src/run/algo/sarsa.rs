@@ -43,7 +43,7 @@ pub fn run<E: Environment, P: Policy>(
     let mut s = env.reset(rng);
     let mut a = policy.select(s, row_of(&q, env, s, na), rng);
     while !budget.spent(rec.timesteps(), episodes) {
-        let st = env.step(s, a, rng);
+        let st = env.step_at(s, a, rec.timesteps(), rng);
         rec.step(s, a, st.reward);
         let i = s * na + a;
         if st.terminal {

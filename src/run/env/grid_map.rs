@@ -11,6 +11,18 @@
 //! puts the agent back on the start (the episode continues); into a goal gives its reward
 //! and ends the episode; otherwise `step_reward`.
 //!
+//! A map may change during a repetition (Sutton & Barto Figures 8.4 and 8.5, the blocking
+//! and shortcut mazes): each of `changes` replaces the map after `at_step` real steps of
+//! the repetition (steps `at_step + 1, ...`, 1-based, are taken in it). A change may move
+//! walls only: every other cell (start, goals, cliffs) stays where it is, so the start,
+//! the terminal states and the numbering never change. The exact model
+//! ([`Environment::model`]), and so the DP line and the evaluation of learned policies, is
+//! the map in force at the end of the budget: the last change's.
+//!
+//! `scale: k` draws every character as a `k x k` block (the mazes of Example 8.4): walls,
+//! cliffs and plain cells fill their block, a start or goal keeps the block's top-left
+//! cell and leaves the rest plain.
+//!
 //! Random numbers per step: none when `slip_probability` is 0; otherwise one `uniform()`
 //! for whether the move slips and, when it does, one `below(2)` (perpendicular mode:
 //! `0` -> the action after it clockwise, `1` -> the one before) or `below(3)` (uniform
@@ -65,6 +77,52 @@ pub struct GridMapParams {
     /// Gymnasium's scheme).
     #[serde(default)]
     pub slip_mode: SlipMode,
+    /// Maps replacing `rows` during a repetition, in increasing `at_step` (walls may move;
+    /// start, goals and cliffs stay).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub changes: Vec<MapChange>,
+    /// Each character drawn as a `scale x scale` block (1: as written).
+    #[serde(default = "default_scale", skip_serializing_if = "is_one")]
+    pub scale: usize,
+}
+
+/// A map in force from a real time step of the repetition on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MapChange {
+    /// The real steps taken before the change (at least 1, below the timestep budget).
+    pub at_step: u64,
+    /// The new map, as `rows`, of the same size.
+    pub rows: Vec<String>,
+}
+
+fn default_scale() -> usize {
+    1
+}
+fn is_one(k: &usize) -> bool {
+    *k == 1
+}
+
+/// The largest `scale`.
+pub const MAX_SCALE: usize = 64;
+
+/// `rows` with every character as a `k x k` block (start and goals at the block's
+/// top-left cell).
+fn scaled(rows: &[String], k: usize) -> Vec<String> {
+    let mut out = Vec::with_capacity(rows.len() * k);
+    for row in rows {
+        for i in 0..k {
+            let mut line = String::with_capacity(row.len() * k);
+            for ch in row.chars() {
+                for j in 0..k {
+                    let keep = matches!(ch, '#' | 'C' | '.') || (i == 0 && j == 0);
+                    line.push(if keep { ch } else { '.' });
+                }
+            }
+            out.push(line);
+        }
+    }
+    out
 }
 
 fn default_goal_reward() -> f64 {
@@ -89,7 +147,15 @@ impl GridMapParams {
             return out;
         }
         let w0 = self.rows[0].chars().count();
-        if let Some(m) = crate::run::env::too_many_states(w0, self.rows.len()) {
+        if !(1..=MAX_SCALE).contains(&self.scale) {
+            out.push((
+                "scale".into(),
+                format!("must be in 1..={MAX_SCALE}, found {}", self.scale),
+            ));
+            return out;
+        }
+        let k = self.scale;
+        if let Some(m) = crate::run::env::too_many_states(w0 * k, self.rows.len() * k) {
             out.push(("rows".into(), m));
             return out;
         }
@@ -173,7 +239,68 @@ impl GridMapParams {
                 ));
             }
         }
+        self.change_problems(&mut out);
         out
+    }
+
+    /// Problems of `changes`: sizes, characters that may differ, increasing steps.
+    fn change_problems(&self, out: &mut Vec<(String, String)>) {
+        let mut prev = 0u64;
+        for (i, ch) in self.changes.iter().enumerate() {
+            let at = format!("changes[{i}]");
+            if ch.at_step <= prev {
+                out.push((
+                    format!("{at}.at_step"),
+                    if i == 0 {
+                        format!("must be at least 1, found {}", ch.at_step)
+                    } else {
+                        format!(
+                            "changes must come in increasing at_step: found {} after {prev}",
+                            ch.at_step
+                        )
+                    },
+                ));
+            }
+            prev = prev.max(ch.at_step);
+            if ch.rows.len() != self.rows.len() {
+                out.push((
+                    format!("{at}.rows"),
+                    format!(
+                        "a changed map must have the size of `rows`: found {} rows, expected {}",
+                        ch.rows.len(),
+                        self.rows.len()
+                    ),
+                ));
+                continue;
+            }
+            for (r, (new, old)) in ch.rows.iter().zip(&self.rows).enumerate() {
+                let (n, o) = (new.chars().count(), old.chars().count());
+                if n != o {
+                    out.push((
+                        format!("{at}.rows[{r}]"),
+                        format!("row {r} has {n} characters, expected {o} as in `rows`"),
+                    ));
+                    continue;
+                }
+                let wall_or_plain = |c: char| c == '#' || c == '.';
+                for (c, (x, y)) in new.chars().zip(old.chars()).enumerate() {
+                    if x != y && !(wall_or_plain(x) && wall_or_plain(y)) {
+                        out.push((
+                            format!("{at}.rows[{r}]"),
+                            format!(
+                                "'{x}' at row {r}, column {c} where `rows` has '{y}': a change may move walls ('#' and '.') only"
+                            ),
+                        ));
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The real steps at which the map changes.
+    pub fn change_steps(&self) -> Vec<u64> {
+        self.changes.iter().map(|c| c.at_step).collect()
     }
 }
 
@@ -200,34 +327,48 @@ pub struct GridMap {
     cliff_reward: f64,
     slip: f64,
     mode: SlipMode,
-    /// `go(s, d)` for every state and direction, precomputed (no division in the loop).
+    /// `go(s, d)` for every state and direction, precomputed (no division in the loop),
+    /// per map in force: `table[(phase * n_states + s) * 4 + d]`, the last phase being the
+    /// final map.
     table: Vec<Step>,
+    /// The real steps after which phase `1, 2, ...` begins.
+    change_at: Vec<u64>,
+}
+
+/// The cells of a map (already scaled) and its start.
+fn parse(rows: &[String], p: &GridMapParams) -> (Vec<Cell>, usize) {
+    let height = rows.len();
+    let width = rows[0].chars().count();
+    let mut cells = vec![Cell::Plain; width * height];
+    let mut start = 0;
+    for (r, row) in rows.iter().enumerate() {
+        let y = height - 1 - r;
+        for (x, ch) in row.chars().enumerate() {
+            let s = x * height + y;
+            cells[s] = match ch {
+                '#' => Cell::Wall,
+                'C' => Cell::Cliff,
+                'G' => Cell::Goal(p.goal_reward),
+                '1'..='9' => Cell::Goal(p.goal_rewards[ch as usize - '1' as usize]),
+                'S' => {
+                    start = s;
+                    Cell::Plain
+                }
+                _ => Cell::Plain,
+            };
+        }
+    }
+    (cells, start)
 }
 
 impl GridMap {
     /// Build from parameters free of problems.
     pub fn new(p: &GridMapParams) -> Self {
-        let height = p.rows.len();
-        let width = p.rows[0].chars().count();
-        let mut cells = vec![Cell::Plain; width * height];
-        let mut start = 0;
-        for (r, row) in p.rows.iter().enumerate() {
-            let y = height - 1 - r;
-            for (x, ch) in row.chars().enumerate() {
-                let s = x * height + y;
-                cells[s] = match ch {
-                    '#' => Cell::Wall,
-                    'C' => Cell::Cliff,
-                    'G' => Cell::Goal(p.goal_reward),
-                    '1'..='9' => Cell::Goal(p.goal_rewards[ch as usize - '1' as usize]),
-                    'S' => {
-                        start = s;
-                        Cell::Plain
-                    }
-                    _ => Cell::Plain,
-                };
-            }
-        }
+        let k = p.scale.max(1);
+        let rows = scaled(&p.rows, k);
+        let height = rows.len();
+        let width = rows[0].chars().count();
+        let (cells, start) = parse(&rows, p);
         let terminal = cells.iter().map(|c| matches!(c, Cell::Goal(_))).collect();
         let mut env = GridMap {
             width,
@@ -240,11 +381,30 @@ impl GridMap {
             slip: p.slip_probability,
             mode: p.slip_mode,
             table: Vec::new(),
+            change_at: p.change_steps(),
         };
-        env.table = (0..width * height * 4)
-            .map(|i| env.go(i / 4, i % 4))
-            .collect();
+        let n = width * height * 4;
+        let mut table = Vec::with_capacity(n * (1 + p.changes.len()));
+        table.extend((0..n).map(|i| env.go(i / 4, i % 4)));
+        for ch in &p.changes {
+            env.cells = parse(&scaled(&ch.rows, k), p).0;
+            table.extend((0..n).map(|i| env.go(i / 4, i % 4)));
+        }
+        env.table = table;
         env
+    }
+
+    /// The direction actually moved for action `a` (the slip's draws).
+    #[inline(always)]
+    fn direction(&self, a: usize, rng: &mut RunRng) -> usize {
+        if self.slip > 0.0 && rng.bernoulli(self.slip) {
+            match self.mode {
+                SlipMode::Perpendicular => [(a + 1) % 4, (a + 3) % 4][rng.below(2)],
+                SlipMode::UniformOfThree => [a, (a + 1) % 4, (a + 3) % 4][rng.below(3)],
+            }
+        } else {
+            a
+        }
     }
 
     /// The outcome of actually moving in direction `d` from `s`.
@@ -294,14 +454,18 @@ impl Environment for GridMap {
     }
     #[inline(always)]
     fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        let mut d = a;
-        if self.slip > 0.0 && rng.bernoulli(self.slip) {
-            d = match self.mode {
-                SlipMode::Perpendicular => [(a + 1) % 4, (a + 3) % 4][rng.below(2)],
-                SlipMode::UniformOfThree => [a, (a + 1) % 4, (a + 3) % 4][rng.below(3)],
-            };
+        let d = self.direction(a, rng);
+        let last = self.change_at.len() * self.n_states() * 4;
+        self.table[last + s * 4 + d]
+    }
+    #[inline(always)]
+    fn step_at(&self, s: usize, a: usize, t: u64, rng: &mut RunRng) -> Step {
+        let d = self.direction(a, rng);
+        let mut phase = 0;
+        while phase < self.change_at.len() && self.change_at[phase] <= t {
+            phase += 1;
         }
-        self.table[s * 4 + d]
+        self.table[(phase * self.n_states() + s) * 4 + d]
     }
     fn is_terminal(&self, s: usize) -> bool {
         self.terminal[s]
@@ -373,7 +537,82 @@ mod tests {
             cliff_reward: -100.0,
             slip_probability: 0.0,
             slip_mode: SlipMode::Perpendicular,
+            changes: Vec::new(),
+            scale: 1,
         }
+    }
+
+    #[test]
+    fn a_change_moves_walls_at_its_step_and_the_model_is_the_last_map() {
+        // S # G  ->  S . G after 2 steps
+        let mut p = params(&["S#G"]);
+        p.changes = vec![MapChange {
+            at_step: 2,
+            rows: vec!["S.G".into()],
+        }];
+        assert!(p.problems().is_empty(), "{:?}", p.problems());
+        let env = GridMap::new(&p);
+        let mut rng = RunRng::seed_from_u64(0);
+        // height 1: state = x; right from 0
+        assert_eq!(env.step_at(0, 1, 0, &mut rng).next, 0);
+        assert_eq!(env.step_at(0, 1, 1, &mut rng).next, 0);
+        assert_eq!(env.step_at(0, 1, 2, &mut rng).next, 1);
+        assert_eq!(env.step(0, 1, &mut rng).next, 1);
+        assert_eq!(env.model().outcomes(0, 1)[0].next, 1);
+        assert!(env.layout().unwrap().walls.is_empty());
+    }
+
+    #[test]
+    fn changes_are_located_when_wrong() {
+        let mut p = params(&["S#G", "..."]);
+        p.changes = vec![
+            MapChange {
+                at_step: 5,
+                rows: vec!["S.G".into()],
+            },
+            MapChange {
+                at_step: 5,
+                rows: vec!["S.G".into(), ".G".into()],
+            },
+            MapChange {
+                at_step: 9,
+                rows: vec!["..G".into(), "..S".into()],
+            },
+        ];
+        let probs = p.problems();
+        let has = |path: &str, text: &str| probs.iter().any(|(p, m)| p == path && m.contains(text));
+        assert!(
+            has("changes[0].rows", "found 1 rows, expected 2"),
+            "{probs:?}"
+        );
+        assert!(has(
+            "changes[1].at_step",
+            "increasing at_step: found 5 after 5"
+        ));
+        assert!(has(
+            "changes[1].rows[1]",
+            "row 1 has 2 characters, expected 3"
+        ));
+        assert!(has(
+            "changes[2].rows[0]",
+            "'.' at row 0, column 0 where `rows` has 'S'"
+        ));
+        assert!(has("changes[2].rows[1]", "'S' at row 1, column 2"));
+    }
+
+    #[test]
+    fn a_scaled_map_keeps_one_start_and_one_goal_per_block() {
+        let mut p = params(&["S#G"]);
+        p.scale = 2;
+        assert!(p.problems().is_empty());
+        let env = GridMap::new(&p);
+        let l = env.layout().unwrap();
+        assert_eq!((l.width, l.height), (6, 2));
+        assert_eq!(l.walls, vec![(2, 0), (2, 1), (3, 0), (3, 1)]);
+        assert_eq!(l.goals, vec![((4, 1), 0.0)]);
+        assert_eq!(l.start, (0, 1));
+        p.scale = 0;
+        assert!(p.problems().iter().any(|(p, _)| p == "scale"));
     }
 
     #[test]

@@ -219,8 +219,18 @@ pub trait Environment: Send + Sync {
     fn starts(&self) -> Vec<(usize, f64)> {
         vec![(self.reset(&mut RunRng::from_seed([0; 16])), 1.0)]
     }
-    /// Take action `a` in state `s`.
+    /// Take action `a` in state `s` (in the environment in force at the end of a
+    /// repetition, the one [`Environment::model`] describes, for an environment that
+    /// changes).
     fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step;
+    /// Take action `a` in state `s` after `t` real steps of the repetition (`t` is 0 on the
+    /// first step). Learners step through this; an environment that changes at a step
+    /// (`grid_map`'s `changes`, Sutton & Barto Figures 8.4 and 8.5) overrides it, every
+    /// other environment is [`Environment::step`].
+    #[inline(always)]
+    fn step_at(&self, s: usize, a: usize, _t: u64, rng: &mut RunRng) -> Step {
+        self.step(s, a, rng)
+    }
     fn is_terminal(&self, s: usize) -> bool;
     /// The exact model, agreeing with [`Environment::step`].
     fn model(&self) -> Model;
@@ -321,6 +331,15 @@ impl EnvSpec {
             EnvSpec::Taxi(_) => Some(200),
             EnvSpec::Blackjack(_) => Some(blackjack::MAX_STEPS),
             _ => None,
+        }
+    }
+
+    /// The real steps of a repetition after which the environment changes (`grid_map`'s
+    /// `changes`), in increasing order; empty for an environment that does not change.
+    pub fn change_steps(&self) -> Vec<u64> {
+        match self {
+            EnvSpec::GridMap(p) => p.change_steps(),
+            _ => Vec::new(),
         }
     }
 

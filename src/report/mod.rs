@@ -63,6 +63,14 @@ pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
         include_str!("../../templates/_aggregates.html.tera"),
     ),
     (
+        "_planning.md.tera",
+        include_str!("../../templates/_planning.md.tera"),
+    ),
+    (
+        "_planning.html.tera",
+        include_str!("../../templates/_planning.html.tera"),
+    ),
+    (
         "_evaluation.md.tera",
         include_str!("../../templates/_evaluation.md.tera"),
     ),

@@ -20,6 +20,9 @@ pub const MAX_STEPS: u64 = 5_000_000_000;
 /// above which a suite needs `--allow-large` to run: an operation costs a few times less
 /// than an environment step.
 pub const MAX_DP_WORK: u64 = 5_000_000_000;
+/// Planning updates (a planning learner's `planning_steps` per real step, at most) above
+/// which a suite needs `--allow-large` to run.
+pub const MAX_PLANNING_UPDATES: u64 = 20_000_000_000;
 
 /// The largest suite file read (bytes).
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
@@ -189,6 +192,27 @@ pub fn check_plan_size(
             ),
         )]));
     }
+    let planning = plan.planning_updates();
+    if !allow_large && planning > MAX_PLANNING_UPDATES {
+        let (i, c, w) = plan
+            .experiments
+            .iter()
+            .enumerate()
+            .flat_map(|(i, e)| e.configs.iter().map(move |c| (i, c, planning_bound(c))))
+            .max_by_key(|x| x.2)
+            .expect("planning above the limit has a configuration");
+        return Err(Error::Invalid(vec![diag(
+            &at("experiments")
+                .index(i)
+                .key("algorithm")
+                .key("planning_steps"),
+            format!(
+                "`{}` may make {w} planning updates ({} per real step), {planning} in all the suite's; the limit is {MAX_PLANNING_UPDATES}: lower `planning_steps` or the budget, or pass --allow-large to confirm",
+                c.label,
+                c.algorithm.planning_steps()
+            ),
+        )]));
+    }
     if runs > HARD_MAX_RUNS {
         return Err(Error::Invalid(vec![Diagnostic {
             file: file.into(),
@@ -245,7 +269,28 @@ impl Plan {
     }
 }
 
+/// The planning updates a configuration may make over its repetitions, at most: its
+/// `planning_steps` times its real steps (the timestep budget, or the episode bound).
+pub fn planning_bound(c: &plan::RunConfig) -> u64 {
+    let reps = c.repetitions as u64;
+    let steps = c
+        .budget
+        .timesteps
+        .unwrap_or(0)
+        .saturating_mul(reps)
+        .saturating_add(config_step_bound(c));
+    steps.saturating_mul(c.algorithm.planning_steps())
+}
+
 impl Plan {
+    /// The planning updates the plan may make, at most ([`planning_bound`]).
+    pub fn planning_updates(&self) -> u64 {
+        self.experiments
+            .iter()
+            .flat_map(|e| &e.configs)
+            .fold(0u64, |w, c| w.saturating_add(planning_bound(c)))
+    }
+
     /// The operations Q-value iteration may take over the plan, at most
     /// ([`dp_work`]; evaluation stages rerun learners only).
     pub fn dp_work(&self) -> u64 {

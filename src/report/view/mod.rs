@@ -388,6 +388,7 @@ pub fn view(results: &Results, figures: &[Vec<Figure>]) -> Value {
             "summary": summary,
             "summary_top": summary_top,
             "summary_cut": summary_cut,
+            "planning": tables::planning_rows(e),
             "finding": finding_plain,
             "finding_md": finding_md,
             "finding_html": finding_html,

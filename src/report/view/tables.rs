@@ -154,6 +154,36 @@ pub fn summary_rows(
     summary
 }
 
+/// The planning learners' rows (configuration order): real steps, planning updates per
+/// repetition and the updates until the greedy path was optimal; empty when no
+/// configuration plans.
+pub fn planning_rows(e: &ExperimentResult) -> Vec<Value> {
+    let mut rows = Vec::new();
+    for c in &e.configs {
+        let Some(p) = c.metrics.as_ref().and_then(|m| m.planning.as_ref()) else {
+            continue;
+        };
+        let display = display_label(e, c, &[]);
+        let count = |x: f64| format!("{:.0}", x);
+        let interval = |iv: &Option<[f64; 2]>| match iv {
+            Some([lo, hi]) => format!("[{}, {}]", count(*lo), count(*hi)),
+            None => "—".into(),
+        };
+        rows.push(json!({
+            "display": display,
+            "display_md": md_cell(&display),
+            "repetitions": c.repetitions,
+            "timesteps": c.timesteps,
+            "updates": count(p.updates_mean),
+            "updates_ci": interval(&p.updates_ci95),
+            "to_optimal": p.updates_to_optimal_mean.map(count).unwrap_or_else(|| "—".into()),
+            "to_optimal_ci": interval(&p.updates_to_optimal_ci95),
+            "reached": format!("{} of {}", p.optimal_reached, c.repetitions),
+        }));
+    }
+    rows
+}
+
 /// The pivot table of the final mean: columns for the values of one swept parameter
 /// (the first figure's facet, else the last numeric swept one), rows for the
 /// combinations of the others. `None` unless there are two or more of each.

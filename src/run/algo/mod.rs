@@ -176,6 +176,16 @@ impl AlgorithmSpec {
         )
     }
 
+    /// The planning updates per real step of a planning learner (0 for the others).
+    pub fn planning_steps(&self) -> u64 {
+        match self {
+            AlgorithmSpec::DynaQ(p) => p.planning_steps as u64,
+            AlgorithmSpec::DynaQPlus(p) => p.planning_steps as u64,
+            AlgorithmSpec::PrioritizedSweeping(p) => p.planning_steps as u64,
+            _ => 0,
+        }
+    }
+
     /// The parameters of an external agent, if this is one.
     pub fn external(&self) -> Option<&external::ExternalParams> {
         match self {

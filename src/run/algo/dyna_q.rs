@@ -107,6 +107,7 @@ pub(crate) fn run_dyna<E: Environment, P: Policy>(
         };
         let i = s * na + a;
         q[i] += step.next(i) * (target - q[i]);
+        tracker.touched(s);
         let now = t + 1;
         if kappa.is_some() {
             model.visit_state(s, env.actions(s), na);
@@ -116,6 +117,7 @@ pub(crate) fn run_dyna<E: Environment, P: Policy>(
             let j = model.observed[rng.below(model.observed.len())] as usize;
             let target = model.target(j, &q, env, gamma, kappa, now);
             q[j] += step.next(j) * (target - q[j]);
+            tracker.touched(j / na);
         }
         planned += n as u64;
         if tracker.pending() {

@@ -115,6 +115,12 @@ pub(crate) struct OptimalTracker {
     accept: Option<usize>,
     /// The updates counted when the path was first optimal.
     pub reached: Option<u64>,
+    /// The states of the last greedy path followed, and whether a Q-value of one of them
+    /// changed since: the path depends only on the greedy actions of its own states, so
+    /// it is followed again only then (an exact shortcut, not a sampling of the checks).
+    path: Vec<u32>,
+    on_path: Vec<bool>,
+    dirty: bool,
 }
 
 impl OptimalTracker {
@@ -147,6 +153,9 @@ impl OptimalTracker {
             actions,
             start,
             n_actions: na,
+            path: Vec::with_capacity(accept.map_or(0, |a| a + 1)),
+            on_path: vec![false; if accept.is_some() { ns } else { 0 }],
+            dirty: true,
             accept,
             reached: None,
         }
@@ -158,13 +167,33 @@ impl OptimalTracker {
         self.reached.is_none() && self.accept.is_some()
     }
 
-    /// Follow the greedy path of `q` from the start for at most the accepted length;
-    /// when it reaches a terminal state, record `updates`.
+    /// Note that a Q-value of state `s` changed (cheap: the path is followed again only
+    /// when one of its own states changed).
+    #[inline(always)]
+    pub fn touched(&mut self, s: usize) {
+        if let Some(on) = self.on_path.get(s) {
+            self.dirty |= *on;
+        }
+    }
+
+    /// Follow the greedy path of `q` from the start for at most the accepted length
+    /// (unless no state of the last path has changed); when it reaches a terminal state,
+    /// record `updates`.
     pub fn check(&mut self, q: &[f64], updates: u64) {
         let Some(accept) = self.accept else { return };
+        if !self.dirty {
+            return;
+        }
+        self.dirty = false;
+        for &s in &self.path {
+            self.on_path[s as usize] = false;
+        }
+        self.path.clear();
         let na = self.n_actions;
         let mut s = self.start;
         for _ in 0..accept {
+            self.path.push(s as u32);
+            self.on_path[s] = true;
             let row = &q[s * na..s * na + self.actions[s] as usize];
             let mut best = 0;
             for (a, &v) in row.iter().enumerate() {
@@ -251,6 +280,11 @@ mod tests {
         for s in 0..3 {
             q[s * 4 + 1] = 1.0;
         }
+        // the last path was state 0 alone: changes elsewhere do not make it look again
+        t.touched(2);
+        t.check(&q, 6);
+        assert_eq!(t.reached, None);
+        t.touched(0);
         t.check(&q, 7);
         assert_eq!(t.reached, Some(7));
         assert!(!t.pending());

@@ -256,6 +256,7 @@ pub fn run<E: Environment, P: Policy>(
             let Some(j) = queue.pop() else { break };
             let target = model.target(j, &q, env, gamma, None, 0);
             q[j] += step.next(j) * (target - q[j]);
+            tracker.touched(j / na);
             planned += 1;
             let to = j / na;
             let mut k = preds.head[to];

@@ -259,13 +259,14 @@ pub fn run<E: Environment, P: Policy>(
             tracker.touched(j / na);
             planned += 1;
             let to = j / na;
+            let v_to = max_q(&q, env, to, na);
             let mut k = preds.head[to];
             while k != NONE {
                 let ku = k as usize;
                 let r = if model.terminal[ku] {
                     model.reward[ku]
                 } else {
-                    model.reward[ku] + gamma * max_q(&q, env, to, na)
+                    model.reward[ku] + gamma * v_to
                 };
                 let pri = (r - q[ku]).abs();
                 if pri > theta {

@@ -144,11 +144,16 @@ experiments:
       algorithm.kind: [dyna_q, prioritized_sweeping]
 
 checks:
-  - name: "Figure 8.2: with 50 planning steps the 5th episode is short (mean steps per episode below 40)"
+  - name: "Figure 8.2: with 50 planning steps an episode takes fewer than 60 steps on average over the 50"
     experiment: dyna_maze
     config: { algorithm.planning_steps: 50 }
     metric: episode_length_mean
-    below: 100
+    below: 60
+  - name: "Figure 8.2: without planning an episode takes more than 80 steps on average over the 50"
+    experiment: dyna_maze
+    config: { algorithm.planning_steps: 0 }
+    metric: episode_length_mean
+    above: 80
   - name: "Example 8.4, scale 4: prioritized sweeping needs fewer updates until optimal than Dyna-Q"
     experiment: sweeping
     config: { environment.scale: 4, algorithm.kind: prioritized_sweeping }

@@ -7,7 +7,10 @@
 //! (`{"s": p}`); a terminal state's actions are a self-loop `[[1.0, s, 0.0, true]]`, as in
 //! Gymnasium's toy-text tables. `csv` is one line per outcome,
 //! `state,action,probability,next_state,reward,terminal`, where `terminal` says whether
-//! `next_state` is terminal, and a terminal state has no lines. Numbers are written in the
+//! `next_state` is terminal, and a terminal state has no lines; the start distribution comes
+//! first, one line with empty `state`, `action`, `reward` and `terminal` per start state
+//! (`,,probability,next_state,,`). Both read back as `tabular_mdp: { from }`
+//! ([`crate::run::env::model_file`]). Numbers are written in the
 //! shortest form that reads back exactly. A problem family (`per_repetition: true`) is
 //! exported as the problem of repetition 1.
 
@@ -82,6 +85,10 @@ pub fn export_model(plan: &Plan, name: &str, format: ModelFormat) -> Result<Stri
         }
         ModelFormat::Csv => {
             let mut out = String::from("state,action,probability,next_state,reward,terminal\n");
+            // The start distribution: from no state, with this probability, into `next_state`.
+            for &(s, pr) in &starts {
+                let _ = writeln!(out, ",,{},{s},,", json!(pr));
+            }
             for s in (0..n).filter(|&s| !model.is_terminal(s)) {
                 for a in 0..model.actions(s) {
                     for t in model.outcomes(s, a) {

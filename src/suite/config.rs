@@ -171,10 +171,26 @@ pub(crate) fn build_config(
     }
     // Without an environment (an unknown one, reported already) or an algorithm (a broken
     // one) the other parts are still checked.
-    let env: Option<EnvSpec> = match env_v {
+    let mut env: Option<EnvSpec> = match env_v {
         Some(v) => Some(typed(v, "environment", prov, exp_path, problems)?),
         None => None,
     };
+    // A model file: read (once per load) and attached to the spec.
+    if let Some(EnvSpec::TabularMdp(p)) = &mut env
+        && let Some(from) = p.from.clone()
+        && p.problems().is_empty()
+    {
+        match crate::suite::model_files::load(&from, ctx.base_dir, ctx.model_files) {
+            Ok(f) => p.file = Some(f),
+            Err(message) => problems.push(Problem {
+                path: prov.map(
+                    &[Seg::Key("environment".into()), Seg::Key("from".into())],
+                    exp_path,
+                ),
+                message,
+            }),
+        }
+    }
     let algorithm: Option<AlgorithmSpec> = match alg_v {
         Some(v) => Some(typed(v, "algorithm", prov, exp_path, problems)?),
         None => None,

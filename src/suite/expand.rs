@@ -91,6 +91,8 @@ pub struct Context<'a> {
     pub broken_environments: &'a std::collections::BTreeSet<String>,
     /// External agents' files hashed so far (each is read once per load).
     pub agent_files: &'a crate::suite::agent::FileDigests,
+    /// Model files read so far (each is read once per load).
+    pub model_files: &'a crate::suite::model_files::ModelFiles,
 }
 
 /// Expand experiment `index` (its JSON object) into configurations.

@@ -5,7 +5,8 @@
 //! folder is refused by what it is, checked both before opening and on the opened file, so
 //! a file swapped in between is caught), opened with `O_NONBLOCK` so that a FIFO never
 //! blocks the open, and read in a stream within a size limit, never more than the limit
-//! plus one chunk in memory.
+//! plus one chunk in memory. A model file (`tabular_mdp: { from }`) is opened beneath the
+//! suite's folder without following any link ([`read_beneath`]).
 
 use sha2::{Digest, Sha256};
 use std::fs::{File, FileType};
@@ -22,6 +23,8 @@ pub enum FileError {
     NotRegular(&'static str),
     /// More bytes than the limit: (bytes found, or at least this many; the limit).
     TooBig(u64, u64),
+    /// A symbolic link on the way (its path as written), not followed.
+    Link(String),
 }
 
 impl std::fmt::Display for FileError {
@@ -32,6 +35,11 @@ impl std::fmt::Display for FileError {
             FileError::TooBig(n, limit) => {
                 write!(f, "the file has {n} bytes or more; the limit is {limit}")
             }
+            FileError::Link(p) => write!(
+                f,
+                "`{}` is a symbolic link, and links are not followed",
+                crate::text::visible(p, false)
+            ),
         }
     }
 }
@@ -101,6 +109,127 @@ pub fn stream(path: &Path, limit: u64, sink: &mut dyn FnMut(&[u8])) -> Result<u6
     Ok(total)
 }
 
+/// The whole regular file at `rel` beneath the folder `base`, of at most `limit` bytes,
+/// without following a symbolic link anywhere in `rel` (each folder and the file are
+/// opened relative to the one before, with `O_NOFOLLOW`), nor blocking on a FIFO; `rel`
+/// holds only plain names (no `..`, checked by the caller).
+pub fn read_beneath(base: &Path, rel: &Path, limit: u64) -> Result<Vec<u8>, FileError> {
+    use std::ffi::CString;
+    use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
+    use std::os::unix::ffi::OsStrExt;
+    let os = |e: std::io::Error| FileError::Os(e.to_string());
+    let base = if base.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        base
+    };
+    let mut dir: OwnedFd = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_DIRECTORY | libc::O_CLOEXEC)
+        .open(base)
+        .map_err(os)?
+        .into();
+    let names: Vec<&std::ffi::OsStr> = rel
+        .components()
+        .filter_map(|c| match c {
+            std::path::Component::Normal(n) => Some(n),
+            _ => None,
+        })
+        .collect();
+    let Some((last, folders)) = names.split_last() else {
+        return Err(FileError::NotRegular("a folder"));
+    };
+    let mut walked = std::path::PathBuf::new();
+    let open =
+        |dir: &OwnedFd, name: &std::ffi::OsStr, flags: libc::c_int, walked: &std::path::Path| {
+            let c = CString::new(name.as_bytes()).map_err(|e| FileError::Os(e.to_string()))?;
+            // SAFETY: a valid folder descriptor and a NUL-terminated name.
+            let fd = unsafe {
+                libc::openat(
+                    dir.as_raw_fd(),
+                    c.as_ptr(),
+                    flags | libc::O_NOFOLLOW | libc::O_CLOEXEC,
+                )
+            };
+            if fd < 0 {
+                let e = std::io::Error::last_os_error();
+                // A link refused by `O_NOFOLLOW` (`ELOOP`, or `ENOTDIR` with `O_DIRECTORY`).
+                // SAFETY: a zeroed `stat` filled by `fstatat` on a valid folder and name.
+                let mut st: libc::stat = unsafe { std::mem::zeroed() };
+                if unsafe {
+                    libc::fstatat(
+                        dir.as_raw_fd(),
+                        c.as_ptr(),
+                        &mut st,
+                        libc::AT_SYMLINK_NOFOLLOW,
+                    )
+                } == 0
+                    && st.st_mode & libc::S_IFMT == libc::S_IFLNK
+                {
+                    return Err(FileError::Link(walked.display().to_string()));
+                }
+                return Err(match e.raw_os_error() {
+                    Some(libc::ELOOP) => FileError::Link(walked.display().to_string()),
+                    Some(libc::ENOTDIR) if flags & libc::O_DIRECTORY != 0 => {
+                        FileError::Os(format!("`{}` is not a folder", walked.display()))
+                    }
+                    _ => FileError::Os(e.to_string()),
+                });
+            }
+            // SAFETY: `fd` was just opened and is owned here.
+            Ok(unsafe { OwnedFd::from_raw_fd(fd) })
+        };
+    for name in folders {
+        walked.push(name);
+        dir = open(&dir, name, libc::O_RDONLY | libc::O_DIRECTORY, &walked)?;
+    }
+    walked.push(last);
+    // What it is before opening it (a device is not opened), then on the opened file.
+    let c = CString::new(last.as_bytes()).map_err(|e| FileError::Os(e.to_string()))?;
+    // SAFETY: a zeroed `stat` filled by `fstatat` on a valid folder and name.
+    let mut st: libc::stat = unsafe { std::mem::zeroed() };
+    if unsafe {
+        libc::fstatat(
+            dir.as_raw_fd(),
+            c.as_ptr(),
+            &mut st,
+            libc::AT_SYMLINK_NOFOLLOW,
+        )
+    } != 0
+    {
+        return Err(os(std::io::Error::last_os_error()));
+    }
+    match st.st_mode & libc::S_IFMT {
+        libc::S_IFREG => {}
+        libc::S_IFLNK => return Err(FileError::Link(walked.display().to_string())),
+        libc::S_IFDIR => return Err(FileError::NotRegular("a folder")),
+        libc::S_IFIFO => return Err(FileError::NotRegular("a FIFO")),
+        libc::S_IFSOCK => return Err(FileError::NotRegular("a socket")),
+        libc::S_IFCHR => return Err(FileError::NotRegular("a character device")),
+        libc::S_IFBLK => return Err(FileError::NotRegular("a block device")),
+        _ => return Err(FileError::NotRegular("not a regular file")),
+    }
+    let file = File::from(open(
+        &dir,
+        last,
+        libc::O_RDONLY | libc::O_NONBLOCK,
+        &walked,
+    )?);
+    let m = file.metadata().map_err(os)?;
+    if !m.is_file() {
+        return Err(FileError::NotRegular(kind(&m.file_type())));
+    }
+    if m.len() > limit {
+        return Err(FileError::TooBig(m.len(), limit));
+    }
+    let mut out = Vec::with_capacity(m.len() as usize);
+    file.take(limit + 1).read_to_end(&mut out).map_err(os)?;
+    if out.len() as u64 > limit {
+        return Err(FileError::TooBig(out.len() as u64, limit));
+    }
+    Ok(out)
+}
+
 /// The whole regular file at `path`, of at most `limit` bytes.
 pub fn read(path: &Path, limit: u64) -> Result<Vec<u8>, FileError> {
     let mut out = Vec::new();
@@ -145,5 +274,32 @@ mod tests {
             read(&dir.path().join("missing"), 10),
             Err(FileError::Os(_))
         ));
+    }
+
+    #[test]
+    fn files_beneath_a_folder_are_read_without_following_links() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::create_dir(d.join("sub")).unwrap();
+        std::fs::write(d.join("sub/m.json"), b"{}").unwrap();
+        assert_eq!(read_beneath(d, Path::new("sub/m.json"), 2).unwrap(), b"{}");
+        assert_eq!(
+            read_beneath(d, Path::new("sub/m.json"), 1),
+            Err(FileError::TooBig(2, 1))
+        );
+        std::os::unix::fs::symlink(d.join("sub"), d.join("link")).unwrap();
+        std::os::unix::fs::symlink(d.join("sub/m.json"), d.join("m.json")).unwrap();
+        assert_eq!(
+            read_beneath(d, Path::new("link/m.json"), 9),
+            Err(FileError::Link("link".into()))
+        );
+        assert_eq!(
+            read_beneath(d, Path::new("m.json"), 9),
+            Err(FileError::Link("m.json".into()))
+        );
+        assert_eq!(
+            read_beneath(d, Path::new("sub"), 9),
+            Err(FileError::NotRegular("a folder"))
+        );
     }
 }

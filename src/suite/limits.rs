@@ -42,6 +42,8 @@ pub const MAX_AGENT_BYTES: u64 = 1 << 30;
 /// The most bootstrap resamples of a summary interval, a ranking or an aggregate (each
 /// costs a pass over the repetitions).
 pub const MAX_RESAMPLES: u32 = 100_000;
+/// The largest model file a suite may read (`tabular_mdp: { from }`), checked before reading.
+pub const MAX_MODEL_FILE_BYTES: u64 = 64 << 20;
 /// The longest experiment id and suite name (they name files and folders).
 pub const MAX_ID_LEN: usize = 100;
 
@@ -285,6 +287,10 @@ pub fn sweep_cost(env: &EnvSpec) -> (u64, u64) {
                 m(p.rows.len().saturating_mul(width), 4).saturating_mul(3),
                 4,
             )
+        }
+        // Exact, counted when the file was read.
+        EnvSpec::TabularMdp(p) if p.file.is_some() => {
+            p.file.as_ref().map_or((0, 0), |f| f.sweep_cost)
         }
         // Exact: each outcome reads its next state's actions.
         EnvSpec::TabularMdp(p) => {

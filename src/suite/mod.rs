@@ -19,6 +19,7 @@ pub mod file;
 pub mod label;
 pub mod limits;
 pub mod model;
+pub mod model_files;
 pub mod overrides;
 pub mod path;
 pub mod plan;
@@ -239,6 +240,7 @@ pub fn load_plan_in(
         .unwrap_or(&empty);
     let strict = schema::strict_schema();
     let agent_files = agent::FileDigests::default();
+    let model_files = model_files::ModelFiles::default();
     let ctx = Context {
         root_schema: &strict,
         environments: envs,
@@ -248,6 +250,7 @@ pub fn load_plan_in(
         excused: Default::default(),
         broken_environments: &broken.environments,
         agent_files: &agent_files,
+        model_files: &model_files,
     };
     let exps_json = doc_obj
         .get("experiments")

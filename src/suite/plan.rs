@@ -116,7 +116,7 @@ impl Stage {
 
 impl RunConfig {
     /// What identifies the configuration's numbers for the cache: the canonical
-    /// parameters, plus the digest of an external agent's files.
+    /// parameters, plus the digest of an external agent's files and of a model file.
     pub fn cache_identity(&self) -> std::borrow::Cow<'_, str> {
         let base: std::borrow::Cow<'_, str> = match &self.agent {
             Some(a) => format!(
@@ -127,6 +127,11 @@ impl RunConfig {
             )
             .into(),
             None => self.canonical.as_str().into(),
+        };
+        // A model read from a file: its content, so editing the file recomputes.
+        let base = match self.environment.model_digest() {
+            Some(d) => format!("{base}\nmodel={d}").into(),
+            None => base,
         };
         match self.stage {
             Stage::Tuning => base,

@@ -94,9 +94,14 @@ fn the_csv_form_lists_the_json_forms_outcomes() {
         Some("state,action,probability,next_state,reward,terminal")
     );
     let mut from_csv: BTreeMap<(String, String), Vec<Value>> = BTreeMap::new();
+    let mut start = serde_json::Map::new();
     for l in lines {
         let f: Vec<&str> = l.split(',').collect();
         assert_eq!(f.len(), 6, "{l}");
+        if f[0].is_empty() && f[1].is_empty() {
+            start.insert(f[3].into(), f[2].parse::<f64>().unwrap().into());
+            continue;
+        }
         from_csv
             .entry((f[0].into(), f[1].into()))
             .or_default()
@@ -119,6 +124,7 @@ fn the_csv_form_lists_the_json_forms_outcomes() {
         }
     }
     assert_eq!(from_csv, from_json);
+    assert_eq!(Value::Object(start), json["start"]);
 }
 
 #[test]

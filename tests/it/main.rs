@@ -25,6 +25,7 @@ mod gymnasium;
 mod hostile;
 mod large_tables;
 mod layers;
+mod model_files;
 mod newcomer_errors;
 mod prediction;
 mod report_layout;

@@ -14,6 +14,7 @@ pub mod blackjack;
 pub mod cliff_walking;
 pub mod frozen_lake;
 pub mod grid_map;
+pub mod model_file;
 pub mod random_mdp;
 pub mod random_walk;
 pub mod tables;
@@ -324,6 +325,14 @@ impl EnvSpec {
         }
     }
 
+    /// The SHA-256 of the model file this environment was read from, if it was.
+    pub fn model_digest(&self) -> Option<&str> {
+        match self {
+            EnvSpec::TabularMdp(p) => p.file.as_ref().map(|f| f.digest.as_str()),
+            _ => None,
+        }
+    }
+
     /// The number of states.
     pub fn n_states(&self) -> usize {
         struct N;
@@ -353,7 +362,10 @@ impl EnvSpec {
         match self {
             EnvSpec::WindyGridworld(p) => v.visit(&windy::WindyGridworld::new(p)),
             EnvSpec::GridMap(p) => v.visit(&grid_map::GridMap::new(p)),
-            EnvSpec::TabularMdp(p) => v.visit(&tabular_mdp::TabularMdp::new(p)),
+            EnvSpec::TabularMdp(p) => match &p.file {
+                Some(f) => v.visit(&f.env),
+                None => v.visit(&tabular_mdp::TabularMdp::new(p)),
+            },
             EnvSpec::RandomMdp(p) => v.visit(&random_mdp::RandomMdp::new(p)),
             EnvSpec::Bandit(p) => v.visit(&bandit::Bandit::new(p)),
             EnvSpec::FrozenLake(p) => v.visit(&frozen_lake::FrozenLake::new(p)),

@@ -12,6 +12,11 @@
 //! the outcome when an action has more than one, then one `normal()` for a normal reward
 //! with `sd > 0` or one `uniform()` for a discrete reward. One `uniform()` at a reset
 //! from a start distribution of more than one state.
+//!
+//! Or the model is read from a file next to the suite, `from: model.json` (Gymnasium's
+//! `P` table as `rlsuite export-model --format gymnasium-json` writes it) or
+//! `from: model.csv` (one line per outcome); the file's format and checks are in
+//! [`crate::run::env::model_file`] and `docs/src/gymnasium.md`.
 
 use crate::run::env::tables::{RewardDist, Tables};
 use crate::run::env::{Environment, Layout, Model, Names, Step};
@@ -19,6 +24,7 @@ use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
 /// Probabilities must sum to one within this.
 pub const TOLERANCE: f64 = 1e-9;
@@ -29,10 +35,24 @@ pub const MAX_ENTRIES: usize = 4_000_000;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TabularMdpParams {
-    /// The states, in order (the first is state 0).
+    /// The states, in order (the first is state 0); or `from`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub states: Vec<StateDecl>,
-    /// Where episodes start: a state's name, or a distribution `{ name: probability }`.
-    pub start: Start,
+    /// Where episodes start: a state's name, or a distribution `{ name: probability }`
+    /// (with `states`; a model file gives its own).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<Start>,
+    /// A model file instead of `states`, relative to the suite's folder and inside it:
+    /// Gymnasium's `P` table as JSON (`.json`, as `rlsuite export-model --format
+    /// gymnasium-json` writes it, with its `start`) or one line per outcome (`.csv`:
+    /// `state,action,probability,next_state,reward,terminal`). Its content is part of the
+    /// cache key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<String>,
+    /// The model read from `from` (attached when the suite is loaded).
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub file: Option<Arc<crate::run::env::model_file::ModelFile>>,
 }
 
 /// One declared state.
@@ -152,8 +172,30 @@ impl TabularMdpParams {
     pub fn problems(&self) -> Vec<(String, String)> {
         let mut out: Vec<(String, String)> = Vec::new();
         let mut bad = |p: String, m: String| out.push((p, m));
+        if let Some(from) = &self.from {
+            if !self.states.is_empty() {
+                bad(
+                    "states".into(),
+                    "give either `states` (a declared MDP) or `from` (a model file), not both"
+                        .into(),
+                );
+            }
+            if self.start.is_some() {
+                bad(
+                    "start".into(),
+                    "a model file (`from`) gives its own start distribution; remove `start`".into(),
+                );
+            }
+            if let Some(m) = crate::run::env::model_file::path_problem(from) {
+                bad("from".into(), m);
+            }
+            return out;
+        }
         if self.states.is_empty() {
-            bad("states".into(), "must list at least one state".into());
+            bad(
+                "states".into(),
+                "must list at least one state (or name a model file with `from`)".into(),
+            );
             return out;
         }
         let mut index: HashMap<&str, usize> = HashMap::new();
@@ -274,8 +316,12 @@ impl TabularMdpParams {
                 _ => {}
             };
         match &self.start {
-            Start::State(name) => start_state(name, "start".into(), &mut bad),
-            Start::Distribution(d) => {
+            None => bad(
+                "start".into(),
+                "expected `start`: a state's name or a distribution `{ name: probability }`".into(),
+            ),
+            Some(Start::State(name)) => start_state(name, "start".into(), &mut bad),
+            Some(Start::Distribution(d)) => {
                 if d.is_empty() {
                     bad("start".into(), "the start distribution is empty".into());
                 }
@@ -363,11 +409,31 @@ fn reward_problems(r: &Reward, path: &str, bad: &mut impl FnMut(String, String))
 pub struct TabularMdp {
     tables: Tables,
     names: Names,
+    /// The start distribution as `(state, probability)`.
+    starts: Vec<(usize, f64)>,
 }
 
 impl TabularMdp {
-    /// Build from parameters free of problems.
+    /// Tables read from a model file, with its start distribution as written (the
+    /// tables' cumulative probabilities are its sums in that order).
+    pub(crate) fn from_tables(tables: Tables, starts: Vec<(usize, f64)>) -> Self {
+        TabularMdp {
+            tables,
+            names: Names::default(),
+            starts,
+        }
+    }
+
+    /// Build from parameters free of problems (a model file's environment is the one
+    /// read, [`EnvSpec::visit`](crate::run::env::EnvSpec::visit)).
     pub fn new(p: &TabularMdpParams) -> Self {
+        if p.states.is_empty() {
+            // Not reached for a checked suite: one terminal state, so nothing panics.
+            let mut t = Tables::new(vec![1], vec![true]);
+            t.push([]);
+            t.start.push((0, 1.0));
+            return TabularMdp::from_tables(t, vec![(0, 1.0)]);
+        }
         let index: HashMap<&str, usize> = p
             .states
             .iter()
@@ -421,8 +487,9 @@ impl TabularMdp {
             let _ = si;
         }
         t.start = match &p.start {
-            Start::State(n) => vec![(at(n), 1.0)],
-            Start::Distribution(d) => {
+            None => Vec::new(),
+            Some(Start::State(n)) => vec![(at(n), 1.0)],
+            Some(Start::Distribution(d)) => {
                 let mut cum = 0.0;
                 d.iter()
                     .filter(|(_, p)| **p > 0.0)
@@ -436,7 +503,11 @@ impl TabularMdp {
         if t.start.is_empty() {
             t.start.push((0, 1.0));
         }
-        TabularMdp { tables: t, names }
+        TabularMdp {
+            starts: t.starts(),
+            tables: t,
+            names,
+        }
     }
 }
 
@@ -455,7 +526,7 @@ impl Environment for TabularMdp {
         self.tables.reset(rng)
     }
     fn starts(&self) -> Vec<(usize, f64)> {
-        self.tables.starts()
+        self.starts.clone()
     }
     #[inline]
     fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {

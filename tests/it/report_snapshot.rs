@@ -217,6 +217,7 @@ fn layout() -> Layout {
         goals: vec![((2, 0), 10.0)],
         walls: vec![],
         cliffs: vec![],
+        holes: false,
         wind: vec![0, 1, 0],
         actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
     }

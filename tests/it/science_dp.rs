@@ -77,6 +77,7 @@ impl Environment for TwoState {
             goals: vec![((1, 0), 0.0)],
             walls: vec![],
             cliffs: vec![],
+            holes: false,
             wind: vec![],
             actions: vec![(1, 0), (1, 0)],
         })

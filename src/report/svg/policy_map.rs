@@ -63,7 +63,11 @@ pub fn policy_map(p: &PolicyMap) -> String {
         parts.push("dark grey: wall");
     }
     if !l.cliffs.is_empty() {
-        parts.push("orange: cliff");
+        parts.push(if l.holes {
+            "orange: hole"
+        } else {
+            "orange: cliff"
+        });
     }
     let width = (gw + 60.0).max(320.0).ceil();
     let legend = wrap(&parts.join("; "), 11.0, width - 20.0);
@@ -184,6 +188,7 @@ mod tests {
             goals: vec![((2, 0), 1.0)],
             walls: vec![],
             cliffs: vec![(1, 0)],
+            holes: false,
             wind: vec![],
             actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
         };
@@ -201,5 +206,17 @@ mod tests {
         // (2, 1) holds no state: drawn as a wall.
         assert!(svg.contains("dark grey: wall"));
         assert!(svg_width(&svg) <= MAX_WIDTH);
+        // FrozenLake's holes are the same cells, and named as what they are.
+        let lake = GridLayout {
+            holes: true,
+            ..layout.clone()
+        };
+        let svg = policy_map(&PolicyMap {
+            title: "policy".into(),
+            layout: &lake,
+            n_actions: 4,
+            greedy: &greedy,
+        });
+        assert!(svg.contains("orange: hole") && !svg.contains("cliff"));
     }
 }

@@ -382,7 +382,11 @@ fn q_grid_legend(g: &QGrid, values: bool) -> String {
         parts.push("dark grey: wall");
     }
     if !l.cliffs.is_empty() {
-        parts.push("orange: cliff");
+        parts.push(if l.holes {
+            "orange: hole"
+        } else {
+            "orange: cliff"
+        });
     }
     if l.wind.iter().any(|&w| w != 0) {
         parts.push("blue shade: wind strength");
@@ -443,6 +447,7 @@ mod tests {
             goals: vec![((2, 0), 1.0)],
             walls: vec![(1, 0)],
             cliffs: vec![],
+            holes: false,
             wind: vec![0, 0, 0],
             actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
         }
@@ -493,6 +498,7 @@ mod tests {
             goals: vec![((1, 1), 10.0)],
             walls: vec![],
             cliffs: vec![],
+            holes: false,
             wind: vec![0, 1],
             actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
         };
@@ -596,6 +602,7 @@ mod tests {
             goals: vec![((29, 19), 1.0)],
             walls: vec![],
             cliffs: vec![],
+            holes: false,
             wind: vec![],
             actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
         };

@@ -52,8 +52,9 @@ pub fn policy_grid(dp: &DpSummary) -> Option<String> {
             // Walls are states the agent never enters.
             cell = "#".into();
         } else if l.cliffs.contains(&(x, y)) {
-            // The agent never stands on a cliff cell: entering one sends it to the start.
-            cell = "C".into();
+            // The agent never stands on a cliff cell: entering one sends it to the start
+            // (or, a hole, ends the episode).
+            cell = if l.holes { "H" } else { "C" }.into();
         }
         if y < l.height && x < l.width {
             grid[l.height - 1 - y][x] = cell;
@@ -162,6 +163,7 @@ pub fn dp_view(
         "rollout_steps": dp.rollout_steps,
         "agree": dp.rollouts_agree.map(|a| if a { "yes" } else { "no" }).unwrap_or("—"),
         "policy": if side <= POLICY_MAX_SIDE { policy_grid(dp) } else { None },
+        "holes": dp.layout.as_ref().is_some_and(|l| l.holes),
         "policy_figures": mine(FigureKind::Policy),
         "figures": mine(FigureKind::QGrid),
         "size_note": size_note,

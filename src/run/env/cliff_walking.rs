@@ -119,6 +119,7 @@ impl Environment for CliffWalking {
             goals: vec![(xy(GOAL), -1.0)],
             walls: Vec::new(),
             cliffs: (0..ROWS * COLS).filter(|&s| is_cliff(s)).map(xy).collect(),
+            holes: false,
             wind: Vec::new(),
             actions: vec![(0, 1), (1, 0), (0, -1), (-1, 0)],
         })

@@ -263,6 +263,7 @@ impl Environment for FrozenLake {
             walls: Vec::new(),
             // Holes are drawn as the cliffs are: cells that end badly.
             cliffs: of(b'H'),
+            holes: true,
             wind: Vec::new(),
             actions: vec![(-1, 0), (0, -1), (1, 0), (0, 1)],
         })
@@ -296,7 +297,7 @@ mod tests {
         );
         assert!(env.is_terminal(15) && env.is_terminal(5) && !env.is_terminal(6));
         let l = env.layout().unwrap();
-        assert_eq!(l.cliffs.len(), 4);
+        assert_eq!((l.cliffs.len(), l.holes), (4, true));
         assert_eq!(l.goals, vec![((3, 0), 1.0)]);
     }
 

@@ -354,6 +354,7 @@ impl Environment for GridMap {
                 .collect(),
             walls: of(|c| *c == Cell::Wall),
             cliffs: of(|c| *c == Cell::Cliff),
+            holes: false,
             wind: Vec::new(),
             actions: DELTAS.to_vec(),
         })

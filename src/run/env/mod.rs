@@ -192,6 +192,9 @@ pub struct Layout {
     pub goals: Vec<((usize, usize), f64)>,
     pub walls: Vec<(usize, usize)>,
     pub cliffs: Vec<(usize, usize)>,
+    /// The `cliffs` cells end the episode (FrozenLake's holes): figures call them holes.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub holes: bool,
     /// Wind strength per column (empty when there is no wind).
     pub wind: Vec<i32>,
     /// `(dx, dy)` of each action, for drawing greedy arrows.

@@ -406,6 +406,7 @@ impl Environment for WindyGridworld {
                 .collect(),
             walls: Vec::new(),
             cliffs: Vec::new(),
+            holes: false,
             wind: self.wind.clone(),
             actions: DELTAS[..self.n_actions].to_vec(),
         })

@@ -177,7 +177,7 @@ impl Bandit {
         for _ in 0..k {
             t.push([]); // the terminal state's row
         }
-        t.start = vec![(0, 1.0)];
+        t.set_start(vec![(0, 1.0)]);
         Bandit { tables: t, means }
     }
 

@@ -230,6 +230,7 @@ impl Environment for Blackjack {
     fn n_actions(&self) -> usize {
         2
     }
+    #[inline]
     fn reset(&self, rng: &mut RunRng) -> usize {
         self.tables.reset(rng)
     }

@@ -158,7 +158,7 @@ impl RandomMdp {
                 t.push([]);
             }
         }
-        t.start = vec![(0, 1.0)];
+        t.set_start(vec![(0, 1.0)]);
         RandomMdp { tables: t }
     }
 }

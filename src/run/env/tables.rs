@@ -37,8 +37,13 @@ pub(crate) struct Tables {
     pub outs: Vec<Out>,
     /// `(value, probability, cumulative probability)` of discrete rewards.
     pub values: Vec<(f64, f64, f64)>,
-    /// `(state, cumulative probability)` of the start distribution.
+    /// `(state, cumulative probability)` of the start distribution (set with
+    /// [`Tables::set_start`]).
     pub start: Vec<(usize, f64)>,
+    /// A guide table into `start` (Chen and Asau's indexed search): `guide[k]` is the
+    /// first entry whose cumulative probability exceeds `k / guide.len()`, so a reset
+    /// scans a few entries from there instead of searching all of them.
+    guide: Vec<u32>,
 }
 
 impl Tables {
@@ -53,6 +58,23 @@ impl Tables {
             outs: Vec::new(),
             values: Vec::new(),
             start: Vec::new(),
+            guide: Vec::new(),
+        }
+    }
+
+    /// Set the start distribution, `(state, cumulative probability)` in sampling order,
+    /// and its guide table (for more than one state).
+    pub fn set_start(&mut self, start: Vec<(usize, f64)>) {
+        self.start = start;
+        self.guide.clear();
+        let n = self.start.len();
+        if n > 1 && n < u32::MAX as usize {
+            self.guide = (0..n)
+                .map(|k| {
+                    let t = k as f64 / n as f64;
+                    self.start.partition_point(|&(_, c)| c <= t) as u32
+                })
+                .collect();
         }
     }
 
@@ -95,14 +117,16 @@ impl Tables {
             }
         }
         let mut cum = 0.0;
-        t.start = start
-            .iter()
-            .filter(|(_, p)| *p > 0.0)
-            .map(|&(s, p)| {
-                cum += p;
-                (s, cum)
-            })
-            .collect();
+        t.set_start(
+            start
+                .iter()
+                .filter(|(_, p)| *p > 0.0)
+                .map(|&(s, p)| {
+                    cum += p;
+                    (s, cum)
+                })
+                .collect(),
+        );
         t
     }
 
@@ -152,8 +176,20 @@ impl Tables {
             return self.start[0].0;
         }
         let u = rng.uniform();
-        // The first entry with `u < c` (cumulative probabilities do not decrease).
-        let i = self.start.partition_point(|&(_, c)| c <= u);
+        // The first entry with `u < c` (cumulative probabilities do not decrease),
+        // scanned from the guide of the bucket below `u`'s: every entry before
+        // `guide[k]` has `c <= k / n <= u`, so the scan finds what a binary search would.
+        let i = match self.guide.len() {
+            0 => self.start.partition_point(|&(_, c)| c <= u),
+            n => {
+                let k = ((u * n as f64) as usize).min(n - 1).saturating_sub(1);
+                let mut i = self.guide[k] as usize;
+                while i < self.start.len() && self.start[i].1 <= u {
+                    i += 1;
+                }
+                i
+            }
+        };
         self.start
             .get(i)
             .or(self.start.last())
@@ -175,9 +211,20 @@ impl Tables {
             [o] => o,
             _ => {
                 let u = rng.uniform();
-                outs.iter()
-                    .find(|o| u < o.cum && o.prob > 0.0)
-                    .unwrap_or_else(|| outs.iter().rev().find(|o| o.prob > 0.0).unwrap_or(&outs[0]))
+                // The first outcome with `u < cum` (it has `prob > 0`: cumulative sums
+                // of probabilities >= 0 do not decrease, and rise only by a positive
+                // one); a short list counts the smaller sums without a branch per outcome.
+                let i = if outs.len() <= 16 {
+                    outs.iter().map(|o| (o.cum <= u) as usize).sum()
+                } else {
+                    outs.iter()
+                        .position(|o| u < o.cum && o.prob > 0.0)
+                        .unwrap_or(outs.len())
+                };
+                match outs.get(i) {
+                    Some(o) => o,
+                    None => outs.iter().rev().find(|o| o.prob > 0.0).unwrap_or(&outs[0]),
+                }
             }
         };
         let reward = match o.reward {
@@ -229,5 +276,80 @@ impl Tables {
                 }
             },
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_picks_the_outcome_the_first_match_picks() {
+        // Short (counted) and long (searched) lists, with zero probabilities among them.
+        let mut t = Tables::new(vec![2, 1], vec![false, true]);
+        let short = [0.0, 0.25, 0.0, 1.0 / 3.0, 0.0, 1.0 - 0.25 - 1.0 / 3.0];
+        let long: Vec<f64> = (0..40)
+            .map(|k| if k % 3 == 0 { 0.0 } else { 1.0 / 26.0 })
+            .collect();
+        for probs in [&short[..], &long[..]] {
+            t.push(
+                probs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &p)| (k % 2, p, RewardDist::Fixed(k as f64))),
+            );
+        }
+        t.push([]);
+        t.set_start(vec![(0, 1.0)]);
+        for a in 0..2 {
+            let outs = &t.outs[t.offsets[a]..t.offsets[a + 1]];
+            let (mut x, mut y) = (RunRng::seed_from_u64(9), RunRng::seed_from_u64(9));
+            for _ in 0..50_000 {
+                let u = y.uniform();
+                let want = outs
+                    .iter()
+                    .find(|o| u < o.cum && o.prob > 0.0)
+                    .unwrap_or_else(|| outs.iter().rev().find(|o| o.prob > 0.0).unwrap());
+                assert_eq!(t.step(0, a, &mut x).reward, want.reward.fixed(), "u = {u}");
+            }
+        }
+    }
+
+    impl RewardDist {
+        fn fixed(self) -> f64 {
+            match self {
+                RewardDist::Fixed(r) => r,
+                _ => f64::NAN,
+            }
+        }
+    }
+
+    #[test]
+    fn the_guided_reset_draws_what_a_binary_search_draws() {
+        // Uneven cumulative probabilities, with rounding, and a last one short of 1.
+        let mut t = Tables::new(vec![1; 300], vec![false; 300]);
+        let mut cum = 0.0;
+        let start: Vec<(usize, f64)> = (0..300)
+            .map(|s| {
+                cum += if s % 7 == 0 { 0.01 } else { 0.57 / 257.0 } * 0.999_999;
+                (s, cum)
+            })
+            .collect();
+        t.set_start(start.clone());
+        let mut a = RunRng::seed_from_u64(3);
+        let mut b = RunRng::seed_from_u64(3);
+        for _ in 0..200_000 {
+            let u = b.uniform();
+            let i = start.partition_point(|&(_, c)| c <= u);
+            let want = start.get(i).or(start.last()).map_or(0, |&(s, _)| s);
+            assert_eq!(t.reset(&mut a), want, "u = {u}");
+        }
+        // At the bucket edges themselves.
+        for k in 0..=600 {
+            let u = k as f64 / 600.0;
+            let n = t.guide.len();
+            let g = ((u * n as f64) as usize).min(n - 1).saturating_sub(1);
+            assert!(start[..t.guide[g] as usize].iter().all(|e| e.1 <= u));
+        }
     }
 }

@@ -431,7 +431,7 @@ impl TabularMdp {
             // Not reached for a checked suite: one terminal state, so nothing panics.
             let mut t = Tables::new(vec![1], vec![true]);
             t.push([]);
-            t.start.push((0, 1.0));
+            t.set_start(vec![(0, 1.0)]);
             return TabularMdp::from_tables(t, vec![(0, 1.0)]);
         }
         let index: HashMap<&str, usize> = p
@@ -486,7 +486,7 @@ impl TabularMdp {
             }
             let _ = si;
         }
-        t.start = match &p.start {
+        let start = match &p.start {
             None => Vec::new(),
             Some(Start::State(n)) => vec![(at(n), 1.0)],
             Some(Start::Distribution(d)) => {
@@ -500,9 +500,11 @@ impl TabularMdp {
                     .collect()
             }
         };
-        if t.start.is_empty() {
-            t.start.push((0, 1.0));
-        }
+        t.set_start(if start.is_empty() {
+            vec![(0, 1.0)]
+        } else {
+            start
+        });
         TabularMdp {
             starts: t.starts(),
             tables: t,

@@ -30,9 +30,11 @@
 //! [`MAX_STATES`]).
 
 use crate::run::env::MAX_STATES;
+mod csv;
+mod json;
+
 use crate::run::env::tables::{RewardDist, Tables};
 use crate::run::env::tabular_mdp::{MAX_ENTRIES, TOLERANCE, TabularMdp};
-use std::collections::BTreeMap;
 
 /// The largest magnitude of a reward in a model file (as for numbers in a suite).
 pub const MAX_MAGNITUDE: f64 = 1e12;
@@ -149,8 +151,8 @@ pub fn parse(bytes: &[u8], format: Format, name: &str) -> Result<ModelFile, Stri
     use sha2::{Digest, Sha256};
     let name = crate::text::visible(name, false);
     let raw = match format {
-        Format::Json => json(bytes),
-        Format::Csv => csv(bytes),
+        Format::Json => json::read(bytes),
+        Format::Csv => csv::read(bytes),
     }
     .map_err(|m| format!("model file `{name}`: {m}"))?;
     let (env, sweep_cost) = build(raw).map_err(|m| format!("model file `{name}`: {m}"))?;
@@ -172,302 +174,6 @@ fn state_index(v: u64, what: &str, at: &str) -> Result<usize, String> {
         ));
     }
     Ok(v as usize)
-}
-
-/// `[probability, next, reward, terminated]`.
-type JsonOutcome = (f64, u64, f64, bool);
-
-fn json(bytes: &[u8]) -> Result<Raw, String> {
-    use serde::Deserialize;
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct File {
-        #[serde(rename = "P")]
-        p: BTreeMap<String, BTreeMap<String, Vec<JsonOutcome>>>,
-        start: serde_json::Value,
-        #[serde(default)]
-        n_states: Option<u64>,
-        #[serde(default)]
-        n_actions: Option<u64>,
-        #[serde(default)]
-        #[allow(dead_code)]
-        environment: Option<String>,
-    }
-    let f: File = serde_json::from_slice(bytes).map_err(|e| {
-        let m = e.to_string();
-        if m.contains("missing field") || m.contains("unknown field") {
-            format!("{m}; expected an object with `P` (Gymnasium's `env.unwrapped.P`) and `start`, and optionally `n_states`, `n_actions`, `environment`")
-        } else {
-            format!("not the JSON expected: {m}")
-        }
-    })?;
-    let n = f.p.len();
-    if n == 0 {
-        return Err("`P` is empty: expected at least one state".into());
-    }
-    state_index(n as u64 - 1, "the number of states", "`P`")?;
-    let mut states: Vec<Option<Vec<Vec<RawOut>>>> = (0..n).map(|_| None).collect();
-    for (key, actions) in f.p {
-        let s = index_key(&key, n, "`P`", "state")?;
-        let mut by_action: Vec<Option<Vec<RawOut>>> = (0..actions.len()).map(|_| None).collect();
-        let k = actions.len();
-        for (akey, outs) in actions {
-            let a = index_key(&akey, k, &format!("`P.{s}`"), "action")?;
-            by_action[a] = Some(
-                outs.into_iter()
-                    .enumerate()
-                    .map(|(i, (p, next, r, term))| RawOut {
-                        p,
-                        next,
-                        r,
-                        term,
-                        at: Loc::Json(s, a, i),
-                    })
-                    .collect(),
-            );
-        }
-        states[s] = Some(
-            by_action
-                .into_iter()
-                .map(Option::unwrap_or_default)
-                .collect(),
-        );
-    }
-    let states: Vec<Vec<Vec<RawOut>>> = states.into_iter().map(Option::unwrap_or_default).collect();
-    if let Some(ns) = f.n_states
-        && ns != n as u64
-    {
-        return Err(format!("`n_states` is {ns} but `P` has {n} states"));
-    }
-    if let Some(na) = f.n_actions {
-        let widest = states.iter().map(Vec::len).max().unwrap_or(0);
-        if na != widest as u64 {
-            return Err(format!(
-                "`n_actions` is {na} but the widest state of `P` has {widest} actions"
-            ));
-        }
-    }
-    let start = match &f.start {
-        serde_json::Value::Object(m) => {
-            let mut v = Vec::with_capacity(m.len());
-            for (key, p) in m {
-                let s = key
-                    .parse::<u64>()
-                    .ok()
-                    .filter(|_| key.bytes().all(|b| b.is_ascii_digit()))
-                    .ok_or_else(|| {
-                        format!(
-                            "`start`: expected state numbers as keys, found `{}`",
-                            crate::text::visible(key, false)
-                        )
-                    })?;
-                let at = Loc::Start(state_index(s, "start state", "`start`")?);
-                let p = p
-                    .as_f64()
-                    .ok_or_else(|| format!("`start.{key}`: expected a probability, found {p}"))?;
-                v.push((s, p, at));
-            }
-            v
-        }
-        serde_json::Value::Array(a) => {
-            if a.len() != n {
-                return Err(format!(
-                    "`start`: a list of probabilities has one per state: expected {n}, found {}",
-                    a.len()
-                ));
-            }
-            let mut v = Vec::new();
-            for (s, p) in a.iter().enumerate() {
-                let p = p
-                    .as_f64()
-                    .ok_or_else(|| format!("`start[{s}]`: expected a probability, found {p}"))?;
-                if p != 0.0 {
-                    v.push((s as u64, p, Loc::Start(s)));
-                }
-            }
-            v
-        }
-        other => {
-            return Err(format!(
-                "`start`: expected an object `{{\"state\": probability}}` or a list of one probability per state, found {other}"
-            ));
-        }
-    };
-    Ok(Raw {
-        states,
-        start,
-        widest_for_empty: false,
-    })
-}
-
-/// The index of key `key` of an object of `len` entries numbered `0 .. len-1`.
-fn index_key(key: &str, len: usize, at: &str, what: &str) -> Result<usize, String> {
-    match key.parse::<usize>() {
-        Ok(i) if i < len && key.bytes().all(|b| b.is_ascii_digit()) && i.to_string() == key => {
-            Ok(i)
-        }
-        _ => Err(format!(
-            "{at}: expected {what}s numbered 0 .. {} (one key each), found the key `{}`{}",
-            len.saturating_sub(1),
-            crate::text::visible(key, false),
-            if key.parse::<usize>().is_ok() {
-                format!(
-                    ": one is missing (with {len} keys the last would be {})",
-                    len.saturating_sub(1)
-                )
-            } else {
-                String::new()
-            }
-        )),
-    }
-}
-
-/// The CSV header.
-pub const CSV_HEADER: &str = "state,action,probability,next_state,reward,terminal";
-
-fn csv(bytes: &[u8]) -> Result<Raw, String> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = 1 + bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
-        format!("line {line}: not valid UTF-8 text")
-    })?;
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim() == CSV_HEADER => {}
-        Some((_, h)) => {
-            return Err(format!(
-                "line 1: expected the header `{CSV_HEADER}`, found `{}`",
-                crate::text::visible(h.trim(), false)
-            ));
-        }
-        None => {
-            return Err(format!(
-                "the file is empty; expected the header `{CSV_HEADER}`"
-            ));
-        }
-    }
-    // (state, action, outcome), in file order.
-    let mut rows: Vec<(usize, usize, RawOut)> = Vec::new();
-    let mut start = Vec::new();
-    let mut n_states = 0usize;
-    for (i, line) in lines {
-        let l = i + 1;
-        let line = line.trim_end_matches('\r');
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != 6 {
-            return Err(format!(
-                "line {l}: expected 6 fields ({CSV_HEADER}), found {}",
-                f.len()
-            ));
-        }
-        let field = |k: usize| -> String {
-            [
-                "state",
-                "action",
-                "probability",
-                "next_state",
-                "reward",
-                "terminal",
-            ][k]
-                .to_string()
-        };
-        let int = |k: usize| -> Result<u64, String> {
-            f[k].parse::<u64>().map_err(|_| {
-                format!(
-                    "line {l}: `{}` expected a whole number >= 0, found `{}`",
-                    field(k),
-                    crate::text::visible(f[k], false)
-                )
-            })
-        };
-        let num = |k: usize| -> Result<f64, String> {
-            f[k].parse::<f64>().map_err(|_| {
-                format!(
-                    "line {l}: `{}` expected a number, found `{}`",
-                    field(k),
-                    crate::text::visible(f[k], false)
-                )
-            })
-        };
-        let p = num(2)?;
-        let next = state_index(int(3)?, "next_state", &format!("line {l}"))?;
-        n_states = n_states.max(next + 1);
-        if f[0].is_empty() && f[1].is_empty() {
-            if !(f[4].is_empty() && f[5].is_empty()) {
-                return Err(format!(
-                    "line {l}: a start line (empty `state` and `action`) has no `reward` or `terminal`, found `{}`",
-                    crate::text::visible(line, false)
-                ));
-            }
-            start.push((next as u64, p, Loc::Line(l)));
-            continue;
-        }
-        let s = state_index(int(0)?, "state", &format!("line {l}"))?;
-        let a = int(1)?;
-        if a >= MAX_ENTRIES as u64 {
-            return Err(format!(
-                "line {l}: action {a} is too large; a model's tables have at most {MAX_ENTRIES} entries"
-            ));
-        }
-        let term = match f[5] {
-            "true" | "True" | "TRUE" | "1" => true,
-            "false" | "False" | "FALSE" | "0" => false,
-            other => {
-                return Err(format!(
-                    "line {l}: `terminal` expected true or false, found `{}`",
-                    crate::text::visible(other, false)
-                ));
-            }
-        };
-        if rows.len() >= MAX_ENTRIES {
-            return Err(format!(
-                "line {l}: more than {MAX_ENTRIES} outcomes; a model has at most {MAX_ENTRIES}"
-            ));
-        }
-        n_states = n_states.max(s + 1);
-        rows.push((
-            s,
-            a as usize,
-            RawOut {
-                p,
-                next: next as u64,
-                r: num(4)?,
-                term,
-                at: Loc::Line(l),
-            },
-        ));
-    }
-    if n_states == 0 {
-        return Err("no outcomes: expected one line per outcome after the header".into());
-    }
-    // Each (state, action) in order, its outcomes in file order.
-    rows.sort_by_key(|r| (r.0, r.1));
-    let mut states: Vec<Vec<Vec<RawOut>>> = (0..n_states).map(|_| Vec::new()).collect();
-    for (s, a, o) in rows {
-        let acts = &mut states[s];
-        if a > acts.len() {
-            return Err(format!(
-                "{}: state {s} has action {a} but no action {}: actions are numbered 0 .. k-1",
-                o.at.show(),
-                acts.len()
-            ));
-        }
-        if a == acts.len() {
-            acts.push(Vec::new());
-        }
-        acts[a].push(o);
-    }
-    Ok(Raw {
-        states,
-        start,
-        widest_for_empty: true,
-    })
 }
 
 /// Check the model as read and compile its tables.
@@ -654,13 +360,15 @@ fn build(raw: Raw) -> Result<(TabularMdp, (u64, u64)), String> {
         .map(|e| (e.0 as usize, e.1))
         .collect();
     let mut cum = 0.0;
-    t.start = starts
-        .iter()
-        .map(|&(s, p)| {
-            cum += p;
-            (s, cum)
-        })
-        .collect();
+    t.set_start(
+        starts
+            .iter()
+            .map(|&(s, p)| {
+                cum += p;
+                (s, cum)
+            })
+            .collect(),
+    );
     Ok((TabularMdp::from_tables(t, starts), (transitions, reads)))
 }
 

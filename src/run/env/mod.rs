@@ -14,6 +14,7 @@ pub mod blackjack;
 pub mod cliff_walking;
 pub mod frozen_lake;
 pub mod grid_map;
+pub mod model_file;
 pub mod random_mdp;
 pub mod random_walk;
 pub mod tables;
@@ -191,6 +192,9 @@ pub struct Layout {
     pub goals: Vec<((usize, usize), f64)>,
     pub walls: Vec<(usize, usize)>,
     pub cliffs: Vec<(usize, usize)>,
+    /// The `cliffs` cells end the episode (FrozenLake's holes): figures call them holes.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub holes: bool,
     /// Wind strength per column (empty when there is no wind).
     pub wind: Vec<i32>,
     /// `(dx, dy)` of each action, for drawing greedy arrows.
@@ -343,6 +347,14 @@ impl EnvSpec {
         }
     }
 
+    /// The SHA-256 of the model file this environment was read from, if it was.
+    pub fn model_digest(&self) -> Option<&str> {
+        match self {
+            EnvSpec::TabularMdp(p) => p.file.as_ref().map(|f| f.digest.as_str()),
+            _ => None,
+        }
+    }
+
     /// The number of states.
     pub fn n_states(&self) -> usize {
         struct N;
@@ -372,7 +384,10 @@ impl EnvSpec {
         match self {
             EnvSpec::WindyGridworld(p) => v.visit(&windy::WindyGridworld::new(p)),
             EnvSpec::GridMap(p) => v.visit(&grid_map::GridMap::new(p)),
-            EnvSpec::TabularMdp(p) => v.visit(&tabular_mdp::TabularMdp::new(p)),
+            EnvSpec::TabularMdp(p) => match &p.file {
+                Some(f) => v.visit(&f.env),
+                None => v.visit(&tabular_mdp::TabularMdp::new(p)),
+            },
             EnvSpec::RandomMdp(p) => v.visit(&random_mdp::RandomMdp::new(p)),
             EnvSpec::Bandit(p) => v.visit(&bandit::Bandit::new(p)),
             EnvSpec::FrozenLake(p) => v.visit(&frozen_lake::FrozenLake::new(p)),

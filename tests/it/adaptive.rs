@@ -156,6 +156,15 @@ fn text(o: &std::process::Output) -> String {
     )
 }
 
+/// One pass of the three shard commands.
+fn shard_pass(p: &Path) {
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        let o = rlsuite(p, &["run", "s.yaml", "--shard", &shard, "--cache", "c"]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    }
+}
+
 #[test]
 fn shards_compute_the_batches_pass_after_pass_and_merge_to_the_single_run() {
     let d = suite_dir();
@@ -176,20 +185,7 @@ fn shards_compute_the_batches_pass_after_pass_and_merge_to_the_single_run() {
         text(&o)
     );
     // One pass: the first batch is in, the second is missing, and the merge refuses.
-    for i in 0..3 {
-        let o = rlsuite(
-            p,
-            &[
-                "run",
-                "s.yaml",
-                "--shard",
-                &format!("{i}/3"),
-                "--cache",
-                "c",
-            ],
-        );
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    }
+    shard_pass(p);
     let o = rlsuite(p, &["status", "s.yaml", "--cache", "c"]);
     assert_ne!(o.status.code(), Some(0));
     assert!(text(&o).contains("batch 2:"), "{}", text(&o));
@@ -211,20 +207,7 @@ fn shards_compute_the_batches_pass_after_pass_and_merge_to_the_single_run() {
         != Some(0)
     {
         assert!(passes < 20, "not complete after {passes} passes");
-        for i in 0..3 {
-            let o = rlsuite(
-                p,
-                &[
-                    "run",
-                    "s.yaml",
-                    "--shard",
-                    &format!("{i}/3"),
-                    "--cache",
-                    "c",
-                ],
-            );
-            assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-        }
+        shard_pass(p);
         passes += 1;
     }
     let o = rlsuite(

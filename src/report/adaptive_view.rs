@@ -61,8 +61,10 @@ pub fn experiment(e: &ExperimentResult) -> Value {
             })
         })
         .collect();
+    let words = text(s, decided, used, fixed);
     json!({
-        "text": text(s, decided, used, fixed),
+        "text_html": crate::report::view::markdown::inline_md_html(&words),
+        "text": words,
         "configs": configs,
         "pairs": pairs,
         "procedure": s.procedure,
@@ -77,7 +79,7 @@ fn text(s: &Sequential, decided: usize, used: u64, fixed: u64) -> String {
         "higher is better"
     };
     format!(
-        "Repetitions decided by the evidence: {min} repetitions of every configuration, then {batch} more at a time for those still in an undecided comparison, at most {max}; every pair compared on `{metric}` ({dir}) after each batch, {looks} looks in all, at a family-wise error rate of {alpha} (the docs book's statistics chapter). Told apart: {decided} of {pairs} pairs. {spent}",
+        "{min} repetitions of every configuration, then {batch} more at a time for those still in an undecided comparison, at most {max}; every pair compared on `{metric}` ({dir}) after each batch, {looks} looks in all, at a family-wise error rate of {alpha} (the docs book's statistics chapter). Told apart: {decided} of {pairs} pairs. {spent}",
         min = s.min,
         batch = s.batch,
         max = s.max,

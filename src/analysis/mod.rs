@@ -173,6 +173,7 @@ pub fn assemble_staged(
             plan.suite.seed,
             &pe.id,
             plan.report.statistics.resamples,
+            pe.adaptive.is_some(),
         );
         let evaluation = pe
             .evaluate

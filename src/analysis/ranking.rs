@@ -47,12 +47,16 @@ fn values<'a>(m: &'a Metrics, metric: &str) -> (f64, &'a [f64]) {
 
 /// Rank the learning configurations of one experiment (absent without learners).
 /// `seed`, `experiment` and `resamples` seed and size the probability-of-improvement
-/// bootstrap.
+/// bootstrap. Configurations with fewer repetitions than the most are ranked after the
+/// others and not compared, unless `adaptive` (the experiment's tests decided its
+/// counts: every learner is ranked and compared, pairs with unequal counts by Welch's
+/// test).
 pub fn rank(
     results: &[ConfigResult],
     seed: u64,
     experiment: &str,
     resamples: u32,
+    adaptive: bool,
 ) -> Option<Ranking> {
     let mut learners: Vec<(&ConfigResult, &Metrics)> = results
         .iter()
@@ -74,18 +78,16 @@ pub fn rank(
         .map(|(r, _)| r.repetitions)
         .max()
         .unwrap_or(0);
+    let counted = |r: &ConfigResult| adaptive || r.repetitions == most;
     learners.sort_by(|a, b| {
-        (b.0.repetitions == most)
-            .cmp(&(a.0.repetitions == most))
+        counted(b.0)
+            .cmp(&counted(a.0))
             .then((sign * values(b.1, metric).0).total_cmp(&(sign * values(a.1, metric).0)))
     });
-    let fewer = learners.iter().any(|(r, _)| r.repetitions < most);
+    let fewer = learners.iter().any(|(r, _)| !counted(r));
     let best = learners[0];
     let (best_v, best_xs) = values(best.1, metric);
-    let peers: Vec<_> = learners[1..]
-        .iter()
-        .filter(|(r, _)| r.repetitions == most)
-        .collect();
+    let peers: Vec<_> = learners[1..].iter().filter(|(r, _)| counted(r)).collect();
     let paired = |r: &ConfigResult| {
         best.0.paired_on.is_some()
             && r.paired_on == best.0.paired_on

@@ -611,7 +611,7 @@ fn rankings_of_episode_budgets_use_returns_and_say_tied_for_best() {
         episodic(id, 4, &reps, &p)
     };
     let results = vec![mk("c", -50.0), mk("a", -10.0), mk("b", -10.5)];
-    let r = rank(&results, 1, "e", 200).unwrap();
+    let r = rank(&results, 1, "e", 200, false).unwrap();
     assert_eq!(r.metric, "return_final_mean");
     assert_eq!(r.order, vec!["a", "b", "c"]);
     assert_eq!(r.comparisons.len(), 2);
@@ -737,7 +737,7 @@ fn evaluation_selects_the_highest_among_the_most_repetitions_first_on_ties() {
     let pick = |m: &str| crate::analysis::evaluation::select(&results, m).map(|i| &results[i].id);
     assert_eq!(pick("return_final_mean").map(String::as_str), Some("b"));
     assert_eq!(pick("return_mean").map(String::as_str), Some("b"));
-    let r = rank(&results, 1, "e", 200).unwrap();
+    let r = rank(&results, 1, "e", 200, false).unwrap();
     assert_eq!(Some(&r.best), pick("return_final_mean"));
     // A metric no configuration has: nothing selected, and the evaluation says why.
     assert_eq!(pick("no_such_metric"), None);

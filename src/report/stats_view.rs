@@ -267,7 +267,8 @@ pub(crate) fn repetition_spread(e: &ExperimentResult) -> (u32, bool) {
         .filter(|c| c.metrics.is_some())
         .map(|c| c.repetitions);
     let most = reps.clone().max().unwrap_or(0);
-    (most, reps.clone().any(|n| n < most))
+    // An adaptive experiment's counts are its tests' decisions: all are ranked together.
+    (most, e.adaptive.is_none() && reps.clone().any(|n| n < most))
 }
 
 fn ranking_criterion_note(e: &ExperimentResult) -> String {

@@ -112,6 +112,15 @@ fn batches_are_the_first_repetitions_and_looks_are_paired_tests_of_them() {
     let stop = |x: &str| a.configs.iter().find(|c| c.id == x).unwrap();
     assert_eq!(stop(&l).reason, "decided");
     assert!(stop(&l).repetitions < 400);
+    // The ranking ranks every learner and compares the best with both others, though
+    // their counts differ (they stopped by their tests).
+    let ranking = e.ranking.as_ref().unwrap();
+    assert_eq!(ranking.comparisons.len(), 2);
+    assert!(
+        !ranking.criterion.contains("fewer"),
+        "{}",
+        ranking.criterion
+    );
     // A configuration's repetitions are those of its last look.
     for c in &e.configs {
         assert_eq!(c.repetitions, stop(&c.id).repetitions);

@@ -306,8 +306,8 @@ pub(crate) fn run_tuning(plan: &Plan, opts: &RunOptions, progress: &Reporter) ->
     Ok((grouped, records, stats))
 }
 
-/// Whether every unit of `units` whose plan experiment is `x` is in the cache; with the
-/// presence of each unit.
+/// Per unit of `units`, whether it is in the cache (looked up for the units of `todo`
+/// only; the others count as present).
 fn presence(cache: &Cache, units: &[shard::Unit], todo: &[usize]) -> Vec<bool> {
     let mut present = vec![true; units.len()];
     for &i in todo {

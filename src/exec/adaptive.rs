@@ -326,20 +326,14 @@ fn of_experiment(
     todo: &[usize],
     x: usize,
 ) -> Vec<usize> {
-    let e = walk.plan.experiments.len();
-    let mut first = 0;
-    let mut bounds = Vec::with_capacity(e + 1);
-    for ex in &walk.plan.experiments {
-        bounds.push(first);
-        first += ex.configs.len();
-    }
-    bounds.push(first);
+    // The experiment's jobs: from its first, one per configuration (kept by the walk).
+    let Some(ex) = walk.experiments.iter().find(|e| e.index == x) else {
+        return Vec::new();
+    };
+    let jobs_of = ex.first_job..ex.first_job + walk.plan.experiments[x].configs.len();
     todo.iter()
         .copied()
-        .filter(|&i| {
-            let j = jobs[units[i].job];
-            j >= bounds[x] && j < bounds[x + 1]
-        })
+        .filter(|&i| jobs_of.contains(&jobs[units[i].job]))
         .collect()
 }
 

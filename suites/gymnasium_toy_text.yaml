@@ -89,6 +89,11 @@ experiments:
     timesteps: 100000
     grid:
       algorithm.kind: [q_learning, sarsa, expected_sarsa, double_q_learning]
+    figures:
+      - title: "Reward per timestep, Taxi"
+      - title: "Greedy policies learned on Taxi, one map per passenger and destination"
+        learned_policy: true
+        filter: { algorithm.kind: q_learning }
 
   - id: blackjack
     title: "Blackjack: Monte Carlo control against the exact optimum"
@@ -99,3 +104,7 @@ experiments:
     environment: blackjack
     algorithm: { kind: monte_carlo, learning_rate: sample_average, gamma: 1.0 }
     timesteps: 300000
+    figures:
+      - title: "Reward per timestep, Blackjack"
+      - title: "Greedy policy learned on Blackjack (Sutton & Barto, Figure 5.2)"
+        learned_policy: true

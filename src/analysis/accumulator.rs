@@ -7,6 +7,7 @@ use super::stats::Welford;
 use super::*;
 use crate::run::algo::AlgorithmSpec;
 use crate::run::env::Layout;
+use crate::run::env::panels::Panels;
 use crate::run::outcome::{DpOutcome, LearningOutcome, Outcome, QSnapshot};
 use crate::suite::model::{CurveMetric, IntervalMethod, Smoothing, StatisticsOptions};
 use crate::suite::plan::{Plan, PlannedExperiment, RunConfig};
@@ -63,6 +64,7 @@ pub struct ConfigAccumulator {
     points: usize,
     smoothing: Smoothing,
     layout: Option<GridLayout>,
+    panels: Option<Panels>,
     indicators: Vec<crate::run::indicator::IndicatorSpec>,
     rms_episodes: Option<[u64; 2]>,
     /// Whether a figure plots steps per episode, cumulative reward.
@@ -82,10 +84,11 @@ impl ConfigAccumulator {
     /// An accumulator for `config` of `experiment`. For Q-value iteration it asks the
     /// environment for its grid layout (for the Q-grid figure).
     pub fn new(plan: &Plan, experiment: &PlannedExperiment, config: &RunConfig) -> Self {
-        let layout = matches!(config.algorithm, AlgorithmSpec::QValueIteration(_))
-            .then(|| config.environment.layout())
-            .flatten();
-        Self::with_layout(plan, experiment, config, layout)
+        let dp = matches!(config.algorithm, AlgorithmSpec::QValueIteration(_));
+        let layout = dp.then(|| config.environment.layout()).flatten();
+        let mut acc = Self::with_layout(plan, experiment, config, layout);
+        acc.panels = dp.then(|| config.environment.panels()).flatten();
+        acc
     }
 
     /// As [`Self::new`] with the grid layout given (or none).
@@ -114,6 +117,7 @@ impl ConfigAccumulator {
             points: plan.report.points,
             smoothing: experiment.smoothing.clone(),
             layout,
+            panels: None,
             indicators: experiment.indicators.clone(),
             rms_episodes: experiment.rms_episodes,
             wants: [CurveMetric::EpisodeLength, CurveMetric::CumulativeReward]
@@ -168,7 +172,9 @@ impl ConfigAccumulator {
         self.pushed += 1;
         match outcome {
             Outcome::Learning(o) => self.push_learning(o),
-            Outcome::Dp(d) => self.dp = Some(dp_summary(d, self.layout.clone())),
+            Outcome::Dp(d) => {
+                self.dp = Some(dp_summary(d, self.layout.clone(), self.panels.clone()))
+            }
             Outcome::Failed(f) => {
                 // The first real failure in repetition order (not a skipped repetition).
                 if self.failure.as_ref().is_none_or(|g| {
@@ -554,7 +560,7 @@ fn paired_on(config: &RunConfig) -> Option<String> {
     })
 }
 
-fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>) -> DpSummary {
+fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>, panels: Option<Panels>) -> DpSummary {
     let mut snapshots = d.snapshots.clone();
     if snapshots.last().is_none_or(|s| s.sweep != d.sweeps) {
         snapshots.push(QSnapshot {
@@ -564,7 +570,7 @@ fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>) -> DpSummary {
     }
     let r = &d.rollouts;
     let large = d.q.len() > super::results::INLINE_TABLE_ENTRIES;
-    let (greedy, layout, tables) = if large {
+    let (greedy, layout, panels, tables) = if large {
         let held = std::sync::Arc::new(std::mem::take(&mut snapshots));
         let sweeps = held.iter().map(|s| s.sweep).collect();
         let shape = [held.len(), d.q.len() / d.n_actions.max(1), d.n_actions];
@@ -576,9 +582,9 @@ fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>) -> DpSummary {
             sha256: String::new(),
             held,
         };
-        (Vec::new(), None, Some(file))
+        (Vec::new(), None, None, Some(file))
     } else {
-        (d.greedy.clone(), layout, None)
+        (d.greedy.clone(), layout, panels, None)
     };
     DpSummary {
         v_start: d.v_start,
@@ -599,6 +605,7 @@ fn dp_summary(d: &DpOutcome, layout: Option<GridLayout>) -> DpSummary {
         greedy,
         snapshots,
         layout,
+        panels,
         tables,
     }
 }

@@ -76,6 +76,9 @@ pub struct LearnedTable {
     /// The grid to draw it on (gridworlds).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layout: Option<Layout>,
+    /// The drawing as panels (Taxi, Blackjack).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub panels: Option<crate::run::env::panels::Panels>,
 }
 
 /// Evaluates each repetition's final table as it arrives, in repetition order.
@@ -129,6 +132,7 @@ impl LearnedAcc {
                 q: q.to_vec(),
                 greedy,
                 layout: env.for_repetition(rep).layout(),
+                panels: env.for_repetition(rep).panels(),
             });
         }
         let p = &mut self.per;

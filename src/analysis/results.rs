@@ -322,6 +322,10 @@ pub struct DpSummary {
     pub snapshots: Vec<QSnapshot>,
     /// The grid drawing, when the environment is a grid (and its tables are inline).
     pub layout: Option<GridLayout>,
+    /// The drawing as panels, when the environment's cells hold several states (Taxi,
+    /// Blackjack) and its tables are inline.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub panels: Option<crate::run::env::panels::Panels>,
     /// Where the tables are when they are too large to be inline.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tables: Option<TableFile>,

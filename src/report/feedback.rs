@@ -16,7 +16,7 @@
 //! agent's parameters (the first on a tie). Without one, the curve is drawn alone.
 
 use super::grades::{AgentGrades, hidden_words, one_line, outcome_words, points, stderr_tail};
-use super::svg::{self, Chart, LegendEntry, LineStyle, Panel, PolicyMap, palette};
+use super::svg::{self, Chart, LegendEntry, LineStyle, Panel, palette};
 use super::view::figures::series_of;
 use super::view::labels::kind_name;
 use super::view::markdown::{inline_md_html, md_code, md_fence, md_text};
@@ -178,22 +178,12 @@ pub fn page(results: &Results, a: &AgentGrades) -> Page {
         }
     }
     let mut policy = Value::Null;
-    if let Some((t, layout)) = a.configs.iter().find_map(|c| {
+    if let Some((t, svg)) = a.configs.iter().find_map(|c| {
         let t = c.learned.as_ref()?.table.as_ref()?;
-        let l = t.layout.as_ref()?;
-        (l.width.max(l.height) <= super::view::figures::POLICY_MAX_SIDE).then_some((t, l))
+        let title = policy_title(a.name, t.repetition);
+        Some((t, super::view::learned::policy_svg(t, &title)?))
     }) {
-        let title = format!(
-            "{}: greedy policy learned in repetition {}",
-            a.name,
-            t.repetition + 1
-        );
-        let svg = svg::policy_map(&PolicyMap {
-            title: title.clone(),
-            layout,
-            n_actions: t.n_actions,
-            greedy: &t.greedy,
-        });
+        let title = policy_title(a.name, t.repetition);
         figures.push((format!("feedback/{}-policy.svg", a.stem), svg.clone()));
         policy = json!({
             "file": format!("{}-policy.svg", a.stem),
@@ -223,6 +213,14 @@ pub fn page(results: &Results, a: &AgentGrades) -> Page {
 }
 
 /// The agent's reward-per-step curve beside the reference learner's and the DP optimum.
+/// The title of an agent's learned-policy figure.
+fn policy_title(agent: &str, repetition: u32) -> String {
+    format!(
+        "{agent}: greedy policy learned in repetition {}",
+        repetition + 1
+    )
+}
+
 fn curve_svg(agent: &str, c: &ConfigResult, r: Option<&ConfigResult>) -> Option<String> {
     let mine = c.curves.iter().find(|k| k.metric == CurveMetric::Reward)?;
     let mut legend = vec![LegendEntry {

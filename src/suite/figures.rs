@@ -129,11 +129,11 @@ fn learned_figure_problem(f: &model::FigureSpec, configs: &[RunConfig]) -> Optio
     use crate::run::algo::greedy_eval::MAX_LEARNED_STATES;
     let drawable = configs.iter().any(|c| {
         c.algorithm.learns()
-            && c.environment.layout().is_some()
+            && (c.environment.layout().is_some() || c.environment.panels().is_some())
             && c.environment.n_states() <= MAX_LEARNED_STATES
     });
     (!drawable).then(|| {
-        format!("`learned_policy` draws learned tables on a grid, but no configuration of this experiment learns on a gridworld (windy_gridworld or grid_map) of at most {MAX_LEARNED_STATES} states")
+        format!("`learned_policy` draws learned tables on a map, but no configuration of this experiment learns on an environment with one (windy_gridworld, grid_map, frozen_lake, cliff_walking, taxi, blackjack) of at most {MAX_LEARNED_STATES} states")
     })
 }
 

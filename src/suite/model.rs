@@ -231,9 +231,12 @@ pub struct FigureSpec {
     /// configuration (those with the most repetitions, after `filter`).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub performance_profile: bool,
-    /// Learned-policy figures instead of curves, for gridworlds: for each configuration
-    /// (after `filter`), the greedy policy and the Q-values of repetition 1's final
-    /// Q-table, drawn on the grid.
+    /// Learned-policy figures instead of curves, for environments with a map: for each
+    /// configuration (after `filter`), the greedy policy and the Q-values of repetition
+    /// 1's final Q-table drawn on the grid of a gridworld (`windy_gridworld`, `grid_map`,
+    /// `frozen_lake`, `cliff_walking`), or the greedy policy drawn as panels on `taxi`
+    /// (one map per passenger location and destination) and `blackjack` (Sutton & Barto
+    /// Figure 5.2).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub learned_policy: bool,
     /// With `metric: indicator`: the name of one of the experiment's `indicators`.

@@ -29,6 +29,7 @@ mod large_tables;
 mod layers;
 mod model_files;
 mod newcomer_errors;
+mod policy_panels;
 mod prediction;
 mod report_layout;
 mod report_snapshot;

@@ -9,19 +9,23 @@
 //! - [`line_chart()`]: learning curves in a grid of panels with a legend (the bands and
 //!   lines of a panel are drawn by `curves`);
 //! - [`q_grid()`]: the Q-value grid of a gridworld;
-//! - [`policy_map()`]: the greedy policy as a grid of arrows.
+//! - [`policy_map()`]: the greedy policy as a grid of arrows;
+//! - [`policy_panels()`]: the greedy policy of an environment drawn as panels (Taxi,
+//!   Blackjack).
 
 pub mod axes;
 mod curves;
 pub mod line_chart;
 pub mod palette;
 pub mod policy_map;
+pub mod policy_panels;
 pub mod q_grid;
 pub mod text;
 
 pub use axes::{nice_ticks, tick_label};
 pub use line_chart::{Chart, LegendEntry, LineStyle, Panel, Series, line_chart};
 pub use policy_map::{PolicyMap, policy_map};
+pub use policy_panels::{PolicyPanels, policy_panels};
 pub use q_grid::{QGrid, greedy_actions, q_grid};
 pub use text::{bold_text_width, text_width};
 

@@ -5,7 +5,7 @@
 use super::labels::{display_label, fmt_value, param_text, short_param, varying};
 use crate::analysis::{ConfigResult, Curve, ExperimentResult, Results};
 use crate::report::svg::{
-    self, Chart, LegendEntry, LineStyle, Panel, PolicyMap, QGrid, Series, palette,
+    self, Chart, LegendEntry, LineStyle, Panel, PolicyMap, PolicyPanels, QGrid, Series, palette,
 };
 use crate::suite::check_form;
 use crate::suite::model::{CurveMetric, FigureSpec};
@@ -351,6 +351,30 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
             figs.extend(crate::report::evaluation_view::evaluation_figure(e));
             for (ci, c) in e.configs.iter().enumerate() {
                 let Some(dp) = &c.dp else { continue };
+                if let Some(panels) = &dp.panels
+                    && !dp.greedy.is_empty()
+                {
+                    let title = format!(
+                        "{}: greedy policy after sweep {}",
+                        display_label(e, c, &[]),
+                        dp.sweeps
+                    );
+                    figs.push(Figure {
+                        path: format!("figures/{}-c{}-policy.svg", e.id, ci + 1),
+                        svg: svg::policy_panels(&PolicyPanels {
+                            title: title.clone(),
+                            panels,
+                            n_actions: dp.n_actions,
+                            greedy: &dp.greedy,
+                        }),
+                        title,
+                        kind: FigureKind::Policy,
+                        dp_config: Some(ci),
+                        metric: None,
+                        dp_line: false,
+                        few_reps: false,
+                    });
+                }
                 let Some(layout) = &dp.layout else { continue };
                 let name = display_label(e, c, &[]);
                 let side = layout.width.max(layout.height);

@@ -1,13 +1,15 @@
 //! What the report shows of the learned greedy policies: the learned-policy figures (a
 //! figure spec with `learned_policy: true`: for each selected configuration, the policy
-//! map and the Q-value grid of repetition 1's final table) and the table of the greedy
+//! map and the Q-value grid of repetition 1's final table, or its policy as panels for
+//! Taxi and Blackjack) and the table of the greedy
 //! policies' exact values (`analysis::learned`).
 
 use super::figures::{Figure, FigureKind, POLICY_MAX_SIDE, Q_GRID_MAX_SIDE};
 use super::labels::display_label;
 use super::markdown::md_text;
 use crate::analysis::ExperimentResult;
-use crate::report::svg::{self, PolicyMap, QGrid};
+use crate::analysis::learned::LearnedTable;
+use crate::report::svg::{self, PolicyMap, PolicyPanels, QGrid};
 use crate::suite::check_form;
 use crate::suite::model::FigureSpec;
 use serde_json::{Value, json};
@@ -22,11 +24,6 @@ pub fn learned_figures(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Vec<Fi
         let Some(t) = c.learned.as_ref().and_then(|l| l.table.as_ref()) else {
             continue;
         };
-        let Some(layout) = &t.layout else { continue };
-        let side = layout.width.max(layout.height);
-        if t.q.len() < layout.cells.len() * t.n_actions {
-            continue;
-        }
         let name = display_label(e, c, &[]);
         let rep = t.repetition + 1;
         let mut push = |suffix: &str, title: String, svg: String, kind| {
@@ -41,15 +38,14 @@ pub fn learned_figures(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Vec<Fi
                 few_reps: false,
             })
         };
-        if side <= POLICY_MAX_SIDE {
-            let title = format!("{name}: greedy policy learned in repetition {rep}");
-            let svg = svg::policy_map(&PolicyMap {
-                title: title.clone(),
-                layout,
-                n_actions: t.n_actions,
-                greedy: &t.greedy,
-            });
+        let title = format!("{name}: greedy policy learned in repetition {rep}");
+        if let Some(svg) = policy_svg(t, &title) {
             push("learned-policy", title, svg, FigureKind::Learned);
+        }
+        let Some(layout) = &t.layout else { continue };
+        let side = layout.width.max(layout.height);
+        if t.q.len() < layout.cells.len() * t.n_actions {
+            continue;
         }
         if side <= Q_GRID_MAX_SIDE {
             let title = format!("{name}: Q-values learned in repetition {rep}");
@@ -63,6 +59,31 @@ pub fn learned_figures(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Vec<Fi
         }
     }
     figs
+}
+
+/// The drawing of table `t`'s greedy policy titled `title`: as panels (Taxi,
+/// Blackjack), or as a policy map on a grid of at most [`POLICY_MAX_SIDE`] cells a side;
+/// `None` when the environment has neither.
+pub fn policy_svg(t: &LearnedTable, title: &str) -> Option<String> {
+    if let Some(panels) = &t.panels {
+        return Some(svg::policy_panels(&PolicyPanels {
+            title: title.into(),
+            panels,
+            n_actions: t.n_actions,
+            greedy: &t.greedy,
+        }));
+    }
+    let layout = t.layout.as_ref()?;
+    let fits = layout.width.max(layout.height) <= POLICY_MAX_SIDE
+        && t.q.len() >= layout.cells.len() * t.n_actions;
+    fits.then(|| {
+        svg::policy_map(&PolicyMap {
+            title: title.into(),
+            layout,
+            n_actions: t.n_actions,
+            greedy: &t.greedy,
+        })
+    })
 }
 
 /// Rows of the learned greedy policies' table, one per configuration with tables

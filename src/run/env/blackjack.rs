@@ -24,6 +24,7 @@
 //! most 21 steps (every HIT adds at least 1 to a sum that busts past 21), so the default
 //! episode cap, 21, never truncates; Gymnasium registers none.
 
+use crate::run::env::panels::{Panel, PanelAction, Panels};
 use crate::run::env::tables::Tables;
 use crate::run::env::{Environment, Layout, Model, Step};
 use crate::run::rng::RunRng;
@@ -250,11 +251,73 @@ impl Environment for Blackjack {
     fn layout(&self) -> Option<Layout> {
         None
     }
+    fn panels(&self) -> Option<Panels> {
+        Some(panels())
+    }
+}
+
+/// The drawing, as Sutton & Barto's Figure 5.2: one panel without and one with a usable
+/// ace, the dealer's card across (A, 2-10), the player's sum up (4-21 without a usable
+/// ace, 12-21 with one); cell `(dealer - 1, sum - 4)`. The naturals (704-713) are not
+/// drawn: STICK is their only sensible action, and they share their cell with the
+/// usable-ace 21s.
+pub fn panels() -> Panels {
+    let panel = |title: &str, ace: usize, lo: usize| Panel {
+        title: title.into(),
+        cells: (lo..=21)
+            .flat_map(|sum| (1..=10).map(move |d| ((d - 1, sum - 4), state(sum, d, ace))))
+            .collect(),
+        outlined: Vec::new(),
+        filled: Vec::new(),
+    };
+    let letter = |name: &str, l: &str| PanelAction::Letter {
+        name: name.into(),
+        letter: l.into(),
+    };
+    Panels {
+        width: 10,
+        height: 18,
+        x_labels: std::iter::once("A".to_string())
+            .chain((2..=10).map(|d| d.to_string()))
+            .collect(),
+        y_labels: (4..=21).map(|s| s.to_string()).collect(),
+        x_title: "dealer showing".into(),
+        y_title: "player sum".into(),
+        fences: Vec::new(),
+        labels: Vec::new(),
+        labels_mean: String::new(),
+        actions: vec![letter("stick", "S"), letter("hit", "H")],
+        outlined_means: String::new(),
+        filled_means: String::new(),
+        columns: 2,
+        panels: vec![panel("no usable ace", 0, 4), panel("usable ace", 1, 12)],
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_drawing_holds_every_playable_observation_once() {
+        let env = Blackjack::new(&BlackjackParams::default());
+        let d = panels();
+        let mut seen = vec![0; N_STATES];
+        for p in &d.panels {
+            for &((x, y), s) in &p.cells {
+                let (player, dealer, _) = observation(s);
+                assert_eq!((x, y), (dealer - 1, player - 4));
+                assert_eq!(d.y_labels[y], player.to_string());
+                seen[s] += 1;
+            }
+        }
+        // Every state where the player acts, but the naturals, is drawn once.
+        for (s, &n) in seen.iter().enumerate() {
+            let want = !env.is_terminal(s) && !(NATURAL..OVER).contains(&s);
+            assert_eq!(n, usize::from(want), "state {s}");
+        }
+        assert_eq!(d.panels[0].cells.len() + d.panels[1].cells.len(), 180 + 100);
+    }
 
     #[test]
     fn numbering_and_probabilities() {

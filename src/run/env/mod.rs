@@ -15,6 +15,7 @@ pub mod cliff_walking;
 pub mod frozen_lake;
 pub mod grid_map;
 pub mod model_file;
+pub mod panels;
 pub mod random_mdp;
 pub mod random_walk;
 pub mod tables;
@@ -240,6 +241,11 @@ pub trait Environment: Send + Sync {
     fn model(&self) -> Model;
     /// The grid drawing, for gridworlds only.
     fn layout(&self) -> Option<Layout>;
+    /// The drawing as panels, for environments whose cells hold several states (Taxi,
+    /// Blackjack: [`panels`]); `None` for the rest.
+    fn panels(&self) -> Option<panels::Panels> {
+        None
+    }
     /// The names of the states and of the actions of each state, for environments that
     /// declare them (reports and indicators refer to them); empty otherwise.
     fn names(&self) -> Names {
@@ -408,6 +414,18 @@ impl EnvSpec {
             }
         }
         self.visit(L)
+    }
+
+    /// The drawing as panels of this environment ([`Environment::panels`]).
+    pub fn panels(&self) -> Option<panels::Panels> {
+        struct P;
+        impl EnvVisitor for P {
+            type Output = Option<panels::Panels>;
+            fn visit<E: Environment>(self, env: &E) -> Option<panels::Panels> {
+                env.panels()
+            }
+        }
+        self.visit(P)
     }
 }
 

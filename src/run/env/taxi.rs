@@ -20,6 +20,7 @@
 //! Random numbers per step: one `uniform()` when `(s, a)` has more than one distinct
 //! outcome (rainy only); one `uniform()` at a reset.
 
+use crate::run::env::panels::{Panel, PanelAction, Panels};
 use crate::run::env::tables::Tables;
 use crate::run::env::{Environment, Layout, Model, Step};
 use crate::run::rng::RunRng;
@@ -229,6 +230,83 @@ impl Environment for Taxi {
     fn layout(&self) -> Option<Layout> {
         None
     }
+    fn panels(&self) -> Option<Panels> {
+        Some(panels())
+    }
+}
+
+/// The depots' names, in index order.
+pub const DEPOTS: [&str; 4] = ["R", "G", "Y", "B"];
+
+/// The drawing: the 5 x 5 map with its walls and depots, one panel per destination
+/// (rows of the figure) and passenger location (the other three depots, then in the
+/// taxi), each cell the state of the taxi there. The 100 terminal states (passenger at
+/// the destination) are not drawn. Cell `(x, y)` is `(col, 4 - row)`.
+pub fn panels() -> Panels {
+    let cell = |(row, col): (usize, usize)| (col, 4 - row);
+    let mut fences = Vec::new();
+    for row in 0..5 {
+        for col in 0..4 {
+            if desc(row, 2 * col + 2) == b'|' {
+                fences.push([cell((row, col)), cell((row, col + 1))]);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for dest in 0..4 {
+        for pass in (0..5).filter(|&p| p != dest) {
+            let title = match pass {
+                4 => format!("in the taxi, to {}", DEPOTS[dest]),
+                _ => format!("at {}, to {}", DEPOTS[pass], DEPOTS[dest]),
+            };
+            let cells = (0..5)
+                .flat_map(|row| (0..5).map(move |col| (row, col)))
+                .map(|(row, col)| (cell((row, col)), encode(row, col, pass, dest)))
+                .collect();
+            out.push(Panel {
+                title,
+                cells,
+                outlined: LOCS.get(pass).map(|&l| cell(l)).into_iter().collect(),
+                filled: vec![cell(LOCS[dest])],
+            });
+        }
+    }
+    let arrow = |name: &str, dx, dy| PanelAction::Arrow {
+        name: name.into(),
+        dx,
+        dy,
+    };
+    let letter = |name: &str, l: &str| PanelAction::Letter {
+        name: name.into(),
+        letter: l.into(),
+    };
+    Panels {
+        width: 5,
+        height: 5,
+        x_labels: (0..5).map(|c| c.to_string()).collect(),
+        y_labels: (0..5).rev().map(|r| r.to_string()).collect(),
+        x_title: String::new(),
+        y_title: String::new(),
+        fences,
+        labels: LOCS
+            .iter()
+            .zip(DEPOTS)
+            .map(|(&l, n)| (cell(l), n.to_string()))
+            .collect(),
+        labels_mean: "R, G, Y, B: the depots".into(),
+        actions: vec![
+            arrow("south", 0, -1),
+            arrow("north", 0, 1),
+            arrow("east", 1, 0),
+            arrow("west", -1, 0),
+            letter("pickup", "P"),
+            letter("drop-off", "D"),
+        ],
+        outlined_means: "where the passenger waits".into(),
+        filled_means: "the destination".into(),
+        columns: 4,
+        panels: out,
+    }
 }
 
 #[cfg(test)]
@@ -258,6 +336,36 @@ mod tests {
         // An illegal pickup costs -10.
         assert_eq!(env.step(encode(2, 2, 0, 1), 4, &mut rng).reward, -10.0);
         assert_eq!(env.starts().len(), 300);
+        // The drawing: every non-terminal state once, in the cell of its taxi, and a
+        // fence wherever the map has a wall between two cells.
+        let d = panels();
+        let mut seen = vec![0; N_STATES];
+        for p in &d.panels {
+            for &((x, y), s) in &p.cells {
+                let (row, col, pass, dest) = decode(s);
+                assert_eq!((x, y), (col, 4 - row));
+                assert_ne!(pass, dest);
+                seen[s] += 1;
+            }
+        }
+        assert!((0..N_STATES).all(|s| seen[s] == usize::from(!env.is_terminal(s))));
+        assert_eq!(d.panels.len(), 16);
+        let fences: Vec<_> = d.fences.iter().map(|f| (f[0], f[1])).collect();
+        // `|R: | : :G|`: a wall east of (0, 1); `|Y| : |B: |`: east of (4, 0) and (4, 2).
+        assert_eq!(fences.len(), 6);
+        assert!(fences.contains(&((1, 4), (2, 4))));
+        assert!(fences.contains(&((0, 0), (1, 0))) && fences.contains(&((2, 0), (3, 0))));
+        // A fence is exactly where EAST is blocked inside the map.
+        for row in 0..5 {
+            for col in 0..4 {
+                let s = encode(row, col, 0, 1);
+                let blocked = env.step(s, 2, &mut rng).next == s;
+                assert_eq!(
+                    blocked,
+                    fences.contains(&((col, 4 - row), (col + 1, 4 - row)))
+                );
+            }
+        }
         assert!(
             TaxiParams {
                 fickle_passenger: true,

@@ -85,8 +85,12 @@ experiments:
 
   - id: taxi
     title: "Taxi"
+    description: |
+      300 000 steps: by then every learner's greedy policy delivers the passenger from
+      every start, within a few hundredths of the optimal return (the learned-policy
+      table); at 100 000 none does yet.
     environment: taxi
-    timesteps: 100000
+    timesteps: 300000
     grid:
       algorithm.kind: [q_learning, sarsa, expected_sarsa, double_q_learning]
     figures:

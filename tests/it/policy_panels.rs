@@ -131,3 +131,66 @@ fn a_learned_policy_figure_needs_a_drawable_environment() {
     );
     assert!(err.contains("taxi, blackjack"), "{err}");
 }
+
+#[test]
+fn a_forged_drawing_in_results_json_is_not_drawn_and_does_not_stall_the_report() {
+    // `rlsuite report` reads results.json back: a drawing it holds may be anything. Each
+    // forgery below would make the figure enormous (or its drawing endless); the report
+    // leaves the figure out and finishes.
+    let d = tempfile::tempdir().unwrap();
+    let out = run(d.path());
+    let path = out.join("results.json");
+    let original: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let huge = serde_json::json!(1u64 << 60);
+    let forgeries: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+        ("a huge grid", Box::new(|p| p["width"] = huge.clone())),
+        (
+            "cells far out on a huge grid",
+            Box::new(|p| {
+                p["height"] = huge.clone();
+                p["panels"][0]["cells"][0][0] = serde_json::json!([0, 1u64 << 59]);
+            }),
+        ),
+        (
+            "too many panels",
+            Box::new(|p| {
+                let one = p["panels"][0].clone();
+                p["panels"] = serde_json::Value::Array(vec![one; 10_000]);
+            }),
+        ),
+        (
+            "no panels",
+            Box::new(|p| p["panels"] = serde_json::json!([])),
+        ),
+        (
+            "a long letter",
+            Box::new(|p| p["actions"][4]["letter"] = serde_json::json!("P".repeat(100_000))),
+        ),
+        (
+            "many labels",
+            Box::new(|p| {
+                let l = p["labels"][0].clone();
+                p["labels"] = serde_json::Value::Array(vec![l; 100_000]);
+            }),
+        ),
+    ];
+    let figure = out.join("figures/optimum-c1-policy.svg");
+    for (what, forge) in &forgeries {
+        let mut r = original.clone();
+        forge(&mut r["experiments"][0]["configs"][0]["dp"]["panels"]);
+        std::fs::write(&path, serde_json::to_vec(&r).unwrap()).unwrap();
+        let o = rlsuite(d.path(), &["report", "out", "--force"]);
+        assert!(
+            o.status.success(),
+            "{what}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(!figure.exists(), "{what}: the figure is drawn");
+        // Blackjack's drawing is untouched and still drawn.
+        assert!(
+            out.join("figures/optimum-c2-policy.svg").is_file(),
+            "{what}"
+        );
+    }
+}

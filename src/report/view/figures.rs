@@ -7,6 +7,7 @@ use crate::analysis::{ConfigResult, Curve, ExperimentResult, Results};
 use crate::report::svg::{
     self, Chart, LegendEntry, LineStyle, Panel, PolicyMap, PolicyPanels, QGrid, Series, palette,
 };
+use crate::run::env::panels::{PanelAction, Panels};
 use crate::suite::check_form;
 use crate::suite::model::{CurveMetric, FigureSpec};
 use serde_json::Value;
@@ -15,6 +16,33 @@ use serde_json::Value;
 pub const Q_GRID_MAX_SIDE: usize = 30;
 /// Grids up to this many columns and rows get a policy map (and the text policy).
 pub const POLICY_MAX_SIDE: usize = 70;
+/// A drawing as panels is drawn with at most this many panels.
+pub const MAX_PANELS: usize = 64;
+
+/// Whether a drawing as panels is small enough to draw: at most [`MAX_PANELS`] panels of
+/// a grid at most [`POLICY_MAX_SIDE`] a side, no more cells, marks, walls or labels than
+/// the grid has places for, and short letters and names (a `results.json` read back by
+/// `rlsuite report` may hold anything).
+pub fn panels_fit(p: &Panels) -> bool {
+    let places = p.width.saturating_mul(p.height);
+    let short = |t: &str| t.chars().count() <= 40;
+    p.width <= POLICY_MAX_SIDE
+        && p.height <= POLICY_MAX_SIDE
+        && (1..=MAX_PANELS).contains(&p.panels.len())
+        && p.fences.len() <= 2 * places
+        && p.labels.len() <= places
+        && p.labels.iter().all(|l| short(&l.1))
+        && p.x_labels.len() <= p.width
+        && p.y_labels.len() <= p.height
+        && p.actions.len() <= 64
+        && p.actions.iter().all(|a| match a {
+            PanelAction::Arrow { name, .. } => short(name),
+            PanelAction::Letter { name, letter } => short(name) && letter.chars().count() <= 3,
+        })
+        && p.panels.iter().all(|q| {
+            q.cells.len() <= places && q.outlined.len() <= places && q.filled.len() <= places
+        })
+}
 
 /// What a figure shows.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -353,6 +381,7 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
                 let Some(dp) = &c.dp else { continue };
                 if let Some(panels) = &dp.panels
                     && !dp.greedy.is_empty()
+                    && panels_fit(panels)
                 {
                     let title = format!(
                         "{}: greedy policy after sweep {}",

@@ -62,10 +62,13 @@ pub fn learned_figures(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Vec<Fi
 }
 
 /// The drawing of table `t`'s greedy policy titled `title`: as panels (Taxi,
-/// Blackjack), or as a policy map on a grid of at most [`POLICY_MAX_SIDE`] cells a side;
-/// `None` when the environment has neither.
+/// Blackjack) that fit ([`super::figures::panels_fit`]), or as a policy map on a grid of
+/// at most [`POLICY_MAX_SIDE`] cells a side; `None` when the environment has neither.
 pub fn policy_svg(t: &LearnedTable, title: &str) -> Option<String> {
     if let Some(panels) = &t.panels {
+        if !super::figures::panels_fit(panels) {
+            return None;
+        }
         return Some(svg::policy_panels(&PolicyPanels {
             title: title.into(),
             panels,

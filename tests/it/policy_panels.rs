@@ -143,7 +143,8 @@ fn a_forged_drawing_in_results_json_is_not_drawn_and_does_not_stall_the_report()
     let original: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
     let huge = serde_json::json!(1u64 << 60);
-    let forgeries: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+    type Forgery = Box<dyn Fn(&mut serde_json::Value)>;
+    let forgeries: Vec<(&str, Forgery)> = vec![
         ("a huge grid", Box::new(|p| p["width"] = huge.clone())),
         (
             "cells far out on a huge grid",

@@ -143,7 +143,7 @@ fn a_forged_drawing_in_results_json_is_not_drawn_and_does_not_stall_the_report()
     let original: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
     let huge = serde_json::json!(1u64 << 60);
-    type Forgery = Box<dyn Fn(&mut serde_json::Value)>;
+    type Forgery<'a> = Box<dyn Fn(&mut serde_json::Value) + 'a>;
     let forgeries: Vec<(&str, Forgery)> = vec![
         ("a huge grid", Box::new(|p| p["width"] = huge.clone())),
         (

@@ -28,6 +28,7 @@ mod hostile;
 mod large_tables;
 mod layers;
 mod model_files;
+mod model_files_limits;
 mod newcomer_errors;
 mod prediction;
 mod report_layout;

@@ -171,8 +171,8 @@ fn bad_model_files_are_refused_with_their_place() {
     let cases: Vec<(&str, String, &str)> = vec![
         (
             "bad.json",
-            good.replace("]]}}", "]]}"),
-            "not the JSON expected",
+            good.replace("]]}}", "]]}}}"),
+            "bad.json:1:149: not the JSON expected: expected the end of the file after the value, found `,`",
         ),
         (
             "gap.json",
@@ -180,37 +180,37 @@ fn bad_model_files_are_refused_with_their_place() {
                 r#""1": [[1.0, 1, 0, true]]}, "1""#,
                 r#""2": [[1.0, 1, 0, true]]}, "1""#,
             ),
-            "`P.0`: expected actions numbered 0 .. 1",
+            "gap.json:1:63: at `P.0`: expected actions numbered 0 .. 1",
         ),
         (
             "sum.json",
             good.replace("0.5, 1, 1.0", "0.4, 1, 1.0"),
-            "at `P.0.0[0]`: the probabilities of action 0 in state 0 sum to 0.9, expected 1",
+            "sum.json:1:19: at `P.0.0`: the probabilities of action 0 in state 0 sum to 0.9, expected 1",
         ),
         (
             "range.json",
             good.replace("[0.5, 0, -1, false]", "[0.5, 9, -1, false]"),
-            "at `P.0.0[0]`: next state 9 is out of range: the states are 0 .. 1",
+            "range.json:1:26: at `P.0.0[0]`: next state 9 is out of range: the states are 0 .. 1",
         ),
         (
             "nostart.json",
             good.replace(r#", "start": {"0": 1.0}"#, ""),
-            "missing field `start`",
+            "nostart.json:1:1: missing field `start`",
         ),
         (
             "field.csv",
             format!("{header},,1,0,,\n0,0,1,0,-1,maybe\n"),
-            "line 3: `terminal` expected true or false, found `maybe`",
+            "field.csv:3:12: `terminal` expected true or false, found `maybe`",
         ),
         (
             "header.csv",
             "s,a,p,next,r,done\n0,0,1,0,0,false\n".into(),
-            "line 1: expected the header `state,action,probability,next_state,reward,terminal`",
+            "header.csv:1:1: expected the header `state,action,probability,next_state,reward,terminal`",
         ),
         (
             "terminated.csv",
             format!("{header},,1,0,,\n0,0,0.5,1,0,true\n0,0,0.5,1,0,false\n"),
-            "line 4: says `terminated` false for next state 1, but state 1 is terminal",
+            "terminated.csv:4:13: says `terminated` false for next state 1, but state 1 is terminal",
         ),
     ];
     for (name, text, needle) in &cases {

@@ -1,115 +1,346 @@
 //! The CSV form of a model file: one line per outcome, and the start lines ([`super`]).
+//!
+//! Records are RFC 4180's: fields separated by commas, records by `\n` or `\r\n`, and any
+//! field may be quoted (`"0.5"`, `"state"`), a doubled quote inside standing for one
+//! (`""`), line breaks and commas inside quotes being part of the field. White space
+//! around a field (quoted or not) and inside its quotes is ignored; a quote inside an
+//! unquoted field, text after a closing quote, and a quote never closed are refused at
+//! their line and column. A record's line is the line it starts on.
 
-use super::{Loc, Raw, RawOut, state_index};
+use super::json_text::Pos;
+use super::{Loc, Raw, RawAction, RawOut, RawStart, RawState, here, state_index};
 use crate::run::env::tabular_mdp::MAX_ENTRIES;
+use std::borrow::Cow;
 
 /// The CSV header.
 pub const CSV_HEADER: &str = "state,action,probability,next_state,reward,terminal";
 
-/// The model of a CSV file, as read.
-pub(super) fn read(bytes: &[u8]) -> Result<Raw, String> {
+/// The columns, in order.
+const COLUMNS: [&str; 6] = [
+    "state",
+    "action",
+    "probability",
+    "next_state",
+    "reward",
+    "terminal",
+];
+
+/// One field of a record: its text (quotes removed, doubled quotes made single, white
+/// space trimmed) and where it starts (a later line than its record's after a line
+/// break inside quotes).
+struct Field<'a> {
+    text: Cow<'a, str>,
+    at: Pos,
+}
+
+/// The records of a CSV text, one at a time, with their positions.
+struct Records<'a> {
+    s: &'a str,
+    i: usize,
+    line: u32,
+    /// A byte of the current line and its column, the last asked for: columns are
+    /// counted on from there, so a long line is counted once, not once per field.
+    mark: (usize, u32),
+    /// Fields of the current record past the seventh: counted, not kept.
+    extra: usize,
+    name: &'a str,
+}
+
+impl<'a> Records<'a> {
+    /// The column of byte `at` of the current line (at or after the last one asked for).
+    fn col(&mut self, at: usize) -> u32 {
+        let (from, col) = self.mark;
+        let more = self.s.get(from..at).map_or(0, |t| t.chars().count());
+        let col = col.saturating_add(u32::try_from(more).unwrap_or(u32::MAX));
+        self.mark = (at, col);
+        col
+    }
+
+    fn newline(&mut self, after: usize) {
+        self.line = self.line.saturating_add(1);
+        self.mark = (after, 1);
+    }
+
+    /// Keep a field, or count it past the seventh (a record of millions of commas is
+    /// refused by its count, without holding its fields).
+    fn keep(&mut self, fields: &mut Vec<Field<'a>>, f: Field<'a>) {
+        if fields.len() < 7 {
+            fields.push(f);
+        } else {
+            self.extra += 1;
+        }
+    }
+
+    fn error(&self, line: u32, col: u32, message: &str) -> String {
+        here(self.name, Pos { line, col }, "", message)
+    }
+
+    /// The next record's fields into `fields` (the first seven), and its line and number
+    /// of fields; `None` at the end.
+    fn next(&mut self, fields: &mut Vec<Field<'a>>) -> Result<Option<(u32, usize)>, String> {
+        fields.clear();
+        self.extra = 0;
+        let b = self.s.as_bytes();
+        if self.i >= b.len() {
+            return Ok(None);
+        }
+        let line = self.line;
+        loop {
+            // White space before the field.
+            let mut j = self.i;
+            while j < b.len() && matches!(b[j], b' ' | b'\t') {
+                j += 1;
+            }
+            if b.get(j) == Some(&b'"') {
+                let (open_line, open_col) = (self.line, self.col(j));
+                let mut k = j + 1;
+                let mut doubled = false;
+                loop {
+                    match b.get(k) {
+                        None => {
+                            return Err(self.error(
+                                open_line,
+                                open_col,
+                                "the quote opened here is not closed: expected a closing `\"` (a quote inside a quoted field is written `\"\"`)",
+                            ));
+                        }
+                        Some(b'"') if b.get(k + 1) == Some(&b'"') => {
+                            doubled = true;
+                            k += 2;
+                        }
+                        Some(b'"') => break,
+                        Some(b'\n') => {
+                            k += 1;
+                            self.newline(k);
+                        }
+                        Some(_) => k += 1,
+                    }
+                }
+                let inner = &self.s[j + 1..k];
+                let text = if doubled {
+                    Cow::Owned(inner.replace("\"\"", "\"").trim().to_string())
+                } else {
+                    Cow::Borrowed(inner.trim())
+                };
+                self.keep(
+                    fields,
+                    Field {
+                        text,
+                        at: Pos {
+                            line: open_line,
+                            col: open_col,
+                        },
+                    },
+                );
+                k += 1;
+                while k < b.len() && matches!(b[k], b' ' | b'\t') {
+                    k += 1;
+                }
+                self.i = k;
+                match b.get(k) {
+                    None | Some(b'\n') | Some(b',') => {}
+                    Some(b'\r') if b.get(k + 1) == Some(&b'\n') => {}
+                    Some(_) => {
+                        let c = self.s[k..].chars().next().unwrap_or(' ');
+                        let col = self.col(k);
+                        return Err(self.error(
+                            self.line,
+                            col,
+                            &format!(
+                                "expected `,` or the end of the line after the closing quote of the field opened at line {open_line}, column {open_col}, found `{}` (is a closing quote missing in that field?)",
+                                crate::text::visible(&c.to_string(), false),
+                            ),
+                        ));
+                    }
+                }
+            } else {
+                let mut k = j;
+                while k < b.len() && !matches!(b[k], b',' | b'\n') {
+                    if b[k] == b'"' {
+                        let col = self.col(k);
+                        return Err(self.error(
+                            self.line,
+                            col,
+                            "a quote inside an unquoted field: quote the whole field (`\"...\"`), writing a quote inside it as `\"\"`",
+                        ));
+                    }
+                    k += 1;
+                }
+                let at = Pos {
+                    line: self.line,
+                    col: self.col(j),
+                };
+                let text = Cow::Borrowed(self.s[self.i..k].trim());
+                self.keep(fields, Field { text, at });
+                self.i = k;
+            }
+            // After the field: a comma, the end of the record or of the text.
+            match b.get(self.i) {
+                Some(b',') => self.i += 1,
+                Some(b'\r') => {
+                    // `\r\n` (checked above for a quoted field).
+                    self.i += 2;
+                    self.newline(self.i);
+                    return Ok(Some((line, fields.len() + self.extra)));
+                }
+                Some(b'\n') => {
+                    self.i += 1;
+                    self.newline(self.i);
+                    return Ok(Some((line, fields.len() + self.extra)));
+                }
+                _ => return Ok(Some((line, fields.len() + self.extra))),
+            }
+        }
+    }
+}
+
+/// The model of a CSV file named `name`, as read.
+pub(super) fn read(bytes: &[u8], name: &str) -> Result<Raw, String> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = 1 + bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
-        format!("line {line}: not valid UTF-8 text")
+        let valid = &bytes[..e.valid_up_to()];
+        let line = 1 + valid.iter().filter(|&&b| b == b'\n').count();
+        let from = valid.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let col = 1 + String::from_utf8_lossy(&valid[from..]).chars().count();
+        here(
+            name,
+            Pos {
+                line: line as u32,
+                col: col as u32,
+            },
+            "",
+            "not valid UTF-8 text",
+        )
     })?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim() == CSV_HEADER => {}
-        Some((_, h)) => {
-            return Err(format!(
-                "line 1: expected the header `{CSV_HEADER}`, found `{}`",
-                crate::text::visible(h.trim(), false)
-            ));
-        }
-        None => {
-            return Err(format!(
-                "the file is empty; expected the header `{CSV_HEADER}`"
-            ));
+    let mut records = Records {
+        s: text,
+        i: 0,
+        line: 1,
+        mark: (0, 1),
+        extra: 0,
+        name,
+    };
+    let mut f: Vec<Field<'_>> = Vec::new();
+    let blank = |f: &[Field<'_>]| f.len() == 1 && f[0].text.is_empty();
+    // The header: the first record that is not blank.
+    loop {
+        match records.next(&mut f)? {
+            None => {
+                return Err(format!(
+                    "the file is empty; expected the header `{CSV_HEADER}`"
+                ));
+            }
+            Some((_, 1)) if blank(&f) => continue,
+            Some((l, _)) => {
+                if !f.iter().map(|x| &*x.text).eq(COLUMNS) {
+                    let found: Vec<&str> = f.iter().map(|x| &*x.text).collect();
+                    return Err(here(
+                        name,
+                        Pos { line: l, col: 1 },
+                        "",
+                        &format!(
+                            "expected the header `{CSV_HEADER}`, found `{}`",
+                            crate::text::visible(&found.join(","), false)
+                        ),
+                    ));
+                }
+                break;
+            }
         }
     }
     // (state, action, outcome), in file order.
     let mut rows: Vec<(usize, usize, RawOut)> = Vec::new();
     let mut start = Vec::new();
     let mut n_states = 0usize;
-    for (i, line) in lines {
-        let l = i + 1;
-        let line = line.trim_end_matches('\r');
-        if line.trim().is_empty() {
+    while let Some((l, count)) = records.next(&mut f)? {
+        if count == 1 && blank(&f) {
             continue;
         }
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != 6 {
-            return Err(format!(
-                "line {l}: expected 6 fields ({CSV_HEADER}), found {}",
-                f.len()
+        let at = |k: usize| f.get(k).map_or(Pos { line: l, col: 1 }, |x| x.at);
+        let fail = |k: usize, m: String| here(name, at(k), "", &m);
+        if count != 6 {
+            return Err(here(
+                name,
+                Pos { line: l, col: 1 },
+                "",
+                &format!("expected 6 fields ({CSV_HEADER}), found {count}"),
             ));
         }
-        let field = |k: usize| -> String {
-            [
-                "state",
-                "action",
-                "probability",
-                "next_state",
-                "reward",
-                "terminal",
-            ][k]
-                .to_string()
-        };
         let int = |k: usize| -> Result<u64, String> {
-            f[k].parse::<u64>().map_err(|_| {
-                format!(
-                    "line {l}: `{}` expected a whole number >= 0, found `{}`",
-                    field(k),
-                    crate::text::visible(f[k], false)
+            f[k].text.parse::<u64>().map_err(|_| {
+                fail(
+                    k,
+                    format!(
+                        "`{}` expected a whole number >= 0, found `{}`",
+                        COLUMNS[k],
+                        crate::text::visible(&f[k].text, false)
+                    ),
                 )
             })
         };
         let num = |k: usize| -> Result<f64, String> {
-            f[k].parse::<f64>().map_err(|_| {
-                format!(
-                    "line {l}: `{}` expected a number, found `{}`",
-                    field(k),
-                    crate::text::visible(f[k], false)
+            f[k].text.parse::<f64>().map_err(|_| {
+                fail(
+                    k,
+                    format!(
+                        "`{}` expected a number, found `{}`",
+                        COLUMNS[k],
+                        crate::text::visible(&f[k].text, false)
+                    ),
                 )
             })
         };
         let p = num(2)?;
-        let next = state_index(int(3)?, "next_state", &format!("line {l}"))?;
+        let next = state_index(int(3)?, "next_state").map_err(|m| fail(3, m))?;
         n_states = n_states.max(next + 1);
-        if f[0].is_empty() && f[1].is_empty() {
-            if !(f[4].is_empty() && f[5].is_empty()) {
-                return Err(format!(
-                    "line {l}: a start line (empty `state` and `action`) has no `reward` or `terminal`, found `{}`",
-                    crate::text::visible(line, false)
+        if f[0].text.is_empty() && f[1].text.is_empty() {
+            if !(f[4].text.is_empty() && f[5].text.is_empty()) {
+                let k = if f[4].text.is_empty() { 5 } else { 4 };
+                return Err(fail(
+                    k,
+                    format!(
+                        "a start line (empty `state` and `action`) has no `reward` or `terminal`, found `{}` in `{}`",
+                        crate::text::visible(&f[k].text, false),
+                        COLUMNS[k]
+                    ),
                 ));
             }
-            start.push((next as u64, p, Loc::Line(l)));
+            start.push(RawStart {
+                s: next as u64,
+                p,
+                at: Loc::Line,
+                pos: at(3),
+                p_pos: at(2),
+            });
             continue;
         }
-        let s = state_index(int(0)?, "state", &format!("line {l}"))?;
+        let s = state_index(int(0)?, "state").map_err(|m| fail(0, m))?;
         let a = int(1)?;
         if a >= MAX_ENTRIES as u64 {
-            return Err(format!(
-                "line {l}: action {a} is too large; a model's tables have at most {MAX_ENTRIES} entries"
+            return Err(fail(
+                1,
+                format!(
+                    "action {a} is too large; a model's tables have at most {MAX_ENTRIES} entries"
+                ),
             ));
         }
-        let term = match f[5] {
+        let term = match &*f[5].text {
             "true" | "True" | "TRUE" | "1" => true,
             "false" | "False" | "FALSE" | "0" => false,
             other => {
-                return Err(format!(
-                    "line {l}: `terminal` expected true or false, found `{}`",
-                    crate::text::visible(other, false)
+                return Err(fail(
+                    5,
+                    format!(
+                        "`terminal` expected true or false, found `{}`",
+                        crate::text::visible(other, false)
+                    ),
                 ));
             }
         };
         if rows.len() >= MAX_ENTRIES {
-            return Err(format!(
-                "line {l}: more than {MAX_ENTRIES} outcomes; a model has at most {MAX_ENTRIES}"
+            return Err(fail(
+                0,
+                format!("more than {MAX_ENTRIES} outcomes; a model has at most {MAX_ENTRIES}"),
             ));
         }
         n_states = n_states.max(s + 1);
@@ -121,7 +352,8 @@ pub(super) fn read(bytes: &[u8]) -> Result<Raw, String> {
                 next: next as u64,
                 r: num(4)?,
                 term,
-                at: Loc::Line(l),
+                at: Loc::Line,
+                pos: [at(2), at(3), at(4), at(5)],
             },
         ));
     }
@@ -130,24 +362,50 @@ pub(super) fn read(bytes: &[u8]) -> Result<Raw, String> {
     }
     // Each (state, action) in order, its outcomes in file order.
     rows.sort_by_key(|r| (r.0, r.1));
-    let mut states: Vec<Vec<Vec<RawOut>>> = (0..n_states).map(|_| Vec::new()).collect();
+    let mut states: Vec<RawState> = (0..n_states)
+        .map(|_| RawState {
+            actions: Vec::new(),
+            pos: Pos::default(),
+        })
+        .collect();
     for (s, a, o) in rows {
-        let acts = &mut states[s];
+        let state = &mut states[s];
+        let acts = &mut state.actions;
         if a > acts.len() {
-            return Err(format!(
-                "{}: state {s} has action {a} but no action {}: actions are numbered 0 .. k-1",
-                o.at.show(),
-                acts.len()
+            return Err(here(
+                name,
+                Pos {
+                    line: o.pos[0].line,
+                    col: 1,
+                },
+                "",
+                &format!(
+                    "state {s} has action {a} but no action {}: actions are numbered 0 .. k-1",
+                    acts.len()
+                ),
             ));
         }
         if a == acts.len() {
-            acts.push(Vec::new());
+            if acts.is_empty() {
+                state.pos = Pos {
+                    line: o.pos[0].line,
+                    col: 1,
+                };
+            }
+            acts.push(RawAction {
+                outs: Vec::new(),
+                pos: Pos {
+                    line: o.pos[0].line,
+                    col: 1,
+                },
+            });
         }
-        acts[a].push(o);
+        acts[a].outs.push(o);
     }
     Ok(Raw {
         states,
         start,
+        start_pos: Pos::default(),
         widest_for_empty: true,
     })
 }

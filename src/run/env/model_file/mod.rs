@@ -25,16 +25,21 @@
 //! exported model read back is the same tables, sampled with the same numbers: one
 //! `uniform()` per step when an action has more than one outcome, one at a reset when
 //! the start distribution has more than one state (in the order the file lists them).
-//! Probabilities sum to one within [`TOLERANCE`]; rewards are finite, of magnitude at
-//! most [`MAX_MAGNITUDE`]; the sizes are those of declared MDPs ([`MAX_ENTRIES`],
-//! [`MAX_STATES`]).
+//! Probabilities sum to one within
+//! [`TOLERANCE`](crate::run::env::tabular_mdp::TOLERANCE); rewards are finite, of
+//! magnitude at most [`MAX_MAGNITUDE`]; the sizes are those of declared MDPs
+//! ([`MAX_ENTRIES`](crate::run::env::tabular_mdp::MAX_ENTRIES), [`MAX_STATES`]), counted
+//! while reading. Errors are located as `file:line:column`, with the JSON path in JSON.
 
 use crate::run::env::MAX_STATES;
+mod build;
 mod csv;
 mod json;
+mod json_text;
 
-use crate::run::env::tables::{RewardDist, Tables};
-use crate::run::env::tabular_mdp::{MAX_ENTRIES, TOLERANCE, TabularMdp};
+use crate::run::env::tabular_mdp::TabularMdp;
+use build::build;
+use json_text::Pos;
 
 /// The largest magnitude of a reward in a model file (as for numbers in a suite).
 pub const MAX_MAGNITUDE: f64 = 1e12;
@@ -108,40 +113,84 @@ pub fn path_problem(from: &str) -> Option<String> {
     Format::of(from).err()
 }
 
-/// One outcome as read: probability, next state, reward, terminated, and where it is.
+/// One outcome as read: probability, next state, reward, terminated, where it is, and
+/// where each of its four values is.
 struct RawOut {
     p: f64,
     next: u64,
     r: f64,
     term: bool,
     at: Loc,
+    pos: [Pos; 4],
 }
 
-/// Where something is in the file.
+/// One action as read: its outcomes, and where it is (its list in JSON, its first line
+/// in CSV).
+struct RawAction {
+    outs: Vec<RawOut>,
+    pos: Pos,
+}
+
+/// One state as read: its actions, and where it is.
+struct RawState {
+    actions: Vec<RawAction>,
+    pos: Pos,
+}
+
+/// One start entry as read: state, probability, where it is, where the state and the
+/// probability are.
+struct RawStart {
+    s: u64,
+    p: f64,
+    at: Loc,
+    pos: Pos,
+    p_pos: Pos,
+}
+
+/// The path of something in a JSON file (CSV places are their line and column only).
 #[derive(Clone, Copy)]
 enum Loc {
     /// `P.s.a[k]`.
     Json(usize, usize, usize),
-    /// A line of a CSV file (1-based).
-    Line(usize),
-    /// The start distribution of a JSON file: its key `s`, or index `s` of the list.
+    /// A CSV line.
+    Line,
+    /// The start distribution of a JSON file: its key `s`.
     Start(usize),
+    /// Index `s` of the start list of a JSON file.
+    StartList(usize),
 }
 
 impl Loc {
-    fn show(self) -> String {
+    fn path(self) -> String {
         match self {
-            Loc::Json(s, a, k) => format!("at `P.{s}.{a}[{k}]`"),
-            Loc::Line(l) => format!("line {l}"),
-            Loc::Start(s) => format!("at `start.{s}`"),
+            Loc::Json(s, a, k) => format!("P.{s}.{a}[{k}]"),
+            Loc::Line => String::new(),
+            Loc::Start(s) => format!("start.{s}"),
+            Loc::StartList(s) => format!("start[{s}]"),
         }
     }
 }
 
+/// A located message: `name:line:column: at `path`: message`, the position left out
+/// when unknown (line 0) and the path when empty.
+fn here(name: &str, pos: Pos, path: &str, message: &str) -> String {
+    let mut out = String::new();
+    if pos.line > 0 {
+        out.push_str(&format!("{name}:{}:{}: ", pos.line, pos.col));
+    }
+    if !path.is_empty() {
+        out.push_str(&format!("at `{path}`: "));
+    }
+    out.push_str(message);
+    out
+}
+
 /// The model as read, before it is checked: per state, per action, its outcomes.
 struct Raw {
-    states: Vec<Vec<Vec<RawOut>>>,
-    start: Vec<(u64, f64, Loc)>,
+    states: Vec<RawState>,
+    start: Vec<RawStart>,
+    /// Where the start distribution is (JSON), if anywhere.
+    start_pos: Pos,
     /// Whether a state without actions is terminal with the widest count (CSV).
     widest_for_empty: bool,
 }
@@ -151,11 +200,11 @@ pub fn parse(bytes: &[u8], format: Format, name: &str) -> Result<ModelFile, Stri
     use sha2::{Digest, Sha256};
     let name = crate::text::visible(name, false);
     let raw = match format {
-        Format::Json => json::read(bytes),
-        Format::Csv => csv::read(bytes),
+        Format::Json => json::read(bytes, &name),
+        Format::Csv => csv::read(bytes, &name),
     }
     .map_err(|m| format!("model file `{name}`: {m}"))?;
-    let (env, sweep_cost) = build(raw).map_err(|m| format!("model file `{name}`: {m}"))?;
+    let (env, sweep_cost) = build(raw, &name).map_err(|m| format!("model file `{name}`: {m}"))?;
     Ok(ModelFile {
         digest: Sha256::digest(bytes)
             .iter()
@@ -167,209 +216,13 @@ pub fn parse(bytes: &[u8], format: Format, name: &str) -> Result<ModelFile, Stri
 }
 
 /// A state index read as `found`, checked against the limit before anything is sized by it.
-fn state_index(v: u64, what: &str, at: &str) -> Result<usize, String> {
+fn state_index(v: u64, what: &str) -> Result<usize, String> {
     if v >= MAX_STATES as u64 {
         return Err(format!(
-            "{at}: {what} {v} is too large; a model has at most {MAX_STATES} states"
+            "{what} {v} is too large; a model has at most {MAX_STATES} states"
         ));
     }
     Ok(v as usize)
-}
-
-/// Check the model as read and compile its tables.
-fn build(raw: Raw) -> Result<(TabularMdp, (u64, u64)), String> {
-    let n = raw.states.len();
-    let widest = raw.states.iter().map(Vec::len).max().unwrap_or(0).max(1);
-    if n.saturating_mul(widest) > MAX_ENTRIES {
-        return Err(format!(
-            "{n} states with up to {widest} actions make tables of more than {MAX_ENTRIES} entries"
-        ));
-    }
-    let total: usize = raw
-        .states
-        .iter()
-        .flat_map(|s| s.iter().map(Vec::len))
-        .fold(0, usize::saturating_add);
-    if total > MAX_ENTRIES {
-        return Err(format!(
-            "{total} outcomes; a model has at most {MAX_ENTRIES}"
-        ));
-    }
-    // Next states in range, and the states entered as terminated.
-    // In CSV, a state without lines (actions) of its own is terminal too.
-    let mut terminal: Vec<bool> = raw
-        .states
-        .iter()
-        .map(|a| raw.widest_for_empty && a.is_empty())
-        .collect();
-    for o in raw.states.iter().flatten().flatten() {
-        if o.next >= n as u64 {
-            return Err(format!(
-                "{}: next state {} is out of range: the states are 0 .. {}",
-                o.at.show(),
-                o.next,
-                n - 1
-            ));
-        }
-        if o.term {
-            terminal[o.next as usize] = true;
-        }
-    }
-    let mut problems: Vec<String> = Vec::new();
-    let mut bad = |m: String| {
-        if problems.len() < 10 {
-            problems.push(m);
-        }
-    };
-    for (s, acts) in raw.states.iter().enumerate() {
-        if terminal[s] {
-            continue;
-        }
-        if acts.is_empty() {
-            bad(format!(
-                "`P.{s}`: state {s} has no actions but is not terminal: no outcome enters it with `terminated` true"
-            ));
-            continue;
-        }
-        for (a, outs) in acts.iter().enumerate() {
-            if outs.is_empty() {
-                bad(format!(
-                    "`P.{s}.{a}`: action {a} of state {s} has no outcomes; expected at least one"
-                ));
-                continue;
-            }
-            let mut sum = 0.0;
-            for o in outs {
-                let at = o.at.show();
-                // Within the tolerance above 1: a merged outcome's sum may round up.
-                if !(0.0..=1.0 + TOLERANCE).contains(&o.p) {
-                    bad(format!(
-                        "{at}: expected a probability in [0, 1], found {}",
-                        o.p
-                    ));
-                }
-                sum += o.p;
-                if !o.r.is_finite() || o.r.abs() > MAX_MAGNITUDE {
-                    bad(format!(
-                        "{at}: expected a finite reward of magnitude at most {MAX_MAGNITUDE:e}, found {}",
-                        o.r
-                    ));
-                }
-                let t = terminal[o.next as usize];
-                if o.term != t {
-                    bad(format!(
-                        "{at}: says `terminated` {} for next state {}, but state {} is {}",
-                        o.term,
-                        o.next,
-                        o.next,
-                        if t {
-                            "terminal (another outcome enters it as terminated, or it has no actions of its own)"
-                        } else {
-                            "not terminal (no outcome enters it as terminated)"
-                        }
-                    ));
-                }
-            }
-            if sum.is_finite() && (sum - 1.0).abs() > TOLERANCE {
-                let first = outs[0].at.show();
-                bad(format!(
-                    "{first}: the probabilities of action {a} in state {s} sum to {sum}, expected 1 (within {TOLERANCE})"
-                ));
-            }
-        }
-    }
-    if raw.start.is_empty() {
-        bad("the start distribution is empty: expected at least one start state (`start` in JSON, a line with empty `state` and `action` in CSV)".into());
-    }
-    let mut seen = vec![false; n];
-    let mut start_sum = 0.0;
-    for &(s, p, at) in &raw.start {
-        let at = at.show();
-        if s >= n as u64 {
-            bad(format!(
-                "{at}: start state {s} is out of range: the states are 0 .. {}",
-                n - 1
-            ));
-            continue;
-        }
-        if std::mem::replace(&mut seen[s as usize], true) {
-            bad(format!("{at}: start state {s} is listed twice"));
-        }
-        if terminal[s as usize] && p > 0.0 {
-            bad(format!(
-                "{at}: start state {s} is terminal: episodes would be empty"
-            ));
-        }
-        if !(0.0..=1.0).contains(&p) {
-            bad(format!("{at}: expected a probability in [0, 1], found {p}"));
-        }
-        start_sum += p;
-    }
-    if !raw.start.is_empty() && start_sum.is_finite() && (start_sum - 1.0).abs() > TOLERANCE {
-        bad(format!(
-            "the start probabilities sum to {start_sum}, expected 1 (within {TOLERANCE})"
-        ));
-    }
-    if !problems.is_empty() {
-        return Err(problems.join("; "));
-    }
-    let actions: Vec<usize> = raw
-        .states
-        .iter()
-        .map(|a| match a.len() {
-            0 if raw.widest_for_empty => widest,
-            k => k.max(1),
-        })
-        .collect();
-    let mut t = Tables::new(actions.clone(), terminal.clone());
-    let na = t.n_actions;
-    let mut merged: Vec<(usize, f64, RewardDist)> = Vec::new();
-    let (mut transitions, mut reads) = (0u64, 0u64);
-    for (s, acts) in raw.states.iter().enumerate() {
-        for a in 0..na {
-            merged.clear();
-            if !terminal[s]
-                && let Some(outs) = acts.get(a)
-            {
-                // As `Tables::from_outcomes`: same next state and reward merged in order.
-                for o in outs {
-                    if o.p == 0.0 {
-                        continue;
-                    }
-                    let next = o.next as usize;
-                    match merged.iter_mut().find(|m| {
-                        m.0 == next
-                            && matches!(m.2, RewardDist::Fixed(x) if x.to_bits() == o.r.to_bits())
-                    }) {
-                        Some(m) => m.1 += o.p,
-                        None => merged.push((next, o.p, RewardDist::Fixed(o.r))),
-                    }
-                }
-            }
-            for m in &merged {
-                transitions += 1;
-                reads += actions[m.0] as u64;
-            }
-            t.push(merged.iter().copied());
-        }
-    }
-    let starts: Vec<(usize, f64)> = raw
-        .start
-        .iter()
-        .filter(|e| e.1 > 0.0)
-        .map(|e| (e.0 as usize, e.1))
-        .collect();
-    let mut cum = 0.0;
-    t.set_start(
-        starts
-            .iter()
-            .map(|&(s, p)| {
-                cum += p;
-                (s, cum)
-            })
-            .collect(),
-    );
-    Ok((TabularMdp::from_tables(t, starts), (transitions, reads)))
 }
 
 #[cfg(test)]
@@ -405,54 +258,342 @@ mod tests {
         assert_eq!(c.env.starts(), j.env.starts());
     }
 
+    /// The message of refusing `text`, named `m`.
+    fn refusal(text: &str, f: Format) -> String {
+        parse(text.as_bytes(), f, "m").unwrap_err()
+    }
+
     #[test]
     fn bad_models_are_refused_with_their_place() {
         let bad = |text: &str, f: Format, needle: &str| {
-            let e = parse(text.as_bytes(), f, "m").unwrap_err();
+            let e = refusal(text, f);
             assert!(e.contains(needle), "{needle:?} not in {e:?}");
         };
-        bad(
-            &TWO.replace("0.5, 1", "0.4, 1"),
-            Format::Json,
-            "at `P.0.0[0]`: the probabilities of action 0 in state 0 sum to 0.9",
-        );
-        bad(
-            &TWO.replace("[1.0, 1, 0, true]], \"1\"", "[1.0, 7, 0, true]], \"1\""),
-            Format::Json,
-            "at `P.1.0[0]`: next state 7 is out of range",
-        );
         bad(
             &TWO.replace(
                 "\"1\": [[1.0, 1, 0, true]]},",
                 "\"2\": [[1.0, 1, 0, true]]},",
             ),
             Format::Json,
-            "`P.0`: expected actions numbered 0 .. 1",
+            "m:1:63: at `P.0`: expected actions numbered 0 .. 1",
         );
         bad(
             &TWO.replace("{\"0\": 1.0}", "{\"1\": 1.0}"),
             Format::Json,
-            "start state 1 is terminal",
+            "m:2:79: at `start.1`: start state 1 is terminal",
         );
         bad(
             "state,action,prob\n",
             Format::Csv,
-            "line 1: expected the header",
+            "m:1:1: expected the header",
         );
         bad(
             "state,action,probability,next_state,reward,terminal\n,,1,0,,\n0,0,1,0,x,false\n",
             Format::Csv,
-            "line 3: `reward` expected a number, found `x`",
+            "m:3:9: `reward` expected a number, found `x`",
         );
         bad(
             "state,action,probability,next_state,reward,terminal\n,,1,0,,\n0,1,1,0,0,false\n",
             Format::Csv,
-            "state 0 has action 1 but no action 0",
+            "m:3:1: state 0 has action 1 but no action 0",
         );
-        bad(
-            &TWO.replace("-1", "1e300"),
+    }
+
+    /// Content errors of JSON, each at the line and column of the offending value
+    /// (counted by hand in `TWO`: line 2 starts with 8 spaces).
+    #[test]
+    fn json_content_errors_name_the_line_and_column_of_the_value() {
+        for (from, to, message) in [
+            // The sum: at the action's list.
+            (
+                "0.5, 1",
+                "0.4, 1",
+                "model file `m`: m:1:19: at `P.0.0`: the probabilities of action 0 in state 0 sum to 0.9, expected 1 (within 0.000000001)",
+            ),
+            // A next state out of range: at the next state.
+            (
+                "[[1.0, 1, 0, true]], \"1\"",
+                "[[1.0, 7, 0, true]], \"1\"",
+                "model file `m`: m:2:27: at `P.1.0[0]`: next state 7 is out of range: the states are 0 .. 1",
+            ),
+            // A probability out of range: at the probability (the sum too, at the list).
+            (
+                "[[0.5, 0, -1",
+                "[[1.5, 0, -1",
+                "model file `m`: m:1:21: at `P.0.0[0]`: expected a probability in [0, 1], found 1.5; m:1:19: at `P.0.0`: the probabilities",
+            ),
+            // A reward too large: at the reward.
+            (
+                "-1",
+                "1e300",
+                "model file `m`: m:1:29: at `P.0.0[0]`: expected a finite reward of magnitude at most 1e12, found 1000000000000000000000000000000",
+            ),
+            // `terminated` against the next state: at the boolean.
+            (
+                "[0.5, 1, 1.0, true]",
+                "[0.5, 1, 1.0, false]",
+                "at `P.0.0[1]`: says `terminated` false for next state 1",
+            ),
+            // Wrong types: at the value, with its path inside the outcome.
+            (
+                "[0.5, 0, -1, false]",
+                "[\"0.5\", 0, -1, false]",
+                "model file `m`: m:1:21: at `P.0.0[0][0]`: expected a probability, found a string",
+            ),
+            (
+                "[0.5, 0, -1, false]",
+                "[0.5, 0.0, -1, false]",
+                "m:1:26: at `P.0.0[0][1]`: expected a next state (a whole number >= 0), found `0.0`",
+            ),
+            (
+                "[0.5, 0, -1, false]",
+                "[0.5, 0, -1, 0]",
+                "m:1:33: at `P.0.0[0][3]`: expected `terminated`, true or false, found a number `0`",
+            ),
+            (
+                "[0.5, 0, -1, false]",
+                "[0.5, 0, -1]",
+                "m:1:20: at `P.0.0[0]`: expected an outcome `[probability, next_state, reward, terminated]`: four values, found 3",
+            ),
+            (
+                "{\"0\": 1.0}",
+                "{\"0\": true}",
+                "m:2:84: at `start.0`: expected a probability, found a boolean `true`",
+            ),
+            (
+                "{\"0\": 1.0}",
+                "{\"x\": 1.0}",
+                "m:2:79: at `start`: expected state numbers as keys, found `x`",
+            ),
+            (
+                "{\"0\": 1.0}",
+                "{\"0\": 0.5}",
+                "m:2:78: the start probabilities sum to 0.5",
+            ),
+            (
+                "{\"0\": 1.0}",
+                "[1.0]",
+                "m:2:78: at `start`: a list of probabilities has one per state: expected 2, found 1",
+            ),
+            (
+                "\"start\"",
+                "\"n_states\": 3, \"start\"",
+                "m:2:81: at `n_states`: `n_states` is 3 but `P` has 2 states",
+            ),
+            (
+                "\"start\"",
+                "\"extra\": 1, \"start\"",
+                "m:2:69: unknown field `extra`",
+            ),
+            // A syntax error: serde_json's kind of message, located.
+            (
+                "\"start\": {",
+                "\"start\" {",
+                "model file `m`: m:2:77: not the JSON expected: expected `:` after the key, found `{`",
+            ),
+        ] {
+            assert!(TWO.contains(from), "{from}");
+            let e = refusal(&TWO.replacen(from, to, 1), Format::Json);
+            assert!(e.contains(message), "{message:?} not in {e:?}");
+        }
+        let e = refusal(&TWO.replace(", \"start\": {\"0\": 1.0}", ""), Format::Json);
+        assert!(e.contains("m:1:1: missing field `start`"), "{e}");
+    }
+
+    #[test]
+    fn a_key_given_twice_is_refused_at_any_level() {
+        for (from, to, message) in [
+            // A state.
+            (
+                "\n        \"1\": {",
+                "\n        \"0\": {",
+                "m:2:9: at `P`: key \"0\" appears twice, first at line 1, column 8",
+            ),
+            // An action.
+            (
+                "\"1\": [[1.0, 1, 0, true]]},\n",
+                "\"0\": [[1.0, 1, 0, true]]},\n",
+                "m:1:63: at `P.0`: key \"0\" appears twice, first at line 1, column 14",
+            ),
+            // A top-level key.
+            (
+                "\"start\": {\"0\": 1.0}}",
+                "\"start\": {\"0\": 1.0}, \"start\": {\"1\": 1.0}}",
+                "m:2:90: key \"start\" appears twice, first at line 2, column 69",
+            ),
+            // A start state.
+            (
+                "{\"0\": 1.0}",
+                "{\"0\": 0.5, \"0\": 0.5}",
+                "m:2:89: at `start`: key \"0\" appears twice, first at line 2, column 79",
+            ),
+        ] {
+            assert!(TWO.contains(from), "{from}");
+            let e = refusal(&TWO.replacen(from, to, 1), Format::Json);
+            assert_eq!(e, format!("model file `m`: {message}"));
+        }
+    }
+
+    #[test]
+    fn deep_nesting_anywhere_is_refused_at_once_without_exhausting_the_stack() {
+        let deep = format!("{}1{}", "[".repeat(100_000), "]".repeat(100_000));
+        for (place, text, message) in [
+            (
+                "the file",
+                deep.clone(),
+                "m:1:1: expected an object with `P`",
+            ),
+            (
+                "P",
+                format!("{{\"P\": {deep}}}"),
+                "m:1:7: at `P`: expected an object of states",
+            ),
+            (
+                "a state",
+                format!("{{\"P\": {{\"0\": {deep}}}}}"),
+                "m:1:13: at `P.0`: expected an object of actions",
+            ),
+            (
+                "an outcome",
+                format!("{{\"P\": {{\"0\": {{\"0\": [{deep}]}}}}}}"),
+                "m:1:21: at `P.0.0[0][0]`: expected a probability, found a list",
+            ),
+            (
+                "start",
+                format!("{{\"start\": {deep}}}"),
+                "m:1:12: at `start[0]`: expected a probability, found a list",
+            ),
+            (
+                "environment",
+                format!("{{\"environment\": {deep}}}"),
+                "m:1:17: at `environment`: expected a name, found a list",
+            ),
+        ] {
+            let t = std::time::Instant::now();
+            let e = refusal(&text, Format::Json);
+            assert!(e.contains(message), "{place}: {message:?} not in {e:?}");
+            assert!(t.elapsed().as_secs_f64() < 1.0, "{place}");
+        }
+    }
+
+    /// The CSV of `a_csv_model_is_the_same_model` with every field quoted in some way.
+    const QUOTED: &str = "\u{feff}\"state\",\"action\", \"probability\" ,next_state,\"reward\",\"terminal\"\r\n\"\",\"\",\"1\",\"0\",,\r\n\"0\",\"0\",\" 0.5 \",0,\"-1\",\"false\"\r\n0,0,0.5,\"1\",1,\"true\"\r\n\"0\",\"1\",1,1,\"0\",\"true\"\r\n";
+
+    #[test]
+    fn quoted_csv_fields_read_as_unquoted_ones() {
+        let plain = "state,action,probability,next_state,reward,terminal\n,,1,0,,\n0,0,0.5,0,-1,false\n0,0,0.5,1,1,true\n0,1,1,1,0,true\n";
+        let q = parse(QUOTED.as_bytes(), Format::Csv, "q.csv").unwrap();
+        let p = parse(plain.as_bytes(), Format::Csv, "p.csv").unwrap();
+        assert_eq!(
+            format!("{:?}", q.env.model()),
+            format!("{:?}", p.env.model())
+        );
+        assert_eq!(q.env.starts(), p.env.starts());
+        // A line break inside quotes belongs to the field: later records count their
+        // lines from the line the field ends on, and a field starting after it is on
+        // that line.
+        let h = "state,action,probability,next_state,reward,terminal\n,,1,0,,\n";
+        for (body, message) in [
+            (
+                "\"0\n1\",0,1,0,0,false\n",
+                "m:3:1: `state` expected a whole number >= 0, found `0\\u{a}1`",
+            ),
+            (
+                "0,\"0\n\",0.5,0,0,false\n0,0,x,0,0,false\n",
+                "m:5:5: `probability` expected a number, found `x`",
+            ),
+            (
+                "0,\"0\n\",0.5,0,0,maybe\n",
+                "m:4:11: `terminal` expected true or false, found `maybe`",
+            ),
+        ] {
+            let e = refusal(&format!("{h}{body}"), Format::Csv);
+            assert!(e.contains(message), "{body:?}: {message:?} not in {e:?}");
+        }
+    }
+
+    #[test]
+    fn bad_quotes_in_csv_are_refused_at_their_place() {
+        let h = "state,action,probability,next_state,reward,terminal\n";
+        for (body, message) in [
+            // Unterminated: at the opening quote, however far the file goes on.
+            (
+                ",,1,0,,\n0,0,\"0.5,1,0,false\n0,0,0.5,1,0,true\n",
+                "m:3:5: the quote opened here is not closed",
+            ),
+            (
+                "\"\",\"\",1,0,,\n0,0,1,0,0,\"false",
+                "m:3:11: the quote opened here is not closed",
+            ),
+            // Text after the closing quote.
+            (
+                ",,1,0,,\n0,0,\"0.5\"x,1,0,false\n",
+                "m:3:10: expected `,` or the end of the line after the closing quote of the field opened at line 3, column 5, found `x`",
+            ),
+            // A quote inside an unquoted field.
+            (
+                ",,1,0,,\n0,0,0.5\",1,0,false\n",
+                "m:3:8: a quote inside an unquoted field",
+            ),
+            // A doubled quote is one quote, so this field is `0.5"`.
+            (
+                ",,1,0,,\n0,0,\"0.5\"\"\",1,0,false\n",
+                "m:3:5: `probability` expected a number, found `0.5\"`",
+            ),
+            // Quoted names must still be the header's.
+            ("", "expected the header"),
+        ] {
+            let text = if body.is_empty() {
+                "\"state\",\"action\",\"prob\"\n".to_string()
+            } else {
+                format!("{h}{body}")
+            };
+            let e = refusal(&text, Format::Csv);
+            assert!(e.contains(message), "{body:?}: {message:?} not in {e:?}");
+        }
+    }
+
+    #[test]
+    fn sizes_are_checked_while_reading_not_after() {
+        let t = std::time::Instant::now();
+        // A record of a million fields: counted, refused, quickly (columns are counted
+        // once along the line, not from its start for every field).
+        let wide = format!(
+            "state,action,probability,next_state,reward,terminal\n{}\n",
+            ",".repeat(1_000_000)
+        );
+        let e = refusal(&wide, Format::Csv);
+        assert!(e.contains("m:2:1: expected 6 fields (state,action,probability,next_state,reward,terminal), found 1000001"), "{e}");
+        let quoted = format!(
+            "state,action,probability,next_state,reward,terminal\n{}x\n",
+            "\"\",".repeat(300_000)
+        );
+        let e = refusal(&quoted, Format::Csv);
+        assert!(
+            e.contains("m:2:1: expected 6 fields") && e.contains("found 300001"),
+            "{e}"
+        );
+        // More start probabilities than a model can have states: refused at the first
+        // one too many.
+        let start = format!("{{\"start\": [{}0]}}", "0, ".repeat(MAX_STATES));
+        let e = refusal(&start, Format::Json);
+        let col = 12 + 3 * MAX_STATES;
+        assert!(
+            e.contains(&format!(
+                "m:1:{col}: at `start`: more than {MAX_STATES} start states"
+            )),
+            "{e}"
+        );
+        // More states than a model can have.
+        let states: Vec<String> = (0..=MAX_STATES).map(|i| format!("\"{i}\": {{}}")).collect();
+        let e = refusal(
+            &format!("{{\"P\": {{{}}}}}", states.join(",")),
             Format::Json,
-            "expected a finite reward",
         );
+        assert!(
+            e.contains(&format!("at `P`: more than {MAX_STATES} states")),
+            "{e}"
+        );
+        assert!(t.elapsed().as_secs_f64() < 10.0, "{:?}", t.elapsed());
     }
 }

@@ -367,6 +367,17 @@ pub(crate) fn build_config(
             })
         })
         .collect();
+    // A model file is identified by its content, not by its path: the digest stands in
+    // for `from` in the seeds and the id, so moving or renaming the file changes nothing,
+    // and editing it draws other numbers (`docs/src/gymnasium.md`).
+    let from_key = "environment.from".to_string();
+    let content = env
+        .model_digest()
+        .map(|d| Value::from(format!("sha256:{d}")));
+    let mut numeric = numeric;
+    if let Some(c) = &content {
+        numeric.insert(&from_key, c);
+    }
     let canonical = serde_json::to_string(&numeric).expect("serialise");
     params.insert("repetitions".into(), Value::from(repetitions));
     let environment_name = cfg

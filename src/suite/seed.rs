@@ -9,7 +9,9 @@
 //!
 //! used as the little-endian 128-bit state of the PCG generator ([`crate::run::rng::RunRng`]).
 //! `canonical` is the configuration's parameters as compact JSON with sorted keys,
-//! excluding the repetition count. SHA-256 and decimal formatting are the same on every
+//! excluding the repetition count; a model read from a file (`tabular_mdp: { from }`)
+//! is there as `"environment.from": "sha256:<digest>"`, its content rather than its path
+//! (`suite::config`), so moving a file keeps its seeds. SHA-256 and decimal formatting are the same on every
 //! platform, so seeds are too; and since a seed depends on nothing but the run's own
 //! identity, adding, removing or reordering other configurations or experiments never
 //! changes a run's numbers.

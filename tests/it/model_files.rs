@@ -281,7 +281,7 @@ fn bad_model_files_are_refused_with_their_place() {
 }
 
 #[test]
-fn editing_the_model_file_changes_the_cache_key_not_the_seeds() {
+fn editing_the_model_file_changes_the_cache_key_and_the_seeds() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let good = r#"{"P": {"0": {"0": [[0.5, 0, -1, false], [0.5, 1, 1.0, true]]}, "1": {"0": [[1.0, 1, 0, true]]}}, "start": {"0": 1.0}}"#;
@@ -295,8 +295,9 @@ fn editing_the_model_file_changes_the_cache_key_not_the_seeds() {
     let before = key(d);
     std::fs::write(d.join("m.json"), good.replace("-1", "-2")).unwrap();
     let after = key(d);
+    // The file's content is the environment's identity (`model_files_limits.rs`).
     assert_ne!(before.0, after.0);
-    assert_eq!(before.1, after.1);
+    assert_ne!(before.1, after.1);
     assert!(before.0.contains("\nmodel="), "{}", before.0);
 }
 

@@ -2,7 +2,8 @@
 //! class: a JSON key given twice at any level is refused at the second, naming the
 //! first; every JSON content error names the line and column of the offending value;
 //! nesting 100 000 deep is refused by the binary at once, not by a crash; CSV fields may
-//! be quoted (RFC 4180).
+//! be quoted (RFC 4180); and the identity of a file-based environment, hence its seeds,
+//! is the file's content, not its path.
 
 use crate::common::rlsuite;
 use rlsuite::error::Error;
@@ -311,4 +312,91 @@ fn quoted_csv_fields_give_the_same_model_as_unquoted_ones() {
         )),
         "{m}"
     );
+}
+
+/// `results.json` of running `s.yaml` in `d` on the model file `from`.
+fn results(d: &Path, from: &str, out: &str) -> String {
+    std::fs::write(d.join("s.yaml"), suite(from)).unwrap();
+    let o = rlsuite(d, &["run", "s.yaml", "--out", out, "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::read_to_string(d.join(out).join("results.json")).unwrap()
+}
+
+#[test]
+fn a_model_file_is_identified_by_its_content_not_its_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("models/moved")).unwrap();
+    std::fs::write(d.join("models/a.json"), CHAIN).unwrap();
+    let a = results(d, "models/a.json", "ra");
+    // Moved and renamed: the same bytes but for the path the results name.
+    std::fs::rename(d.join("models/a.json"), d.join("models/moved/b.json")).unwrap();
+    let b = results(d, "models/moved/b.json", "rb");
+    assert!(a.contains("models/a.json") && b.contains("models/moved/b.json"));
+    // The suite's own digest differs with its text (it names the path); the rest is the
+    // same bytes.
+    let without_suite_digest = |r: &str| -> String {
+        r.lines()
+            .filter(|l| !l.starts_with("  \"digest\": "))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(
+        a.lines().count(),
+        without_suite_digest(&a).lines().count() + 1
+    );
+    assert_eq!(
+        without_suite_digest(&a.replace("models/a.json", "models/moved/b.json")),
+        without_suite_digest(&b)
+    );
+    // One probability changed: other numbers (and other configuration ids).
+    std::fs::write(
+        d.join("models/a.json"),
+        CHAIN.replacen(
+            "[[0.8, 1, 0.0, false], [0.2, 0",
+            "[[0.7, 1, 0.0, false], [0.3, 0",
+            1,
+        ),
+    )
+    .unwrap();
+    let c = results(d, "models/a.json", "rc");
+    assert_ne!(a, c);
+    let ids = |r: &str| -> Vec<String> {
+        let v: serde_json::Value = serde_json::from_str(r).unwrap();
+        v["experiments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|e| e["configs"].as_array().unwrap().iter())
+            .map(|c| c["id"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(ids(&a), ids(&b));
+    assert!(ids(&a).iter().zip(ids(&c)).all(|(x, y)| *x != y));
+    // The learner's seeds are the content's: its returns differ with the model.
+    let returns = |r: &str| {
+        let v: serde_json::Value = serde_json::from_str(r).unwrap();
+        v["experiments"][1]["configs"][0]["metrics"].to_string()
+    };
+    assert_ne!(returns(&a), returns(&c));
+}
+
+#[test]
+fn the_seeds_of_a_model_file_come_from_its_digest() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("a.json"), CHAIN).unwrap();
+    std::fs::write(d.join("s.yaml"), suite("a.json")).unwrap();
+    let p = load_plan(d.join("s.yaml").to_str().unwrap(), &LoadOptions::default()).unwrap();
+    let c = &p.experiments[1].configs[0];
+    let digest = rlsuite::suite::seed::sha256_hex(CHAIN.as_bytes());
+    assert!(
+        c.canonical
+            .contains(&format!("\"environment.from\":\"sha256:{digest}\"")),
+        "{}",
+        c.canonical
+    );
+    assert!(!c.canonical.contains("a.json"), "{}", c.canonical);
+    // The results still name the file as the suite wrote it.
+    assert_eq!(c.params["environment.from"], "a.json");
 }

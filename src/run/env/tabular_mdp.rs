@@ -45,8 +45,9 @@ pub struct TabularMdpParams {
     /// A model file instead of `states`, relative to the suite's folder and inside it:
     /// Gymnasium's `P` table as JSON (`.json`, as `rlsuite export-model --format
     /// gymnasium-json` writes it, with its `start`) or one line per outcome (`.csv`:
-    /// `state,action,probability,next_state,reward,terminal`). Its content is part of the
-    /// cache key.
+    /// `state,action,probability,next_state,reward,terminal`). Its content, not its path,
+    /// identifies the environment: it is in the seeds and the cache key, so renaming the
+    /// file changes no number.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from: Option<String>,
     /// The model read from `from` (attached when the suite is loaded).

@@ -4,8 +4,16 @@
 //! kept run-length encoded (a gridworld's rewards are long runs of the step reward), so a
 //! 50 000-step curve takes a few kilobytes and every repetition of a suite fits in memory.
 
+use crate::run::algo::Budget;
 use crate::run::indicator::{Compiled, IndicatorSeries};
 use serde::{Deserialize, Serialize};
+
+/// The first capacity of a recorder's reward runs and episodes: a typical repetition's.
+const FIRST_RUNS: usize = 4096;
+const FIRST_EPISODES: usize = 2048;
+/// The most entries a buffer is grown to at once, to what its budget allows (beyond,
+/// it doubles as a `Vec` does).
+const MOST_AT_ONCE: usize = 1 << 20;
 
 /// One finished (or truncated) episode.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -67,6 +75,12 @@ pub struct Recorder {
     rms: Vec<f64>,
     /// Planning learners: their model-based updates.
     planning: Option<PlanningRecord>,
+    /// The most reward runs and episodes the budget allows (0: unknown): what the
+    /// buffers grow to once their first capacity is spent, so a repetition of many short
+    /// episodes (Blackjack's 1.5 steps) grows each buffer once instead of copying it at
+    /// every doubling.
+    most_runs: usize,
+    most_episodes: usize,
 }
 
 impl Recorder {
@@ -74,10 +88,28 @@ impl Recorder {
     /// episodes), so the step loop rarely has to grow its buffers.
     pub fn new() -> Self {
         Recorder {
-            runs: Vec::with_capacity(4096),
-            episodes: Vec::with_capacity(2048),
+            runs: Vec::with_capacity(FIRST_RUNS),
+            episodes: Vec::with_capacity(FIRST_EPISODES),
             ..Self::default()
         }
+    }
+
+    /// This recorder, its buffers to grow at once to what `budget` allows: at most one
+    /// reward run per step, and one episode per step and per episode of the budget.
+    pub fn sized_for(mut self, budget: &Budget) -> Self {
+        let steps = match (budget.timesteps, budget.episodes, budget.max_episode_length) {
+            (Some(t), _, _) => Some(t),
+            (None, Some(e), Some(l)) => e.checked_mul(l),
+            _ => None,
+        };
+        let episodes = match (steps, budget.episodes) {
+            (Some(t), Some(e)) => Some(t.min(e)),
+            (t, e) => t.or(e),
+        };
+        let most = |n: Option<u64>| n.map_or(0, |n| n.min(MOST_AT_ONCE as u64) as usize);
+        self.most_runs = most(steps);
+        self.most_episodes = most(episodes);
+        self
     }
 
     /// A recorder that also records `indicators`, compiled for an environment whose
@@ -101,7 +133,12 @@ impl Recorder {
         self.ep_return += reward;
         match self.runs.last_mut() {
             Some((r, n)) if r.to_bits() == reward.to_bits() => *n += 1,
-            _ => self.runs.push((reward, 1)),
+            _ => {
+                if self.runs.len() == self.runs.capacity() {
+                    grow(&mut self.runs, self.most_runs);
+                }
+                self.runs.push((reward, 1))
+            }
         }
     }
 
@@ -115,12 +152,16 @@ impl Recorder {
 
     /// Close the current episode; `terminated` is `false` for a truncated episode.
     /// An empty episode (no step since the last end) is not recorded.
+    #[inline]
     pub fn end_episode(&mut self, terminated: bool) {
         if self.ep_len == 0 {
             return;
         }
-        for ind in &mut self.indicators {
-            ind.end_episode();
+        if !self.indicators.is_empty() {
+            self.end_indicators();
+        }
+        if self.episodes.len() == self.episodes.capacity() {
+            grow(&mut self.episodes, self.most_episodes);
         }
         self.episodes.push(EpisodeRecord {
             end: self.t,
@@ -130,6 +171,14 @@ impl Recorder {
         });
         self.ep_return = 0.0;
         self.ep_len = 0;
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn end_indicators(&mut self) {
+        for ind in &mut self.indicators {
+            ind.end_episode();
+        }
     }
 
     /// As [`Self::end_episode`] for a prediction learner: the episode's end and the RMS
@@ -169,6 +218,13 @@ impl Recorder {
     /// Finish: closes a trailing partial episode as truncated.
     pub fn finish(mut self, q: Vec<f64>) -> LearningOutcome {
         self.end_episode(false);
+        // A buffer grown to the budget gives back what it did not use.
+        if self.runs.capacity() > FIRST_RUNS {
+            self.runs.shrink_to_fit();
+        }
+        if self.episodes.capacity() > FIRST_EPISODES {
+            self.episodes.shrink_to_fit();
+        }
         LearningOutcome {
             rewards: RewardRuns(self.runs),
             episodes: self.episodes,
@@ -184,6 +240,19 @@ impl Recorder {
     pub fn finish_prediction(mut self, v: Vec<f64>, rms: f64) -> LearningOutcome {
         self.end_episode_rms(false, rms);
         self.finish(v)
+    }
+}
+
+/// Make room in the full `v`: up to `most` entries at once when that is more than it
+/// holds, else double.
+#[cold]
+#[inline(never)]
+fn grow<T>(v: &mut Vec<T>, most: usize) {
+    let len = v.len();
+    if most > len {
+        v.reserve_exact(most - len);
+    } else {
+        v.reserve(len.max(1));
     }
 }
 

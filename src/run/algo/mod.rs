@@ -327,7 +327,8 @@ impl AlgorithmSpec {
         budget: &Budget,
         rng: &mut RunRng,
     ) -> LearningOutcome {
-        self.learn_recorded(env, policy, budget, Recorder::new(), rng)
+        let rec = Recorder::new().sized_for(budget);
+        self.learn_recorded(env, policy, budget, rec, rng)
     }
 
     /// As [`Self::learn`], reporting to `rec` (which may record indicators).
@@ -407,7 +408,8 @@ pub fn run_agent<A: Agent>(
                 let compiled = indicator::compile(self.indicators, env, self.gamma.unwrap_or(1.0))
                     .unwrap_or_default();
                 Recorder::with_indicators(compiled, env.n_actions())
-            };
+            }
+            .sized_for(self.budget);
             match agent::run(
                 env,
                 self.agent,
@@ -450,7 +452,7 @@ impl EnvVisitor for LearnEnv<'_> {
             algo: self.algo,
             env,
             budget: self.budget,
-            rec: Recorder::with_indicators(compiled, env.n_actions()),
+            rec: Recorder::with_indicators(compiled, env.n_actions()).sized_for(self.budget),
             rng: self.rng,
         };
         Outcome::Learning(self.policy.visit(env.n_states(), env.n_actions(), v))

@@ -163,7 +163,9 @@ impl Blackjack {
                 !playable(pl, d, a)
             })
             .collect();
-        let mut starts: Vec<(usize, f64)> = Vec::new();
+        // Each start state's probability summed in the order of the loops (dealer card,
+        // first card, second card), listed by state.
+        let mut start_probs: Vec<Option<f64>> = vec![None; N_STATES];
         for d in 1..=10 {
             for c1 in 1..=10 {
                 for c2 in 1..=10 {
@@ -175,14 +177,14 @@ impl Blackjack {
                         state(raw + 10 * usable as usize, d, usable as usize)
                     };
                     let pr = card(d) * card(c1) * card(c2);
-                    match starts.iter_mut().find(|e| e.0 == s) {
-                        Some(e) => e.1 += pr,
-                        None => starts.push((s, pr)),
-                    }
+                    let e = &mut start_probs[s];
+                    *e = Some(e.map_or(pr, |p| p + pr));
                 }
             }
         }
-        starts.sort_by_key(|e| e.0);
+        let starts: Vec<(usize, f64)> = (0..N_STATES)
+            .filter_map(|s| start_probs[s].map(|p| (s, p)))
+            .collect();
         let tables = Tables::from_outcomes(2, terminal, &starts, |s, a, out| {
             let natural = s >= NATURAL;
             let (player, d, ace) = observation(s);

@@ -15,17 +15,26 @@ pub(crate) enum RewardDist {
     Discrete(u32, u32),
 }
 
-/// One outcome with its cumulative probability within its action.
+/// One outcome of an action (its cumulative probability within the action is the
+/// entry of [`Tables::cums`] at the same index).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Out {
     pub next: usize,
     pub prob: f64,
-    pub cum: f64,
     pub reward: RewardDist,
 }
 
+/// The outcome lists at most this long are sampled by counting the cumulative
+/// probabilities at or below the uniform, without a branch per outcome; longer ones are
+/// searched.
+const COUNTED: usize = 16;
+/// A reset counts this many cumulative start probabilities from its guide entry without
+/// a branch each, then goes on one by one (rarely: the guide table has four buckets per
+/// start state, so a window of four entries almost always holds the answer).
+const WINDOW: usize = 4;
+
 /// The compiled tables of a finite MDP with per-state action counts, shared by the
-/// declared, random and bandit environments.
+/// declared, random and bandit environments and Gymnasium's.
 #[derive(Clone, Debug)]
 pub(crate) struct Tables {
     pub n_actions: usize,
@@ -35,14 +44,21 @@ pub(crate) struct Tables {
     /// `offsets[s * n_actions + a] .. offsets[s * n_actions + a + 1]` indexes `outs`.
     pub offsets: Vec<usize>,
     pub outs: Vec<Out>,
+    /// The cumulative probability of each outcome within its action, beside `outs`
+    /// (contiguous, so a step counts over a few cache lines).
+    pub cums: Vec<f64>,
     /// `(value, probability, cumulative probability)` of discrete rewards.
     pub values: Vec<(f64, f64, f64)>,
-    /// `(state, cumulative probability)` of the start distribution (set with
-    /// [`Tables::set_start`]).
-    pub start: Vec<(usize, f64)>,
-    /// A guide table into `start` (Chen and Asau's indexed search): `guide[k]` is the
-    /// first entry whose cumulative probability exceeds `k / guide.len()`, so a reset
-    /// scans a few entries from there instead of searching all of them.
+    /// The start distribution as `(state, probability)`, as listed.
+    starts: Vec<(usize, f64)>,
+    /// The start states in sampling order, and their cumulative probabilities followed by
+    /// `WINDOW` infinities (set with [`Tables::set_start`] or [`Tables::set_starts`]).
+    start_states: Vec<usize>,
+    start_cums: Vec<f64>,
+    /// A guide table into the start distribution (Chen and Asau's indexed search):
+    /// `guide[k]` is the first entry whose cumulative probability exceeds
+    /// `k / guide.len()`, so a reset scans a few entries from there instead of searching
+    /// all of them.
     guide: Vec<u32>,
 }
 
@@ -56,23 +72,58 @@ impl Tables {
             actions,
             terminal,
             outs: Vec::new(),
+            cums: Vec::new(),
             values: Vec::new(),
-            start: Vec::new(),
+            starts: Vec::new(),
+            start_states: Vec::new(),
+            start_cums: Vec::new(),
             guide: Vec::new(),
         }
     }
 
-    /// Set the start distribution, `(state, cumulative probability)` in sampling order,
-    /// and its guide table (for more than one state).
+    /// Set the start distribution, `(state, cumulative probability)` in sampling order
+    /// (its probabilities, [`Tables::starts`], are the differences), and its guide table.
     pub fn set_start(&mut self, start: Vec<(usize, f64)>) {
-        self.start = start;
+        let mut prev = 0.0;
+        self.starts = start
+            .iter()
+            .map(|&(s, c)| {
+                let p = c - prev;
+                prev = c;
+                (s, p)
+            })
+            .collect();
+        self.compile_start(start);
+    }
+
+    /// Set the start distribution from `(state, probability)` in sampling order: these
+    /// are [`Tables::starts`], and the cumulative probabilities their sums in this order.
+    pub fn set_starts(&mut self, starts: Vec<(usize, f64)>) {
+        let mut cum = 0.0;
+        let start = starts
+            .iter()
+            .map(|&(s, p)| {
+                cum += p;
+                (s, cum)
+            })
+            .collect();
+        self.starts = starts;
+        self.compile_start(start);
+    }
+
+    fn compile_start(&mut self, start: Vec<(usize, f64)>) {
+        self.start_states = start.iter().map(|e| e.0).collect();
+        self.start_cums = start.iter().map(|e| e.1).collect();
+        self.start_cums.extend([f64::INFINITY; WINDOW]);
         self.guide.clear();
-        let n = self.start.len();
-        if n > 1 && n < u32::MAX as usize {
-            self.guide = (0..n)
+        let n = start.len();
+        // Four buckets per state (one for very long lists), and indices that fit a u32.
+        let m = if n <= 1 << 16 { 4 * n } else { n };
+        if n > 1 && m < u32::MAX as usize {
+            self.guide = (0..m)
                 .map(|k| {
-                    let t = k as f64 / n as f64;
-                    self.start.partition_point(|&(_, c)| c <= t) as u32
+                    let t = k as f64 / m as f64;
+                    start.partition_point(|&(_, c)| c <= t) as u32
                 })
                 .collect();
         }
@@ -116,17 +167,7 @@ impl Tables {
                 t.push(merged.iter().copied());
             }
         }
-        let mut cum = 0.0;
-        t.set_start(
-            start
-                .iter()
-                .filter(|(_, p)| *p > 0.0)
-                .map(|&(s, p)| {
-                    cum += p;
-                    (s, cum)
-                })
-                .collect(),
-        );
+        t.set_starts(start.iter().copied().filter(|e| e.1 > 0.0).collect());
         t
     }
 
@@ -136,12 +177,8 @@ impl Tables {
         let mut cum = 0.0;
         for (next, prob, reward) in outcomes {
             cum += prob;
-            self.outs.push(Out {
-                next,
-                prob,
-                cum,
-                reward,
-            });
+            self.outs.push(Out { next, prob, reward });
+            self.cums.push(cum);
         }
         self.offsets.push(self.outs.len());
     }
@@ -159,75 +196,119 @@ impl Tables {
 
     /// The start distribution as `(state, probability)`.
     pub fn starts(&self) -> Vec<(usize, f64)> {
-        let mut prev = 0.0;
-        self.start
-            .iter()
-            .map(|&(s, c)| {
-                let p = c - prev;
-                prev = c;
-                (s, p)
-            })
-            .collect()
+        self.starts.clone()
     }
 
+    /// A start state: the first in sampling order whose cumulative probability exceeds
+    /// one `uniform()` (none drawn for a single start state).
     #[inline]
     pub fn reset(&self, rng: &mut RunRng) -> usize {
-        if self.start.len() == 1 {
-            return self.start[0].0;
+        if self.start_states.len() == 1 {
+            return self.start_states[0];
         }
-        let u = rng.uniform();
-        // The first entry with `u < c` (cumulative probabilities do not decrease),
-        // scanned from the guide of the bucket below `u`'s: every entry before
-        // `guide[k]` has `c <= k / n <= u`, so the scan finds what a binary search would.
-        let i = match self.guide.len() {
-            0 => self.start.partition_point(|&(_, c)| c <= u),
-            n => {
-                let k = ((u * n as f64) as usize).min(n - 1).saturating_sub(1);
-                let mut i = self.guide[k] as usize;
-                while i < self.start.len() && self.start[i].1 <= u {
-                    i += 1;
-                }
-                i
-            }
-        };
-        self.start
-            .get(i)
-            .or(self.start.last())
-            .map_or(0, |&(s, _)| s)
+        self.start_at(rng.uniform())
     }
 
-    #[inline]
+    /// The start state a reset draws with uniform `u`: the first entry with `u < c`
+    /// (cumulative probabilities do not decrease), else the last.
+    #[inline(always)]
+    fn start_at(&self, u: f64) -> usize {
+        // Scanned from the guide of the bucket below `u`'s: every entry before
+        // `guide[k]` has `c <= k / m <= u`, so the scan finds what a binary search would.
+        // The entries at or below `u` from there are a prefix (the infinities end it),
+        // counted `WINDOW` at a time.
+        let i = match self.guide.len() {
+            0 => self.start_cums[..self.start_states.len()].partition_point(|&c| c <= u),
+            m => {
+                let k = ((u * m as f64) as usize).min(m - 1).saturating_sub(1);
+                let mut i = self.guide[k] as usize;
+                loop {
+                    let below = self.start_cums[i..i + WINDOW]
+                        .iter()
+                        .fold(0usize, |n, &c| n.wrapping_add((c <= u) as usize));
+                    i += below;
+                    if below < WINDOW {
+                        break i;
+                    }
+                }
+            }
+        };
+        match self.start_states.get(i) {
+            Some(&s) => s,
+            None => self.start_states.last().copied().unwrap_or(0),
+        }
+    }
+
+    /// One step from `s` with action `a`: the outcome is the first whose cumulative
+    /// probability exceeds one `uniform()` (none drawn for a single outcome), then the
+    /// reward is drawn when it is not fixed.
+    #[inline(always)]
     pub fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
         let i = s * self.n_actions + a;
-        let outs = &self.outs[self.offsets[i]..self.offsets[i + 1]];
-        let o = match outs {
-            [] => {
+        let (lo, hi) = (self.offsets[i], self.offsets[i + 1]);
+        let k = match hi.wrapping_sub(lo) {
+            0 => {
                 return Step {
                     next: s,
                     reward: 0.0,
                     terminal: true,
                 };
             }
-            [o] => o,
-            _ => {
-                let u = rng.uniform();
+            1 => lo,
+            n if n <= COUNTED => {
                 // The first outcome with `u < cum` (it has `prob > 0`: cumulative sums
                 // of probabilities >= 0 do not decrease, and rise only by a positive
-                // one); a short list counts the smaller sums without a branch per outcome.
-                let i = if outs.len() <= 16 {
-                    outs.iter().map(|o| (o.cum <= u) as usize).sum()
+                // one), counted as the number of smaller sums without a branch each.
+                let u = rng.uniform();
+                let below = self.cums[lo..hi]
+                    .iter()
+                    .fold(0usize, |n, &c| n.wrapping_add((c <= u) as usize));
+                if below < n {
+                    lo + below
                 } else {
-                    outs.iter()
-                        .position(|o| u < o.cum && o.prob > 0.0)
-                        .unwrap_or(outs.len())
-                };
-                match outs.get(i) {
-                    Some(o) => o,
-                    None => outs.iter().rev().find(|o| o.prob > 0.0).unwrap_or(&outs[0]),
+                    self.last_possible(lo, hi)
                 }
             }
+            _ => self.search(lo, hi, rng),
         };
+        let o = &self.outs[k];
         let reward = match o.reward {
+            RewardDist::Fixed(r) => r,
+            d => self.draw_reward(d, rng),
+        };
+        Step {
+            next: o.next,
+            reward,
+            terminal: self.terminal[o.next],
+        }
+    }
+
+    /// The last outcome of positive probability in `lo .. hi` (a uniform at or past
+    /// the last cumulative sum, which rounding can leave below 1).
+    #[cold]
+    #[inline(never)]
+    fn last_possible(&self, lo: usize, hi: usize) -> usize {
+        (lo..hi)
+            .rev()
+            .find(|&k| self.outs[k].prob > 0.0)
+            .unwrap_or(lo)
+    }
+
+    /// The outcome of a long list (more than `COUNTED`): the first with `u < cum` and a
+    /// positive probability.
+    #[inline(never)]
+    fn search(&self, lo: usize, hi: usize, rng: &mut RunRng) -> usize {
+        let u = rng.uniform();
+        (lo..hi)
+            .find(|&k| u < self.cums[k] && self.outs[k].prob > 0.0)
+            .unwrap_or_else(|| self.last_possible(lo, hi))
+    }
+
+    /// A reward that is not fixed: one `normal()` for a normal reward with `sd > 0`, one
+    /// `uniform()` for a discrete one.
+    #[inline(never)]
+    fn draw_reward(&self, d: RewardDist, rng: &mut RunRng) -> f64 {
+        match d {
             RewardDist::Fixed(r) => r,
             RewardDist::Normal(m, sd) if sd > 0.0 => m + sd * rng.normal(),
             RewardDist::Normal(m, _) => m,
@@ -239,11 +320,6 @@ impl Tables {
                     .or_else(|| vals.iter().rev().find(|v| v.1 > 0.0))
                     .map_or(0.0, |v| v.0)
             }
-        };
-        Step {
-            next: o.next,
-            reward,
-            terminal: self.terminal[o.next],
         }
     }
 
@@ -302,15 +378,15 @@ mod tests {
         t.push([]);
         t.set_start(vec![(0, 1.0)]);
         for a in 0..2 {
-            let outs = &t.outs[t.offsets[a]..t.offsets[a + 1]];
+            let (lo, hi) = (t.offsets[a], t.offsets[a + 1]);
             let (mut x, mut y) = (RunRng::seed_from_u64(9), RunRng::seed_from_u64(9));
             for _ in 0..50_000 {
                 let u = y.uniform();
-                let want = outs
-                    .iter()
-                    .find(|o| u < o.cum && o.prob > 0.0)
-                    .unwrap_or_else(|| outs.iter().rev().find(|o| o.prob > 0.0).unwrap());
-                assert_eq!(t.step(0, a, &mut x).reward, want.reward.fixed(), "u = {u}");
+                let want = (lo..hi)
+                    .find(|&k| u < t.cums[k] && t.outs[k].prob > 0.0)
+                    .unwrap_or_else(|| (lo..hi).rev().find(|&k| t.outs[k].prob > 0.0).unwrap());
+                let got = t.step(0, a, &mut x).reward;
+                assert_eq!(got, t.outs[want].reward.fixed(), "u = {u}");
             }
         }
     }
@@ -322,6 +398,18 @@ mod tests {
                 _ => f64::NAN,
             }
         }
+    }
+
+    /// What a binary search over the cumulative probabilities draws with `u` (the
+    /// definition of sampling by the inverse distribution function).
+    fn searched(start: &[(usize, f64)], u: f64) -> usize {
+        let i = start.partition_point(|&(_, c)| c <= u);
+        start.get(i).or(start.last()).map_or(0, |&(s, _)| s)
+    }
+
+    /// `u` and its neighbouring floats on both sides.
+    fn around(u: f64) -> [f64; 3] {
+        [u.next_down().max(0.0), u, u.next_up()]
     }
 
     #[test]
@@ -340,16 +428,47 @@ mod tests {
         let mut b = RunRng::seed_from_u64(3);
         for _ in 0..200_000 {
             let u = b.uniform();
-            let i = start.partition_point(|&(_, c)| c <= u);
-            let want = start.get(i).or(start.last()).map_or(0, |&(s, _)| s);
-            assert_eq!(t.reset(&mut a), want, "u = {u}");
+            assert_eq!(t.reset(&mut a), searched(&start, u), "u = {u}");
         }
-        // At the bucket edges themselves.
-        for k in 0..=600 {
-            let u = k as f64 / 600.0;
-            let n = t.guide.len();
-            let g = ((u * n as f64) as usize).min(n - 1).saturating_sub(1);
+        // At the bucket edges themselves, at every cumulative probability, and beside them.
+        let m = t.guide.len();
+        assert_eq!(m, 4 * start.len());
+        let edges = (0..=m).map(|k| k as f64 / m as f64);
+        for u in edges.chain(start.iter().map(|e| e.1)).flat_map(around) {
+            if u < 1.0 {
+                assert_eq!(t.start_at(u), searched(&start, u), "u = {u}");
+            }
+            let g = ((u * m as f64) as usize).min(m - 1).saturating_sub(1);
             assert!(start[..t.guide[g] as usize].iter().all(|e| e.1 <= u));
         }
+    }
+
+    #[test]
+    fn a_reset_past_its_window_goes_on_to_the_answer() {
+        // Forty states of probability 1e-6 in one bucket: the counted window of four is
+        // passed ten times over; then zero probabilities (equal sums) and a long tail.
+        let mut probs = vec![1e-6; 40];
+        probs.extend([0.0, 0.0, 0.3]);
+        probs.extend(std::iter::repeat_n((1.0 - 0.3 - 40e-6) / 57.0, 57));
+        let mut t = Tables::new(vec![1; probs.len()], vec![false; probs.len()]);
+        t.set_starts(probs.iter().copied().enumerate().collect());
+        assert_eq!(t.starts().len(), probs.len());
+        let start: Vec<(usize, f64)> = t
+            .start_states
+            .iter()
+            .zip(&t.start_cums)
+            .map(|(&s, &c)| (s, c))
+            .collect();
+        let fine = (0..=2000).map(|k| k as f64 * 25e-9);
+        let cums = start.iter().map(|e| e.1);
+        let mut rng = RunRng::seed_from_u64(5);
+        let draws = (0..100_000).map(|_| rng.uniform()).collect::<Vec<_>>();
+        for u in fine.chain(cums).flat_map(around).chain(draws) {
+            if u < 1.0 {
+                assert_eq!(t.start_at(u), searched(&start, u), "u = {u}");
+            }
+        }
+        // The zero-probability states are never drawn.
+        assert!((0..100_000).all(|k| !matches!(t.start_at(k as f64 / 1e5), 40 | 41)));
     }
 }

@@ -9,8 +9,9 @@
 //! [`crate::run::env::instance_seed`]`(seed, repetition)`: the chapter's testbed of
 //! 2000 bandits is 2000 repetitions.
 
+use crate::run::env::Names;
+use crate::run::env::table_env::TableEnv;
 use crate::run::env::tables::{RewardDist, Tables};
-use crate::run::env::{Environment, Layout, Model, Names, Step};
 use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -187,34 +188,12 @@ impl Bandit {
     }
 }
 
-impl Environment for Bandit {
-    fn n_states(&self) -> usize {
-        2
+impl TableEnv for Bandit {
+    const ACTIONS: Option<usize> = None;
+    fn tables(&self) -> &Tables {
+        &self.tables
     }
-    fn n_actions(&self) -> usize {
-        self.tables.n_actions
-    }
-    #[inline(always)]
-    fn actions(&self, s: usize) -> usize {
-        self.tables.actions[s]
-    }
-    fn reset(&self, _rng: &mut RunRng) -> usize {
-        0
-    }
-    #[inline]
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        self.tables.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool {
-        s == 1
-    }
-    fn model(&self) -> Model {
-        self.tables.model()
-    }
-    fn layout(&self) -> Option<Layout> {
-        None
-    }
-    fn names(&self) -> Names {
+    fn declared_names(&self) -> Names {
         Names {
             states: vec!["bandit".into(), "end".into()],
             actions: vec![
@@ -228,6 +207,7 @@ impl Environment for Bandit {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::env::Environment;
 
     #[test]
     fn drawn_means_follow_the_seed_and_bernoulli_arms_are_probabilities() {

@@ -24,9 +24,8 @@
 //! most 21 steps (every HIT adds at least 1 to a sum that busts past 21), so the default
 //! episode cap, 21, never truncates; Gymnasium registers none.
 
+use crate::run::env::table_env::TableEnv;
 use crate::run::env::tables::Tables;
-use crate::run::env::{Environment, Layout, Model, Step};
-use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -125,7 +124,6 @@ fn dealer_from(raw: usize, ace: bool, memo: &mut [[Option<[f64; 6]>; 2]; 27]) ->
 /// The built environment.
 #[derive(Clone, Debug)]
 pub struct Blackjack {
-    starts: Vec<(usize, f64)>,
     tables: Tables,
 }
 
@@ -221,42 +219,21 @@ impl Blackjack {
             // natural under `sab` too), else a loss.
             out.push((dealer_nat, OVER, if player == 21 { 0.0 } else { -1.0 }));
         });
-        Blackjack { starts, tables }
+        Blackjack { tables }
     }
 }
 
-impl Environment for Blackjack {
-    fn n_states(&self) -> usize {
-        N_STATES
-    }
-    fn n_actions(&self) -> usize {
-        2
-    }
-    #[inline]
-    fn reset(&self, rng: &mut RunRng) -> usize {
-        self.tables.reset(rng)
-    }
-    fn starts(&self) -> Vec<(usize, f64)> {
-        self.starts.clone()
-    }
-    #[inline(always)]
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        self.tables.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool {
-        self.tables.terminal[s]
-    }
-    fn model(&self) -> Model {
-        self.tables.model()
-    }
-    fn layout(&self) -> Option<Layout> {
-        None
+impl TableEnv for Blackjack {
+    const ACTIONS: Option<usize> = Some(2);
+    fn tables(&self) -> &Tables {
+        &self.tables
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::env::Environment;
 
     #[test]
     fn numbering_and_probabilities() {

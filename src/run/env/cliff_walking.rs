@@ -15,9 +15,9 @@
 //! Random numbers per step: one `uniform()` when `(s, a)` has more than one distinct
 //! outcome (slippery only).
 
+use crate::run::env::Layout;
+use crate::run::env::table_env::TableEnv;
 use crate::run::env::tables::Tables;
-use crate::run::env::{Environment, Layout, Model, Step};
-use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -89,27 +89,12 @@ impl CliffWalking {
     }
 }
 
-impl Environment for CliffWalking {
-    fn n_states(&self) -> usize {
-        ROWS * COLS
+impl TableEnv for CliffWalking {
+    const ACTIONS: Option<usize> = Some(4);
+    fn tables(&self) -> &Tables {
+        &self.tables
     }
-    fn n_actions(&self) -> usize {
-        4
-    }
-    fn reset(&self, _rng: &mut RunRng) -> usize {
-        START
-    }
-    #[inline(always)]
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        self.tables.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool {
-        s == GOAL
-    }
-    fn model(&self) -> Model {
-        self.tables.model()
-    }
-    fn layout(&self) -> Option<Layout> {
+    fn drawing(&self) -> Option<Layout> {
         let xy = |s: usize| (s % COLS, ROWS - 1 - s / COLS);
         Some(Layout {
             width: COLS,
@@ -129,6 +114,8 @@ impl Environment for CliffWalking {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::env::Environment;
+    use crate::run::rng::RunRng;
 
     #[test]
     fn the_book_s_cliff_by_hand() {

@@ -15,9 +15,9 @@
 //! Random numbers per step: one `uniform()` when `(s, a)` has more than one distinct
 //! outcome; one `uniform()` at a reset when the map has more than one `S`.
 
+use crate::run::env::Layout;
+use crate::run::env::table_env::TableEnv;
 use crate::run::env::tables::Tables;
-use crate::run::env::{Environment, Layout, Model, Step};
-use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -163,7 +163,6 @@ pub struct FrozenLake {
     nrow: usize,
     ncol: usize,
     cells: Vec<u8>,
-    starts: Vec<(usize, f64)>,
     tables: Tables,
 }
 
@@ -216,36 +215,17 @@ impl FrozenLake {
             nrow,
             ncol,
             cells,
-            starts,
             tables,
         }
     }
 }
 
-impl Environment for FrozenLake {
-    fn n_states(&self) -> usize {
-        self.cells.len()
+impl TableEnv for FrozenLake {
+    const ACTIONS: Option<usize> = Some(4);
+    fn tables(&self) -> &Tables {
+        &self.tables
     }
-    fn n_actions(&self) -> usize {
-        4
-    }
-    fn reset(&self, rng: &mut RunRng) -> usize {
-        self.tables.reset(rng)
-    }
-    fn starts(&self) -> Vec<(usize, f64)> {
-        self.starts.clone()
-    }
-    #[inline(always)]
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        self.tables.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool {
-        self.tables.terminal[s]
-    }
-    fn model(&self) -> Model {
-        self.tables.model()
-    }
-    fn layout(&self) -> Option<Layout> {
+    fn drawing(&self) -> Option<Layout> {
         let (h, w) = (self.nrow, self.ncol);
         let xy = |s: usize| (s % w, h - 1 - s / w);
         let of = |ch: u8| {
@@ -258,7 +238,7 @@ impl Environment for FrozenLake {
             width: w,
             height: h,
             cells: (0..self.cells.len()).map(xy).collect(),
-            start: xy(self.starts[0].0),
+            start: xy(self.tables.starts()[0].0),
             goals: of(b'G').into_iter().map(|c| (c, 1.0)).collect(),
             walls: Vec::new(),
             // Holes are drawn as the cliffs are: cells that end badly.
@@ -273,6 +253,7 @@ impl Environment for FrozenLake {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::env::Environment;
 
     fn params() -> FrozenLakeParams {
         serde_json::from_value(serde_json::json!({})).unwrap()

@@ -17,6 +17,7 @@ pub mod grid_map;
 pub mod model_file;
 pub mod random_mdp;
 pub mod random_walk;
+pub mod table_env;
 pub mod tables;
 pub mod tabular_mdp;
 pub mod taxi;

@@ -13,8 +13,8 @@
 //! terminal (0: a continuing task, which needs `max_episode_length` or a timestep budget).
 //! Episodes start in state 0.
 
+use crate::run::env::table_env::TableEnv;
 use crate::run::env::tables::{RewardDist, Tables};
-use crate::run::env::{Environment, Layout, Model, Step};
 use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -163,31 +163,9 @@ impl RandomMdp {
     }
 }
 
-impl Environment for RandomMdp {
-    fn n_states(&self) -> usize {
-        self.tables.actions.len()
-    }
-    fn n_actions(&self) -> usize {
-        self.tables.n_actions
-    }
-    #[inline(always)]
-    fn actions(&self, s: usize) -> usize {
-        self.tables.actions[s]
-    }
-    fn reset(&self, _rng: &mut RunRng) -> usize {
-        0
-    }
-    #[inline]
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        self.tables.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool {
-        self.tables.terminal[s]
-    }
-    fn model(&self) -> Model {
-        self.tables.model()
-    }
-    fn layout(&self) -> Option<Layout> {
-        None
+impl TableEnv for RandomMdp {
+    const ACTIONS: Option<usize> = None;
+    fn tables(&self) -> &Tables {
+        &self.tables
     }
 }

@@ -18,9 +18,9 @@
 //! `from: model.csv` (one line per outcome); the file's format and checks are in
 //! [`crate::run::env::model_file`] and `docs/src/gymnasium.md`.
 
+use crate::run::env::Names;
+use crate::run::env::table_env::TableEnv;
 use crate::run::env::tables::{RewardDist, Tables};
-use crate::run::env::{Environment, Layout, Model, Names, Step};
-use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -409,18 +409,15 @@ fn reward_problems(r: &Reward, path: &str, bad: &mut impl FnMut(String, String))
 pub struct TabularMdp {
     tables: Tables,
     names: Names,
-    /// The start distribution as `(state, probability)`.
-    starts: Vec<(usize, f64)>,
 }
 
 impl TabularMdp {
-    /// Tables read from a model file, with its start distribution as written (the
-    /// tables' cumulative probabilities are its sums in that order).
-    pub(crate) fn from_tables(tables: Tables, starts: Vec<(usize, f64)>) -> Self {
+    /// Tables read from a model file (its start distribution set as written, with
+    /// [`Tables::set_starts`]).
+    pub(crate) fn from_tables(tables: Tables) -> Self {
         TabularMdp {
             tables,
             names: Names::default(),
-            starts,
         }
     }
 
@@ -432,7 +429,7 @@ impl TabularMdp {
             let mut t = Tables::new(vec![1], vec![true]);
             t.push([]);
             t.set_start(vec![(0, 1.0)]);
-            return TabularMdp::from_tables(t, vec![(0, 1.0)]);
+            return TabularMdp::from_tables(t);
         }
         let index: HashMap<&str, usize> = p
             .states
@@ -505,45 +502,16 @@ impl TabularMdp {
         } else {
             start
         });
-        TabularMdp {
-            starts: t.starts(),
-            tables: t,
-            names,
-        }
+        TabularMdp { tables: t, names }
     }
 }
 
-impl Environment for TabularMdp {
-    fn n_states(&self) -> usize {
-        self.tables.actions.len()
+impl TableEnv for TabularMdp {
+    const ACTIONS: Option<usize> = None;
+    fn tables(&self) -> &Tables {
+        &self.tables
     }
-    fn n_actions(&self) -> usize {
-        self.tables.n_actions
-    }
-    #[inline(always)]
-    fn actions(&self, s: usize) -> usize {
-        self.tables.actions[s]
-    }
-    fn reset(&self, rng: &mut RunRng) -> usize {
-        self.tables.reset(rng)
-    }
-    fn starts(&self) -> Vec<(usize, f64)> {
-        self.starts.clone()
-    }
-    #[inline]
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        self.tables.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool {
-        self.tables.terminal[s]
-    }
-    fn model(&self) -> Model {
-        self.tables.model()
-    }
-    fn layout(&self) -> Option<Layout> {
-        None
-    }
-    fn names(&self) -> Names {
+    fn declared_names(&self) -> Names {
         self.names.clone()
     }
 }
@@ -551,6 +519,8 @@ impl Environment for TabularMdp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::env::Environment;
+    use crate::run::rng::RunRng;
 
     fn parse(y: &str) -> TabularMdpParams {
         serde_yaml::from_str(y).unwrap()

@@ -20,9 +20,8 @@
 //! Random numbers per step: one `uniform()` when `(s, a)` has more than one distinct
 //! outcome (rainy only); one `uniform()` at a reset.
 
+use crate::run::env::table_env::TableEnv;
 use crate::run::env::tables::Tables;
-use crate::run::env::{Environment, Layout, Model, Step};
-use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -110,7 +109,6 @@ fn desc(row: usize, i: usize) -> u8 {
 /// The built environment.
 #[derive(Clone, Debug)]
 pub struct Taxi {
-    starts: Vec<(usize, f64)>,
     tables: Tables,
 }
 
@@ -199,41 +197,22 @@ impl Taxi {
                 out.push((1.0, encode(fr, fc, pass, dest), -1.0));
             }
         });
-        Taxi { starts, tables }
+        Taxi { tables }
     }
 }
 
-impl Environment for Taxi {
-    fn n_states(&self) -> usize {
-        N_STATES
-    }
-    fn n_actions(&self) -> usize {
-        6
-    }
-    fn reset(&self, rng: &mut RunRng) -> usize {
-        self.tables.reset(rng)
-    }
-    fn starts(&self) -> Vec<(usize, f64)> {
-        self.starts.clone()
-    }
-    #[inline(always)]
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        self.tables.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool {
-        self.tables.terminal[s]
-    }
-    fn model(&self) -> Model {
-        self.tables.model()
-    }
-    fn layout(&self) -> Option<Layout> {
-        None
+impl TableEnv for Taxi {
+    const ACTIONS: Option<usize> = Some(6);
+    fn tables(&self) -> &Tables {
+        &self.tables
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::env::Environment;
+    use crate::run::rng::RunRng;
 
     #[test]
     fn encoding_walls_and_rewards_by_hand() {

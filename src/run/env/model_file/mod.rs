@@ -359,17 +359,8 @@ fn build(raw: Raw) -> Result<(TabularMdp, (u64, u64)), String> {
         .filter(|e| e.1 > 0.0)
         .map(|e| (e.0 as usize, e.1))
         .collect();
-    let mut cum = 0.0;
-    t.set_start(
-        starts
-            .iter()
-            .map(|&(s, p)| {
-                cum += p;
-                (s, cum)
-            })
-            .collect(),
-    );
-    Ok((TabularMdp::from_tables(t, starts), (transitions, reads)))
+    t.set_starts(starts);
+    Ok((TabularMdp::from_tables(t), (transitions, reads)))
 }
 
 #[cfg(test)]

@@ -152,7 +152,6 @@ impl Recorder {
 
     /// Close the current episode; `terminated` is `false` for a truncated episode.
     /// An empty episode (no step since the last end) is not recorded.
-    #[inline]
     pub fn end_episode(&mut self, terminated: bool) {
         if self.ep_len == 0 {
             return;

@@ -358,3 +358,41 @@ pub enum Outcome {
     /// An external agent failed; the configuration is reported as failed.
     Failed(crate::run::agent::AgentFailure),
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Blackjack-like episodes: one or two steps each, rewards -1, 0 and 1.
+    fn record(mut rec: Recorder, steps: u64) -> Recorder {
+        for t in 0..steps {
+            rec.step(0, 0, (t % 3) as f64 - 1.0);
+            if t % 3 != 1 {
+                rec.end_episode(true);
+            }
+        }
+        rec
+    }
+
+    #[test]
+    fn a_recorder_sized_for_its_budget_grows_once_and_records_the_same() {
+        let budget = Budget::timesteps(30_000);
+        let grown = record(Recorder::new().sized_for(&budget), 30_000);
+        // Past the first capacity, each buffer went straight to the budget's bound.
+        assert_eq!(grown.episodes.capacity(), 30_000);
+        assert_eq!(grown.runs.capacity(), 30_000);
+        let sized = grown.finish(Vec::new());
+        let plain = record(Recorder::new(), 30_000).finish(Vec::new());
+        assert_eq!(sized, plain);
+        assert_eq!(sized.episodes.len(), 20_000);
+        // An episode budget bounds the episodes; both bound the steps with a cap.
+        let r = Recorder::new().sized_for(&Budget {
+            timesteps: None,
+            episodes: Some(5_000),
+            max_episode_length: Some(3),
+        });
+        assert_eq!((r.most_runs, r.most_episodes), (15_000, 5_000));
+        let r = Recorder::new().sized_for(&Budget::episodes(7));
+        assert_eq!((r.most_runs, r.most_episodes), (0, 7));
+    }
+}

@@ -217,13 +217,9 @@ impl Recorder {
     /// Finish: closes a trailing partial episode as truncated.
     pub fn finish(mut self, q: Vec<f64>) -> LearningOutcome {
         self.end_episode(false);
-        // A buffer grown to the budget gives back what it did not use.
-        if self.runs.capacity() > FIRST_RUNS {
-            self.runs.shrink_to_fit();
-        }
-        if self.episodes.capacity() > FIRST_EPISODES {
-            self.episodes.shrink_to_fit();
-        }
+        // A buffer grown to the budget keeps its capacity: shrinking it would leave it a
+        // small mapping of its own, and the next repetition's would be mapped afresh (its
+        // pages faulted in again) instead of reusing the freed one.
         LearningOutcome {
             rewards: RewardRuns(self.runs),
             episodes: self.episodes,

@@ -25,9 +25,8 @@
 //! episode cap, 21, never truncates; Gymnasium registers none.
 
 use crate::run::env::panels::{Panel, PanelAction, Panels};
+use crate::run::env::table_env::TableEnv;
 use crate::run::env::tables::Tables;
-use crate::run::env::{Environment, Layout, Model, Step};
-use crate::run::rng::RunRng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -126,7 +125,6 @@ fn dealer_from(raw: usize, ace: bool, memo: &mut [[Option<[f64; 6]>; 2]; 27]) ->
 /// The built environment.
 #[derive(Clone, Debug)]
 pub struct Blackjack {
-    starts: Vec<(usize, f64)>,
     tables: Tables,
 }
 
@@ -164,7 +162,9 @@ impl Blackjack {
                 !playable(pl, d, a)
             })
             .collect();
-        let mut starts: Vec<(usize, f64)> = Vec::new();
+        // Each start state's probability summed in the order of the loops (dealer card,
+        // first card, second card), listed by state.
+        let mut start_probs: Vec<Option<f64>> = vec![None; N_STATES];
         for d in 1..=10 {
             for c1 in 1..=10 {
                 for c2 in 1..=10 {
@@ -176,14 +176,14 @@ impl Blackjack {
                         state(raw + 10 * usable as usize, d, usable as usize)
                     };
                     let pr = card(d) * card(c1) * card(c2);
-                    match starts.iter_mut().find(|e| e.0 == s) {
-                        Some(e) => e.1 += pr,
-                        None => starts.push((s, pr)),
-                    }
+                    let e = &mut start_probs[s];
+                    *e = Some(e.map_or(pr, |p| p + pr));
                 }
             }
         }
-        starts.sort_by_key(|e| e.0);
+        let starts: Vec<(usize, f64)> = (0..N_STATES)
+            .filter_map(|s| start_probs[s].map(|p| (s, p)))
+            .collect();
         let tables = Tables::from_outcomes(2, terminal, &starts, |s, a, out| {
             let natural = s >= NATURAL;
             let (player, d, ace) = observation(s);
@@ -220,38 +220,16 @@ impl Blackjack {
             // natural under `sab` too), else a loss.
             out.push((dealer_nat, OVER, if player == 21 { 0.0 } else { -1.0 }));
         });
-        Blackjack { starts, tables }
+        Blackjack { tables }
     }
 }
 
-impl Environment for Blackjack {
-    fn n_states(&self) -> usize {
-        N_STATES
+impl TableEnv for Blackjack {
+    const ACTIONS: Option<usize> = Some(2);
+    fn tables(&self) -> &Tables {
+        &self.tables
     }
-    fn n_actions(&self) -> usize {
-        2
-    }
-    #[inline]
-    fn reset(&self, rng: &mut RunRng) -> usize {
-        self.tables.reset(rng)
-    }
-    fn starts(&self) -> Vec<(usize, f64)> {
-        self.starts.clone()
-    }
-    #[inline(always)]
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
-        self.tables.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool {
-        self.tables.terminal[s]
-    }
-    fn model(&self) -> Model {
-        self.tables.model()
-    }
-    fn layout(&self) -> Option<Layout> {
-        None
-    }
-    fn panels(&self) -> Option<Panels> {
+    fn panel_drawing(&self) -> Option<Panels> {
         Some(panels())
     }
 }
@@ -297,6 +275,7 @@ pub fn panels() -> Panels {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::env::Environment;
 
     #[test]
     fn the_drawing_holds_every_playable_observation_once() {

@@ -18,6 +18,7 @@ pub mod model_file;
 pub mod panels;
 pub mod random_mdp;
 pub mod random_walk;
+pub mod table_env;
 pub mod tables;
 pub mod tabular_mdp;
 pub mod taxi;

@@ -240,15 +240,6 @@ pub(super) fn build(raw: Raw, name: &str) -> Result<(TabularMdp, (u64, u64)), St
         .filter(|e| e.p > 0.0)
         .map(|e| (e.s as usize, e.p))
         .collect();
-    let mut cum = 0.0;
-    t.set_start(
-        starts
-            .iter()
-            .map(|&(s, p)| {
-                cum += p;
-                (s, cum)
-            })
-            .collect(),
-    );
-    Ok((TabularMdp::from_tables(t, starts), (transitions, reads)))
+    t.set_starts(starts);
+    Ok((TabularMdp::from_tables(t), (transitions, reads)))
 }

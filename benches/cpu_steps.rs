@@ -5,7 +5,8 @@
 //!
 //! `cargo bench --profile dev --bench cpu_steps -- [REPETITIONS] [FILTER]` (default 30
 //! repetitions, every environment); prints the minimum and the median per environment.
-//! Pin it to a core for steadier numbers: `taskset -c 1 target/debug/deps/cpu_steps-* 40` after a first `cargo bench`.
+//! Pin it to a core for steadier numbers: after a first `cargo bench`,
+//! `taskset -c 1 target/debug/deps/cpu_steps-* 40`.
 use rlsuite::run::algo::q_learning::QLearningParams;
 use rlsuite::run::algo::{AlgorithmSpec, Budget};
 use rlsuite::run::env::EnvSpec;
@@ -66,6 +67,16 @@ fn main() {
             spec(json!({ "kind": "taxi", "is_rainy": true })),
         ),
         ("blackjack", spec(json!({ "kind": "blackjack" }))),
+        // Grids whose episodes are as short as Blackjack's (1.5 steps): what a grid
+        // costs per step when a reset comes every step or two.
+        (
+            "grid_map_one_step",
+            spec(json!({ "kind": "grid_map", "rows": ["SG"], "goal_reward": 1 })),
+        ),
+        (
+            "grid_map_two_steps",
+            spec(json!({ "kind": "grid_map", "rows": ["S.G"], "goal_reward": 1 })),
+        ),
         (
             "random_mdp",
             spec(
@@ -98,10 +109,18 @@ fn main() {
             .collect();
         t.sort();
         let per = |x: u64| x as f64 / steps as f64;
+        let episodes = {
+            let mut rng = RunRng::seed_from_u64(1);
+            match algo.run(env, Some(&policy), &budget, &mut rng) {
+                rlsuite::run::outcome::Outcome::Learning(o) => o.episodes.len(),
+                _ => 0,
+            }
+        };
         println!(
-            "{name} min {:.1} median {:.1} ns/step (cpu)",
+            "{name} min {:.1} median {:.1} ns/step (cpu), {:.2} steps per episode",
             per(t[0]),
-            per(t[reps / 2])
+            per(t[reps / 2]),
+            steps as f64 / episodes.max(1) as f64
         );
     }
 }

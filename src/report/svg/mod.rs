@@ -215,6 +215,21 @@ impl Svg {
         );
     }
 
+    /// A legend's lines, centred, the first at height `y`, 16 px apart.
+    pub fn legend_lines(&mut self, y: f64, lines: &[String]) {
+        for (k, line) in lines.iter().enumerate() {
+            let x = self.w / 2.0;
+            self.text(
+                x,
+                y + 16.0 * k as f64,
+                11.0,
+                "middle",
+                line,
+                r##"fill="#444444""##,
+            );
+        }
+    }
+
     pub fn raw(&mut self, s: &str) {
         self.body.push_str(s);
     }

@@ -165,11 +165,7 @@ pub fn policy_map(p: &PolicyMap) -> String {
             r##"fill="#555555""##,
         );
     }
-    let mut ly = mt + gh + 22.0 + 12.0;
-    for line in &legend {
-        s.text(width / 2.0, ly, 11.0, "middle", line, r##"fill="#444444""##);
-        ly += 16.0;
-    }
+    s.legend_lines(mt + gh + 22.0 + 12.0, &legend);
     s.finish(&p.title)
 }
 

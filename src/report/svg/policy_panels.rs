@@ -272,11 +272,7 @@ pub fn policy_panels(p: &PolicyPanels) -> String {
         }
     }
     arrow_groups(&mut s, shafts, heads, "#0072B2");
-    let mut ly = top + rows as f64 * slot_h + 6.0;
-    for line in &legend {
-        s.text(width / 2.0, ly, 11.0, "middle", line, r##"fill="#444444""##);
-        ly += 16.0;
-    }
+    s.legend_lines(top + rows as f64 * slot_h + 6.0, &legend);
     s.finish(&p.title)
 }
 

@@ -19,6 +19,34 @@ pub const POLICY_MAX_SIDE: usize = 70;
 /// A drawing as panels is drawn with at most this many panels.
 pub const MAX_PANELS: usize = 64;
 
+/// The drawing of a DP result's greedy policy titled `title`: as panels (Taxi,
+/// Blackjack) when they fit, or as a policy map on a grid of at most
+/// [`POLICY_MAX_SIDE`] cells a side.
+fn dp_policy_svg(dp: &crate::analysis::DpSummary, title: &str) -> Option<String> {
+    if dp.greedy.is_empty() {
+        return None;
+    }
+    if let Some(panels) = &dp.panels {
+        return panels_fit(panels).then(|| {
+            svg::policy_panels(&PolicyPanels {
+                title: title.into(),
+                panels,
+                n_actions: dp.n_actions,
+                greedy: &dp.greedy,
+            })
+        });
+    }
+    let layout = dp.layout.as_ref()?;
+    (layout.width.max(layout.height) <= POLICY_MAX_SIDE).then(|| {
+        svg::policy_map(&PolicyMap {
+            title: title.into(),
+            layout,
+            n_actions: dp.n_actions,
+            greedy: &dp.greedy,
+        })
+    })
+}
+
 /// Whether a drawing as panels is small enough to draw: at most [`MAX_PANELS`] panels of
 /// a grid at most [`POLICY_MAX_SIDE`] a side, no more cells, marks, walls or labels than
 /// the grid has places for, and short letters and names (a `results.json` read back by
@@ -379,23 +407,12 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
             figs.extend(crate::report::evaluation_view::evaluation_figure(e));
             for (ci, c) in e.configs.iter().enumerate() {
                 let Some(dp) = &c.dp else { continue };
-                if let Some(panels) = &dp.panels
-                    && !dp.greedy.is_empty()
-                    && panels_fit(panels)
-                {
-                    let title = format!(
-                        "{}: greedy policy after sweep {}",
-                        display_label(e, c, &[]),
-                        dp.sweeps
-                    );
+                let name = display_label(e, c, &[]);
+                let title = format!("{name}: greedy policy after sweep {}", dp.sweeps);
+                if let Some(svg) = dp_policy_svg(dp, &title) {
                     figs.push(Figure {
                         path: format!("figures/{}-c{}-policy.svg", e.id, ci + 1),
-                        svg: svg::policy_panels(&PolicyPanels {
-                            title: title.clone(),
-                            panels,
-                            n_actions: dp.n_actions,
-                            greedy: &dp.greedy,
-                        }),
+                        svg,
                         title,
                         kind: FigureKind::Policy,
                         dp_config: Some(ci),
@@ -405,26 +422,7 @@ pub fn build_figures(results: &Results) -> Vec<Vec<Figure>> {
                     });
                 }
                 let Some(layout) = &dp.layout else { continue };
-                let name = display_label(e, c, &[]);
                 let side = layout.width.max(layout.height);
-                if side <= POLICY_MAX_SIDE && !dp.greedy.is_empty() {
-                    let title = format!("{name}: greedy policy after sweep {}", dp.sweeps);
-                    figs.push(Figure {
-                        path: format!("figures/{}-c{}-policy.svg", e.id, ci + 1),
-                        svg: svg::policy_map(&PolicyMap {
-                            title: title.clone(),
-                            layout,
-                            n_actions: dp.n_actions,
-                            greedy: &dp.greedy,
-                        }),
-                        title,
-                        kind: FigureKind::Policy,
-                        dp_config: Some(ci),
-                        metric: None,
-                        dp_line: false,
-                        few_reps: false,
-                    });
-                }
                 if side > Q_GRID_MAX_SIDE {
                     continue;
                 }

@@ -154,18 +154,7 @@ pub fn read_beneath(base: &Path, rel: &Path, limit: u64) -> Result<Vec<u8>, File
             if fd < 0 {
                 let e = std::io::Error::last_os_error();
                 // A link refused by `O_NOFOLLOW` (`ELOOP`, or `ENOTDIR` with `O_DIRECTORY`).
-                // SAFETY: a zeroed `stat` filled by `fstatat` on a valid folder and name.
-                let mut st: libc::stat = unsafe { std::mem::zeroed() };
-                if unsafe {
-                    libc::fstatat(
-                        dir.as_raw_fd(),
-                        c.as_ptr(),
-                        &mut st,
-                        libc::AT_SYMLINK_NOFOLLOW,
-                    )
-                } == 0
-                    && st.st_mode & libc::S_IFMT == libc::S_IFLNK
-                {
+                if lstat_at(dir, &c).is_ok_and(|st| st.st_mode & libc::S_IFMT == libc::S_IFLNK) {
                     return Err(FileError::Link(walked.display().to_string()));
                 }
                 return Err(match e.raw_os_error() {
@@ -186,19 +175,7 @@ pub fn read_beneath(base: &Path, rel: &Path, limit: u64) -> Result<Vec<u8>, File
     walked.push(last);
     // What it is before opening it (a device is not opened), then on the opened file.
     let c = CString::new(last.as_bytes()).map_err(|e| FileError::Os(e.to_string()))?;
-    // SAFETY: a zeroed `stat` filled by `fstatat` on a valid folder and name.
-    let mut st: libc::stat = unsafe { std::mem::zeroed() };
-    if unsafe {
-        libc::fstatat(
-            dir.as_raw_fd(),
-            c.as_ptr(),
-            &mut st,
-            libc::AT_SYMLINK_NOFOLLOW,
-        )
-    } != 0
-    {
-        return Err(os(std::io::Error::last_os_error()));
-    }
+    let st = lstat_at(&dir, &c).map_err(os)?;
     match st.st_mode & libc::S_IFMT {
         libc::S_IFREG => {}
         libc::S_IFLNK => return Err(FileError::Link(walked.display().to_string())),
@@ -228,6 +205,26 @@ pub fn read_beneath(base: &Path, rel: &Path, limit: u64) -> Result<Vec<u8>, File
         return Err(FileError::TooBig(out.len() as u64, limit));
     }
     Ok(out)
+}
+
+/// `fstatat` of `name` in folder `dir`, not following a link.
+fn lstat_at(dir: &std::os::fd::OwnedFd, name: &std::ffi::CStr) -> std::io::Result<libc::stat> {
+    use std::os::fd::AsRawFd;
+    // SAFETY: a zeroed `stat` filled by `fstatat` on a valid folder and a NUL-ended name.
+    let mut st: libc::stat = unsafe { std::mem::zeroed() };
+    let r = unsafe {
+        libc::fstatat(
+            dir.as_raw_fd(),
+            name.as_ptr(),
+            &mut st,
+            libc::AT_SYMLINK_NOFOLLOW,
+        )
+    };
+    if r == 0 {
+        Ok(st)
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
 }
 
 /// The whole regular file at `path`, of at most `limit` bytes.

@@ -19,32 +19,44 @@ pub const POLICY_MAX_SIDE: usize = 70;
 /// A drawing as panels is drawn with at most this many panels.
 pub const MAX_PANELS: usize = 64;
 
-/// The drawing of a DP result's greedy policy titled `title`: as panels (Taxi,
-/// Blackjack) when they fit, or as a policy map on a grid of at most
-/// [`POLICY_MAX_SIDE`] cells a side.
-fn dp_policy_svg(dp: &crate::analysis::DpSummary, title: &str) -> Option<String> {
-    if dp.greedy.is_empty() {
-        return None;
-    }
-    if let Some(panels) = &dp.panels {
+/// A greedy policy's drawing titled `title`: as panels (Taxi, Blackjack) when they fit
+/// ([`panels_fit`]), else as a policy map on a grid of at most [`POLICY_MAX_SIDE`]
+/// cells a side; `None` when neither is there or fits.
+pub fn greedy_policy_svg(
+    title: &str,
+    panels: Option<&Panels>,
+    layout: Option<&crate::analysis::GridLayout>,
+    n_actions: usize,
+    greedy: &[Vec<usize>],
+) -> Option<String> {
+    if let Some(panels) = panels {
         return panels_fit(panels).then(|| {
             svg::policy_panels(&PolicyPanels {
                 title: title.into(),
                 panels,
-                n_actions: dp.n_actions,
-                greedy: &dp.greedy,
+                n_actions,
+                greedy,
             })
         });
     }
-    let layout = dp.layout.as_ref()?;
+    let layout = layout?;
     (layout.width.max(layout.height) <= POLICY_MAX_SIDE).then(|| {
         svg::policy_map(&PolicyMap {
             title: title.into(),
             layout,
-            n_actions: dp.n_actions,
-            greedy: &dp.greedy,
+            n_actions,
+            greedy,
         })
     })
+}
+
+/// The drawing of a DP result's greedy policy ([`greedy_policy_svg`]).
+fn dp_policy_svg(dp: &crate::analysis::DpSummary, title: &str) -> Option<String> {
+    if dp.greedy.is_empty() {
+        return None;
+    }
+    let (panels, layout) = (dp.panels.as_ref(), dp.layout.as_ref());
+    greedy_policy_svg(title, panels, layout, dp.n_actions, &dp.greedy)
 }
 
 /// Whether a drawing as panels is small enough to draw: at most [`MAX_PANELS`] panels of

@@ -4,12 +4,12 @@
 //! Taxi and Blackjack) and the table of the greedy
 //! policies' exact values (`analysis::learned`).
 
-use super::figures::{Figure, FigureKind, POLICY_MAX_SIDE, Q_GRID_MAX_SIDE};
+use super::figures::{Figure, FigureKind, Q_GRID_MAX_SIDE};
 use super::labels::display_label;
 use super::markdown::md_text;
 use crate::analysis::ExperimentResult;
 use crate::analysis::learned::LearnedTable;
-use crate::report::svg::{self, PolicyMap, PolicyPanels, QGrid};
+use crate::report::svg::{self, QGrid};
 use crate::suite::check_form;
 use crate::suite::model::FigureSpec;
 use serde_json::{Value, json};
@@ -61,32 +61,15 @@ pub fn learned_figures(e: &ExperimentResult, f: &FigureSpec, k: usize) -> Vec<Fi
     figs
 }
 
-/// The drawing of table `t`'s greedy policy titled `title`: as panels (Taxi,
-/// Blackjack) that fit ([`super::figures::panels_fit`]), or as a policy map on a grid of
-/// at most [`POLICY_MAX_SIDE`] cells a side; `None` when the environment has neither.
+/// The drawing of table `t`'s greedy policy titled `title`
+/// ([`super::figures::greedy_policy_svg`]); `None` when the environment has none that fits.
 pub fn policy_svg(t: &LearnedTable, title: &str) -> Option<String> {
-    if let Some(panels) = &t.panels {
-        if !super::figures::panels_fit(panels) {
-            return None;
-        }
-        return Some(svg::policy_panels(&PolicyPanels {
-            title: title.into(),
-            panels,
-            n_actions: t.n_actions,
-            greedy: &t.greedy,
-        }));
-    }
-    let layout = t.layout.as_ref()?;
-    let fits = layout.width.max(layout.height) <= POLICY_MAX_SIDE
-        && t.q.len() >= layout.cells.len() * t.n_actions;
-    fits.then(|| {
-        svg::policy_map(&PolicyMap {
-            title: title.into(),
-            layout,
-            n_actions: t.n_actions,
-            greedy: &t.greedy,
-        })
-    })
+    // A map only for a table that covers its grid's states.
+    let layout = t
+        .layout
+        .as_ref()
+        .filter(|l| t.q.len() >= l.cells.len() * t.n_actions);
+    super::figures::greedy_policy_svg(title, t.panels.as_ref(), layout, t.n_actions, &t.greedy)
 }
 
 /// Rows of the learned greedy policies' table, one per configuration with tables

@@ -8,8 +8,8 @@
 
 use crate::common;
 
-use common::{outputs, rlsuite};
-use rlsuite::analysis::{Results, stats};
+use common::{execute, outputs, rlsuite};
+use rlsuite::analysis::stats;
 use rlsuite::exec::executor::{self, Progress, RunOptions, run_repetition};
 use rlsuite::run::outcome::Outcome;
 use rlsuite::suite::plan::Plan;
@@ -20,16 +20,6 @@ const SUITE: &str = "tests/suites/adaptive.yaml";
 
 fn plan() -> Plan {
     suite::load_plan(SUITE, &LoadOptions::default()).unwrap()
-}
-
-fn execute(plan: &Plan, threads: usize) -> Results {
-    let opts = RunOptions {
-        threads: Some(threads),
-        cache: None,
-        fresh: true,
-        progress: Progress::Quiet,
-    };
-    executor::execute(plan, &opts).unwrap().0
 }
 
 /// The id of the experiment's configuration with `policy.epsilon = eps`.

@@ -8,10 +8,9 @@
 
 use crate::common;
 
-use common::{outputs, rlsuite};
-use rlsuite::analysis::Results;
+use common::{execute, outputs, rlsuite};
 use rlsuite::analysis::evaluation;
-use rlsuite::exec::executor::{self, Progress, RunOptions, run_repetition};
+use rlsuite::exec::executor::run_repetition;
 use rlsuite::exec::shard;
 use rlsuite::run::outcome::Outcome;
 use rlsuite::suite::evaluate::evaluation_config;
@@ -25,16 +24,6 @@ const SUITE: &str = "tests/suites/evaluate.yaml";
 
 fn plan() -> Plan {
     suite::load_plan(SUITE, &LoadOptions::default()).unwrap()
-}
-
-fn execute(plan: &Plan, threads: usize) -> Results {
-    let opts = RunOptions {
-        threads: Some(threads),
-        cache: None,
-        fresh: true,
-        progress: Progress::Quiet,
-    };
-    executor::execute(plan, &opts).unwrap().0
 }
 
 fn suite_dir() -> tempfile::TempDir {

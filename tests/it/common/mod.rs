@@ -134,3 +134,16 @@ pub fn check_gradescope(v: &serde_json::Value) -> Vec<String> {
     );
     names
 }
+
+/// Execute `plan` in process on `threads` threads, without a cache.
+#[allow(dead_code)]
+pub fn execute(plan: &rlsuite::suite::plan::Plan, threads: usize) -> rlsuite::analysis::Results {
+    use rlsuite::exec::executor::{self, Progress, RunOptions};
+    let opts = RunOptions {
+        threads: Some(threads),
+        cache: None,
+        fresh: true,
+        progress: Progress::Quiet,
+    };
+    executor::execute(plan, &opts).unwrap().0
+}

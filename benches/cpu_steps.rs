@@ -77,6 +77,13 @@ fn main() {
             "grid_map_two_steps",
             spec(json!({ "kind": "grid_map", "rows": ["S.G"], "goal_reward": 1 })),
         ),
+        // A table environment whose short episodes end at random, as Blackjack's do
+        // (a slip off `S` falls in the hole or reaches the goal): the cost of episode
+        // ends no branch predictor can foresee, without Blackjack's draws at a reset.
+        (
+            "frozen_lake_random_ends",
+            spec(json!({ "kind": "frozen_lake", "desc": ["HSG"] })),
+        ),
         (
             "random_mdp",
             spec(

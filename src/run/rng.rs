@@ -40,7 +40,14 @@ impl RunRng {
     /// A uniform double in `[0, 1)` with 53 random bits.
     #[inline(always)]
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        Self::uniform_of(self.next_u64())
+    }
+
+    /// The uniform double that [`RunRng::uniform`] makes of the raw output `x`: its top
+    /// 53 bits over `2^53`.
+    #[inline(always)]
+    pub fn uniform_of(x: u64) -> f64 {
+        (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
     /// `true` with probability `p` (`p <= 0` never, `p >= 1` always).

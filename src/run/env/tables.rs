@@ -15,23 +15,34 @@ pub(crate) enum RewardDist {
     Discrete(u32, u32),
 }
 
-/// One outcome of an action (its cumulative probability within the action is the
-/// entry of [`Tables::cums`] at the same index).
+/// One outcome of an action as a step reads it, 16 bytes (its cumulative probability
+/// within the action is the entry of [`Tables::cums`] at the same index, its probability
+/// that of [`Tables::probs`]).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Out {
-    pub next: usize,
-    pub prob: f64,
-    pub reward: RewardDist,
+    pub next: u32,
+    /// 0: the reward is `reward`; `k > 0`: it is drawn from `Tables::dists[k - 1]`
+    /// (whose mean is `reward`).
+    dist: u32,
+    pub reward: f64,
 }
 
 /// The outcome lists at most this long are sampled by counting the cumulative
 /// probabilities at or below the uniform, without a branch per outcome; longer ones are
 /// searched.
 const COUNTED: usize = 16;
-/// A reset counts this many cumulative start probabilities from its guide entry without
-/// a branch each, then goes on one by one (rarely: the guide table has four buckets per
-/// start state, so a window of four entries almost always holds the answer).
+/// A reset that its guide entry does not answer counts this many cumulative start
+/// probabilities from there without a branch each, then the next as many (rarely: the
+/// guide has at least four buckets per start state, so few buckets hold more than one
+/// boundary).
 const WINDOW: usize = 4;
+/// The guide's buckets per start state, at least (their number is a power of two).
+const BUCKETS: usize = 4;
+/// The guide's most buckets (a million start states share them, a few boundaries each).
+const MAX_GUIDE_BITS: u32 = 18;
+/// A guide entry with this bit set is the start state itself: every uniform in its
+/// bucket draws it.
+const DIRECT: u32 = 1 << 31;
 
 /// The compiled tables of a finite MDP with per-state action counts, shared by the
 /// declared, random and bandit environments and Gymnasium's.
@@ -41,12 +52,17 @@ pub(crate) struct Tables {
     /// Actions per state (1 for a terminal state).
     pub actions: Vec<usize>,
     pub terminal: Vec<bool>,
-    /// `offsets[s * n_actions + a] .. offsets[s * n_actions + a + 1]` indexes `outs`.
-    pub offsets: Vec<usize>,
+    /// `offsets[s * n_actions + a] .. offsets[s * n_actions + a + 1]` indexes `outs`
+    /// (at most [`crate::run::env::tabular_mdp::MAX_ENTRIES`] outcomes, so a `u32`).
+    pub offsets: Vec<u32>,
     pub outs: Vec<Out>,
     /// The cumulative probability of each outcome within its action, beside `outs`
     /// (contiguous, so a step counts over a few cache lines).
     pub cums: Vec<f64>,
+    /// The probability of each outcome, beside `outs` (off a step's path).
+    pub probs: Vec<f64>,
+    /// The rewards that are drawn, indexed by [`Out`]'s `dist`.
+    dists: Vec<RewardDist>,
     /// `(value, probability, cumulative probability)` of discrete rewards.
     pub values: Vec<(f64, f64, f64)>,
     /// The start distribution as `(state, probability)`, as listed.
@@ -55,11 +71,16 @@ pub(crate) struct Tables {
     /// `WINDOW` infinities (set with [`Tables::set_start`] or [`Tables::set_starts`]).
     start_states: Vec<usize>,
     start_cums: Vec<f64>,
-    /// A guide table into the start distribution (Chen and Asau's indexed search):
-    /// `guide[k]` is the first entry whose cumulative probability exceeds
-    /// `k / guide.len()`, so a reset scans a few entries from there instead of searching
-    /// all of them.
+    /// A guide table into the start distribution (Chen and Asau's indexed search) of
+    /// `2^b` buckets, looked up with the top `b` bits of the reset's random word, which
+    /// are the bucket `floor(u * 2^b)` of its uniform `u`: for a bucket
+    /// `[k / 2^b, (k + 1) / 2^b)` inside one start state's interval of cumulative
+    /// probability, `guide[k]` is that state with [`DIRECT`] set, so most resets are one
+    /// load; otherwise it is the first entry whose cumulative probability exceeds
+    /// `k / 2^b`, and the reset counts entries from there.
     guide: Vec<u32>,
+    /// `64 - b`: the shift that leaves a random word's top `b` bits.
+    guide_shift: u32,
 }
 
 impl Tables {
@@ -73,11 +94,14 @@ impl Tables {
             terminal,
             outs: Vec::new(),
             cums: Vec::new(),
+            probs: Vec::new(),
+            dists: Vec::new(),
             values: Vec::new(),
             starts: Vec::new(),
             start_states: Vec::new(),
             start_cums: Vec::new(),
             guide: Vec::new(),
+            guide_shift: 64,
         }
     }
 
@@ -117,13 +141,23 @@ impl Tables {
         self.start_cums.extend([f64::INFINITY; WINDOW]);
         self.guide.clear();
         let n = start.len();
-        // Four buckets per state (one for very long lists), and indices that fit a u32.
-        let m = if n <= 1 << 16 { 4 * n } else { n };
-        if n > 1 && m < u32::MAX as usize {
+        // Bucket edges `k / 2^b` are exact floats, and a bucket is direct when no
+        // cumulative probability lies strictly inside it.
+        if n > 1 && n < DIRECT as usize {
+            let bits = (BUCKETS * n)
+                .next_power_of_two()
+                .trailing_zeros()
+                .min(MAX_GUIDE_BITS);
+            let m = 1usize << bits;
+            self.guide_shift = 64 - bits;
             self.guide = (0..m)
                 .map(|k| {
-                    let t = k as f64 / m as f64;
-                    start.partition_point(|&(_, c)| c <= t) as u32
+                    let (lo, hi) = (k as f64 / m as f64, (k + 1) as f64 / m as f64);
+                    let i = start.partition_point(|&(_, c)| c <= lo);
+                    match start.get(i) {
+                        Some(&(s, c)) if c >= hi && s < DIRECT as usize => s as u32 | DIRECT,
+                        _ => i as u32,
+                    }
                 })
                 .collect();
         }
@@ -177,10 +211,37 @@ impl Tables {
         let mut cum = 0.0;
         for (next, prob, reward) in outcomes {
             cum += prob;
-            self.outs.push(Out { next, prob, reward });
+            let (mean, dist) = match reward {
+                RewardDist::Fixed(r) => (r, 0),
+                RewardDist::Normal(m, sd) if sd > 0.0 => (m, self.push_dist(reward)),
+                // A normal reward with no spread draws nothing (`draw_reward`'s rule).
+                RewardDist::Normal(m, _) => (m, 0),
+                RewardDist::Discrete(..) => (f64::NAN, self.push_dist(reward)),
+            };
+            self.outs.push(Out {
+                next: next as u32,
+                dist,
+                reward: mean,
+            });
             self.cums.push(cum);
+            self.probs.push(prob);
         }
-        self.offsets.push(self.outs.len());
+        self.offsets.push(self.outs.len() as u32);
+    }
+
+    /// Keep a drawn reward's distribution; returns its `Out::dist`.
+    fn push_dist(&mut self, d: RewardDist) -> u32 {
+        self.dists.push(d);
+        self.dists.len() as u32
+    }
+
+    /// The reward distribution of outcome `k`.
+    fn reward_of(&self, k: usize) -> RewardDist {
+        let o = &self.outs[k];
+        match o.dist {
+            0 => RewardDist::Fixed(o.reward),
+            d => self.dists[d as usize - 1],
+        }
     }
 
     /// Add a discrete reward's values; returns its distribution.
@@ -206,30 +267,35 @@ impl Tables {
         if self.start_states.len() == 1 {
             return self.start_states[0];
         }
-        self.start_at(rng.uniform())
+        self.start_at(rng.next_u64())
     }
 
-    /// The start state a reset draws with uniform `u`: the first entry with `u < c`
-    /// (cumulative probabilities do not decrease), else the last.
+    /// The start state a reset draws with the random word `x`, whose uniform is
+    /// `u = RunRng::uniform_of(x)`: the first entry with `u < c` (cumulative
+    /// probabilities do not decrease), else the last.
     #[inline(always)]
-    fn start_at(&self, u: f64) -> usize {
-        // Scanned from the guide of the bucket below `u`'s: every entry before
-        // `guide[k]` has `c <= k / m <= u`, so the scan finds what a binary search would.
-        // The entries at or below `u` from there are a prefix (the infinities end it),
-        // counted `WINDOW` at a time.
-        let i = match self.guide.len() {
-            0 => self.start_cums[..self.start_states.len()].partition_point(|&c| c <= u),
-            m => {
-                let k = ((u * m as f64) as usize).min(m - 1).saturating_sub(1);
-                let mut i = self.guide[k] as usize;
-                loop {
-                    let below = self.start_cums[i..i + WINDOW]
-                        .iter()
-                        .fold(0usize, |n, &c| n.wrapping_add((c <= u) as usize));
-                    i += below;
-                    if below < WINDOW {
-                        break i;
-                    }
+    fn start_at(&self, x: u64) -> usize {
+        let u = RunRng::uniform_of(x);
+        let i = if self.guide.is_empty() {
+            self.start_cums[..self.start_states.len()].partition_point(|&c| c <= u)
+        } else {
+            // `x >> shift` is `floor(u * 2^b)`, the bucket holding `u` (`u` is the top 53
+            // bits of `x` over 2^53, and `b <= 53`).
+            let g = self.guide[(x >> self.guide_shift) as usize];
+            if g & DIRECT != 0 {
+                return (g & !DIRECT) as usize;
+            }
+            // Every entry before `g` has `c <= k / 2^b <= u`; the entries at or below
+            // `u` from there are a prefix (the infinities end it), counted `WINDOW` at a
+            // time.
+            let mut i = g as usize;
+            loop {
+                let below = self.start_cums[i..i + WINDOW]
+                    .iter()
+                    .fold(0usize, |n, &c| n.wrapping_add((c <= u) as usize));
+                i += below;
+                if below < WINDOW {
+                    break i;
                 }
             }
         };
@@ -245,7 +311,7 @@ impl Tables {
     #[inline(always)]
     pub fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step {
         let i = s * self.n_actions + a;
-        let (lo, hi) = (self.offsets[i], self.offsets[i + 1]);
+        let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
         let k = match hi.wrapping_sub(lo) {
             0 => {
                 return Step {
@@ -272,14 +338,15 @@ impl Tables {
             _ => self.search(lo, hi, rng),
         };
         let o = &self.outs[k];
-        let reward = match o.reward {
-            RewardDist::Fixed(r) => r,
-            d => self.draw_reward(d, rng),
+        let reward = match o.dist {
+            0 => o.reward,
+            d => self.draw_reward(self.dists[d as usize - 1], rng),
         };
+        let next = o.next as usize;
         Step {
-            next: o.next,
+            next,
             reward,
-            terminal: self.terminal[o.next],
+            terminal: self.terminal[next],
         }
     }
 
@@ -288,10 +355,7 @@ impl Tables {
     #[cold]
     #[inline(never)]
     fn last_possible(&self, lo: usize, hi: usize) -> usize {
-        (lo..hi)
-            .rev()
-            .find(|&k| self.outs[k].prob > 0.0)
-            .unwrap_or(lo)
+        (lo..hi).rev().find(|&k| self.probs[k] > 0.0).unwrap_or(lo)
     }
 
     /// The outcome of a long list (more than `COUNTED`): the first with `u < cum` and a
@@ -300,7 +364,7 @@ impl Tables {
     fn search(&self, lo: usize, hi: usize, rng: &mut RunRng) -> usize {
         let u = rng.uniform();
         (lo..hi)
-            .find(|&k| u < self.cums[k] && self.outs[k].prob > 0.0)
+            .find(|&k| u < self.cums[k] && self.probs[k] > 0.0)
             .unwrap_or_else(|| self.last_possible(lo, hi))
     }
 
@@ -332,18 +396,19 @@ impl Tables {
             self.terminal.clone(),
             |s, a, buf| {
                 let i = s * na + a;
-                for o in &self.outs[self.offsets[i]..self.offsets[i + 1]] {
-                    match o.reward {
+                for k in self.offsets[i] as usize..self.offsets[i + 1] as usize {
+                    let (next, prob) = (self.outs[k].next as usize, self.probs[k]);
+                    match self.reward_of(k) {
                         RewardDist::Fixed(r) | RewardDist::Normal(r, _) => buf.push(Transition {
-                            next: o.next,
-                            prob: o.prob,
+                            next,
+                            prob,
                             reward: r,
                         }),
                         RewardDist::Discrete(from, to) => {
                             for &(v, p, _) in &self.values[from as usize..to as usize] {
                                 buf.push(Transition {
-                                    next: o.next,
-                                    prob: o.prob * p,
+                                    next,
+                                    prob: prob * p,
                                     reward: v,
                                 });
                             }
@@ -378,15 +443,15 @@ mod tests {
         t.push([]);
         t.set_start(vec![(0, 1.0)]);
         for a in 0..2 {
-            let (lo, hi) = (t.offsets[a], t.offsets[a + 1]);
+            let (lo, hi) = (t.offsets[a] as usize, t.offsets[a + 1] as usize);
             let (mut x, mut y) = (RunRng::seed_from_u64(9), RunRng::seed_from_u64(9));
             for _ in 0..50_000 {
                 let u = y.uniform();
                 let want = (lo..hi)
-                    .find(|&k| u < t.cums[k] && t.outs[k].prob > 0.0)
-                    .unwrap_or_else(|| (lo..hi).rev().find(|&k| t.outs[k].prob > 0.0).unwrap());
+                    .find(|&k| u < t.cums[k] && t.probs[k] > 0.0)
+                    .unwrap_or_else(|| (lo..hi).rev().find(|&k| t.probs[k] > 0.0).unwrap());
                 let got = t.step(0, a, &mut x).reward;
-                assert_eq!(got, t.outs[want].reward.fixed(), "u = {u}");
+                assert_eq!(got, t.reward_of(want).fixed(), "u = {u}");
             }
         }
     }
@@ -407,9 +472,27 @@ mod tests {
         start.get(i).or(start.last()).map_or(0, |&(s, _)| s)
     }
 
-    /// `u` and its neighbouring floats on both sides.
-    fn around(u: f64) -> [f64; 3] {
-        [u.next_down().max(0.0), u, u.next_up()]
+    /// The random words whose uniforms are `u` rounded down to the 53-bit grid and its
+    /// neighbours on both sides (the low 11 bits, which the uniform ignores, varied).
+    fn around(u: f64) -> [u64; 3] {
+        let j = (u * (1u64 << 53) as f64) as u64;
+        [j.saturating_sub(1), j, j + 1].map(|j| (j.min((1 << 53) - 1) << 11) | (j & 0x7ff))
+    }
+
+    /// Every non-direct guide entry of `t` starts at or before the answer of every
+    /// uniform in its bucket, and every direct one names the state of its whole bucket.
+    fn check_guide(t: &Tables, start: &[(usize, f64)]) {
+        let m = t.guide.len();
+        assert_eq!(m, 1 << (64 - t.guide_shift));
+        for (k, &g) in t.guide.iter().enumerate() {
+            let (lo, hi) = (k as f64 / m as f64, (k + 1) as f64 / m as f64);
+            if g & DIRECT != 0 {
+                assert_eq!(searched(start, lo), (g & !DIRECT) as usize);
+                assert_eq!(searched(start, hi.next_down()), (g & !DIRECT) as usize);
+            } else {
+                assert!(start[..g as usize].iter().all(|e| e.1 <= lo), "bucket {k}");
+            }
+        }
     }
 
     #[test]
@@ -432,14 +515,14 @@ mod tests {
         }
         // At the bucket edges themselves, at every cumulative probability, and beside them.
         let m = t.guide.len();
-        assert_eq!(m, 4 * start.len());
+        assert_eq!(m, 2048, "at least four buckets per state, a power of two");
+        let direct = t.guide.iter().filter(|&&g| g & DIRECT != 0).count();
+        assert!(direct > m * 3 / 4, "{direct} of {m} buckets direct");
+        check_guide(&t, &start);
         let edges = (0..=m).map(|k| k as f64 / m as f64);
-        for u in edges.chain(start.iter().map(|e| e.1)).flat_map(around) {
-            if u < 1.0 {
-                assert_eq!(t.start_at(u), searched(&start, u), "u = {u}");
-            }
-            let g = ((u * m as f64) as usize).min(m - 1).saturating_sub(1);
-            assert!(start[..t.guide[g] as usize].iter().all(|e| e.1 <= u));
+        for x in edges.chain(start.iter().map(|e| e.1)).flat_map(around) {
+            let u = RunRng::uniform_of(x);
+            assert_eq!(t.start_at(x), searched(&start, u), "u = {u}");
         }
     }
 
@@ -459,16 +542,30 @@ mod tests {
             .zip(&t.start_cums)
             .map(|(&s, &c)| (s, c))
             .collect();
+        check_guide(&t, &start);
         let fine = (0..=2000).map(|k| k as f64 * 25e-9);
         let cums = start.iter().map(|e| e.1);
         let mut rng = RunRng::seed_from_u64(5);
-        let draws = (0..100_000).map(|_| rng.uniform()).collect::<Vec<_>>();
-        for u in fine.chain(cums).flat_map(around).chain(draws) {
-            if u < 1.0 {
-                assert_eq!(t.start_at(u), searched(&start, u), "u = {u}");
-            }
+        let draws = (0..100_000).map(|_| rng.next_u64()).collect::<Vec<_>>();
+        for x in fine.chain(cums).flat_map(around).chain(draws) {
+            let u = RunRng::uniform_of(x);
+            assert_eq!(t.start_at(x), searched(&start, u), "u = {u}");
         }
         // The zero-probability states are never drawn.
-        assert!((0..100_000).all(|k| !matches!(t.start_at(k as f64 / 1e5), 40 | 41)));
+        let words = (0..100_000u64).map(|k| (k << 47) | k);
+        assert!(words.into_iter().all(|x| !matches!(t.start_at(x), 40 | 41)));
+    }
+
+    #[test]
+    fn a_start_distribution_of_equal_halves_is_all_direct() {
+        // Boundaries on bucket edges leave no bucket to count; the guide holds the states.
+        let mut t = Tables::new(vec![1; 8], vec![false; 8]);
+        t.set_starts(vec![(7, 0.5), (3, 0.25), (5, 0.25)]);
+        assert_eq!(t.guide.len(), 16);
+        assert!(t.guide.iter().all(|&g| g & DIRECT != 0));
+        let half = 1u64 << 63;
+        assert_eq!(t.start_at(half - 1), 7);
+        assert_eq!(t.start_at(half), 3);
+        assert_eq!(t.start_at(u64::MAX), 5);
     }
 }

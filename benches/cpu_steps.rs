@@ -2,6 +2,10 @@
 //! steps per repetition, episodes capped at 200: the runs of `benches/steps.rs`'s
 //! `environments` group, timed by the thread's CPU time instead of the wall clock, so a
 //! shared machine's other work moves the numbers less (`docs/src/gymnasium.md#speed`).
+//! Beside it, the environment alone: the same number of steps and resets of the
+//! environment built once, with actions drawn beforehand uniformly at random (what the
+//! environment costs without the learner, its table building, its Q-table and its
+//! records).
 //!
 //! `cargo bench --profile dev --bench cpu_steps -- [REPETITIONS] [FILTER]` (default 30
 //! repetitions, every environment); prints the minimum and the median per environment.
@@ -9,7 +13,7 @@
 //! `taskset -c 1 target/debug/deps/cpu_steps-* 40`.
 use rlsuite::run::algo::q_learning::QLearningParams;
 use rlsuite::run::algo::{AlgorithmSpec, Budget};
-use rlsuite::run::env::EnvSpec;
+use rlsuite::run::env::{EnvSpec, EnvVisitor, Environment};
 use rlsuite::run::policy::PolicySpec;
 use rlsuite::run::policy::epsilon_greedy::EpsilonGreedyParams;
 use rlsuite::run::rng::RunRng;
@@ -123,11 +127,55 @@ fn main() {
                 _ => 0,
             }
         };
+        let (alone, alone_episodes) = env.visit(Alone { reps, steps });
         println!(
-            "{name} min {:.1} median {:.1} ns/step (cpu), {:.2} steps per episode",
+            "{name} min {:.1} median {:.1} ns/step (cpu), {:.2} steps per episode; \
+             environment alone min {:.1} median {:.1}, {:.2} steps per episode",
             per(t[0]),
             per(t[reps / 2]),
-            steps as f64 / episodes.max(1) as f64
+            steps as f64 / episodes.max(1) as f64,
+            per(alone[0]),
+            per(alone[reps / 2]),
+            steps as f64 / alone_episodes.max(1) as f64
         );
+    }
+}
+
+/// The environment alone: `steps` steps with actions drawn beforehand, a reset at a
+/// terminal state or at 200 steps; the sorted CPU times of `reps` repetitions and the
+/// episodes of one.
+struct Alone {
+    reps: usize,
+    steps: u64,
+}
+
+impl EnvVisitor for Alone {
+    type Output = (Vec<u64>, u64);
+    fn visit<E: Environment>(self, env: &E) -> (Vec<u64>, u64) {
+        let mut draw = RunRng::seed_from_u64(99);
+        let actions: Vec<u32> = (0..self.steps).map(|_| draw.next_u64() as u32).collect();
+        let mut episodes = 0;
+        let mut t: Vec<u64> = (0..self.reps)
+            .map(|seed| {
+                let mut rng = RunRng::seed_from_u64(seed as u64 + 1);
+                let c = cpu_ns();
+                let (mut s, mut len, mut sum) = (env.reset(&mut rng), 0u32, 0.0);
+                episodes = 0;
+                for &x in &actions {
+                    let st = env.step(s, x as usize % env.actions(s), &mut rng);
+                    sum += st.reward;
+                    len += 1;
+                    if st.terminal || len >= 200 {
+                        (s, len, episodes) = (env.reset(&mut rng), 0, episodes + 1);
+                    } else {
+                        s = st.next;
+                    }
+                }
+                black_box(sum);
+                cpu_ns() - c
+            })
+            .collect();
+        t.sort();
+        (t, episodes)
     }
 }

@@ -150,10 +150,14 @@ impl Tables {
                 .min(MAX_GUIDE_BITS);
             let m = 1usize << bits;
             self.guide_shift = 64 - bits;
+            // `i`, the first entry with `c > lo`, only moves on as `lo` grows: one walk.
+            let mut i = 0;
             self.guide = (0..m)
                 .map(|k| {
                     let (lo, hi) = (k as f64 / m as f64, (k + 1) as f64 / m as f64);
-                    let i = start.partition_point(|&(_, c)| c <= lo);
+                    while start.get(i).is_some_and(|e| e.1 <= lo) {
+                        i += 1;
+                    }
                     match start.get(i) {
                         Some(&(s, c)) if c >= hi && s < DIRECT as usize => s as u32 | DIRECT,
                         _ => i as u32,

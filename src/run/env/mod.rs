@@ -18,6 +18,7 @@ pub mod model_file;
 pub mod panels;
 pub mod random_mdp;
 pub mod random_walk;
+pub(crate) mod start_dist;
 pub mod table_env;
 pub mod tables;
 pub mod tabular_mdp;

@@ -13,6 +13,9 @@
 //! treatment: the last update still bootstraps); every reward goes to
 //! [`Recorder::step`], every episode end to [`Recorder::end_episode`].
 
+mod episode;
+mod repetition;
+
 pub mod double_q;
 pub mod dyna_q;
 pub mod dyna_q_plus;
@@ -37,12 +40,15 @@ pub mod td_lambda;
 pub mod true_online_td_lambda;
 pub mod value_iteration;
 
-use crate::run::agent::{self, Agent, AgentFailure};
+use crate::run::agent::AgentFailure;
 use crate::run::env::{EnvSpec, EnvVisitor, Environment};
-use crate::run::indicator::{self, IndicatorSpec};
+use crate::run::indicator::IndicatorSpec;
 use crate::run::outcome::{LearningOutcome, Outcome, Recorder};
-use crate::run::policy::{Policy, PolicySpec, PolicyVisitor};
+use crate::run::policy::{Policy, PolicySpec};
 use crate::run::rng::RunRng;
+pub(crate) use episode::Episode;
+use repetition::LearnEnv;
+pub use repetition::{indicator_problems, run_agent};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -378,184 +384,12 @@ impl AlgorithmSpec {
     }
 }
 
-/// Run one repetition of an agent that chooses its own actions on `env` (dispatching
-/// to the concrete environment type), recording `indicators` (checked by
-/// [`indicator_problems`]; the discount of an optimal-action mask is `gamma`, else 1).
-pub fn run_agent<A: Agent>(
-    env: &EnvSpec,
-    agent: &mut A,
-    budget: &Budget,
-    gamma: Option<f64>,
-    indicators: &[IndicatorSpec],
-    repetition: u32,
-    rng: &mut RunRng,
-) -> Outcome {
-    struct V<'a, A> {
-        agent: &'a mut A,
-        budget: &'a Budget,
-        gamma: Option<f64>,
-        indicators: &'a [IndicatorSpec],
-        repetition: u32,
-        rng: &'a mut RunRng,
-    }
-    impl<A: Agent> EnvVisitor for V<'_, A> {
-        type Output = Outcome;
-        fn visit<E: Environment>(self, env: &E) -> Outcome {
-            let rec = if self.indicators.is_empty() {
-                Recorder::new()
-            } else {
-                // checked beforehand by `indicator_problems`; a failure here records none
-                let compiled = indicator::compile(self.indicators, env, self.gamma.unwrap_or(1.0))
-                    .unwrap_or_default();
-                Recorder::with_indicators(compiled, env.n_actions())
-            }
-            .sized_for(self.budget);
-            match agent::run(
-                env,
-                self.agent,
-                self.budget,
-                self.gamma,
-                self.repetition,
-                rec,
-                self.rng,
-            ) {
-                Ok(l) => Outcome::Learning(l),
-                Err(f) => Outcome::Failed(f),
-            }
-        }
-    }
-    env.visit(V {
-        agent,
-        budget,
-        gamma,
-        indicators,
-        repetition,
-        rng,
-    })
-}
-
-struct LearnEnv<'a> {
-    algo: &'a AlgorithmSpec,
-    policy: &'a PolicySpec,
-    budget: &'a Budget,
-    indicators: &'a [IndicatorSpec],
-    rng: &'a mut RunRng,
-}
-
-impl EnvVisitor for LearnEnv<'_> {
-    type Output = Outcome;
-    fn visit<E: Environment>(self, env: &E) -> Outcome {
-        // checked beforehand by `indicator_problems`; a failure here records none
-        let compiled =
-            indicator::compile(self.indicators, env, self.algo.gamma()).unwrap_or_default();
-        let v = LearnPolicy {
-            algo: self.algo,
-            env,
-            budget: self.budget,
-            rec: Recorder::with_indicators(compiled, env.n_actions()).sized_for(self.budget),
-            rng: self.rng,
-        };
-        Outcome::Learning(self.policy.visit(env.n_states(), env.n_actions(), v))
-    }
-}
-
-struct LearnPolicy<'a, E> {
-    algo: &'a AlgorithmSpec,
-    env: &'a E,
-    budget: &'a Budget,
-    rec: Recorder,
-    rng: &'a mut RunRng,
-}
-
-impl<E: Environment> PolicyVisitor for LearnPolicy<'_, E> {
-    type Output = LearningOutcome;
-    fn visit<P: Policy>(self, policy: P) -> LearningOutcome {
-        self.algo
-            .learn_recorded(self.env, policy, self.budget, self.rec, self.rng)
-    }
-}
-
-/// The first problem of a configuration's indicators on its environment, if any:
-/// `(index of the indicator, its field, message)`.
-pub fn indicator_problems(
-    env: &EnvSpec,
-    algo: &AlgorithmSpec,
-    indicators: &[IndicatorSpec],
-) -> Vec<(usize, String, String)> {
-    struct Check<'a>(&'a [IndicatorSpec], f64);
-    impl EnvVisitor for Check<'_> {
-        type Output = Vec<(usize, String, String)>;
-        fn visit<E: Environment>(self, env: &E) -> Self::Output {
-            match indicator::compile(self.0, env, self.1) {
-                Ok(_) => Vec::new(),
-                Err(e) => vec![e],
-            }
-        }
-    }
-    if indicators.is_empty() {
-        return Vec::new();
-    }
-    env.visit(Check(indicators, algo.gamma()))
-}
-
 /// The Q-values of the actions state `s` has (its first `env.actions(s)` columns) in a
 /// table `q[s * n_actions + a]`.
 #[inline(always)]
 pub(crate) fn row_of<'q, E: Environment>(q: &'q [f64], env: &E, s: usize, na: usize) -> &'q [f64] {
     let i = s * na;
     &q[i..i + env.actions(s)]
-}
-
-/// One episode collected by the episode-wise methods (n-step, Monte Carlo). The buffers
-/// are allocated once per repetition and reused.
-#[derive(Default)]
-pub(crate) struct Episode {
-    /// `s_0 .. s_T` (one more than the actions: the last is the state the episode ended in).
-    pub states: Vec<usize>,
-    pub actions: Vec<usize>,
-    pub rewards: Vec<f64>,
-    /// Whether `s_T` is terminal (not truncated by the length cap or the budget).
-    pub terminated: bool,
-}
-
-impl Episode {
-    /// Collect one episode from the start with the behaviour policy on the current `q`:
-    /// at most `max_episode_length` steps, stopping early at a terminal state or when the
-    /// timestep budget runs out. Records every reward and the episode's end.
-    #[allow(clippy::too_many_arguments)]
-    pub fn collect<E: Environment, P: Policy>(
-        &mut self,
-        env: &E,
-        policy: &mut P,
-        q: &[f64],
-        budget: &Budget,
-        episodes: u64,
-        rec: &mut Recorder,
-        rng: &mut RunRng,
-    ) {
-        let na = env.n_actions();
-        self.states.clear();
-        self.actions.clear();
-        self.rewards.clear();
-        self.terminated = false;
-        let max_len = budget.max_len();
-        let mut s = env.reset(rng);
-        while (self.rewards.len() as u64) < max_len && !budget.spent(rec.timesteps(), episodes) {
-            let a = policy.select(s, row_of(q, env, s, na), rng);
-            let st = env.step_at(s, a, rec.timesteps(), rng);
-            rec.step(s, a, st.reward);
-            self.states.push(s);
-            self.actions.push(a);
-            self.rewards.push(st.reward);
-            s = st.next;
-            if st.terminal {
-                self.terminated = true;
-                break;
-            }
-        }
-        self.states.push(s);
-        rec.end_episode(self.terminated);
-    }
 }
 
 /// Defaults shared by the learners' parameter structs (the assignment's values).

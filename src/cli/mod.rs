@@ -1,7 +1,10 @@
-//! The commands' library side: human-readable listings (`rlsuite plan`, `rlsuite list`),
+//! The commands' library side: the command line's definition ([`args`]) and what each
+//! command does ([`commands`]), human-readable listings (`rlsuite plan`, `rlsuite list`),
 //! the checks the commands make before any work ([`guard`]), and what `run` says after
 //! it ([`outcome`]).
 
+pub mod args;
+pub mod commands;
 pub mod export;
 pub mod guard;
 pub mod outcome;

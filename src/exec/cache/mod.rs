@@ -26,7 +26,7 @@
 //! without their unreferenced records ([`crate::exec::prune`]).
 //!
 //! Reading trusts nothing: packs are opened without following symlinks and without
-//! blocking, and skipped unless they are regular files starting with [`MAGIC`]; a
+//! blocking, and skipped unless they are regular files starting with [`pack::MAGIC`]; a
 //! record's length must lie within the file and within what its configuration's budget
 //! allows ([`Limits`]) before anything is read; then the checksum and the payload are
 //! checked, and the decoded outcome must fit the budget (the timesteps or episodes it
@@ -40,24 +40,30 @@
 //! The cache folder gets a `CACHEDIR.TAG` so backup tools skip it; it is also how
 //! rlsuite knows a folder is its cache ([`is_rlsuite_cache`]): none other that holds
 //! anything is written into or pruned.
+//!
+//! The parts: `index.rs` (which records hold each key, and one record read and checked),
+//! `writer.rs` (this process's pack, begun and closed), `folder.rs` (the folder, its tag
+//! and the small files written into it whole); the key, the lookup and the append here.
+
+mod folder;
+mod index;
+mod writer;
+
+pub use folder::{TAG_NAME, is_rlsuite_cache, is_temporary_tail};
+pub(crate) use folder::{is_temporary, tag, write_exclusive};
+use index::{Index, Loc, read_entry};
+use writer::{PACK_MAX, Writer};
 
 use crate::exec::codec;
 pub use crate::exec::limits::Limits;
-use crate::exec::pack::{self, MAGIC, MAX_ENTRY_BYTES, PACKS, RECORD_HEAD, RawKey, checksum};
+use crate::exec::pack::{self, MAX_ENTRY_BYTES, PACKS, RECORD_HEAD, RawKey, checksum};
 use crate::run::outcome::Outcome;
 use crate::suite::seed::{SEED_DERIVATION, hex};
 use sha2::{Digest, Sha256};
-use std::collections::{HashMap, HashSet};
-use std::fs::File;
+use std::collections::HashSet;
 use std::io::Write;
-use std::os::unix::fs::{FileExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-
-/// A pack is closed and a new one begun past this size.
-const PACK_MAX: u64 = 1 << 28;
-/// Copies of one key indexed at most (a forged cache may repeat a key endlessly).
-const MAX_COPIES: usize = 4;
 
 /// The cache key of one repetition (64 hex digits).
 pub fn key(suite_seed: u64, experiment_id: &str, canonical: &str, rep: u32) -> String {
@@ -85,42 +91,6 @@ pub enum Lookup {
     Miss,
     /// An entry exists but cannot be trusted; it will be recomputed.
     Invalid(String),
-}
-
-/// Where a record's payload lies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Loc {
-    pack: usize,
-    offset: u64,
-    len: u32,
-    sum: [u8; 16],
-}
-
-/// The records of the packs, by key.
-#[derive(Default)]
-struct Index {
-    /// Pack paths, opened for each lookup (a cache of many packs would otherwise hold a
-    /// descriptor per pack).
-    packs: Vec<PathBuf>,
-    map: HashMap<RawKey, Vec<Loc>>,
-}
-
-impl Index {
-    fn add(&mut self, key: RawKey, loc: Loc) {
-        let copies = self.map.entry(key).or_default();
-        if copies.len() < MAX_COPIES && !copies.contains(&loc) {
-            copies.push(loc);
-        }
-    }
-}
-
-/// This process's pack being appended to.
-struct Writer {
-    file: File,
-    path: PathBuf,
-    len: u64,
-    /// Its number in the index, once the index exists.
-    pack: Option<usize>,
 }
 
 /// A cache folder.
@@ -172,47 +142,6 @@ impl Cache {
     /// The folder of the packs.
     pub fn packs_dir(&self) -> PathBuf {
         self.dir.join(PACKS)
-    }
-
-    /// The copies of `key` in the packs, building the index on first use.
-    fn locate(&self, key: &RawKey) -> (Vec<Loc>, Vec<PathBuf>) {
-        let mut index = lock(&self.index);
-        let index = index.get_or_insert_with(|| {
-            let mut ix = Index::default();
-            for path in pack::pack_paths(&self.packs_dir()) {
-                let pack = ix.packs.len();
-                let mut any = false;
-                let read = pack::read_pack(&path, &mut |(key, offset, len, sum)| {
-                    if self.wanted.as_ref().is_none_or(|w| w.contains(&key)) {
-                        ix.add(
-                            key,
-                            Loc {
-                                pack,
-                                offset,
-                                len,
-                                sum,
-                            },
-                        );
-                        any = true;
-                    }
-                });
-                if read.is_some() && any {
-                    ix.packs.push(path);
-                }
-            }
-            // This process's own pack, if it was begun before the index.
-            if let Some(w) = lock(&self.writer).as_mut() {
-                w.pack = ix.packs.iter().position(|p| *p == w.path);
-                if w.pack.is_none() {
-                    w.pack = Some(ix.packs.len());
-                    ix.packs.push(w.path.clone());
-                }
-            }
-            ix
-        });
-        let locs = index.map.get(key).cloned().unwrap_or_default();
-        let files = locs.iter().map(|l| index.packs[l.pack].clone()).collect();
-        (locs, files)
     }
 
     /// Look an entry up, checking it against `limits`.
@@ -300,186 +229,6 @@ impl Cache {
         }
         Ok(())
     }
-
-    /// Create this process's pack (and the folders, refusing symlinked ones). The pack
-    /// is created as `<name>.pack.new`, a name neither readers nor `cache prune` look
-    /// at, locked, stamped with [`MAGIC`], and only then renamed to `<name>.pack`: a
-    /// pack prune can see is always locked while its process writes it.
-    fn begin_pack(&self) -> std::io::Result<Writer> {
-        real_dir(&self.dir)?;
-        tag(&self.dir);
-        let dir = self.packs_dir();
-        real_dir(&dir)?;
-        let name = crate::atomic::random_hex();
-        let new = dir.join(format!("{name}{}", pack::NEW_SUFFIX));
-        let file = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create_new(true)
-            .custom_flags(libc::O_NOFOLLOW)
-            .open(&new)?;
-        let begun = (|| {
-            test_delay();
-            // Held while this process writes: `cache prune` leaves locked packs alone.
-            file.lock()?;
-            (&file).write_all(MAGIC)?;
-            let path = dir.join(format!("{name}.pack"));
-            std::fs::rename(&new, &path)?;
-            Ok(path)
-        })();
-        let path = match begun {
-            Ok(p) => p,
-            Err(e) => {
-                let _ = std::fs::remove_file(&new);
-                return Err(e);
-            }
-        };
-        Ok(Writer {
-            file,
-            path,
-            len: MAGIC.len() as u64,
-            pack: None,
-        })
-    }
-}
-
-/// Read, check and decode one record's payload.
-fn read_entry(path: &Path, key: &RawKey, loc: &Loc, limits: &Limits) -> Result<Outcome, String> {
-    let max = limits.max_bytes();
-    if u64::from(loc.len) > max {
-        return Err(format!(
-            "{} bytes, more than this configuration's entries can take ({max}); ignored unread",
-            loc.len
-        ));
-    }
-    // Opened again, as when it was indexed: no symlink followed, no FIFO blocked on.
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-        .open(path)
-        .map_err(|e| format!("cannot open: {e}"))?;
-    if !file.metadata().is_ok_and(|m| m.is_file()) {
-        return Err("not a regular file".into());
-    }
-    let mut payload = vec![0u8; loc.len as usize];
-    file.read_exact_at(&mut payload, loc.offset)
-        .map_err(|e| format!("cannot read: {e}"))?;
-    if checksum(key, &payload) != loc.sum {
-        return Err("checksum mismatch (corrupt)".into());
-    }
-    let o = codec::decode(&payload, limits.max_steps, limits.q_len)
-        .ok_or_else(|| "unreadable payload".to_string())?;
-    match limits.misfit(&o) {
-        Some(why) => Err(format!("{why}; recomputed")),
-        None => Ok(o),
-    }
-}
-
-/// Create `dir` if needed and refuse it unless it is a real folder (not a symlink).
-fn real_dir(dir: &Path) -> std::io::Result<()> {
-    match std::fs::create_dir(dir) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-            if std::fs::symlink_metadata(dir)?.is_dir() {
-                Ok(())
-            } else {
-                Err(std::io::Error::other(format!(
-                    "{} is not a folder (a symlink or a file); refusing to write through it",
-                    dir.display()
-                )))
-            }
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            std::fs::create_dir_all(dir)?;
-            real_dir(dir)
-        }
-        Err(e) => Err(e),
-    }
-}
-
-/// The `CACHEDIR.TAG` rlsuite writes (<https://bford.info/cachedir/>).
-const TAG: &[u8] = b"Signature: 8a477f597d28d172789f06886806bc55\n# rlsuite's result cache: entries are recomputed when missing.\n";
-/// The tag's name.
-pub const TAG_NAME: &str = "CACHEDIR.TAG";
-
-/// Mark the folder as a cache, once.
-pub(crate) fn tag(dir: &Path) {
-    let p = dir.join(TAG_NAME);
-    if std::fs::symlink_metadata(&p).is_err() {
-        let _ = write_exclusive(dir, &p, TAG);
-    }
-}
-
-/// Whether `dir` is an rlsuite cache: a folder (not a symlink) holding the
-/// `CACHEDIR.TAG` rlsuite writes, a regular file. rlsuite writes into, and `cache prune`
-/// deletes from, no other folder that holds anything.
-pub fn is_rlsuite_cache(dir: &Path) -> bool {
-    use std::io::Read;
-    if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) {
-        return false;
-    }
-    let Ok(f) = std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-        .open(dir.join(TAG_NAME))
-    else {
-        return false;
-    };
-    if !f.metadata().is_ok_and(|m| m.is_file()) {
-        return false;
-    }
-    let mut head = Vec::new();
-    let _ = f.take(4096).read_to_end(&mut head);
-    head.starts_with(&TAG[..44]) && head.windows(7).any(|w| w == b"rlsuite")
-}
-
-/// A test seam: `RLSUITE_TEST_PACK_DELAY_MS` widens the moment between a pack's creation
-/// and its lock (the window `cache prune` must never see), for the tests only.
-fn test_delay() {
-    if let Some(ms) =
-        std::env::var_os("RLSUITE_TEST_PACK_DELAY_MS").and_then(|v| v.to_str()?.parse::<u64>().ok())
-    {
-        std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
-    }
-}
-
-/// Write `bytes` to a fresh, exclusively created temporary file of `dir` with an
-/// unpredictable name, then rename it to `path`.
-pub(crate) fn write_exclusive(dir: &Path, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let name = path.file_name().unwrap_or_default().to_string_lossy();
-    let tmp = dir.join(format!(".{name}.tmp-{}", crate::atomic::random_hex()));
-    let result = (|| {
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .custom_flags(libc::O_NOFOLLOW)
-            .open(&tmp)?;
-        f.write_all(bytes)?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-/// Whether a file name is one of the temporary files [`write_exclusive`] makes
-/// (`.<name>.tmp-<32 hex>`; only looked for inside an rlsuite cache).
-pub(crate) fn is_temporary(name: &str) -> bool {
-    name.starts_with('.')
-        && name
-            .rsplit_once(".tmp-")
-            .is_some_and(|(_, r)| is_temporary_tail(&format!(".tmp-{r}")))
-}
-
-/// Whether `tail` is the end rlsuite gives a temporary file's name in a cache (`.tmp-<32 hex>`).
-pub fn is_temporary_tail(tail: &str) -> bool {
-    tail.strip_prefix(".tmp-").is_some_and(|r| {
-        r.len() == 32
-            && r.bytes()
-                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
-    })
 }
 
 /// A key's 32 raw bytes (`None` unless 64 lowercase or uppercase hex digits).
@@ -502,7 +251,7 @@ pub fn dir_for(out: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::exec::pack::RECORD;
+    use crate::exec::pack::{MAGIC, RECORD};
     use crate::run::algo::Budget;
     use crate::run::indicator::IndicatorSeries;
     use crate::run::indicator::Per;

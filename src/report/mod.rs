@@ -13,242 +13,38 @@
 //! formatted (Tera without default features has no number formatting beyond `round`), so
 //! custom templates stay simple. Nothing in the outputs depends on the clock, the
 //! machine or absolute paths.
+//!
+//! The templates are loaded and checked in `templates.rs`; `results.json`'s text is
+//! written in `results_json.rs`.
 
 mod adaptive_view;
 mod aggregate_view;
 mod evaluation_view;
 pub mod feedback;
 pub mod grades;
+mod results_json;
 pub mod sandbox;
 mod stats_figures;
 mod stats_view;
 pub mod svg;
 pub mod tables;
+mod templates;
 mod view;
 
 use crate::analysis::Results;
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
+pub use results_json::results_json;
+pub use templates::{BUILTIN_TEMPLATES, check_templates, load_templates};
+use templates::{Templates, error_chain, load};
 pub use view::{Figure, build_figures, curves_csv, view};
-
-/// The built-in templates: `(file name, content)`.
-pub const BUILTIN_TEMPLATES: &[(&str, &str)] = &[
-    (
-        "report.md.tera",
-        include_str!("../../templates/report.md.tera"),
-    ),
-    (
-        "_hyperparameters.md.tera",
-        include_str!("../../templates/_hyperparameters.md.tera"),
-    ),
-    (
-        "_summary_table.md.tera",
-        include_str!("../../templates/_summary_table.md.tera"),
-    ),
-    ("_dp.md.tera", include_str!("../../templates/_dp.md.tera")),
-    (
-        "_rankings.md.tera",
-        include_str!("../../templates/_rankings.md.tera"),
-    ),
-    (
-        "_rankings.html.tera",
-        include_str!("../../templates/_rankings.html.tera"),
-    ),
-    (
-        "_aggregates.md.tera",
-        include_str!("../../templates/_aggregates.md.tera"),
-    ),
-    (
-        "_aggregates.html.tera",
-        include_str!("../../templates/_aggregates.html.tera"),
-    ),
-    (
-        "_planning.md.tera",
-        include_str!("../../templates/_planning.md.tera"),
-    ),
-    (
-        "_planning.html.tera",
-        include_str!("../../templates/_planning.html.tera"),
-    ),
-    (
-        "_evaluation.md.tera",
-        include_str!("../../templates/_evaluation.md.tera"),
-    ),
-    (
-        "_evaluation.html.tera",
-        include_str!("../../templates/_evaluation.html.tera"),
-    ),
-    (
-        "_adaptive.md.tera",
-        include_str!("../../templates/_adaptive.md.tera"),
-    ),
-    (
-        "_adaptive.html.tera",
-        include_str!("../../templates/_adaptive.html.tera"),
-    ),
-    (
-        "report.html.tera",
-        include_str!("../../templates/report.html.tera"),
-    ),
-    (
-        "_summary_table.html.tera",
-        include_str!("../../templates/_summary_table.html.tera"),
-    ),
-    (
-        "_style.css.tera",
-        include_str!("../../templates/_style.css.tera"),
-    ),
-    (
-        "feedback.md.tera",
-        include_str!("../../templates/feedback.md.tera"),
-    ),
-    (
-        "feedback.html.tera",
-        include_str!("../../templates/feedback.html.tera"),
-    ),
-];
 
 /// Write `bytes` to `path` atomically: a temporary file in the same folder, flushed and
 /// fsynced, then renamed over `path` (readers see the old file or the new one, never a
 /// partial one).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     crate::atomic::write(path, bytes, true).map_err(|e| Error::io(path, e))
-}
-
-/// The loaded templates and where the folder's files come from.
-struct Templates<'a> {
-    tera: tera::Tera,
-    /// The templates folder, if any.
-    dir: Option<&'a Path>,
-    /// Template name -> the file it was read from (built-in templates are absent).
-    files: Vec<(String, PathBuf)>,
-}
-
-impl Templates<'_> {
-    /// Render `name`; errors name the template file when it comes from the folder.
-    fn render(&self, name: &str, ctx: &tera::Context) -> Result<String> {
-        sandbox::render(&self.tera, name, ctx).map_err(|msg| {
-            match (self.files.iter().find(|(n, _)| n == name), self.dir) {
-                (Some((_, p)), _) => Error::Usage(format!(
-                    "{}: cannot render the template: {msg}",
-                    p.display()
-                )),
-                (None, Some(d)) => Error::Usage(format!("templates in {}: {msg}", d.display())),
-                (None, None) => Error::Internal(format!("built-in template {name}: {msg}")),
-            }
-        })
-    }
-}
-
-/// Read and parse the templates: the built-in ones, each replaced by the file of the same
-/// name in `templates` when present, plus the folder's other `*.tera` files (partials).
-/// A missing folder, an unreadable file or a syntax error is a usage error naming it.
-fn load(templates: Option<&Path>) -> Result<Templates<'_>> {
-    if let Some(dir) = templates
-        && !dir.is_dir()
-    {
-        return Err(Error::Usage(if dir.exists() {
-            format!("{}: the templates folder is not a folder", dir.display())
-        } else {
-            format!("{}: templates folder not found", dir.display())
-        }));
-    }
-    let read = |p: &Path| {
-        sandbox::read_template(p).map_err(|e| Error::Usage(format!("{}: {e}", p.display())))
-    };
-    let mut list: Vec<(String, String)> = Vec::new();
-    let mut files: Vec<(String, PathBuf)> = Vec::new();
-    for (name, content) in BUILTIN_TEMPLATES {
-        let file = templates
-            .map(|d| d.join(name))
-            .filter(|p| std::fs::symlink_metadata(p).is_ok());
-        let text = match &file {
-            Some(p) => read(p)?,
-            None => content.to_string(),
-        };
-        if let Some(p) = file {
-            files.push((name.to_string(), p));
-        }
-        list.push((name.to_string(), text));
-    }
-    if let Some(dir) = templates {
-        let extra = sandbox::list_folder(dir)
-            .map_err(|e| Error::Usage(format!("{}: {e}", dir.display())))?;
-        for p in extra {
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            if list.iter().any(|(n, _)| *n == name) {
-                continue;
-            }
-            list.push((name.clone(), read(&p)?));
-            files.push((name, p));
-        }
-    }
-    // Parse each template alone first, so a syntax error names its file.
-    let mut parsed = Vec::with_capacity(list.len());
-    for (name, text) in &list {
-        match tera::Template::new(name, None, text) {
-            Ok(t) => parsed.push((name.clone(), t)),
-            Err(e) => {
-                let msg = error_chain(&e);
-                return Err(match files.iter().find(|(n, _)| n == name) {
-                    Some((_, p)) => {
-                        Error::Usage(format!("{}: template syntax error: {msg}", p.display()))
-                    }
-                    None => Error::Internal(format!("built-in template {name}: {msg}")),
-                });
-            }
-        }
-    }
-    // What the sandbox forbids (recursion, unknown includes, get_env, ...).
-    if let Err((name, msg)) = sandbox::check(&parsed) {
-        return Err(match files.iter().find(|(n, _)| *n == name) {
-            Some((_, p)) => Error::Usage(format!("{}: {msg}", p.display())),
-            None => match templates {
-                Some(d) => Error::Usage(format!("templates in {} ({name}): {msg}", d.display())),
-                None => Error::Internal(format!("built-in template {name}: {msg}")),
-            },
-        });
-    }
-    let mut tera = tera::Tera::default();
-    sandbox::harden(&mut tera);
-    tera.add_raw_templates(list).map_err(|e| {
-        let msg = error_chain(&e);
-        match templates {
-            Some(d) => Error::Usage(format!("templates in {}: {msg}", d.display())),
-            None => Error::Internal(format!("built-in templates: {msg}")),
-        }
-    })?;
-    Ok(Templates {
-        tera,
-        dir: templates,
-        files,
-    })
-}
-
-/// Tera with the built-in templates, each replaced by the file of the same name in
-/// `templates` when present; other `*.tera` files there are added (as partials).
-pub fn load_templates(templates: Option<&Path>) -> Result<tera::Tera> {
-    Ok(load(templates)?.tera)
-}
-
-/// Load and parse the templates as [`write_outputs`] will, without rendering: for
-/// checking a templates folder before computing anything. A missing folder, an
-/// unreadable file or a Tera syntax error is an [`Error::Usage`] naming it.
-pub fn check_templates(templates: Option<&Path>) -> Result<()> {
-    load(templates).map(|_| ())
-}
-
-/// A Tera error with its causes, `: `-separated.
-fn error_chain(e: &tera::Error) -> String {
-    let mut msg = e.to_string();
-    let mut src = std::error::Error::source(e);
-    while let Some(s) = src {
-        msg.push_str(": ");
-        msg.push_str(&s.to_string());
-        src = s.source();
-    }
-    msg
 }
 
 /// Render the Markdown and HTML reports.
@@ -381,68 +177,6 @@ pub fn write_outputs(
     let files = render_outputs(results, templates)?;
     create_folder(out_dir, "output folder")?;
     crate::outdir::commit(out_dir, &files)
-}
-
-/// `results.json` text: indented objects, arrays of numbers and strings on one line
-/// (curves stay compact), a final newline. Numbers print as `serde_json` prints them
-/// (shortest representation that reads back exactly).
-pub fn results_json(results: &Results) -> Result<String> {
-    let v =
-        serde_json::to_value(results).map_err(|e| Error::Internal(format!("results.json: {e}")))?;
-    let mut out = String::new();
-    pretty(&v, 0, &mut out);
-    out.push('\n');
-    Ok(out)
-}
-
-fn pretty(v: &serde_json::Value, depth: usize, out: &mut String) {
-    use serde_json::Value;
-    let pad = |d: usize, out: &mut String| {
-        for _ in 0..d {
-            out.push_str("  ");
-        }
-    };
-    match v {
-        Value::Object(m) if !m.is_empty() => {
-            out.push_str("{\n");
-            for (i, (k, x)) in m.iter().enumerate() {
-                pad(depth + 1, out);
-                out.push_str(&Value::String(k.clone()).to_string());
-                out.push_str(": ");
-                pretty(x, depth + 1, out);
-                if i + 1 < m.len() {
-                    out.push(',');
-                }
-                out.push('\n');
-            }
-            pad(depth, out);
-            out.push('}');
-        }
-        Value::Array(a) if a.iter().any(|x| x.is_object() || x.is_array()) => {
-            out.push_str("[\n");
-            for (i, x) in a.iter().enumerate() {
-                pad(depth + 1, out);
-                pretty(x, depth + 1, out);
-                if i + 1 < a.len() {
-                    out.push(',');
-                }
-                out.push('\n');
-            }
-            pad(depth, out);
-            out.push(']');
-        }
-        Value::Array(a) => {
-            out.push('[');
-            for (i, x) in a.iter().enumerate() {
-                if i > 0 {
-                    out.push_str(", ");
-                }
-                out.push_str(&x.to_string());
-            }
-            out.push(']');
-        }
-        other => out.push_str(&other.to_string()),
-    }
 }
 
 /// The largest `results.json` that `rlsuite report` reads.
@@ -674,19 +408,6 @@ pub(crate) mod tests {
         std::fs::write(d.path().join("results.json"), "{").unwrap();
         let e = render_from_dir(d.path(), None).unwrap_err();
         assert!(matches!(e, Error::Usage(ref m) if m.contains("invalid results file")));
-    }
-
-    #[test]
-    fn pretty_json_keeps_scalar_arrays_on_one_line() {
-        let v = serde_json::json!({"a": [1, 2.5, null], "b": {"c": [[1], {"d": "x"}]}, "e": {}, "f": []});
-        let mut s = String::new();
-        pretty(&v, 0, &mut s);
-        assert_eq!(
-            s,
-            "{\n  \"a\": [1, 2.5, null],\n  \"b\": {\n    \"c\": [\n      [1],\n      {\n        \"d\": \"x\"\n      }\n    ]\n  },\n  \"e\": {},\n  \"f\": []\n}"
-        );
-        let back: serde_json::Value = serde_json::from_str(&s).unwrap();
-        assert_eq!(back, v);
     }
 
     #[test]

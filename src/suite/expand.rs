@@ -15,12 +15,25 @@
 //! 3. each configuration is checked against the schema of its parts and semantically,
 //!    and every problem is reported at the place in the suite the offending value came
 //!    from (the grid entry, the experiment, `defaults` or the environment).
+//!
+//! This file drives an experiment's expansion and resolves its environment; the grid's
+//! points are made in `grid.rs`, values are assigned kind-aware in `assign.rs`, their
+//! sources recorded in `provenance.rs`, and JSON trees written and flattened in
+//! `tree.rs`.
+
+mod assign;
+mod grid;
+mod provenance;
+mod tree;
+
+pub(crate) use provenance::Provenance;
+pub use tree::{flatten, set_path};
 
 use crate::suite::path::{Path, Seg};
 use crate::suite::plan::RunConfig;
 use crate::suite::schema::{self, did_you_mean};
+use assign::assign;
 use serde_json::{Map, Value};
-use std::collections::BTreeMap;
 
 /// The experiment settings a grid key or `--set` may start with.
 pub const SETTINGS: [&str; 7] = [
@@ -32,39 +45,6 @@ pub const SETTINGS: [&str; 7] = [
     "max_episode_length",
     "repetitions",
 ];
-
-/// Where each part of a configuration came from: config-relative path -> suite path.
-#[derive(Default, Clone)]
-pub(crate) struct Provenance(BTreeMap<Vec<Seg>, Path>);
-
-impl Provenance {
-    fn set(&mut self, at: &[Seg], source: Path, value: &Value) {
-        self.0
-            .retain(|k, _| !(k.len() >= at.len() && k[..at.len()] == *at));
-        if let Value::Object(m) = value {
-            for k in m.keys() {
-                let mut p = at.to_vec();
-                p.push(Seg::Key(k.clone()));
-                self.0.insert(p, source.key(k));
-            }
-        }
-        self.0.insert(at.to_vec(), source);
-    }
-
-    pub(crate) fn get(&self, at: &[Seg]) -> Option<Path> {
-        self.0.get(at).cloned()
-    }
-
-    /// The suite path of a config-relative path (longest known prefix, then the rest).
-    pub(crate) fn map(&self, at: &[Seg], fallback: &Path) -> Path {
-        for n in (0..=at.len()).rev() {
-            if let Some(p) = self.0.get(&at[..n]) {
-                return p.join(&Path(at[n..].to_vec()));
-            }
-        }
-        fallback.join(&Path(at.to_vec()))
-    }
-}
 
 /// A problem found while expanding, at a suite path (`file` is `--set` for overrides).
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -129,87 +109,7 @@ pub fn expand_experiment(
         }
     }
 
-    // The grid's points: each a list of (key, value, suite path).
-    let grid_path = exp_path.key("grid");
-    let mappings: Vec<(Path, &Map<String, Value>)> = match exp.get("grid") {
-        None | Some(Value::Null) => vec![],
-        Some(Value::Object(m)) => vec![(grid_path.clone(), m)],
-        Some(Value::Array(list)) => list
-            .iter()
-            .enumerate()
-            .filter_map(|(g, m)| m.as_object().map(|m| (grid_path.index(g), m)))
-            .collect(),
-        Some(_) => vec![],
-    };
-    if exp
-        .get("grid")
-        .and_then(Value::as_array)
-        .is_some_and(Vec::is_empty)
-    {
-        problems.push(Problem {
-            path: grid_path.clone(),
-            message: "expected at least one mapping of parameter lists, found an empty list (leave `grid` out for a single configuration)".into(),
-        });
-    }
-    let mut grid_keys: Vec<String> = Vec::new();
-    let mut points: Vec<Vec<(String, Value, Path)>> = Vec::new();
-    if mappings.is_empty() {
-        points.push(Vec::new());
-    }
-    for (mpath, m) in &mappings {
-        let mut product: Vec<Vec<(String, Value, Path)>> = vec![Vec::new()];
-        for (key, values) in m.iter() {
-            let kpath = mpath.key(key);
-            let Some(first) = Path::parse(key).and_then(|p| p.0.first().cloned()) else {
-                problems.push(Problem {
-                    path: kpath,
-                    message: format!(
-                        "`{key}` is not a parameter path like `algorithm.learning_rate`"
-                    ),
-                });
-                continue;
-            };
-            let Seg::Key(first) = first else { continue };
-            if !SETTINGS.contains(&first.as_str()) {
-                let mut message = format!("unknown parameter `{key}`");
-                if let Some(m) = did_you_mean(&first, SETTINGS.iter().copied()) {
-                    message.push_str(&format!(" (did you mean `{m}`?)"));
-                }
-                message.push_str(&format!(
-                    "; a grid key starts with one of {}",
-                    SETTINGS.join(", ")
-                ));
-                problems.push(Problem {
-                    path: kpath,
-                    message,
-                });
-                continue;
-            }
-            let Some(values) = values.as_array() else {
-                continue;
-            };
-            if values.is_empty() {
-                problems.push(Problem {
-                    path: kpath,
-                    message: "expected a non-empty list of values, found an empty list".into(),
-                });
-                continue;
-            }
-            if !grid_keys.contains(key) {
-                grid_keys.push(key.clone());
-            }
-            let mut next = Vec::with_capacity(product.len() * values.len());
-            for p in &product {
-                for (j, v) in values.iter().enumerate() {
-                    let mut q = p.clone();
-                    q.push((key.clone(), v.clone(), kpath.index(j)));
-                    next.push(q);
-                }
-            }
-            product = next;
-        }
-        points.extend(product);
-    }
+    let (grid_keys, points) = grid::points(exp, &exp_path, problems);
 
     let mut configs = Vec::new();
     for point in points {
@@ -371,166 +271,6 @@ fn resolve_environment(
                 message,
             });
             false
-        }
-    }
-}
-
-/// Set `at` in `cfg` to `value`, merging kind-aware into `algorithm`/`policy` objects.
-fn assign(
-    ctx: &Context<'_>,
-    cfg: &mut Map<String, Value>,
-    prov: &mut Provenance,
-    at: &[Seg],
-    value: Value,
-    source: Path,
-) {
-    let def_of = |k: &str| match k {
-        "algorithm" => Some("AlgorithmSpec"),
-        "policy" => Some("PolicySpec"),
-        "environment" => Some("EnvSpec"),
-        _ => None,
-    };
-    // Whole-object assignment to algorithm/policy: merge over the current object.
-    if at.len() == 1
-        && let (Seg::Key(k), Value::Object(new)) = (&at[0], &value)
-        && let (Some(def), Some(Value::Object(old))) = (def_of(k), cfg.get(k.as_str()))
-    {
-        let old = old.clone();
-        let merged = merge_kind_aware(ctx, def, &old, new);
-        let carried: Vec<(Vec<Seg>, Option<Path>)> = old
-            .keys()
-            .filter(|c| !new.contains_key(*c) && merged.contains_key(*c))
-            .map(|c| {
-                (
-                    vec![at[0].clone(), Seg::Key(c.clone())],
-                    prov.get(&[at[0].clone(), Seg::Key(c.clone())]),
-                )
-            })
-            .collect();
-        prov.set(at, source, &value);
-        for (p, s) in carried {
-            if let Some(s) = s {
-                prov.0.insert(p, s);
-            }
-        }
-        cfg.insert(k.clone(), Value::Object(merged));
-        return;
-    }
-    // `algorithm.kind` / `policy.kind`: a new kind keeps the parameters it also takes.
-    if at.len() == 2
-        && let (Seg::Key(obj), Seg::Key(field)) = (&at[0], &at[1])
-        && field == "kind"
-        && let Some(def) = def_of(obj)
-    {
-        let mut new = Map::new();
-        new.insert("kind".into(), value.clone());
-        let old = cfg
-            .get(obj.as_str())
-            .and_then(Value::as_object)
-            .cloned()
-            .unwrap_or_default();
-        let merged = merge_kind_aware(ctx, def, &old, &new);
-        prov.0.retain(|k, _| {
-            !(k.len() > 1
-                && k[0] == at[0]
-                && !merged.contains_key(match &k[1] {
-                    Seg::Key(s) => s.as_str(),
-                    _ => "",
-                }))
-        });
-        if prov.get(&at[..1]).is_none() {
-            prov.0.insert(at[..1].to_vec(), source.clone());
-        }
-        prov.0.insert(at.to_vec(), source);
-        cfg.insert(obj.clone(), Value::Object(merged));
-        return;
-    }
-    prov.set(at, source, &value);
-    set_path(cfg, at, value);
-}
-
-/// `new` over `old`: when the kinds differ, only the old parameters the new kind takes stay.
-fn merge_kind_aware(
-    ctx: &Context<'_>,
-    def: &str,
-    old: &Map<String, Value>,
-    new: &Map<String, Value>,
-) -> Map<String, Value> {
-    let old_kind = old.get("kind").and_then(Value::as_str);
-    let new_kind = new.get("kind").and_then(Value::as_str).or(old_kind);
-    let accepted = match new_kind {
-        Some(k) if Some(k) != old_kind => schema::variant_keys(ctx.root_schema, def, k),
-        _ => None,
-    };
-    let mut out = Map::new();
-    if let Some(k) = new_kind {
-        out.insert("kind".into(), Value::String(k.to_string()));
-    }
-    for (k, v) in old {
-        if k == "kind" {
-            continue;
-        }
-        if new_kind == old_kind || accepted.as_ref().is_some_and(|a| a.contains(k)) {
-            out.insert(k.clone(), v.clone());
-        }
-    }
-    for (k, v) in new {
-        out.insert(k.clone(), v.clone());
-    }
-    out
-}
-
-/// Set a value at a path, creating mappings on the way (indices must exist).
-pub fn set_path(root: &mut Map<String, Value>, at: &[Seg], value: Value) -> bool {
-    let Some((Seg::Key(first), rest)) = at.split_first() else {
-        return false;
-    };
-    if rest.is_empty() {
-        root.insert(first.clone(), value);
-        return true;
-    }
-    let entry = root
-        .entry(first.clone())
-        .or_insert_with(|| Value::Object(Map::new()));
-    set_in(entry, rest, value)
-}
-
-fn set_in(node: &mut Value, at: &[Seg], value: Value) -> bool {
-    let Some((seg, rest)) = at.split_first() else {
-        *node = value;
-        return true;
-    };
-    match seg {
-        Seg::Key(k) => {
-            if !node.is_object() {
-                *node = Value::Object(Map::new());
-            }
-            let m = node.as_object_mut().expect("object");
-            let child = m.entry(k.clone()).or_insert(Value::Null);
-            if rest.is_empty() {
-                *child = value;
-                true
-            } else {
-                set_in(child, rest, value)
-            }
-        }
-        Seg::Index(i) => match node.as_array_mut().and_then(|a| a.get_mut(*i)) {
-            Some(child) => set_in(child, rest, value),
-            None => false,
-        },
-    }
-}
-
-/// Flatten a JSON tree into dotted paths; arrays stay values.
-pub fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, Value>) {
-    match v {
-        Value::Object(m) => {
-            for (k, c) in m {
-                flatten(&format!("{prefix}.{k}"), c, out);
-            }
-        }
-        other => {
-            out.insert(prefix.to_string(), other.clone());
         }
     }
 }

@@ -6,6 +6,10 @@
 //! ([`expand`]) into a [`plan::Plan`]. All problems are reported at once, each with the
 //! file, the line and column where it has one ([`path::locate`]) and the path inside the
 //! suite.
+//!
+//! This file holds the loading itself, in order; the suite file is read and named in
+//! `source.rs`, and an experiment's plan after its expansion (smoothing, fixed
+//! parameters, adaptive repetitions, `rms_episodes`) is made in `experiment.rs`.
 
 pub mod adaptive;
 pub mod agent;
@@ -15,6 +19,7 @@ pub mod checks;
 pub mod config;
 pub mod evaluate;
 pub mod expand;
+mod experiment;
 pub mod figures;
 pub mod file;
 pub mod label;
@@ -28,6 +33,7 @@ pub mod recover;
 pub mod schema;
 pub mod seed;
 pub mod selector;
+mod source;
 pub mod top;
 pub mod yaml;
 
@@ -43,6 +49,9 @@ pub use limits::{
     HARD_MAX_CONFIGS, HARD_MAX_REPETITIONS, HARD_MAX_RUNS, MAX_BAND_RESAMPLES, MAX_FILE_BYTES,
     MAX_ID_LEN, MAX_MAGNITUDE, MAX_RUNS, MAX_STEPS, config_step_bound,
 };
+
+pub use source::display_path;
+use source::read_suite_file;
 
 /// Options of loading.
 #[derive(Clone, Debug, Default)]
@@ -70,46 +79,6 @@ pub fn load_plan(file: &str, opts: &LoadOptions) -> Result<Plan> {
         .parent()
         .unwrap_or(std::path::Path::new(""));
     load_plan_in(&display_path(file), text, opts, base)
-}
-
-/// Read a suite file: a regular file (a FIFO, a device or a folder is refused without
-/// reading it, and never blocks; [`file`]) of at most [`MAX_FILE_BYTES`].
-fn read_suite_file(name: &str) -> Result<Vec<u8>> {
-    file::read(std::path::Path::new(name), MAX_FILE_BYTES).map_err(|e| match e {
-        file::FileError::TooBig(n, _) => Error::Invalid(vec![Diagnostic {
-            file: display_path(name),
-            line: None,
-            path: String::new(),
-            message: format!(
-                "the file has {n} bytes or more; a suite file may have at most {MAX_FILE_BYTES}"
-            ),
-        }]),
-        e => Error::Usage(format!("cannot read suite file {name}: {e}")),
-    })
-}
-
-/// How a suite file is named in diagnostics and outputs: relative to the current folder
-/// (`./a.yaml` is `a.yaml`); an absolute path outside it is reduced to the file name, so
-/// no absolute path reaches a report.
-pub fn display_path(file: &str) -> String {
-    let p = std::path::Path::new(file);
-    let rel = if p.is_absolute() {
-        match std::env::current_dir()
-            .ok()
-            .and_then(|cwd| p.strip_prefix(cwd).ok().map(|r| r.to_path_buf()))
-        {
-            Some(r) => r,
-            None => p
-                .file_name()
-                .map(std::path::PathBuf::from)
-                .unwrap_or_else(|| p.to_path_buf()),
-        }
-    } else {
-        p.components()
-            .filter(|c| !matches!(c, std::path::Component::CurDir))
-            .collect()
-    };
-    rel.to_string_lossy().into_owned()
 }
 
 /// Validate and expand suite `text`; `file` names it in diagnostics.
@@ -223,7 +192,6 @@ pub fn load_plan_in(
 
     // 2. Suite-level semantics.
     let mut problems = top::problems(&suite, &broken);
-    let at = |s: &str| Path::root().key(s);
     let r = &suite.report;
 
     // Sizes, from the document before anything is expanded.
@@ -263,7 +231,7 @@ pub fn load_plan_in(
     // Experiments with a problem: their checks are not evaluated (no follow-on errors).
     let mut failed: BTreeSet<String> = BTreeSet::new();
     let mut set_problems: std::collections::BTreeMap<Problem, Vec<String>> = Default::default();
-    let mut too_long: Vec<(String, u64, &str, u64, usize)> = Vec::new();
+    let mut too_long: Vec<experiment::TooLong> = Vec::new();
     for (i, (def, ej)) in suite.experiments.iter().zip(&exps_json).enumerate() {
         let Some(ej) = ej.as_object() else { continue };
         if broken.experiments.contains(&i) {
@@ -301,55 +269,9 @@ pub fn load_plan_in(
         for c in &mut configs {
             c.label = label::label(c, &swept, &grid_keys);
         }
-        let smoothing = def.smoothing.clone().unwrap_or_else(|| r.smoothing.clone());
-        let spath = if def.smoothing.is_some() {
-            at("experiments").index(i).key("smoothing")
-        } else {
-            at("report").key("smoothing")
-        };
-        if def.smoothing.is_some() {
-            top::check_smoothing(&smoothing, &spath, &mut problems);
-        }
-        let mut smoothing = smoothing;
-        let window_given = doc
-            .pointer(&format!("/experiments/{i}/smoothing/window"))
-            .is_some()
-            || doc.pointer("/report/smoothing/window").is_some();
-        // The shortest curve: the timestep budget, or for an episode budget the episodes.
-        let shortest = configs
-            .iter()
-            .filter_map(|c| {
-                c.budget
-                    .timesteps
-                    .map(|t| (t, "timesteps"))
-                    .or(c.budget.episodes.map(|e| (e, "episodes")))
-            })
-            .min();
-        if smoothing.method != model::SmoothingMethod::None
-            && let Some((min, unit)) = shortest
-        {
-            let odd = (if min % 2 == 1 { min } else { min - 1 }).max(1);
-            if !window_given && smoothing.window as u64 > min {
-                // The default window shrinks to the largest odd window the budget allows.
-                smoothing.window = odd as usize;
-                smoothing.order = smoothing.order.min(smoothing.window.saturating_sub(1));
-            } else if smoothing.window as u64 > min {
-                if def.smoothing.is_some() {
-                    problems.push(Problem { path: spath.key("window"), message: format!("the smoothing window ({}) is longer than the experiment's budget of {min} {unit}; expected an odd window of at most {odd}", smoothing.window) });
-                } else {
-                    // Reported once for every experiment the suite's window is too long for.
-                    too_long.push((def.id.clone(), min, unit, odd, smoothing.window));
-                }
-            }
-        }
-        let mut fixed = std::collections::BTreeMap::new();
-        if let Some(first) = configs.first() {
-            for (k, v) in &first.params {
-                if !swept.contains(k) {
-                    fixed.insert(k.clone(), v.clone());
-                }
-            }
-        }
+        let smoothing =
+            experiment::smoothing(def, i, r, &doc, &configs, &mut problems, &mut too_long);
+        let fixed = experiment::fixed(&configs, &swept);
         figures::check(
             def,
             i,
@@ -362,64 +284,17 @@ pub fn load_plan_in(
         if let Some(spec) = &def.evaluate {
             problems.extend(evaluate::problems(spec, i, &configs));
         }
-        // `--set repetitions=N` on an adaptive experiment: N fixed repetitions instead.
-        let forced_reps = forced.iter().find(|(scope, path, _, _)| {
-            scope.is_none_or(|s| s == i) && path.0 == [Seg::Key("repetitions".into())]
-        });
-        let adaptive_spec = match (&def.adaptive, forced_reps) {
-            (Some(_), Some((_, _, _, text))) => {
-                notes.push(format!(
-                    "`--set {text}` replaces the adaptive repetitions of experiment `{}`: it runs the repetitions set, fixed",
-                    def.id
-                ));
-                None
-            }
-            (spec, _) => spec.clone(),
-        };
-        if let Some(spec) = &adaptive_spec {
-            let own = if doc
-                .pointer(&format!("/experiments/{i}/repetitions"))
-                .is_some()
-            {
-                Some(at("experiments").index(i).key("repetitions"))
-            } else if grid_keys.iter().any(|k| k == "repetitions") {
-                Some(at("experiments").index(i).key("grid"))
-            } else {
-                None
-            };
-            problems.extend(adaptive::problems(
-                spec,
-                i,
-                &configs,
-                own,
-                def.evaluate.is_some(),
-            ));
-            adaptive::apply(spec, &mut configs);
-        }
-        if let Some([first, last]) = def.rms_episodes {
-            let at = Path::root().key("experiments").index(i).key("rms_episodes");
-            let fewest = configs.iter().filter_map(|c| c.budget.episodes).min();
-            if first == 0 || first > last {
-                problems.push(Problem {
-                    path: at,
-                    message: format!(
-                        "expected episodes [first, last] with 1 <= first <= last, found [{first}, {last}]"
-                    ),
-                });
-            } else if let Some(n) = fewest.filter(|&n| last > n) {
-                problems.push(Problem {
-                    path: at,
-                    message: format!(
-                        "the last episode ({last}) is beyond the experiment's budget of {n} episodes"
-                    ),
-                });
-            } else if !configs.iter().any(|c| c.algorithm.predicts()) {
-                problems.push(Problem {
-                    path: at,
-                    message: "`rms_episodes` applies to prediction learners (td0, mc_prediction, n_step_td, td_lambda, true_online_td_lambda, offline_lambda_return), and this experiment has none".into(),
-                });
-            }
-        }
+        let adaptive_spec = experiment::adaptive(
+            def,
+            i,
+            &doc,
+            &grid_keys,
+            &forced,
+            &mut configs,
+            &mut notes,
+            &mut problems,
+        );
+        experiment::check_rms_episodes(def, i, &configs, &mut problems);
         experiments.push(PlannedExperiment {
             adaptive: adaptive_spec,
             rms_episodes: def.rms_episodes,
@@ -437,22 +312,7 @@ pub fn load_plan_in(
         });
     }
 
-    if let Some(window) = too_long.first().map(|t| t.4) {
-        let which: Vec<String> = too_long
-            .iter()
-            .map(|(id, min, unit, _, _)| format!("`{id}` ({min} {unit})"))
-            .collect();
-        let odd = too_long.iter().map(|t| t.3).min().unwrap_or(1);
-        let (one, these) = if too_long.len() == 1 {
-            ("experiment", format!("`{}`", too_long[0].0))
-        } else {
-            ("experiments", "each of them".to_string())
-        };
-        problems.push(Problem {
-            path: at("report").key("smoothing").key("window"),
-            message: format!("the smoothing window ({window}) is longer than the budget of {one} {}; expected an odd window of at most {odd}, or give {these} its own `smoothing`", which.join(", ")),
-        });
-    }
+    problems.extend(experiment::too_long_problem(&too_long));
 
     // Checks: their form, and selectors that pick exactly one configuration.
     for (i, c) in suite.checks.iter().enumerate() {

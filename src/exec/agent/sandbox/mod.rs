@@ -26,12 +26,19 @@ pub mod python;
 #[cfg(target_os = "linux")]
 mod seccomp;
 
+mod scratch;
+mod support;
+
+pub use scratch::Scratch;
+pub use support::{
+    FULL_ABI, Kernel, TEST_ABI_ENV, confinement, kernel, record, require, shortfall,
+};
+
 use crate::run::agent::AgentError;
-use crate::suite::plan::{AgentPlan, Confinement, SandboxPlan};
+use crate::suite::plan::AgentPlan;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::OnceLock;
 
 /// rlsuite's Python helper, written into every agent's scratch folder (first on its
 /// `PYTHONPATH`), so `from rlsuite_agent import Agent, run` works with no copying and
@@ -39,227 +46,6 @@ use std::sync::OnceLock;
 /// site-packages (the wheel's `rlsuite_agent` module is the same file: `pyproject.toml`,
 /// docs/src/install.md).
 pub const PYTHON_HELPER: &str = include_str!("../../../../python/rlsuite_agent/__init__.py");
-
-/// Tests only: pretend the kernel offers this Landlock ABI (0: none), to check what a
-/// run on an older kernel records and refuses.
-pub const TEST_ABI_ENV: &str = "RLSUITE_TEST_LANDLOCK_ABI";
-
-/// The Landlock ABI that enforces the whole policy (TCP from 4, signal scoping from 6).
-pub const FULL_ABI: i32 = 6;
-
-/// What this kernel offers.
-#[derive(Clone, Copy, Debug)]
-pub struct Kernel {
-    /// Landlock's ABI version (0: none).
-    pub landlock_abi: i32,
-    /// Whether seccomp filters can be installed.
-    pub seccomp: bool,
-}
-
-/// The kernel's Landlock ABI and seccomp support, probed once.
-pub fn kernel() -> Kernel {
-    static K: OnceLock<Kernel> = OnceLock::new();
-    *K.get_or_init(|| {
-        #[cfg(target_os = "linux")]
-        let (mut abi, seccomp) = {
-            // SAFETY: plain system calls with no pointers (the version query, PR_GET_SECCOMP).
-            let abi = unsafe {
-                libc::syscall(
-                    libc::SYS_landlock_create_ruleset,
-                    std::ptr::null::<u8>(),
-                    0usize,
-                    1u32,
-                )
-            };
-            let seccomp = unsafe { libc::prctl(libc::PR_GET_SECCOMP, 0, 0, 0, 0) } >= 0;
-            (abi.max(0) as i32, seccomp)
-        };
-        #[cfg(not(target_os = "linux"))]
-        let (mut abi, seccomp) = (0, false);
-        if let Some(t) = std::env::var(TEST_ABI_ENV)
-            .ok()
-            .and_then(|v| v.parse::<i32>().ok())
-        {
-            abi = abi.min(t.max(0));
-        }
-        Kernel {
-            landlock_abi: abi,
-            seccomp,
-        }
-    })
-}
-
-/// How a process with this policy is confined on this kernel.
-pub fn confinement(policy: Option<&SandboxPlan>) -> Confinement {
-    let Some(p) = policy else {
-        return Confinement {
-            level: "none".into(),
-            loosened: vec!["off".into()],
-            missing: vec![],
-        };
-    };
-    let k = kernel();
-    let mut loosened = Vec::new();
-    if p.network {
-        loosened.push("network".into());
-    }
-    if p.children {
-        loosened.push("children".into());
-    }
-    if !p.read.is_empty() {
-        loosened.push("read".into());
-    }
-    let mut missing: Vec<String> = Vec::new();
-    let abi = k.landlock_abi;
-    if abi < 1 {
-        missing.push("Landlock (the filesystem, TCP and signals are not confined)".into());
-    } else {
-        if abi < 3 {
-            missing.push(format!(
-                "truncating files (Landlock ABI 3; the kernel has {abi})"
-            ));
-        }
-        if abi < 4 && !p.network && !k.seccomp {
-            missing.push(format!("TCP (Landlock ABI 4; the kernel has {abi})"));
-        }
-        if abi < 5 {
-            missing.push(format!(
-                "device ioctls (Landlock ABI 5; the kernel has {abi})"
-            ));
-        }
-        if abi < 6 {
-            missing.push(format!(
-                "signals to other processes and abstract Unix sockets (Landlock ABI 6; the kernel has {abi})"
-            ));
-        }
-    }
-    if !k.seccomp {
-        missing.push("seccomp (sockets, child processes and tracing are not refused)".into());
-    }
-    let level = if abi < 1 && !k.seccomp {
-        "none"
-    } else if missing.is_empty() {
-        "full"
-    } else {
-        "partial"
-    };
-    Confinement {
-        level: level.into(),
-        loosened,
-        missing,
-    }
-}
-
-/// Record in `results` how every external agent's processes are confined here.
-pub fn record(plan: &crate::suite::plan::Plan, results: &mut crate::analysis::Results) {
-    for (e, re) in plan.experiments.iter().zip(&mut results.experiments) {
-        for c in &e.configs {
-            let Some(a) = &c.agent else { continue };
-            for rc in re.configs.iter_mut().filter(|rc| rc.id == c.id) {
-                rc.sandbox = Some(confinement(a.sandbox.as_ref()));
-            }
-            if let Some(rc) = re.evaluation.as_mut().and_then(|ev| ev.result.as_mut())
-                && rc.id == c.id
-            {
-                rc.sandbox = Some(confinement(a.sandbox.as_ref()));
-            }
-        }
-    }
-}
-
-/// Before any work: every external agent that requires the sandbox (`require` here,
-/// `--require-sandbox` for all) gets the whole of it on this kernel, or an error naming
-/// the configurations and what the kernel lacks.
-pub fn require(plan: &crate::suite::plan::Plan, all: bool) -> crate::error::Result<()> {
-    let mut bad = Vec::new();
-    for e in &plan.experiments {
-        for c in &e.configs {
-            let Some(a) = &c.agent else { continue };
-            let wanted = all || a.sandbox.as_ref().is_some_and(|s| s.require);
-            if !wanted {
-                continue;
-            }
-            if let Some(why) = shortfall(&confinement(a.sandbox.as_ref())) {
-                bad.push(format!("  {} / {}: {why}", e.id, c.label));
-            }
-        }
-    }
-    if bad.is_empty() {
-        return Ok(());
-    }
-    bad.truncate(20);
-    Err(crate::error::Error::Usage(format!(
-        "the sandbox is required ({}) but cannot be enforced in full; nothing was run:\n{}",
-        if all {
-            "--require-sandbox"
-        } else {
-            "`sandbox: {require: true}`"
-        },
-        bad.join("\n")
-    )))
-}
-
-/// Why a run that requires the sandbox cannot have it here (`None`: it can).
-pub fn shortfall(c: &Confinement) -> Option<String> {
-    match c.level.as_str() {
-        "full" => None,
-        "none" if c.loosened.iter().any(|l| l == "off") => {
-            Some("the agent's `sandbox` is `off`".into())
-        }
-        _ => Some(format!(
-            "the kernel cannot enforce the whole sandbox: it lacks {}",
-            c.missing.join("; ")
-        )),
-    }
-}
-
-/// A scratch folder of one agent process (its `HOME` and `TMPDIR`), removed on drop.
-pub struct Scratch {
-    pub path: PathBuf,
-}
-
-impl Scratch {
-    /// A new, empty folder under the system's temporary folder, only for this user.
-    pub fn create() -> std::io::Result<Scratch> {
-        use std::os::unix::fs::DirBuilderExt;
-        use std::sync::atomic::{AtomicU64, Ordering};
-        static N: AtomicU64 = AtomicU64::new(0);
-        let base = std::env::temp_dir();
-        let mut last = None;
-        for _ in 0..16 {
-            let mut b = [0u8; 8];
-            getrandom(&mut b);
-            let name = format!(
-                "rlsuite-agent-{}-{}-{:016x}",
-                std::process::id(),
-                N.fetch_add(1, Ordering::Relaxed),
-                u64::from_le_bytes(b)
-            );
-            let path = base.join(name);
-            match std::fs::DirBuilder::new().mode(0o700).create(&path) {
-                Ok(()) => return Ok(Scratch { path }),
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
-                Err(e) => return Err(e),
-            }
-        }
-        Err(last.unwrap_or_else(|| std::io::Error::other("no free scratch folder name")))
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        // remove_dir_all never follows a symbolic link an agent left there.
-        let _ = std::fs::remove_dir_all(&self.path);
-    }
-}
-
-fn getrandom(b: &mut [u8]) {
-    #[cfg(target_os = "linux")]
-    // SAFETY: writes at most b.len() bytes into b.
-    unsafe {
-        libc::getrandom(b.as_mut_ptr().cast(), b.len(), 0);
-    }
-}
 
 /// How to start one agent process: its program and arguments, environment, scratch
 /// folder and (when sandboxed) the prepared confinement.

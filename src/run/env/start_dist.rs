@@ -3,6 +3,7 @@
 //! probability exceeds one `uniform()`, found through a guide table (Chen and Asau's
 //! indexed search) in which most buckets name their state outright.
 
+use crate::run::env::tables::count_at_or_below;
 use crate::run::rng::RunRng;
 
 /// A reset that its guide entry does not answer counts this many cumulative start
@@ -135,9 +136,7 @@ impl StartDist {
             // time.
             let mut i = g as usize;
             loop {
-                let below = self.cums[i..i + WINDOW]
-                    .iter()
-                    .fold(0usize, |n, &c| n.wrapping_add((c <= u) as usize));
+                let below = count_at_or_below(&self.cums[i..i + WINDOW], u);
                 i += below;
                 if below < WINDOW {
                     break i;

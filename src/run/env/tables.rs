@@ -33,6 +33,16 @@ pub(crate) struct Out {
 /// probabilities at or below the uniform, without a branch per outcome; longer ones are
 /// searched.
 const COUNTED: usize = 16;
+
+/// The number of cumulative probabilities in `cums` at or below `u`, counted without a
+/// branch each (the compiler makes it vector compares): for sums that do not decrease,
+/// the index of the first with `u < c`. A step counts its outcome list, a reset the
+/// window its guide entry points to.
+#[inline(always)]
+pub(crate) fn count_at_or_below(cums: &[f64], u: f64) -> usize {
+    cums.iter()
+        .fold(0usize, |n, &c| n.wrapping_add((c <= u) as usize))
+}
 /// The compiled tables of a finite MDP with per-state action counts, shared by the
 /// declared, random and bandit environments and Gymnasium's.
 #[derive(Clone, Debug)]
@@ -212,9 +222,7 @@ impl Tables {
                 // of probabilities >= 0 do not decrease, and rise only by a positive
                 // one), counted as the number of smaller sums without a branch each.
                 let u = rng.uniform();
-                let below = self.cums[lo..hi]
-                    .iter()
-                    .fold(0usize, |n, &c| n.wrapping_add((c <= u) as usize));
+                let below = count_at_or_below(&self.cums[lo..hi], u);
                 if below < n {
                     lo + below
                 } else {

@@ -190,6 +190,7 @@ impl Bandit {
 
 impl TableEnv for Bandit {
     const ACTIONS: Option<usize> = None;
+    #[inline(always)]
     fn tables(&self) -> &Tables {
         &self.tables
     }

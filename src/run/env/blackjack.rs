@@ -226,6 +226,7 @@ impl Blackjack {
 
 impl TableEnv for Blackjack {
     const ACTIONS: Option<usize> = Some(2);
+    #[inline(always)]
     fn tables(&self) -> &Tables {
         &self.tables
     }

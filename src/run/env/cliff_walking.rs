@@ -91,6 +91,7 @@ impl CliffWalking {
 
 impl TableEnv for CliffWalking {
     const ACTIONS: Option<usize> = Some(4);
+    #[inline(always)]
     fn tables(&self) -> &Tables {
         &self.tables
     }

@@ -222,6 +222,7 @@ impl FrozenLake {
 
 impl TableEnv for FrozenLake {
     const ACTIONS: Option<usize> = Some(4);
+    #[inline(always)]
     fn tables(&self) -> &Tables {
         &self.tables
     }

@@ -165,6 +165,7 @@ impl RandomMdp {
 
 impl TableEnv for RandomMdp {
     const ACTIONS: Option<usize> = None;
+    #[inline(always)]
     fn tables(&self) -> &Tables {
         &self.tables
     }

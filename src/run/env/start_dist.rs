@@ -108,7 +108,7 @@ impl StartDist {
 
     /// A start state: the first in sampling order whose cumulative probability exceeds
     /// one `uniform()` (none drawn for a single start state).
-    #[inline]
+    #[inline(always)]
     pub fn draw(&self, rng: &mut RunRng) -> usize {
         if self.states.len() == 1 {
             return self.states[0];

@@ -196,7 +196,7 @@ impl Tables {
     }
 
     /// A start state ([`StartDist::draw`]).
-    #[inline]
+    #[inline(always)]
     pub fn reset(&self, rng: &mut RunRng) -> usize {
         self.start.draw(rng)
     }

@@ -204,6 +204,7 @@ impl Taxi {
 
 impl TableEnv for Taxi {
     const ACTIONS: Option<usize> = Some(6);
+    #[inline(always)]
     fn tables(&self) -> &Tables {
         &self.tables
     }

@@ -269,6 +269,7 @@ impl TabularMdp {
 
 impl TableEnv for TabularMdp {
     const ACTIONS: Option<usize> = None;
+    #[inline(always)]
     fn tables(&self) -> &Tables {
         &self.tables
     }

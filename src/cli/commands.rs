@@ -29,9 +29,10 @@ pub fn render(e: &Error, suite_file: Option<&str>) -> String {
     crate::text::visible(&e.render(source.as_slice()), true).into_owned()
 }
 
-/// Load a suite and tell its notes on stderr (`note: --set ... replaces the sweep ...`).
-fn load_plan_noted(file: &str, opts: &suite::LoadOptions) -> Result<suite::plan::Plan, Error> {
-    let plan = suite::load_plan(file, opts)?;
+/// Load a suite with the command's `--set` and `--agents` and tell its notes on stderr
+/// (`note: --set ... replaces the sweep ...`).
+fn load_plan_noted(file: &str, args: &SuiteArgs) -> Result<suite::plan::Plan, Error> {
+    let plan = suite::load_plan(file, &args.load(file)?)?;
     for n in &plan.suite.notes {
         eprintln!("note: {}", crate::text::visible(n, true));
     }
@@ -84,7 +85,7 @@ fn export_model(a: ExportModelArgs) -> Result<i32, Error> {
         format,
         args,
     } = a;
-    let plan = load_plan_noted(&s, &args.load(&s)?)?;
+    let plan = load_plan_noted(&s, &args)?;
     print!(
         "{}",
         super::export::export_model(&plan, &environment, format)?
@@ -97,9 +98,7 @@ fn validate(a: ValidateArgs) -> Result<i32, Error> {
     let ValidateArgs { suites, args } = a;
     let mut failed = false;
     for s in &suites {
-        match args
-            .load(s)
-            .and_then(|o| load_plan_noted(s, &o))
+        match load_plan_noted(s, &args)
             .and_then(|p| crate::exec::agent::sandbox::require(&p, args.require_sandbox).map(|_| p))
         {
             Ok(plan) => {
@@ -131,7 +130,7 @@ fn plan(a: PlanArgs) -> Result<i32, Error> {
         threads,
         args,
     } = a;
-    let plan = load_plan_noted(&s, &args.load(&s)?)?;
+    let plan = load_plan_noted(&s, &args)?;
     let Some(kind) = emit else {
         print!("{}", super::plan_text(&plan));
         return Ok(EXIT_OK);
@@ -165,7 +164,7 @@ fn status(a: StatusArgs) -> Result<i32, Error> {
         shards,
         args,
     } = a;
-    let plan = load_plan_noted(&s, &args.load(&s)?)?;
+    let plan = load_plan_noted(&s, &args)?;
     let out = out.unwrap_or_else(|| super::default_out(&plan.suite.name, args.agents.as_deref()));
     let cache = Cache::new(cache.unwrap_or_else(|| crate::exec::cache::dir_for(&out)));
     guard::check_cache_dir(cache.dir())?;
@@ -200,7 +199,7 @@ fn prune(
 ) -> Result<i32, Error> {
     let plans = suites
         .iter()
-        .map(|s| args.load(s).and_then(|o| load_plan_noted(s, &o)))
+        .map(|s| load_plan_noted(s, args))
         .collect::<Result<Vec<_>, _>>()?;
     let dir = cache.unwrap_or_else(|| {
         crate::exec::cache::dir_for(&PathBuf::from("reports").join(&plans[0].suite.name))
@@ -235,7 +234,7 @@ fn run(a: RunArgs) -> Result<i32, Error> {
         force,
         args,
     } = a;
-    let plan = load_plan_noted(&s, &args.load(&s)?)?;
+    let plan = load_plan_noted(&s, &args)?;
     crate::exec::agent::sandbox::require(&plan, args.require_sandbox)?;
     let out = out.unwrap_or_else(|| super::default_out(&plan.suite.name, args.agents.as_deref()));
     let cache_dir = scale
@@ -281,7 +280,7 @@ fn run(a: RunArgs) -> Result<i32, Error> {
             return Ok(EXIT_CHECK_FAILED);
         }
         if let Some(k) = scale.verify_sample
-            && !super::outcome::sample_verified(&plan, &Cache::new(&cache_dir), k)
+            && !super::outcome::sample_verified(&plan, &Cache::new(&cache_dir), k)?
         {
             return Ok(EXIT_CHECK_FAILED);
         }
@@ -317,7 +316,7 @@ fn verify(a: VerifyArgs) -> Result<i32, Error> {
         quiet,
         args,
     } = a;
-    let plan = load_plan_noted(&s, &args.load(&s)?)?;
+    let plan = load_plan_noted(&s, &args)?;
     crate::exec::agent::sandbox::require(&plan, args.require_sandbox)?;
     let dir =
         against.unwrap_or_else(|| super::default_out(&plan.suite.name, args.agents.as_deref()));

@@ -305,9 +305,10 @@ pub struct ScaleArgs {
     /// missing from the cache, else write the report.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub merge: Option<u32>,
-    /// With --merge: recompute K cache entries chosen at random and compare them with the
-    /// cache's (a cache from elsewhere is input like any other); fail (exit 1) naming
-    /// every configuration whose entries differ.
+    /// With --merge: recompute K cache entries chosen at random among every entry the
+    /// merged run reads (tuning repetitions, every adaptive batch, evaluation stages) and
+    /// compare them with the cache's (a cache from elsewhere is input like any other);
+    /// fail (exit 1) naming every configuration whose entries differ.
     #[arg(long, value_name = "K", requires = "merge", value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
     pub verify_sample: Option<u32>,
 }

@@ -51,11 +51,11 @@ pub fn merge_complete(plan: &Plan, cache: &Cache, n: u32, rerun: &str) -> Result
 /// `--merge N --verify-sample K`: recompute `k` random entries of the cache and compare;
 /// on a mismatch say on stderr which configurations' entries differ and that no report
 /// is written.
-pub fn sample_verified(plan: &Plan, cache: &Cache, k: u32) -> bool {
-    let (checked, bad) = status::verify_sample(plan, cache, k as usize);
+pub fn sample_verified(plan: &Plan, cache: &Cache, k: u32) -> Result<bool> {
+    let (checked, bad) = status::verify_sample(plan, cache, k as usize)?;
     if bad.is_empty() {
         eprintln!("verified: {checked} cache entries chosen at random match their recomputation");
-        return true;
+        return Ok(true);
     }
     eprint!("{}", status::mismatch_text(&bad));
     eprintln!(
@@ -63,7 +63,7 @@ pub fn sample_verified(plan: &Plan, cache: &Cache, k: u32) -> bool {
         bad.len(),
         cache.dir().display()
     );
-    false
+    Ok(false)
 }
 
 /// Say on stderr how the checks went (skipped ones, the count passed, every failed one

@@ -339,6 +339,21 @@ pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Result<StagesStatus> 
     Ok(StagesStatus { stages })
 }
 
+/// The evaluation plan as far as `cache` holds the tuning repetitions it depends on
+/// (computes nothing): its units are the evaluation entries a run of `plan` reads.
+pub fn cached_stage(plan: &Plan, cache: &Cache) -> Result<Plan> {
+    if !has_stages(plan) {
+        return Ok(stage_plan(plan, &[], |_| false));
+    }
+    let opts = RunOptions {
+        threads: None,
+        cache: Some(cache.dir().to_path_buf()),
+        fresh: false,
+        progress: Progress::Quiet,
+    };
+    Ok(cached_stage_plan(plan, &opts)?.0)
+}
+
 /// The cache keys the evaluation stages of `plan` may use, whatever they select: every
 /// learning configuration's evaluation repetitions (so pruning keeps them).
 pub fn possible_keys(plan: &Plan) -> Vec<String> {

@@ -8,9 +8,11 @@
 //! without being told `N`. Marks are files, like packs: copying caches together keeps
 //! them.
 
+use crate::error::Result;
 use crate::exec::cache::{self, Cache, Limits, Lookup};
 pub use crate::exec::prune::{Pruned, prune};
 use crate::exec::shard::{self, Shard};
+use crate::exec::{adaptive, evaluate};
 use crate::suite::plan::Plan;
 use crate::suite::seed::hex;
 use rayon::prelude::*;
@@ -249,16 +251,21 @@ pub struct Mismatch {
     pub why: String,
 }
 
-/// Recompute `n` entries of the plan's tuning repetitions chosen at random (every one
-/// when `n` is at least their number) and compare each with the cache's copy; returns
-/// how many were checked and the ones that differ, in plan order. A cache from elsewhere
-/// is input like any other: its checksums show only that its bytes are the ones written,
-/// not that rlsuite computed them.
-pub fn verify_sample(plan: &Plan, cache: &Cache, n: usize) -> (usize, Vec<Mismatch>) {
+/// Recompute `n` entries chosen at random among every cache entry a run of `plan` reads
+/// (every one when `n` is at least their number): the plan's repetitions, every batch
+/// of its adaptive experiments that the cache holds ([`adaptive::reached_plan`]) and
+/// its evaluation stages ([`evaluate::cached_stage`]); compare each with the cache's
+/// copy. Returns how many were checked and the ones that differ, in plan order. A cache
+/// from elsewhere is input like any other: its checksums show only that its bytes are
+/// the ones written, not that rlsuite computed them.
+pub fn verify_sample(plan: &Plan, cache: &Cache, n: usize) -> Result<(usize, Vec<Mismatch>)> {
+    let later = adaptive::reached_plan(plan, cache)?;
+    let stage = evaluate::cached_stage(plan, cache)?;
     let mut seen = HashSet::new();
-    let units: Vec<_> = shard::units(plan)
+    let units: Vec<_> = [plan, &later, &stage]
         .into_iter()
-        .filter(|u| seen.insert(u.key.clone()))
+        .flat_map(|p| shard::units(p).into_iter().map(move |u| (p, u)))
+        .filter(|(_, u)| seen.insert(u.key.clone()))
         .collect();
     let mut order: Vec<usize> = (0..units.len()).collect();
     let mut x = u64::from_str_radix(&crate::atomic::random_hex()[..16], 16).unwrap_or(1);
@@ -279,12 +286,12 @@ pub fn verify_sample(plan: &Plan, cache: &Cache, n: usize) -> (usize, Vec<Mismat
     let mut bad: Vec<Mismatch> = picked
         .par_iter()
         .filter_map(|&i| {
-            let u = &units[i];
+            let (p, u) = &units[i];
             let lim = Limits::for_unit(u.config, &u.experiment.indicators);
             let why = match cache.get(&u.key, &lim) {
                 Lookup::Hit(o) => {
                     let again = crate::exec::executor::run_repetition_recording(
-                        plan.suite.seed,
+                        p.suite.seed,
                         &u.experiment.id,
                         u.config,
                         &u.experiment.indicators,
@@ -297,14 +304,18 @@ pub fn verify_sample(plan: &Plan, cache: &Cache, n: usize) -> (usize, Vec<Mismat
             }?;
             Some(Mismatch {
                 experiment: u.experiment.id.clone(),
-                label: u.config.label.clone(),
+                label: if u.config.stage.is_tuning() {
+                    u.config.label.clone()
+                } else {
+                    format!("{} (evaluation stage)", u.config.label)
+                },
                 rep: u.rep,
                 why,
             })
         })
         .collect();
     bad.sort_by(|a, b| (&a.experiment, &a.label, a.rep).cmp(&(&b.experiment, &b.label, b.rep)));
-    (take, bad)
+    Ok((take, bad))
 }
 
 /// The mismatches by configuration: `experiment / label: repetitions 0, 3 (why)`.

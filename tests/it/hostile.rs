@@ -16,6 +16,8 @@ use std::time::{Duration, Instant};
 mod cache;
 #[path = "hostile/outdir.rs"]
 mod outdir;
+#[path = "hostile/sampled.rs"]
+mod sampled;
 #[path = "hostile/suite_input.rs"]
 mod suite_input;
 

@@ -120,12 +120,18 @@ enum Mode<'a> {
 }
 
 /// Walk the batches as far as the cache holds them: a shard computes its share of each
-/// later batch on the way; returns what it computed and the state of each experiment.
-fn walk_cached(plan: &Plan, opts: &RunOptions, mode: Mode) -> Result<(RunStats, AdaptiveStatus)> {
+/// later batch on the way; returns what it computed, the state of each experiment, and
+/// per job (configuration, plan order) the repetitions the walk reached (0 outside
+/// adaptive experiments).
+fn walk_cached(
+    plan: &Plan,
+    opts: &RunOptions,
+    mode: Mode,
+) -> Result<(RunStats, AdaptiveStatus, Vec<u32>)> {
     let mut stats = RunStats::default();
     let mut status = AdaptiveStatus::default();
     let Some(dir) = &opts.cache else {
-        return Ok((stats, status));
+        return Ok((stats, status, Vec::new()));
     };
     let cache = Cache::new(dir);
     let quiet = RunOptions {
@@ -229,7 +235,7 @@ fn walk_cached(plan: &Plan, opts: &RunOptions, mode: Mode) -> Result<(RunStats, 
         };
         status.experiments.push((id, state));
     }
-    Ok((stats, status))
+    Ok((stats, status, walk.done))
 }
 
 /// After a shard's share of the plan: its share of every adaptive experiment's later
@@ -243,7 +249,7 @@ pub fn compute_shard_batches(
     if !has_adaptive(plan) {
         return Ok((RunStats::default(), Vec::new()));
     }
-    let (stats, status) = walk_cached(plan, opts, Mode::Shard(shard))?;
+    let (stats, status, _) = walk_cached(plan, opts, Mode::Shard(shard))?;
     let pending = status
         .experiments
         .into_iter()
@@ -253,19 +259,58 @@ pub fn compute_shard_batches(
     Ok((stats, pending))
 }
 
+/// Options that read `cache` and compute nothing on their own.
+fn reading(cache: &Cache) -> RunOptions {
+    RunOptions {
+        threads: None,
+        cache: Some(cache.dir().to_path_buf()),
+        fresh: false,
+        progress: Progress::Quiet,
+    }
+}
+
 /// What `cache` holds of the plan's adaptive experiments (computes nothing); `counts`
 /// are the shard counts to name missing shards of.
 pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Result<AdaptiveStatus> {
     if !has_adaptive(plan) {
         return Ok(AdaptiveStatus::default());
     }
-    let opts = RunOptions {
-        threads: None,
-        cache: Some(cache.dir().to_path_buf()),
-        fresh: false,
-        progress: Progress::Quiet,
+    Ok(walk_cached(plan, &reading(cache), Mode::Scan(counts))?.1)
+}
+
+/// The plan's adaptive experiments as far as `cache` holds their batches, as a plan of
+/// fixed repetitions (computes nothing): each learning configuration with the
+/// repetitions its tests asked for (every batch the walk reached), the others as
+/// planned. Its units are the cache entries a run of `plan` reads for them, under the
+/// same keys (a key does not depend on the repetition count).
+pub fn reached_plan(plan: &Plan, cache: &Cache) -> Result<Plan> {
+    let mut p = Plan {
+        experiments: Vec::new(),
+        checks: Vec::new(),
+        ..plan.clone()
     };
-    Ok(walk_cached(plan, &opts, Mode::Scan(counts))?.1)
+    if !has_adaptive(plan) {
+        return Ok(p);
+    }
+    let (_, _, reached) = walk_cached(plan, &reading(cache), Mode::Scan(&[]))?;
+    let mut job = 0;
+    for e in &plan.experiments {
+        let Some(a) = &e.adaptive else {
+            job += e.configs.len();
+            continue;
+        };
+        let mut x = e.clone();
+        x.adaptive = None;
+        for c in &mut x.configs {
+            if c.algorithm.learns() {
+                let first = c.repetitions.min(a.min);
+                c.repetitions = reached.get(job).copied().unwrap_or(0).max(first);
+            }
+            job += 1;
+        }
+        p.experiments.push(x);
+    }
+    Ok(p)
 }
 
 /// The cache keys the adaptive experiments of `plan` may use, whatever their tests

@@ -27,7 +27,9 @@ use crate::exec::shard;
 use crate::suite::plan::Plan;
 
 mod cached;
-pub use cached::{AdaptiveStatus, BatchState, compute_shard_batches, possible_keys, scan};
+pub use cached::{
+    AdaptiveStatus, BatchState, compute_shard_batches, possible_keys, reached_plan, scan,
+};
 
 /// Whether any experiment of the plan decides its repetitions by the evidence.
 pub fn has_adaptive(plan: &Plan) -> bool {

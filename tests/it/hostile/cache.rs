@@ -160,11 +160,11 @@ fn prune_and_run_refuse_a_folder_that_is_not_an_rlsuite_cache() {
 use rlsuite::exec::{codec, pack};
 use rlsuite::run::outcome::Outcome;
 
-type Forgery = fn(&mut Vec<(pack::RawKey, Outcome)>);
+pub(crate) type Forgery = fn(&mut Vec<(pack::RawKey, Outcome)>);
 
 /// Rewrite the cache `c` by `forge`: every record decoded, changed, encoded again under a
 /// checksum recomputed by hand (anyone can), in one pack replacing the old ones.
-fn forge(c: &Path, forge: Forgery) {
+pub(crate) fn forge(c: &Path, forge: impl FnOnce(&mut Vec<(pack::RawKey, Outcome)>)) {
     let dir = c.join(pack::PACKS);
     let mut records = Vec::new();
     for e in std::fs::read_dir(&dir).unwrap().flatten() {
@@ -280,7 +280,7 @@ const MISFITS: &[(&str, Forgery)] = &[
 ];
 
 /// Forgeries that fit: only a recomputation finds them.
-const FITS: &[(&str, Forgery)] = &[
+pub(crate) const FITS: &[(&str, Forgery)] = &[
     ("two repetitions' keys swapped", |r| {
         let mut ls = learning(r);
         assert!(ls.len() >= 2);

@@ -1,53 +1,26 @@
 //! One expanded configuration checked and typed: its environment, algorithm, policy and
 //! budget read from the merged JSON tree, each problem reported where its value came from
 //! (`Provenance`).
+//!
+//! This file checks and types the settings (`build_config`); `problems.rs` turns schema
+//! violations, a spec's own problems and typing errors into located problems;
+//! `identity.rs` derives the flattened and canonical parameters and the id.
+
+mod identity;
+mod problems;
+
+pub(crate) use identity::config_id;
+use problems::{both_budgets, relative_problems, typed, violations_to_problems};
 
 use crate::run::algo::{AlgorithmSpec, Budget};
 use crate::run::env::EnvSpec;
 use crate::run::policy::PolicySpec;
-use crate::suite::expand::{Context, Problem, Provenance, flatten};
+use crate::suite::expand::{Context, Problem, Provenance};
 use crate::suite::path::{Path, Seg};
 use crate::suite::plan::RunConfig;
-use crate::suite::schema::{self, Violation};
-use crate::suite::seed::sha256_hex;
+use crate::suite::schema;
 use serde_json::{Map, Value};
 use std::collections::BTreeMap;
-
-pub(crate) fn violations_to_problems(
-    vs: Vec<Violation>,
-    base: &[Seg],
-    prov: &Provenance,
-    fallback: &Path,
-    problems: &mut Vec<Problem>,
-) {
-    for v in vs {
-        let mut at = base.to_vec();
-        at.extend(v.path.0);
-        problems.push(Problem {
-            path: prov.map(&at, fallback),
-            message: v.message,
-        });
-    }
-}
-
-pub(crate) fn relative_problems(
-    list: Vec<(String, String)>,
-    base: &str,
-    prov: &Provenance,
-    fallback: &Path,
-    problems: &mut Vec<Problem>,
-) {
-    for (rel, message) in list {
-        let mut at = vec![Seg::Key(base.into())];
-        if let Some(p) = Path::parse(&rel) {
-            at.extend(p.0);
-        }
-        problems.push(Problem {
-            path: prov.map(&at, fallback),
-            message,
-        });
-    }
-}
 
 /// Check and type one configuration.
 pub(crate) fn build_config(
@@ -329,57 +302,8 @@ pub(crate) fn build_config(
         1
     };
 
-    let mut params = BTreeMap::new();
-    flatten(
-        "environment",
-        &serde_json::to_value(&env).expect("serialise"),
-        &mut params,
-    );
-    flatten(
-        "algorithm",
-        &serde_json::to_value(&algorithm).expect("serialise"),
-        &mut params,
-    );
-    if let Some(p) = &policy {
-        flatten(
-            "policy",
-            &serde_json::to_value(p).expect("serialise"),
-            &mut params,
-        );
-    }
-    for (k, v) in [
-        ("timesteps", budget.timesteps),
-        ("episodes", budget.episodes),
-        ("max_episode_length", budget.max_episode_length),
-    ] {
-        if let Some(v) = v {
-            params.insert(k.to_string(), Value::from(v));
-        }
-    }
-    // Operational settings of an external agent (timeout, limits, extra files) do not
-    // change its numbers: they stay out of the seed and the configuration's id.
-    let numeric: BTreeMap<&String, &Value> = params
-        .iter()
-        .filter(|(k, _)| {
-            !crate::run::algo::external::OPERATIONAL.iter().any(|o| {
-                k.strip_prefix(o)
-                    .is_some_and(|r| r.is_empty() || r.starts_with('.'))
-            })
-        })
-        .collect();
-    // A model file is identified by its content, not by its path: the digest stands in
-    // for `from` in the seeds and the id, so moving or renaming the file changes nothing,
-    // and editing it draws other numbers (`docs/src/gymnasium.md`).
-    let from_key = "environment.from".to_string();
-    let content = env
-        .model_digest()
-        .map(|d| Value::from(format!("sha256:{d}")));
-    let mut numeric = numeric;
-    if let Some(c) = &content {
-        numeric.insert(&from_key, c);
-    }
-    let canonical = serde_json::to_string(&numeric).expect("serialise");
-    params.insert("repetitions".into(), Value::from(repetitions));
+    let (params, canonical) =
+        identity::parameters(&env, &algorithm, policy.as_ref(), &budget, repetitions);
     let environment_name = cfg
         .get("environment_name")
         .and_then(Value::as_str)
@@ -401,55 +325,4 @@ pub(crate) fn build_config(
         notes,
         stage: Default::default(),
     })
-}
-
-/// Both budgets set: when one of them is inherited, say where from and how to unset it.
-fn both_budgets(prov: &Provenance, exp_path: &Path) -> Problem {
-    let from = |k: &str| prov.map(&[Seg::Key(k.into())], exp_path);
-    let (t, e) = (from("timesteps"), from("episodes"));
-    let defaults = Path::root().key("defaults");
-    let inherited = |p: &Path| p.starts_with(&defaults);
-    let (path, message) = match (inherited(&t), inherited(&e)) {
-        (true, false) => (
-            e,
-            format!(
-                "set either `timesteps` or `episodes`, not both: this sets `episodes`, and `timesteps` comes from `{t}`; unset the inherited one here with `timesteps: null`"
-            ),
-        ),
-        (false, true) => (
-            t,
-            format!(
-                "set either `timesteps` or `episodes`, not both: this sets `timesteps`, and `episodes` comes from `{e}`; unset the inherited one here with `episodes: null`"
-            ),
-        ),
-        _ => (e, "set either `timesteps` or `episodes`, not both".into()),
-    };
-    Problem { path, message }
-}
-
-fn typed<T: serde::de::DeserializeOwned>(
-    v: Value,
-    key: &str,
-    prov: &Provenance,
-    exp_path: &Path,
-    problems: &mut Vec<Problem>,
-) -> Option<T> {
-    match serde_json::from_value(v) {
-        Ok(t) => Some(t),
-        Err(e) => {
-            problems.push(Problem {
-                path: prov.map(&[Seg::Key(key.into())], exp_path),
-                message: e.to_string(),
-            });
-            None
-        }
-    }
-}
-
-/// A configuration's id: from its canonical parameters and its repetition count.
-pub(crate) fn config_id(canonical: &str, repetitions: u32) -> String {
-    format!(
-        "c{}",
-        &sha256_hex(format!("{canonical}\nrepetitions={repetitions}").as_bytes())[..10]
-    )
 }

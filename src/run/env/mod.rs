@@ -1,4 +1,6 @@
-//! The environment interface, its exact tabular model, and the registry of environments.
+//! The registry of environments ([`EnvSpec`]), the interface they implement
+//! ([`Environment`], in `environment.rs`) and their exact tabular model ([`Model`], in
+//! `model.rs`).
 //!
 //! An environment is plain data built from its suite parameters. It does not hold the
 //! agent's state: [`Environment::step`] takes the state and returns the next one, so one
@@ -12,8 +14,10 @@
 pub mod bandit;
 pub mod blackjack;
 pub mod cliff_walking;
+mod environment;
 pub mod frozen_lake;
 pub mod grid_map;
+mod model;
 pub mod model_file;
 pub mod panels;
 pub mod random_mdp;
@@ -25,7 +29,8 @@ pub mod tabular_mdp;
 pub mod taxi;
 pub mod windy;
 
-use crate::run::rng::RunRng;
+pub use environment::{Environment, Layout, Names, Step};
+pub use model::{Model, Transition};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -41,227 +46,6 @@ pub fn too_many_states(width: usize, height: usize) -> Option<String> {
             n.map_or_else(|| "too many".to_string(), |n| n.to_string())
         )),
     }
-}
-
-/// The result of one environment step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step {
-    /// The next state.
-    pub next: usize,
-    /// The reward of the transition.
-    pub reward: f64,
-    /// Whether `next` is terminal (the episode ends).
-    pub terminal: bool,
-}
-
-/// One possible outcome of `(s, a)` in the model: `p(next | s, a)` and `r(s, a, next)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Transition {
-    pub next: usize,
-    pub prob: f64,
-    pub reward: f64,
-}
-
-/// The exact, sparse model of a tabular environment.
-///
-/// Terminal states are absorbing: every action returns to the state with reward 0, so
-/// dynamic programming needs no special case.
-#[derive(Clone, Debug)]
-pub struct Model {
-    n_states: usize,
-    n_actions: usize,
-    /// Actions available in each state (`0 .. actions[s]`), or empty when every state has
-    /// all `n_actions`.
-    actions: Vec<usize>,
-    /// `offsets[s * n_actions + a] .. offsets[s * n_actions + a + 1]` indexes `transitions`
-    /// (an empty range for an action a state does not have).
-    offsets: Vec<usize>,
-    transitions: Vec<Transition>,
-    terminal: Vec<bool>,
-}
-
-impl Model {
-    /// Build a model from a function listing the outcomes of each `(s, a)`.
-    ///
-    /// Outcomes with the same next state and reward are merged; probabilities of each
-    /// `(s, a)` must sum to one (checked in debug builds).
-    pub fn from_fn(
-        n_states: usize,
-        n_actions: usize,
-        terminal: Vec<bool>,
-        outcomes: impl FnMut(usize, usize, &mut Vec<Transition>),
-    ) -> Self {
-        Self::with_actions(n_states, n_actions, Vec::new(), terminal, outcomes)
-    }
-
-    /// As [`Model::from_fn`] for states with their own numbers of actions: state `s` has
-    /// actions `0 .. actions[s]` (each at least 1, at most `n_actions`), or all
-    /// `n_actions` when `actions` is empty. A terminal state's actions return to it.
-    #[allow(clippy::needless_range_loop)]
-    pub fn with_actions(
-        n_states: usize,
-        n_actions: usize,
-        actions: Vec<usize>,
-        terminal: Vec<bool>,
-        mut outcomes: impl FnMut(usize, usize, &mut Vec<Transition>),
-    ) -> Self {
-        let mut offsets = Vec::with_capacity(n_states * n_actions + 1);
-        let mut transitions = Vec::new();
-        let mut buf = Vec::new();
-        offsets.push(0);
-        for s in 0..n_states {
-            let available = actions.get(s).copied().unwrap_or(n_actions);
-            for a in 0..n_actions {
-                buf.clear();
-                if a >= available {
-                    offsets.push(transitions.len());
-                    continue;
-                }
-                if terminal[s] {
-                    buf.push(Transition {
-                        next: s,
-                        prob: 1.0,
-                        reward: 0.0,
-                    });
-                } else {
-                    outcomes(s, a, &mut buf);
-                }
-                let start = transitions.len();
-                for t in buf.drain(..) {
-                    if t.prob == 0.0 {
-                        continue;
-                    }
-                    if let Some(m) = transitions[start..].iter_mut().find(|m: &&mut Transition| {
-                        m.next == t.next && m.reward.to_bits() == t.reward.to_bits()
-                    }) {
-                        m.prob += t.prob;
-                    } else {
-                        transitions.push(t);
-                    }
-                }
-                debug_assert!(
-                    (transitions[start..].iter().map(|t| t.prob).sum::<f64>() - 1.0).abs() < 1e-9,
-                    "probabilities of ({s}, {a}) do not sum to 1"
-                );
-                offsets.push(transitions.len());
-            }
-        }
-        Model {
-            n_states,
-            n_actions,
-            actions,
-            offsets,
-            transitions,
-            terminal,
-        }
-    }
-
-    pub fn n_states(&self) -> usize {
-        self.n_states
-    }
-
-    /// The most actions of any state (the width of the dense tables).
-    pub fn n_actions(&self) -> usize {
-        self.n_actions
-    }
-
-    /// The number of actions available in `s`: actions `0 .. actions(s)`.
-    #[inline]
-    pub fn actions(&self, s: usize) -> usize {
-        self.actions.get(s).copied().unwrap_or(self.n_actions)
-    }
-
-    /// The outcomes of taking `a` in `s`.
-    #[inline]
-    pub fn outcomes(&self, s: usize, a: usize) -> &[Transition] {
-        let i = s * self.n_actions + a;
-        &self.transitions[self.offsets[i]..self.offsets[i + 1]]
-    }
-
-    pub fn is_terminal(&self, s: usize) -> bool {
-        self.terminal[s]
-    }
-}
-
-/// What a report needs to draw the grid of a gridworld.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Layout {
-    pub width: usize,
-    pub height: usize,
-    /// `(x, y)` of each state (x from the left, y from the bottom), indexed by state.
-    pub cells: Vec<(usize, usize)>,
-    pub start: (usize, usize),
-    /// Goal cells with their rewards.
-    pub goals: Vec<((usize, usize), f64)>,
-    pub walls: Vec<(usize, usize)>,
-    pub cliffs: Vec<(usize, usize)>,
-    /// The `cliffs` cells end the episode (FrozenLake's holes): figures call them holes.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub holes: bool,
-    /// Wind strength per column (empty when there is no wind).
-    pub wind: Vec<i32>,
-    /// `(dx, dy)` of each action, for drawing greedy arrows.
-    pub actions: Vec<(i32, i32)>,
-}
-
-/// A tabular environment.
-///
-/// States may have different numbers of actions: state `s` has actions
-/// `0 .. actions(s)`, and tables are dense with `n_actions()` (the largest count) columns,
-/// the columns a state lacks staying unused. Environments whose states all have every
-/// action keep the default [`Environment::actions`], a constant after monomorphisation.
-pub trait Environment: Send + Sync {
-    fn n_states(&self) -> usize;
-    /// The most actions of any state.
-    fn n_actions(&self) -> usize;
-    /// The number of actions available in `s` (at least 1, at most `n_actions()`).
-    #[inline(always)]
-    fn actions(&self, _s: usize) -> usize {
-        self.n_actions()
-    }
-    /// The state an episode starts in.
-    fn reset(&self, rng: &mut RunRng) -> usize;
-    /// The start distribution, `(state, probability)`. The default is the one state
-    /// `reset` returns, right for every environment whose `reset` ignores its generator.
-    fn starts(&self) -> Vec<(usize, f64)> {
-        vec![(self.reset(&mut RunRng::from_seed([0; 16])), 1.0)]
-    }
-    /// Take action `a` in state `s` (in the environment in force at the end of a
-    /// repetition, the one [`Environment::model`] describes, for an environment that
-    /// changes).
-    fn step(&self, s: usize, a: usize, rng: &mut RunRng) -> Step;
-    /// Take action `a` in state `s` after `t` real steps of the repetition (`t` is 0 on the
-    /// first step). Learners step through this; an environment that changes at a step
-    /// (`grid_map`'s `changes`, Sutton & Barto Figures 8.4 and 8.5) overrides it, every
-    /// other environment is [`Environment::step`].
-    #[inline(always)]
-    fn step_at(&self, s: usize, a: usize, _t: u64, rng: &mut RunRng) -> Step {
-        self.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: usize) -> bool;
-    /// The exact model, agreeing with [`Environment::step`].
-    fn model(&self) -> Model;
-    /// The grid drawing, for gridworlds only.
-    fn layout(&self) -> Option<Layout>;
-    /// The drawing as panels, for environments whose cells hold several states (Taxi,
-    /// Blackjack: [`panels`]); `None` for the rest.
-    fn panels(&self) -> Option<panels::Panels> {
-        None
-    }
-    /// The names of the states and of the actions of each state, for environments that
-    /// declare them (reports and indicators refer to them); empty otherwise.
-    fn names(&self) -> Names {
-        Names::default()
-    }
-}
-
-/// Names of states and actions, for environments that declare them.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Names {
-    /// One per state.
-    pub states: Vec<String>,
-    /// One list per state, one name per action.
-    pub actions: Vec<Vec<String>>,
 }
 
 /// The registry of environments: `kind` selects one, the rest are its parameters.

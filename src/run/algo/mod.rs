@@ -12,9 +12,15 @@
 //! episode reaching `max_episode_length` steps is truncated (reset, no terminal
 //! treatment: the last update still bootstraps); every reward goes to
 //! [`Recorder::step`], every episode end to [`Recorder::end_episode`].
+//!
+//! Beside the registry: the [`Budget`] (`budget.rs`), and what the learners share
+//! (`shared.rs`: default parameter values, the problems of a step size and a discount, a
+//! state's row of a Q-table).
 
+mod budget;
 mod episode;
 mod repetition;
+mod shared;
 
 pub mod double_q;
 pub mod dyna_q;
@@ -46,55 +52,15 @@ use crate::run::indicator::IndicatorSpec;
 use crate::run::outcome::{LearningOutcome, Outcome, Recorder};
 use crate::run::policy::{Policy, PolicySpec};
 use crate::run::rng::RunRng;
+pub use budget::Budget;
 pub(crate) use episode::Episode;
 use repetition::LearnEnv;
 pub use repetition::{indicator_problems, run_agent};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
-
-/// How long a learning repetition runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Budget {
-    /// Total environment steps across episodes (the course's `n_timesteps`).
-    pub timesteps: Option<u64>,
-    /// Number of episodes, for episode-indexed experiments (Sutton & Barto's figures).
-    pub episodes: Option<u64>,
-    /// Episodes are truncated (the environment reset) after this many steps.
-    pub max_episode_length: Option<u64>,
-}
-
-impl Budget {
-    /// Whether the budget is spent after `timesteps` steps and `episodes` episodes.
-    #[inline(always)]
-    pub fn spent(&self, timesteps: u64, episodes: u64) -> bool {
-        self.timesteps.is_some_and(|b| timesteps >= b)
-            || self.episodes.is_some_and(|b| episodes >= b)
-    }
-
-    /// The episode length cap (`u64::MAX` when there is none).
-    #[inline(always)]
-    pub fn max_len(&self) -> u64 {
-        self.max_episode_length.unwrap_or(u64::MAX)
-    }
-
-    /// A budget of `n` timesteps without an episode cap.
-    pub fn timesteps(n: u64) -> Self {
-        Budget {
-            timesteps: Some(n),
-            episodes: None,
-            max_episode_length: None,
-        }
-    }
-
-    /// A budget of `n` episodes without an episode cap.
-    pub fn episodes(n: u64) -> Self {
-        Budget {
-            timesteps: None,
-            episodes: Some(n),
-            max_episode_length: None,
-        }
-    }
-}
+pub use shared::defaults;
+pub(crate) use shared::row_of;
+use shared::{discount, rate_and_discount};
 
 /// The registry of algorithms: `kind` selects one, the rest are its parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -140,18 +106,6 @@ pub enum AlgorithmSpec {
     /// A program of yours speaking the agent protocol (docs/src/agent-protocol.md); it chooses
     /// its own actions, so it takes no `policy`.
     External(external::ExternalParams),
-}
-
-/// Problems of a learner's step size and discount.
-fn rate_and_discount(alpha: &step_size::LearningRate, gamma: f64, out: &mut Vec<(String, String)>) {
-    alpha.problems(out);
-    discount(gamma, out);
-}
-
-fn discount(gamma: f64, out: &mut Vec<(String, String)>) {
-    if !(0.0..=1.0).contains(&gamma) {
-        out.push(("gamma".into(), format!("must be in [0, 1], found {gamma}")));
-    }
 }
 
 impl AlgorithmSpec {
@@ -381,23 +335,5 @@ impl AlgorithmSpec {
                 lambda_return::run(p, env, policy, budget, rec, rng)
             }
         }
-    }
-}
-
-/// The Q-values of the actions state `s` has (its first `env.actions(s)` columns) in a
-/// table `q[s * n_actions + a]`.
-#[inline(always)]
-pub(crate) fn row_of<'q, E: Environment>(q: &'q [f64], env: &E, s: usize, na: usize) -> &'q [f64] {
-    let i = s * na;
-    &q[i..i + env.actions(s)]
-}
-
-/// Defaults shared by the learners' parameter structs (the assignment's values).
-pub mod defaults {
-    pub fn learning_rate() -> f64 {
-        0.25
-    }
-    pub fn gamma() -> f64 {
-        1.0
     }
 }

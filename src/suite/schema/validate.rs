@@ -145,19 +145,32 @@ pub fn validate(
                     message: format!("expected a value above {}, found {}", num(min), n),
                 });
             }
-            let limit = match obj.get("format").and_then(Value::as_str) {
-                Some("uint8") => Some(u8::MAX as f64),
-                Some("uint16") => Some(u16::MAX as f64),
-                Some("uint32") => Some(u32::MAX as f64),
+            // The integer types' ranges (schemars gives unsigned types `minimum: 0`, checked
+            // above, and names the width in `format` only): a value beyond its type is refused here,
+            // at its path, not by the typed conversion after the schema.
+            let range = match obj.get("format").and_then(Value::as_str) {
+                Some("uint8") => Some((f64::NEG_INFINITY, u8::MAX as f64)),
+                Some("uint16") => Some((f64::NEG_INFINITY, u16::MAX as f64)),
+                Some("uint32") => Some((f64::NEG_INFINITY, u32::MAX as f64)),
+                Some("int8") => Some((i8::MIN as f64, i8::MAX as f64)),
+                Some("int16") => Some((i16::MIN as f64, i16::MAX as f64)),
+                Some("int32") => Some((i32::MIN as f64, i32::MAX as f64)),
                 _ => None,
             };
-            if let Some(limit) = limit
-                && x > limit
-            {
-                out.push(Violation {
-                    path: path.clone(),
-                    message: format!("expected an integer of at most {}, found {}", num(limit), n),
-                });
+            if let Some((lo, hi)) = range {
+                let bound = if x > hi {
+                    Some(format!("at most {}", num(hi)))
+                } else if x < lo {
+                    Some(format!("at least {}", num(lo)))
+                } else {
+                    None
+                };
+                if let Some(bound) = bound {
+                    out.push(Violation {
+                        path: path.clone(),
+                        message: format!("expected an integer of {bound}, found {n}"),
+                    });
+                }
             }
         }
         _ => {}

@@ -625,3 +625,44 @@ fn control_characters_in_suite_strings_are_refused_where_they_are() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+#[test]
+fn winds_at_the_ends_of_their_type_run_and_winds_beyond_it_are_refused_at_their_line() {
+    // A windy gridworld's wind strengths are the suite's only signed integers: every value
+    // the type holds is a wind (clipped at the grid's edge), steady or stochastic, in the
+    // departure or arrival column; one beyond the type is refused where it is written.
+    let dir = tempfile::tempdir().unwrap();
+    let suite = |wind: &str, extra: &str| {
+        format!(
+            "name: w\nseed: 1\nenvironments:\n  w:\n    kind: windy_gridworld\n    width: 3\n    height: 2\n    start: [0, 0]\n    goals: [{{at: [2, 1], reward: 1}}]\n    wind: [0, {wind}, 0]\n{extra}defaults:\n  environment: w\n  timesteps: 200\n  repetitions: 2\nexperiments:\n  - id: q\n    algorithm: {{kind: q_learning}}\n    policy: {{kind: epsilon_greedy, epsilon: 0.1}}\n"
+        )
+    };
+    let mut failures = Vec::new();
+    for wind in ["2147483647", "-2147483648", "2147483646", "-2147483647"] {
+        for extra in [
+            "",
+            "    stochastic_wind: true\n",
+            "    stochastic_wind: true\n    wind_column: departure\n",
+        ] {
+            std::fs::write(dir.path().join("s.yaml"), suite(wind, extra)).unwrap();
+            let o = rlsuite_in(
+                dir.path(),
+                &["run", "s.yaml", "--out", "out", "--quiet", "--force"],
+                None,
+            );
+            if o.code != Some(0) {
+                failures.push(format!("wind {wind} {extra:?}: {:?}: {}", o.code, o.stderr));
+            }
+        }
+    }
+    for wind in ["2147483648", "-2147483649", "1e30"] {
+        let text = suite(wind, "");
+        std::fs::write(dir.path().join("s.yaml"), &text).unwrap();
+        let o = rlsuite_in(dir.path(), &["validate", "s.yaml"], None);
+        let at = format!("s.yaml:{}:", line_of(&text, "wind:"));
+        if o.code != Some(2) || !o.stderr.contains(&at) || o.stderr.contains("panicked") {
+            failures.push(format!("wind {wind}: {:?}: {}", o.code, o.stderr));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

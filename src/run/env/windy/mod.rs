@@ -102,7 +102,12 @@ impl WindyGridworld {
                 let (nx, ny, w) = env.moved(i / env.n_actions, i % env.n_actions);
                 let to = |strength: i32| env.land(nx, ny, strength).next as u32;
                 Moved {
-                    next: [to(0), to(w), to(w - 1), to(w + 1)],
+                    next: [
+                        to(0),
+                        to(w),
+                        to(w.saturating_sub(1)),
+                        to(w.saturating_add(1)),
+                    ],
                     varies: env.stochastic && w != 0,
                 }
             })
@@ -131,7 +136,9 @@ impl WindyGridworld {
     /// step outcome.
     #[inline(always)]
     fn land(&self, nx: usize, ny: i32, w: i32) -> Step {
-        let y = (ny + w).clamp(0, self.height as i32 - 1) as usize;
+        // Saturating: a wind of any strength is clipped at the grid's edge (`i32::MAX`
+        // included), never an overflow.
+        let y = ny.saturating_add(w).clamp(0, self.height as i32 - 1) as usize;
         let next = nx * self.height + y;
         let terminal = self.terminal[next];
         let reward = if terminal {
@@ -199,7 +206,7 @@ impl Environment for WindyGridworld {
                 push(1.0 - p, 0);
                 if self.stochastic && w != 0 {
                     for d in -1..=1 {
-                        push(p / 3.0, w + d);
+                        push(p / 3.0, w.saturating_add(d));
                     }
                 } else {
                     push(p, w);
@@ -260,5 +267,52 @@ mod tests {
                 reward: 0.0
             }]
         );
+    }
+
+    #[test]
+    fn winds_of_any_strength_are_clipped_at_the_edge() {
+        // The extremes of the type, both signs, steady and stochastic: the model and the
+        // sampler agree, every wind at least the grid's height lands on its edge row.
+        for (wind, stochastic) in [
+            (i32::MAX, false),
+            (i32::MAX, true),
+            (i32::MAX - 1, true),
+            (i32::MIN, false),
+            (i32::MIN, true),
+            (i32::MIN + 1, true),
+            (1_000_000, true),
+        ] {
+            let p = WindyParams {
+                width: 3,
+                height: 4,
+                start: [0, 0],
+                goals: vec![Goal {
+                    at: [2, 3],
+                    reward: 1.0,
+                }],
+                wind: vec![0, wind, 0],
+                stochastic_wind: stochastic,
+                ..WindyParams::default()
+            };
+            assert!(p.problems().is_empty(), "{:?}", p.problems());
+            let env = WindyGridworld::new(&p);
+            let edge = if wind > 0 { 3 } else { 0 };
+            let m = env.model();
+            let mut rng = RunRng::seed_from_u64(3);
+            for s in [0, 1, 2] {
+                // RIGHT from column 0 into the windy column 1.
+                let outs = m.outcomes(s, 1);
+                let total: f64 = outs.iter().map(|t| t.prob).sum();
+                assert!((total - 1.0).abs() < 1e-12, "{wind}: {outs:?}");
+                assert!(outs.iter().any(|t| t.next == 4 + edge), "{wind}: {outs:?}");
+                for t in outs.iter().filter(|t| t.next != 4 + s) {
+                    assert_eq!(t.next, 4 + edge, "{wind} {stochastic}: {outs:?}");
+                }
+                for _ in 0..50 {
+                    let n = env.step(s, 1, &mut rng).next;
+                    assert!(n == 4 + s || n == 4 + edge, "{wind}: {n}");
+                }
+            }
+        }
     }
 }

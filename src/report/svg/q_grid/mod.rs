@@ -2,9 +2,25 @@
 //! point to (up to four actions), or, with more actions (king's moves) or small cells, a
 //! heatmap of the state value with the greedy value; greedy arrows, start, goals, walls,
 //! cliffs and wind marked. The legend names only what the figure contains.
+//!
+//! This module owns the figure's input and its drawing; its parts are the greedy actions
+//! and the values as text (`values`), the arrows every grid figure draws (`arrows`), the
+//! grid's positions and marked cells (`marks`) and the legend (`legend`).
+
+mod arrows;
+mod legend;
+mod marks;
+mod values;
+
+pub(crate) use arrows::{arrow_groups, arrows};
+pub(in crate::report::svg) use marks::cell_marks;
+pub use values::greedy_actions;
 
 use super::{MAX_WIDTH, Svg};
 use crate::analysis::GridLayout;
+use legend::q_grid_legend;
+use marks::{Cell, cell_index};
+use values::value_text;
 
 /// Input of the Q-value grid figure.
 #[derive(Clone, Debug)]
@@ -14,100 +30,6 @@ pub struct QGrid<'a> {
     pub n_actions: usize,
     /// `q[s * n_actions + a]`.
     pub q: &'a [f64],
-}
-
-/// The greedy actions of state `s` (all within 1e-9 of the maximum; none when the
-/// table has no row for `s`).
-pub fn greedy_actions(q: &[f64], n_actions: usize, s: usize) -> Vec<usize> {
-    let Some(row) = q.get(s * n_actions..(s + 1) * n_actions) else {
-        return Vec::new();
-    };
-    let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    (0..n_actions)
-        .filter(|&a| row[a] >= m - 1e-9 * m.abs().max(1.0))
-        .collect()
-}
-
-/// A Q-value as text: one decimal (none from 100 on), no negative zero.
-fn value_text(v: f64) -> String {
-    if !v.is_finite() {
-        return "—".into();
-    }
-    let s = if v.abs() >= 99.95 {
-        format!("{v:.0}")
-    } else {
-        format!("{v:.1}")
-    };
-    match s.as_str() {
-        "-0.0" => "0.0".into(),
-        "-0" => "0".into(),
-        _ => s.replace('-', "−"),
-    }
-}
-
-/// What each grid position holds.
-#[derive(Clone, Copy, PartialEq)]
-enum Cell {
-    None,
-    State(usize),
-}
-
-/// Arrows from `(mx, my)` in the directions of `dirs`, `len` px long.
-/// A single arrow is centred on `(mx, my)` instead.
-///
-/// Shafts go to `lines`, heads to `heads`, both unstyled: the caller groups them
-/// (`Svg::group`) with the shafts' stroke and the heads' fill ([`arrow_groups`]).
-pub(crate) fn arrows(
-    lines: &mut Svg,
-    heads: &mut Svg,
-    mx: f64,
-    my: f64,
-    dirs: &[(i32, i32)],
-    len: f64,
-) {
-    let single = dirs.iter().filter(|d| **d != (0, 0)).count() == 1;
-    for &(dx, dy) in dirs {
-        if (dx, dy) == (0, 0) {
-            continue;
-        }
-        let norm = ((dx * dx + dy * dy) as f64).sqrt();
-        let (ux, uy) = (dx as f64 / norm, -(dy as f64) / norm);
-        let (mx, my) = if single {
-            (mx - ux * len / 2.0, my - uy * len / 2.0)
-        } else {
-            (mx, my)
-        };
-        let (ex, ey) = (mx + ux * len, my + uy * len);
-        lines.line(mx, my, ex - ux * 3.0, ey - uy * 3.0, "");
-        let head = (len * 0.45).clamp(4.0, 7.0);
-        let (px, py) = (-uy, ux);
-        let hb = (ex - ux * head, ey - uy * head);
-        heads.polygon(
-            &[
-                (ex, ey),
-                (hb.0 + px * head * 0.55, hb.1 + py * head * 0.55),
-                (hb.0 - px * head * 0.55, hb.1 - py * head * 0.55),
-            ],
-            "",
-        );
-    }
-}
-
-/// The arrows drawn into `lines` and `heads` ([`arrows`]) in `colour`, as two groups.
-pub(crate) fn arrow_groups(s: &mut Svg, lines: Svg, heads: Svg, colour: &str) {
-    s.group(&format!(r#"stroke="{colour}" stroke-width="2""#), lines);
-    s.group(&format!(r#"fill="{colour}""#), heads);
-}
-
-/// Per grid position `(x, y)`, the state there (row-major from the bottom).
-fn cell_index(l: &GridLayout) -> Vec<Cell> {
-    let mut idx = vec![Cell::None; l.width.saturating_mul(l.height)];
-    for (st, &(x, y)) in l.cells.iter().enumerate() {
-        if x < l.width && y < l.height {
-            idx[y * l.width + x] = Cell::State(st);
-        }
-    }
-    idx
 }
 
 /// The Q-value grid.
@@ -353,84 +275,6 @@ fn shows_values(g: &QGrid, st: usize) -> bool {
     !l.goals.iter().any(|(q, _)| *q == p)
         && !l.walls.contains(&p)
         && (st + 1) * g.n_actions <= g.q.len()
-}
-
-/// The Q-grid's legend: only what the figure shows (ties, walls, cliffs, wind).
-fn q_grid_legend(g: &QGrid, values: bool) -> String {
-    let l = g.layout;
-    let mut parts: Vec<&str> = if values {
-        vec!["bold: greedy value", "arrows: greedy action(s)"]
-    } else {
-        vec![
-            "shade and number: state value max Q",
-            "arrows: greedy action(s)",
-        ]
-    };
-    let tie = (0..l.cells.len())
-        .filter(|&st| shows_values(g, st))
-        .any(|st| g.n_actions > 1 && greedy_actions(g.q, g.n_actions, st).len() == g.n_actions);
-    if tie {
-        parts.push("centre square: all actions tie");
-    }
-    parts.push(if l.goals.is_empty() {
-        "S start"
-    } else {
-        "S start, G goal"
-    });
-    let holes = l.width.saturating_mul(l.height) > l.cells.len();
-    if !l.walls.is_empty() || holes {
-        parts.push("dark grey: wall");
-    }
-    if !l.cliffs.is_empty() {
-        parts.push(if l.holes {
-            "orange: hole"
-        } else {
-            "orange: cliff"
-        });
-    }
-    if l.wind.iter().any(|&w| w != 0) {
-        parts.push("blue shade: wind strength");
-    }
-    parts.join("; ")
-}
-
-/// The cells a grid's figures mark: walls dark, cliffs orange, goals green (cells outside
-/// the `w x h` grid are skipped). `cx`, `cy` give a cell's top-left corner.
-pub(super) fn cell_marks(
-    s: &mut Svg,
-    l: &GridLayout,
-    cell: f64,
-    cx: impl Fn(usize) -> f64,
-    cy: impl Fn(usize) -> f64,
-) {
-    let (w, h) = (l.width.max(1), l.height.max(1));
-    for &(x, y) in &l.walls {
-        if x < w && y < h {
-            s.rect(cx(x), cy(y), cell, cell, r##"fill="#555555""##);
-        }
-    }
-    for &(x, y) in &l.cliffs {
-        if x < w && y < h {
-            s.rect(
-                cx(x),
-                cy(y),
-                cell,
-                cell,
-                r##"fill="#D55E00" fill-opacity="0.35""##,
-            );
-        }
-    }
-    for &((x, y), _) in &l.goals {
-        if x < w && y < h {
-            s.rect(
-                cx(x),
-                cy(y),
-                cell,
-                cell,
-                r##"fill="#009E73" fill-opacity="0.35""##,
-            );
-        }
-    }
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 use super::cache::{FITS, forge};
 use super::outdir::{bin, err, tree};
 use rlsuite::exec::{cache, pack, shard};
+use rlsuite::run::outcome::Outcome;
 use std::collections::HashSet;
 use std::path::Path;
 
@@ -17,6 +18,14 @@ fn first_keys(suite: &Path) -> HashSet<pack::RawKey> {
         .iter()
         .filter_map(|u| cache::raw_key(&u.key))
         .collect()
+}
+
+/// A learning entry's shape: its Q-table's length and its steps.
+fn shape(o: &Outcome) -> Option<(usize, u64)> {
+    match o {
+        Outcome::Learning(l) => Some((l.q.len(), l.rewards.0.iter().map(|r| r.1 as u64).sum())),
+        _ => None,
+    }
 }
 
 /// The number in `verified: N cache entries`.
@@ -58,8 +67,20 @@ fn a_verified_sample_reaches_later_adaptive_batches_and_evaluation_stages() {
             }
             // Forged: only the entries beyond the plan's units.
             forge(&work.join(cs), |records| {
-                let (mut later, kept): (Vec<_>, Vec<_>) =
+                let (later, mut kept): (Vec<_>, Vec<_>) =
                     records.drain(..).partition(|r| !first.contains(&r.0));
+                // A forgery that fits keeps to entries of one shape (one configuration's
+                // Q-table and steps): the commonest shape among them.
+                let shapes: Vec<_> = later.iter().map(|r| shape(&r.1)).collect();
+                let common = shapes
+                    .iter()
+                    .max_by_key(|s| shapes.iter().filter(|t| t == s).count())
+                    .copied()
+                    .flatten();
+                let (mut later, other): (Vec<_>, Vec<_>) = later
+                    .into_iter()
+                    .partition(|r| common.is_some() && shape(&r.1) == common);
+                kept.extend(other);
                 assert!(
                     later.len() >= 2,
                     "{name}: no entries beyond the plan's units"

@@ -23,7 +23,7 @@ fn first_keys(suite: &Path) -> HashSet<pack::RawKey> {
 /// A learning entry's shape: its Q-table's length and its steps.
 fn shape(o: &Outcome) -> Option<(usize, u64)> {
     match o {
-        Outcome::Learning(l) => Some((l.q.len(), l.rewards.0.iter().map(|r| r.1 as u64).sum())),
+        Outcome::Learning(l) => Some((l.q.len(), l.rewards.0.iter().map(|r| r.1).sum())),
         _ => None,
     }
 }

@@ -38,7 +38,8 @@ pub(crate) fn series_of(cv: &Curve, key: usize) -> Series {
     }
 }
 
-/// The learning-curve chart of one figure spec, and whether its bands are wide.
+/// The learning-curve chart of one figure spec (`None` when no configuration has the
+/// curve); [`wide_bands`] says whether its bands are wide.
 pub(super) fn curve_chart(e: &ExperimentResult, f: &FigureSpec, id: &str) -> Option<Chart> {
     let selected: Vec<&ConfigResult> = e
         .configs

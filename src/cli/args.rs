@@ -2,6 +2,8 @@
 //! `--help` text (the doc comments here are those texts, word for word), and the exit
 //! codes told after them. What each command does is in [`super::commands`]. The argument
 //! structs of the commands carry no doc comment: a command's text is its variant's.
+// `reports/<suite name>/` in a `--help` text is a placeholder for the terminal, not HTML.
+#![allow(rustdoc::invalid_html_tags)]
 
 use crate::suite::{self, LoadOptions};
 use clap::{Parser, Subcommand};

@@ -199,7 +199,7 @@ pub fn load_templates(templates: Option<&Path>) -> Result<tera::Tera> {
     Ok(load(templates)?.tera)
 }
 
-/// Load and parse the templates as [`write_outputs`] will, without rendering: for
+/// Load and parse the templates as [`write_outputs`](crate::report::write_outputs) will, without rendering: for
 /// checking a templates folder before computing anything. A missing folder, an
 /// unreadable file or a Tera syntax error is an [`Error::Usage`] naming it.
 pub fn check_templates(templates: Option<&Path>) -> Result<()> {

@@ -77,7 +77,7 @@ pub const MAX_ALIAS_VALUES: u64 = 1_000_000;
 
 /// Parse YAML text into a JSON value tree (mapping keys become strings).
 ///
-/// The tree is built straight from the parser's events ([`Node`]), counting values: a
+/// The tree is built straight from the parser's events (`Node`), counting values: a
 /// document may hold the values written in it (at most one per byte) plus
 /// [`MAX_ALIAS_VALUES`], and a refusal names the path being built, so it is located at the
 /// alias that went over.
@@ -124,7 +124,7 @@ pub fn parse(text: &str) -> Result<Value, YamlError> {
 }
 
 /// The parse's shared state: the path being built, the values so far, and the problem
-/// found by a [`Node`] (its path and message), if any.
+/// found by a `Node` (its path and message), if any.
 struct State {
     path: Vec<Seg>,
     values: u64,

@@ -4,9 +4,9 @@
 //! An adaptive experiment's plan gives every learning configuration `max` repetitions;
 //! its first batch (`min`) is part of the plan's units ([`shard::units`]), each later
 //! batch depends on the tests of the one before ([`crate::analysis::sequential`]). A
-//! [`Walk`] goes through the batches in order: it runs (or finds in the cache) a batch
+//! `Walk` goes through the batches in order: it runs (or finds in the cache) a batch
 //! of every experiment still running, hands the repetitions to the accumulators carried
-//! from the batch before ([`executor::run_units_carrying`]), makes the look, and sets the
+//! from the batch before (`executor::run_units_carrying`), makes the look, and sets the
 //! next batch of the configurations still in an open pair. The repetitions are the same
 //! ones with the same seeds whatever the thread count or the shards, and are accumulated
 //! in repetition order, so the results are byte-identical.

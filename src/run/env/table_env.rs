@@ -1,6 +1,6 @@
-//! The one [`Environment`] impl of the environments that are their compiled [`Tables`]
+//! The one [`Environment`] impl of the environments that are their compiled `Tables`
 //! (FrozenLake, CliffWalking, Taxi, Blackjack, the declared and random MDPs, the
-//! bandit): such an environment implements [`TableEnv`] (its tables, its number of
+//! bandit): such an environment implements `TableEnv` (its tables, its number of
 //! actions, and its drawing, panels or names when it has them), and the blanket impl here
 //! delegates the rest to the tables, so the environment's file holds only how its
 //! tables are built. `step` is the tables' own, inlined into each monomorphised learner.
@@ -10,7 +10,7 @@ use crate::run::env::tables::Tables;
 use crate::run::env::{Environment, Layout, Model, Names, Step};
 use crate::run::rng::RunRng;
 
-/// An environment that is its [`Tables`]: everything [`Environment`] asks is read from
+/// An environment that is its `Tables`: everything [`Environment`] asks is read from
 /// them (states, actions, terminal states, start distribution, steps, exact model).
 pub(crate) trait TableEnv: Send + Sync {
     /// `Some(k)`: every state has the same `k` actions, a constant after

@@ -2,7 +2,7 @@
 //! random MDPs, the bandit): per state and action the list of outcomes with cumulative
 //! probabilities, sampled with one `uniform()` when an action has more than one outcome,
 //! rewards fixed, normal or discrete; the exact model; the start distribution (sampled by
-//! [`StartDist`]).
+//! `StartDist`).
 
 use crate::run::env::start_dist::StartDist;
 use crate::run::env::{Model, Step, Transition};

@@ -1,14 +1,14 @@
 //! Confinement of agent processes (`sandbox:` of an external agent; on by default).
 //!
 //! Before `exec`, in the child, with no root and no namespaces:
-//! * Landlock ([`landlock`]) confines the filesystem: the agent may read its own files
+//! * Landlock (`landlock`) confines the filesystem: the agent may read its own files
 //!   (the files its command and `files` name, the `_*` helpers and `rlsuite_agent.py`
 //!   beside them, and list their folders), the interpreter's installation, the system's
 //!   libraries and a few files of `/etc`, `/dev` and `/proc`; it may write only a scratch
 //!   folder of its own ([`Scratch`], its `HOME` and `TMPDIR`, removed afterwards). TCP
 //!   binds and connects are refused, and signals and abstract Unix sockets are scoped to
 //!   the agent's own processes.
-//! * seccomp ([`seccomp`]) refuses what Landlock does not cover: every socket (so no
+//! * seccomp (`seccomp`) refuses what Landlock does not cover: every socket (so no
 //!   UDP, raw or Unix connection either), child processes (threads stay allowed),
 //!   tracing other processes, io_uring, namespaces, mounts, kernel keys and modules.
 //!
@@ -205,7 +205,7 @@ fn helpers(dir: &Path) -> Vec<PathBuf> {
 }
 
 impl Launch {
-    /// Set the environment (first: a sandboxed agent's is cleared to [`KEPT_ENV`]).
+    /// Set the environment (first: a sandboxed agent's is cleared to `KEPT_ENV`).
     pub fn environment(&self, cmd: &mut Command) {
         if self.clear_env {
             cmd.env_clear();

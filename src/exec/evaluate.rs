@@ -284,12 +284,7 @@ pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Result<StagesStatus> 
     if !has_stages(plan) {
         return Ok(StagesStatus::default());
     }
-    let opts = RunOptions {
-        threads: None,
-        cache: Some(cache.dir().to_path_buf()),
-        fresh: false,
-        progress: Progress::Quiet,
-    };
+    let opts = RunOptions::reading(cache);
     let (stage, pending) = cached_stage_plan(plan, &opts)?;
     let units = shard::units(&stage);
     let present: Vec<bool> = units
@@ -345,12 +340,7 @@ pub fn cached_stage(plan: &Plan, cache: &Cache) -> Result<Plan> {
     if !has_stages(plan) {
         return Ok(stage_plan(plan, &[], |_| false));
     }
-    let opts = RunOptions {
-        threads: None,
-        cache: Some(cache.dir().to_path_buf()),
-        fresh: false,
-        progress: Progress::Quiet,
-    };
+    let opts = RunOptions::reading(cache);
     Ok(cached_stage_plan(plan, &opts)?.0)
 }
 

@@ -50,6 +50,19 @@ pub struct RunOptions {
     pub progress: Progress,
 }
 
+impl RunOptions {
+    /// Options that read `cache` quietly and never ignore it: a scan of what it holds
+    /// (`status`, `--merge`), which computes only what the cache lacks.
+    pub fn reading(cache: &Cache) -> Self {
+        RunOptions {
+            threads: None,
+            cache: Some(cache.dir().to_path_buf()),
+            fresh: false,
+            progress: Progress::Quiet,
+        }
+    }
+}
+
 /// What a run did (printed on stderr, never written into results).
 #[derive(Clone, Debug, Default)]
 pub struct RunStats {

@@ -259,23 +259,13 @@ pub fn compute_shard_batches(
     Ok((stats, pending))
 }
 
-/// Options that read `cache` and compute nothing on their own.
-fn reading(cache: &Cache) -> RunOptions {
-    RunOptions {
-        threads: None,
-        cache: Some(cache.dir().to_path_buf()),
-        fresh: false,
-        progress: Progress::Quiet,
-    }
-}
-
 /// What `cache` holds of the plan's adaptive experiments (computes nothing); `counts`
 /// are the shard counts to name missing shards of.
 pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Result<AdaptiveStatus> {
     if !has_adaptive(plan) {
         return Ok(AdaptiveStatus::default());
     }
-    Ok(walk_cached(plan, &reading(cache), Mode::Scan(counts))?.1)
+    Ok(walk_cached(plan, &RunOptions::reading(cache), Mode::Scan(counts))?.1)
 }
 
 /// The plan's adaptive experiments as far as `cache` holds their batches, as a plan of
@@ -292,7 +282,7 @@ pub fn reached_plan(plan: &Plan, cache: &Cache) -> Result<Plan> {
     if !has_adaptive(plan) {
         return Ok(p);
     }
-    let (_, _, reached) = walk_cached(plan, &reading(cache), Mode::Scan(&[]))?;
+    let (_, _, reached) = walk_cached(plan, &RunOptions::reading(cache), Mode::Scan(&[]))?;
     let mut job = 0;
     for e in &plan.experiments {
         let Some(a) = &e.adaptive else {

@@ -270,8 +270,8 @@ pub fn scan(plan: &Plan, cache: &Cache, counts: &[u32]) -> Result<AdaptiveStatus
 
 /// The plan's adaptive experiments as far as `cache` holds their batches, as a plan of
 /// fixed repetitions (computes nothing): each learning configuration with the
-/// repetitions its tests asked for (every batch the walk reached), the others as
-/// planned. Its units are the cache entries a run of `plan` reads for them, under the
+/// repetitions of every batch the walk reached (none when the cache lacks the first
+/// batch, which is among the plan's own units), the others as planned. Its units are the cache entries a run of `plan` reads for them, under the
 /// same keys (a key does not depend on the repetition count).
 pub fn reached_plan(plan: &Plan, cache: &Cache) -> Result<Plan> {
     let mut p = Plan {
@@ -285,16 +285,16 @@ pub fn reached_plan(plan: &Plan, cache: &Cache) -> Result<Plan> {
     let (_, _, reached) = walk_cached(plan, &RunOptions::reading(cache), Mode::Scan(&[]))?;
     let mut job = 0;
     for e in &plan.experiments {
-        let Some(a) = &e.adaptive else {
+        if e.adaptive.is_none() {
             job += e.configs.len();
             continue;
-        };
+        }
         let mut x = e.clone();
         x.adaptive = None;
         for c in &mut x.configs {
+            // The first batch is among the plan's own units whatever the walk reached.
             if c.algorithm.learns() {
-                let first = c.repetitions.min(a.min);
-                c.repetitions = reached.get(job).copied().unwrap_or(0).max(first);
+                c.repetitions = reached.get(job).copied().unwrap_or(0);
             }
             job += 1;
         }
